@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # What CI checks beyond the README's tests: the core and its tests under AddressSanitizer and
-# UndefinedBehaviorSanitizer; the core cross-built for a Cortex-M4F and run under QEMU.
+# UndefinedBehaviorSanitizer; the core cross-built for a Cortex-M4F and run under QEMU; the
+# decoders' libFuzzer targets for a few seconds each.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 # Debug (-O0): the sanitizers need no optimiser, and it compiles in half the time.
@@ -18,3 +19,9 @@ cmake -S . -B build-fw-ci -G Ninja -DTAKENS_BUILD_FIRMWARE=ON \
   -DTAKENS_BUILD_BENCH=OFF -DTAKENS_BUILD_DRIVERS=OFF
 cmake --build build-fw-ci -j2 --target firmware
 ctest --test-dir build-fw-ci --output-on-failure -R '^firmware\.'
+
+# Fuzzers (drivers/fuzz/, clang + libFuzzer + ASan + UBSan): each decoder's target for 10 s,
+# seeded with the real captured bytes; a crash or a FUZZ_CHECK fails CI (run.sh exits 1 and
+# prints the report). About 70 s from scratch on 2 cores (30 s build, 40 s run).
+TAKENS_FUZZ=1 bash scripts/setup.sh
+TAKENS_FUZZ_JOBS=2 bash drivers/fuzz/run.sh 10 "$PWD/build-fuzz-ci"

@@ -12,6 +12,12 @@ packages=(
 if [ "${TAKENS_FIRMWARE:-0}" = 1 ]; then
   packages+=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)
 fi
+# The libFuzzer targets (drivers/fuzz/run.sh): clang is above; libFuzzer and the sanitizer
+# runtimes (libclang-rt-14-dev) are only recommended by clang-14's packages, and setup installs
+# without recommends.
+if [ "${TAKENS_FUZZ:-0}" = 1 ]; then
+  packages+=(libclang-rt-14-dev)
+fi
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
