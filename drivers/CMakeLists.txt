@@ -2,9 +2,10 @@
 # suit protocol), a frame assembler, and the transports (libserialport, hidapi, libusb-1.0).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSERIALPORT REQUIRED IMPORTED_TARGET libserialport)
-pkg_check_modules(HIDAPI_HIDRAW REQUIRED IMPORTED_TARGET hidapi-hidraw)
-# hidapi-libusb exports the same symbols as hidapi-hidraw: only one can be linked (hidraw is).
-pkg_check_modules(HIDAPI_LIBUSB IMPORTED_TARGET hidapi-libusb)
+# hidapi: only its header at build time. Both backends (libhidapi-hidraw.so.0,
+# libhidapi-libusb.so.0) export the same symbols and call them through the PLT, so neither is
+# linked: hid_device.cpp dlopens each with RTLD_LOCAL on first use.
+pkg_check_modules(HIDAPI_HIDRAW REQUIRED hidapi-hidraw)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 
 # The pure decoders/encoders (no I/O): also built on their own for the fuzzers.
@@ -30,7 +31,8 @@ target_include_directories(takens_drivers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_compile_features(takens_drivers PUBLIC cxx_std_20)
 target_link_libraries(takens_drivers
-  PRIVATE takens_warnings PkgConfig::LIBSERIALPORT PkgConfig::HIDAPI_HIDRAW PkgConfig::LIBUSB)
+  PRIVATE takens_warnings PkgConfig::LIBSERIALPORT PkgConfig::LIBUSB ${CMAKE_DL_LIBS})
+target_include_directories(takens_drivers PRIVATE ${HIDAPI_HIDRAW_INCLUDE_DIRS})
 
 option(TAKENS_BUILD_FUZZERS "Build the libFuzzer targets of the decoders (clang only)" OFF)
 if(TAKENS_BUILD_FUZZERS AND CMAKE_CXX_COMPILER_ID MATCHES "Clang")

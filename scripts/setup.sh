@@ -6,6 +6,7 @@ packages=(
   libeigen3-dev libhdf5-dev libcli11-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libserialport-dev libhidapi-dev libusb-1.0-0-dev umockdev libumockdev-dev
+  libhidapi-hidraw0 libhidapi-libusb0  # both dlopened at run time (drivers/src/hid_device.cpp)
   gnuplot-nox python3 python3-numpy python3-h5py
   clang clang-format
 )

@@ -165,6 +165,83 @@ Status UsbContext::handle_events(std::chrono::milliseconds timeout) {
   return Ok{};
 }
 
+// --- HID report descriptor over a control request -----------------------------------------
+
+namespace {
+// The device at `port_path`, referenced (nullptr when absent).
+libusb_device* find_by_port(libusb_context* ctx, std::string_view port_path) {
+  libusb_device** list = nullptr;
+  const ssize_t n = libusb_get_device_list(ctx, &list);
+  if (n < 0) return nullptr;
+  libusb_device* found = nullptr;
+  for (ssize_t i = 0; i < n && !found; ++i) {
+    UsbDeviceInfo info;
+    if (describe(list[i], info) && info.port_path == port_path) found = libusb_ref_device(list[i]);
+  }
+  libusb_free_device_list(list, 1);
+  return found;
+}
+}  // namespace
+
+Result<std::vector<std::uint8_t>> read_usb_hid_report_descriptor(const UsbContext& ctx,
+                                                                 std::string_view port_path,
+                                                                 int interface) {
+  const std::string what =
+      "HID report descriptor of USB " + std::string(port_path) + ":" + std::to_string(interface);
+  libusb_device* dev = find_by_port(ctx.ctx_.get(), port_path);
+  if (!dev) return Error{Errc::kNotFound, LIBUSB_ERROR_NOT_FOUND, what + ": no such device"};
+  // wDescriptorLength of the report descriptor, from the HID descriptor (type 0x21) that follows
+  // the interface descriptor.
+  int length = 4096;
+  bool is_hid = false;
+  libusb_config_descriptor* cfg = nullptr;
+  int r = libusb_get_active_config_descriptor(dev, &cfg);
+  if (r == LIBUSB_SUCCESS) {
+    for (int i = 0; i < cfg->bNumInterfaces; ++i) {
+      const libusb_interface& itf = cfg->interface[i];
+      if (itf.num_altsetting < 1 || itf.altsetting[0].bInterfaceNumber != interface) continue;
+      const libusb_interface_descriptor& alt = itf.altsetting[0];
+      is_hid = alt.bInterfaceClass == LIBUSB_CLASS_HID;
+      const unsigned char* x = alt.extra;
+      for (int at = 0; x && at + 2 <= alt.extra_length && x[at] >= 2; at += x[at]) {
+        if (x[at + 1] != 0x21 || at + 9 > alt.extra_length || x[at] < 9) continue;
+        const int count = x[at + 5];
+        for (int k = 0; k < count && at + 9 + 3 * k <= alt.extra_length && 9 + 3 * k <= x[at]; ++k)
+          if (x[at + 6 + 3 * k] == 0x22) length = x[at + 7 + 3 * k] | (x[at + 8 + 3 * k] << 8);
+      }
+    }
+    libusb_free_config_descriptor(cfg);
+  }
+  if (r != LIBUSB_SUCCESS) {
+    libusb_unref_device(dev);
+    return error_from_libusb(r, what + ": config descriptor");
+  }
+  if (!is_hid) {
+    libusb_unref_device(dev);
+    return Error{Errc::kNotFound, 0, what + ": not a HID interface"};
+  }
+  if (length <= 0) length = 4096;
+  libusb_device_handle* h = nullptr;
+  r = libusb_open(dev, &h);
+  libusb_unref_device(dev);
+  if (r != LIBUSB_SUCCESS) return error_from_libusb(r, what + ": open");
+  r = libusb_claim_interface(h, interface);
+  if (r != LIBUSB_SUCCESS) {
+    libusb_close(h);
+    return error_from_libusb(r, what + ": claim interface (a kernel driver may hold it)");
+  }
+  std::vector<std::uint8_t> d(static_cast<std::size_t>(length));
+  r = libusb_control_transfer(
+      h, 0x81 /* IN | standard | interface */, LIBUSB_REQUEST_GET_DESCRIPTOR, 0x2200,
+      static_cast<std::uint16_t>(interface), d.data(), static_cast<std::uint16_t>(d.size()), 1000);
+  libusb_release_interface(h, interface);
+  libusb_close(h);
+  if (r < 0) return error_from_libusb(r, what + ": GET_DESCRIPTOR");
+  if (r == 0) return Error{Errc::kProtocol, 0, what + ": empty"};
+  d.resize(static_cast<std::size_t>(r));
+  return d;
+}
+
 // --- bulk device ---------------------------------------------------------------------------
 
 Result<UsbBulkDevice> UsbBulkDevice::open(const UsbContext& ctx, std::uint16_t vid,

@@ -15,7 +15,7 @@ target_include_directories(test_drivers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..) 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 if(UMOCKDEV_FOUND)
-  takens_add_test(test_drivers_transport SOURCES test_transport.cpp
+  takens_add_test(test_drivers_transport SOURCES test_transport.cpp test_usb_umockdev.cpp
     LIBS takens::drivers PkgConfig::UMOCKDEV)
   target_compile_definitions(test_drivers_transport PRIVATE
     TAKENS_DRIVERS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -436,7 +436,9 @@ TEST(TransportHid, UmockdevHidrawAccelerometerUnderHidapi) {
   EXPECT_EQ(*sysfs, emu.descriptor);
 
   // Enumeration through hidapi (udev on the mocked sysfs) finds it and recognises an accelerometer.
-  auto list = td::list_hid_devices();
+  // (hidraw only: hidapi-libusb keeps the libusb context of its first use, whose device list
+  // would then be this testbed's in the libusb-backend tests of test_usb_umockdev.cpp.)
+  auto list = td::list_hid_devices(td::HidBackend::kHidraw);
   ASSERT_TRUE(list) << list.error().message;
   const td::HidDeviceInfo* found = nullptr;
   for (auto& d : *list)

@@ -91,9 +91,19 @@ class UsbContext {
 
  private:
   friend class UsbBulkDevice;
+  friend Result<std::vector<std::uint8_t>> read_usb_hid_report_descriptor(const UsbContext&,
+                                                                          std::string_view, int);
   UsbContext() = default;
   std::shared_ptr<libusb_context> ctx_;  // libusb_exit when the last holder goes
 };
+
+// The HID report descriptor of `interface` of the USB device at `port_path` ("1-3"), through a
+// GET_DESCRIPTOR(Report) control request on the claimed interface; nothing is detached, so a
+// kernel driver (or another program) holding the interface gives Errc::kBusy. The length asked
+// for is the HID class descriptor's wDescriptorLength (4096 when the interface has none).
+Result<std::vector<std::uint8_t>> read_usb_hid_report_descriptor(const UsbContext& ctx,
+                                                                 std::string_view port_path,
+                                                                 int interface);
 
 // A vendor-specific bulk interface, such as the suit hub's (docs/suit-protocol.md): the first
 // bulk IN and bulk OUT endpoints of `interface`, read and written as a byte stream.
