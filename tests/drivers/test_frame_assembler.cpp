@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <memory>
 #include <random>
 #include <set>
 #include <vector>
@@ -213,4 +214,42 @@ TEST(FrameAssembler, LateSamplesAndFasterSensorsAreCounted) {
   a.push(7, sample(7, 0, 0, 0));
   EXPECT_EQ(a.stats().bad_sensor, 1u);
   EXPECT_EQ(frames, a.stats().frames_out);
+}
+
+// Capacity: M17's 17 sensors and the full kMaxSensors, each on its own device clock and phase,
+// one sample lost: every frame holds sample k of every sensor but the lost one; a sensor index
+// past the capacity (settings asking for more are clamped) is counted, never stored.
+TEST(FrameAssembler, SeventeenAndMaxSensorsLineUp) {
+  for (const std::size_t n : {std::size_t{17}, td::AssemblerSettings::kMaxSensors}) {
+    td::AssemblerSettings s;
+    s.sensors = n;
+    s.rate_hz = 100;
+    auto a = std::make_unique<td::FrameAssembler>(s);
+    std::vector<td::Frame> frames;
+    const std::uint64_t lost_k = 40, lost_sensor = n - 1;
+    for (std::uint64_t k = 0; k < 200; ++k)
+      for (std::size_t i = 0; i < n; ++i) {
+        if (k == lost_k && i == lost_sensor) continue;
+        const std::uint64_t host = 1000000 + k * 10000 + 100 * i;  // phase 0..3.1 ms
+        a->push(i, sample(i, k, 7000000 * (i + 1) + k * 10000, host + 2000));
+        while (auto f = a->pop(host + 2000)) frames.push_back(*f);
+      }
+    ASSERT_GE(frames.size(), 150u) << n;
+    for (const auto& f : frames) {
+      ASSERT_EQ(f.sensors, n);
+      for (std::size_t i = 0; i < n; ++i) {
+        const bool lost = f.index == lost_k && i == lost_sensor;
+        EXPECT_EQ(f.present[i], !lost) << n << " sensors, frame " << f.index << ", sensor " << i;
+        if (lost) continue;
+        EXPECT_EQ(f.accel_mps2[i][0], static_cast<double>(i));
+        EXPECT_EQ(f.accel_mps2[i][1], static_cast<double>(f.index));
+      }
+    }
+    EXPECT_EQ(a->stats().missing, 1u) << n;
+  }
+  td::AssemblerSettings s;
+  s.sensors = td::AssemblerSettings::kMaxSensors + 5;
+  auto a = std::make_unique<td::FrameAssembler>(s);
+  a->push(td::AssemblerSettings::kMaxSensors, sample(0, 0, 0, 0));
+  EXPECT_EQ(a->stats().bad_sensor, 1u);
 }

@@ -84,8 +84,16 @@ TEST(NoAllocation, DecodersHotPaths) {
   batch.sample_count = 4;
   batch.sensor_count = 5;
   suit.resize(td::suit::encode_batch({}, batch, suit));
+  // M17 through one hub: 17 sensors x 8 samples (953 bytes), into a 17-sensor assembler.
+  std::vector<std::uint8_t> suit17(td::suit::kMaxFrameSize);
+  td::suit::SampleBatch batch17;
+  batch17.sample_count = 8;
+  batch17.sensor_count = 17;
+  suit17.resize(td::suit::encode_batch({}, batch17, suit17));
+  ASSERT_GT(suit17.size(), 953u);
   auto* suit_decoder = new td::suit::Decoder;
   auto* assembler = new td::FrameAssembler(td::AssemblerSettings{100, 3, 0, 100000, 1000});
+  auto* assembler17 = new td::FrameAssembler(td::AssemblerSettings{100, 17, 0, 100000, 1000});
   td::witmotion::Decoder wd;
   td::xbus::Decoder xd;
   td::hid::AccelerometerDecoder hd(accel);
@@ -104,6 +112,8 @@ TEST(NoAllocation, DecodersHotPaths) {
     out += hd.decode(report).has_value();
     in = suit;
     while (suit_decoder->next(in)) ++out;
+    in = suit17;
+    while (auto m = suit_decoder->next(in)) out += m->batch.sensor_count;
     std::array<std::uint8_t, td::suit::kMaxFrameSize> enc{};
     out += td::suit::encode_batch({}, batch, enc);
     for (std::uint64_t k = 0; k < 50; ++k) {
@@ -111,6 +121,9 @@ TEST(NoAllocation, DecodersHotPaths) {
       for (std::size_t s = 0; s < 3; ++s)
         assembler->push(s, td::TimedSample{t + 2000, true, t, {}});
       while (auto f = assembler->pop(t + 2000)) out += f->sensors;
+      for (std::size_t s = 0; s < 17; ++s)
+        assembler17->push(s, td::TimedSample{t + 2000, true, t, {}});
+      while (auto f = assembler17->pop(t + 2000)) out += f->sensors;
     }
   }
   const auto after = g_allocations.load();
@@ -118,6 +131,7 @@ TEST(NoAllocation, DecodersHotPaths) {
   EXPECT_GT(out, 0u);
   delete suit_decoder;
   delete assembler;
+  delete assembler17;
 }
 
 TEST(NoAllocation, TheCounterCounts) {

@@ -20,8 +20,9 @@
 namespace takens::cli {
 namespace {
 
-// Capacities: the frame assembler's 16 sensors, windows up to 1000 frames with up to 100
-// delay vectors, forecasts up to 500 frames ahead (about 1.7 MB, allocated once).
+// Capacities: the frame assembler's 32 sensors (M17F17 uses 51 of the 96 channels), windows up
+// to 1000 frames with up to 100 delay vectors, forecasts up to 500 frames ahead (about 1.9 MB,
+// allocated once).
 constexpr int kMaxSensors = static_cast<int>(drivers::AssemblerSettings::kMaxSensors);
 using Core = Anticipator<double, 3 * kMaxSensors, 1000, 100, 500>;
 
@@ -81,13 +82,8 @@ void add_anticipate_command(CLI::App& app) {
     const auto context_sites = sim::site_names(sim::parse_site_set(a->config.substr(0, f)));
     const auto target_sites = sim::site_names(sim::parse_site_set("M" + a->config.substr(f + 1)));
 
-    std::vector<live::DeviceSpec> specs;
-    for (const auto& s : a->specs) specs.push_back(live::parse_spec(s));
-    live::SessionOptions so;
-    so.rate_hz = a->rate_hz;
-    so.max_latency_us = static_cast<std::uint32_t>(a->max_latency_s * 1e6);
-    so.configure = a->configure;
-    live::Session session(specs, so);
+    live::Session session =
+        live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
     const auto names = session.site_names([&](std::size_t i) {
       return i < context_sites.size() ? context_sites[i] : "Sensor" + std::to_string(i + 1);
     });

@@ -171,6 +171,13 @@ void add_fake_device_command(CLI::App& app) {
     if (proto == live::Protocol::kSuit && chosen.size() > td::suit::kMaxSensors)
       throw sim::Error("a suit hub carries at most " + std::to_string(td::suit::kMaxSensors) +
                        " sensors");
+    // A batch must fit the protocol's payload: 18 bytes + per sensor 7 + 6 per sample.
+    if (const std::size_t bytes = 18 + chosen.size() * (7 + 6 * static_cast<std::size_t>(a->batch));
+        proto == live::Protocol::kSuit && bytes > td::suit::kMaxPayload)
+      throw sim::Error("--batch " + std::to_string(a->batch) + " with " +
+                       std::to_string(chosen.size()) + " sensors is a " + std::to_string(bytes) +
+                       "-byte suit batch; the protocol's limit is " +
+                       std::to_string(td::suit::kMaxPayload) + " (use a smaller --batch)");
     // Suit site ids: the protocol's where the name has one, 32.. for the others.
     std::vector<std::uint8_t> ids;
     std::uint8_t user = 32;

@@ -10,8 +10,9 @@
 // that moment), and the first frame waits `max_latency_us` after the first sample, so the offset
 // estimate has settled before frame times are fixed.
 //
-// Cost: fixed capacity (kMaxSensors sensors, kQueueCapacity pending samples each), no
-// allocation; push() is O(1), pop() O(sensors x pending). Pure: the caller passes the times.
+// Cost: fixed capacity (kMaxSensors = 32 sensors, kQueueCapacity pending samples each: about
+// 165 KB, so allocate it once rather than on a small stack), no allocation; push() is O(1),
+// pop() O(sensors x pending). Pure: the caller passes the times.
 #pragma once
 
 #include <array>
@@ -22,7 +23,8 @@
 namespace takens::drivers {
 
 struct AssemblerSettings {
-  static constexpr std::size_t kMaxSensors = 16;
+  // The 17 joints of M17 with margin (a Frame is about 1 KB at this capacity).
+  static constexpr std::size_t kMaxSensors = 32;
   double rate_hz = 50.0;
   std::size_t sensors = 1;
   std::uint32_t tolerance_us = 0;         // 0: half the frame period

@@ -5,7 +5,7 @@
 // Here: COBS and the CRC, one encoder per message type, and a streaming decoder.
 //
 // Cost: the decoder holds one encoded-frame buffer (kMaxEncodedSize bytes) and one decoded
-// Message (about 3.5 KB, fixed capacity: kMaxSensors sensors x kMaxSamples samples); no
+// Message (about 6.8 KB, fixed capacity: kMaxSensors sensors x kMaxSamples samples); no
 // allocation; each byte is copied once into the buffer and decoded once at its delimiter. A
 // frame spoiled by garbage or corruption is lost whole and the decoder resynchronises at the
 // next 0x00. Encoders write into caller-provided spans and allocate nothing.
@@ -26,7 +26,7 @@ inline constexpr std::size_t kCrcSize = 2;
 inline constexpr std::size_t kMaxEncodedSize =
     kMaxPayload + kCrcSize + (kMaxPayload + kCrcSize) / 254 + 2;
 inline constexpr std::size_t kMaxFrameSize = kMaxEncodedSize + 1;  // with the delimiter
-inline constexpr std::size_t kMaxSensors = 16;
+inline constexpr std::size_t kMaxSensors = 32;  // M17 (17 joints) with margin; see the doc
 inline constexpr std::size_t kMaxSamples = 32;
 inline constexpr std::size_t kMaxErrorText = 64;
 
