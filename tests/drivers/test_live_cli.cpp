@@ -165,6 +165,32 @@ const std::string& m5_log() {
   return path;
 }
 
+// The paper's M17 site set (the 17 Human3.6M joints) on the bundled walk: the CMU skeleton's
+// joints at the same places simulated (100 Hz, 10 Hz low-pass), the columns then given the M17
+// names, so that `anticipate --config M17F17` finds its sites. Made once per process.
+const std::vector<std::string>& m17_sites() {
+  static const std::vector<std::string> names = {
+      "Root",      "RightHip", "RightKnee",     "RightFoot",  "LeftHip",  "LeftKnee",
+      "LeftFoot",  "Spine",    "Thorax",        "Neck",       "Head",     "LeftShoulder",
+      "LeftElbow", "LeftHand", "RightShoulder", "RightElbow", "RightHand"};
+  return names;
+}
+const std::string& m17_log() {
+  static const std::string path = [] {
+    const std::string cmu = tmp("m17_cmu.csv"), p = tmp("m17.csv");
+    const std::string bvh = (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string();
+    run({"simulate", bvh, "--sites",
+         "Root,RightUpLeg,RightLeg,RightFoot,LeftUpLeg,LeftLeg,LeftFoot,Spine,Spine1,Neck,Head,"
+         "LeftArm,LeftForeArm,LeftHand,RightArm,RightForeArm,RightHand",
+         "--rate", "100", "--lowpass", "10", "-o", cmu});
+    auto log = takens::sim::read_log(cmu);
+    if (log.header.sites.size() == m17_sites().size()) log.header.sites = m17_sites();
+    takens::sim::write_log(p, log);
+    return p;
+  }();
+  return path;
+}
+
 std::vector<std::string> split(const std::string& s, char sep) {
   std::vector<std::string> out;
   std::stringstream in(s);
@@ -384,6 +410,94 @@ TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
   EXPECT_LT(dmdd, hold) << err;
   std::printf("[ figures  ] anticipate live score h=20: DMDd %.4g, zero-order hold %.4g (m/s^2)^2\n",
               dmdd, hold);
+}
+
+// M17 live: 17 sensors on one suit hub (6 with the protocol's site ids, 11 with user ids from
+// 32), more than the 16 the assembler and the protocol once took.
+TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
+  const std::string rec = tmp("m17_rec.csv");
+  Child fake({"fake-device", "--protocol", "suit", "--delay", "1.5", m17_log()}, tmp("fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
+  std::string out;
+  ASSERT_EQ(run({"record", split(lines[0], '\t').at(1), "--seconds", "5", "-q", "-o", rec}, &out, 30s),
+            0);
+  fake.wait(10s);
+  const std::string err = slurp(tmp("run.err"));
+  const auto src = takens::sim::read_log(m17_log());
+  ASSERT_EQ(src.header.sites, m17_sites());
+  const auto got = takens::sim::read_log(rec);
+  EXPECT_FALSE(got.truncated);
+  ASSERT_EQ(got.header.sites, m17_sites());
+  const auto ms = match(src, got);
+  const auto r = runs(ms);
+  ASSERT_EQ(r.size(), 1u) << "runs of source rows: " << r.size();
+  EXPECT_EQ(r[0].first, 0);
+  EXPECT_EQ(r[0].second, src.samples() - 1);
+  double worst = 0;
+  for (const auto& m : ms) {
+    EXPECT_FALSE(m.partial) << "row " << m.row;
+    worst = std::max(worst, m.error);
+  }
+  const double tol = static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
+  EXPECT_LE(worst, tol);
+  EXPECT_EQ(summary_count(err, "samples received"), 17LL * src.samples()) << err;
+  EXPECT_EQ(summary_count(err, "samples received"), summary_count(err, "written")) << err;
+  EXPECT_EQ(summary_count(err, "checksum errors"), 0) << err;
+  std::printf("[ figures  ] suit M17: %zu rows of 17 sites, max |recorded - log| = %.3g m/s^2\n",
+              ms.size(), worst);
+}
+
+TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
+  Child fake({"fake-device", "--protocol", "suit", "--loop", "--delay", "1", m17_log()},
+             tmp("fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
+  std::string out;
+  ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M17F17", "--horizon",
+                 "20", "--seconds", "4"},
+                &out, 30s),
+            0);
+  const std::string err = slurp(tmp("run.err"));
+  const auto rows = split(out, '\n');
+  ASSERT_GE(rows.size(), 150u) << err;
+  const auto head = split(rows[0], ',');
+  ASSERT_EQ(head.size(), 5u + 51u) << rows[0];
+  for (std::size_t s = 0; s < 17; ++s) EXPECT_EQ(head[5 + 3 * s], m17_sites()[s] + "_ax");
+  std::size_t ok = 0;
+  for (std::size_t i = 1; i < rows.size(); ++i) {
+    const auto c = split(rows[i], ',');
+    ASSERT_EQ(c.size(), 5u + 51u) << rows[i];
+    ok += c[4] == "ok" ? 1 : 0;
+    for (std::size_t k = 5; k < c.size(); ++k) {
+      const double v = std::stod(c[k]);
+      EXPECT_TRUE(std::isfinite(v)) << rows[i];
+      EXPECT_LT(std::abs(v), 1000.0) << rows[i];
+    }
+  }
+  EXPECT_EQ(ok, rows.size() - 1) << err;
+  const auto p = err.find("(m/s^2)^2: DMDd ");
+  ASSERT_NE(p, std::string::npos) << err;
+  const double dmdd = std::stod(err.substr(p + 16));
+  const auto q = err.find("zero-order hold ", p);
+  ASSERT_NE(q, std::string::npos) << err;
+  const double hold = std::stod(err.substr(q + 16));
+  EXPECT_TRUE(std::isfinite(dmdd)) << err;
+  EXPECT_LT(dmdd, hold) << err;
+  std::printf("[ figures  ] anticipate M17F17 h=20: %zu forecasts, live score DMDd %.4g, zero-order "
+              "hold %.4g (m/s^2)^2\n",
+              rows.size() - 1, dmdd, hold);
+}
+
+TEST(LiveCli, FakeSuitHubRejectsABatchBeyondThePayloadLimit) {
+  // 17 sensors x 9 samples: 18 + 17 x 61 = 1055 bytes > 1024.
+  const std::string err_file = tmp("batch.err");
+  Child fake({"fake-device", "--protocol", "suit", "--batch", "9", m17_log()}, err_file,
+             tmp("batch.out"));
+  EXPECT_EQ(fake.wait(10s), 1);
+  EXPECT_NE(slurp(err_file).find("1055-byte suit batch; the protocol's limit is 1024"),
+            std::string::npos)
+      << slurp(err_file);
 }
 
 TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {

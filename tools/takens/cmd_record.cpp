@@ -49,13 +49,8 @@ void add_record_command(CLI::App& app) {
   cmd->add_flag("-q,--quiet", a->quiet, "no live counters (the final summary is still printed)");
   cmd->callback([a] {
     live::install_stop_signals();
-    std::vector<live::DeviceSpec> specs;
-    for (const auto& s : a->specs) specs.push_back(live::parse_spec(s));
-    live::SessionOptions so;
-    so.rate_hz = a->rate_hz;
-    so.max_latency_us = static_cast<std::uint32_t>(a->max_latency_s * 1e6);
-    so.configure = a->configure;
-    live::Session session(specs, so);
+    live::Session session =
+        live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
     sim::LogHeader h;
     h.sites = session.site_names([](std::size_t i) { return "Sensor" + std::to_string(i + 1); });
     for (std::size_t i = 0; i < h.sites.size(); ++i)

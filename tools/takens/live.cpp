@@ -584,6 +584,19 @@ Session::Session(const std::vector<DeviceSpec>& specs, const SessionOptions& opt
   assembler_.emplace(as);
 }
 
+Session open_session(const std::vector<std::string>& specs, double rate_hz, double max_latency_s,
+                     bool configure) {
+  std::vector<DeviceSpec> parsed;
+  for (const auto& s : specs) parsed.push_back(parse_spec(s));
+  SessionOptions so;
+  so.rate_hz = rate_hz;
+  if (!(max_latency_s >= 0) || max_latency_s > 60)
+    throw sim::Error("--max-latency: expected seconds, 0 to 60");
+  so.max_latency_us = static_cast<std::uint32_t>(max_latency_s * 1e6);
+  so.configure = configure;
+  return Session(parsed, so);
+}
+
 Session::~Session() {
   stopping_ = true;
   for (auto& d : devices_) d->stop();

@@ -137,6 +137,14 @@ class Session {
   std::atomic<bool> stopping_{false};
 };
 
+// The session `record` and `anticipate` open: the command line's specs parsed, then the devices
+// opened at `rate_hz` frames per second, a frame waiting at most `max_latency_s` for a late
+// sensor, configured at every connection when `configure`. Throws sim::Error on a malformed spec
+// or a device that cannot be opened. (Returned by value: guaranteed copy elision, as Session
+// cannot move.)
+Session open_session(const std::vector<std::string>& specs, double rate_hz, double max_latency_s,
+                     bool configure);
+
 // A device's reader (public for the counters and the name; made by Session).
 class Device {
  public:
