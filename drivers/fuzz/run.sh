@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # Builds the libFuzzer targets of the decoders with clang (ASan + UBSan) and runs each for
 # SECONDS seconds (default 20), seeded with the real captured bytes. Exits non-zero on the first
-# crash or invariant violation. Usage: drivers/fuzz/run.sh [SECONDS] [BUILD_DIR]
+# crash or invariant violation. Usage: drivers/fuzz/run.sh [SECONDS] [BUILD_DIR]; CI
+# (scripts/ci-extra.sh) runs it for 10 s per target. Writes only into BUILD_DIR (default
+# build-fuzz): the build, the grown corpora, the logs and any crash artifacts.
 set -euo pipefail
 seconds=${1:-20}
 root=$(cd "$(dirname "$0")/../.." && pwd)
