@@ -244,6 +244,12 @@ Result<std::vector<HidDeviceInfo>> list_hid_devices(HidBackend backend) {
     info.vendor_id = d->vendor_id;
     info.product_id = d->product_id;
     info.product = narrow(d->product_string);
+    if (info.product.empty() && backend == HidBackend::kLibusb) {  // strings unreadable: sysfs
+      const auto v = read_file("/sys/bus/usb/devices/" + p.substr(0, p.find(':')) + "/product");
+      info.product.assign(v.begin(), v.end());
+      while (!info.product.empty() && (info.product.back() == '\n' || info.product.back() == 0))
+        info.product.pop_back();
+    }
     info.usage_page = d->usage_page;
     info.usage = d->usage;
     if (auto desc = read_report_descriptor(info.path)) info.accelerometer = is_accelerometer(*desc);

@@ -46,5 +46,13 @@ if(TARGET takens)
         -- $<TARGET_FILE:takens> devices --format json)
     set_tests_properties(drivers.live.devices_umockdev_ftdi PROPERTIES TIMEOUT 30
       PASS_REGULAR_EXPRESSION "\"kind\": \"serial\", \"spec\": \"witmotion:/dev/ttyUSB0@115200\", \"path\": \"/dev/ttyUSB0\", \"usb_id\": \"0403:6001\"")
+    # A suit hub (1209:7a4b at 1-4) and a USB HID sensor hub whose kernel driver made no hidraw
+    # node (1-5, the AMD SFH accelerometer descriptor in sysfs): listed as suit:usb:1-4 (libusb)
+    # and hid:usb:1-5:1.0 (hidapi's libusb backend).
+    add_test(NAME drivers.live.devices_umockdev_usb
+      COMMAND ${UMOCKDEV_RUN} --device ${CMAKE_CURRENT_SOURCE_DIR}/data/suit-hub-and-sensor-hub-usb.umockdev
+        -- $<TARGET_FILE:takens> devices --format json)
+    set_tests_properties(drivers.live.devices_umockdev_usb PROPERTIES TIMEOUT 30
+      PASS_REGULAR_EXPRESSION "\"kind\": \"hid\", \"spec\": \"hid:usb:1-5:1.0\", \"path\": \"usb:1-5:1.0\", \"usb_id\": \"1022:0001\", \"description\": \"Sensor Hub [(]USB, no hidraw node[)]\"}.*\"kind\": \"usb\", \"spec\": \"suit:usb:1-4\", \"path\": \"usb:1-4\", \"usb_id\": \"1209:7a4b\"")
   endif()
 endif()

@@ -3,7 +3,9 @@
 //
 // The protocol of a serial port is a guess from its USB ids: an Xsens id is Xbus, the suit hub's
 // id is the suit protocol, any other adapter (FTDI, CP210x, CH340, ...) is taken as WitMotion;
-// nothing is written to a port to find out. Baud rates are the protocols' usual ones.
+// nothing is written to a port to find out. Baud rates are the protocols' usual ones. HID
+// accelerometers come from both hidapi backends (hidraw nodes; USB HID interfaces with no hidraw
+// node through libusb), suit hubs on USB from libusb enumeration (spec suit:usb:B-P).
 #include "commands.hpp"
 #include "live.hpp"
 
@@ -42,12 +44,14 @@ std::string hex4(std::uint16_t v) {
 std::string json_string(const std::string& s) {
   std::string o = "\"";
   for (char c : s) {
-    if (c == '"' || c == '\\') o += '\\', o += c;
+    if (c == '"' || c == '\\')
+      o += '\\', o += c;
     else if (static_cast<unsigned char>(c) < 0x20) {
       char b[8];
       std::snprintf(b, sizeof b, "\\u%04x", c);
       o += b;
-    } else o += c;
+    } else
+      o += c;
   }
   return o + "\"";
 }
@@ -83,15 +87,22 @@ std::vector<Entry> collect(std::vector<std::string>& notes) {
   } else {
     notes.push_back("serial ports: " + ports.error().message);
   }
-  if (auto hid = td::list_hid_devices()) {
+  // HID accelerometers through hidapi's hidraw backend, then the USB HID interfaces without a
+  // hidraw node through its libusb backend (spec hid:usb:B-P:C.I).
+  for (const td::HidBackend b : {td::HidBackend::kHidraw, td::HidBackend::kLibusb}) {
+    auto hid = td::list_hid_devices(b);
+    if (!hid) {
+      notes.push_back(std::string(b == td::HidBackend::kHidraw ? "HID (hidraw)" : "HID (libusb)") +
+                      ": " + hid.error().message);
+      continue;
+    }
     for (const auto& h : *hid) {
       if (!h.accelerometer) continue;
+      std::string what = h.product.empty() ? "HID sensor accelerometer" : h.product;
+      if (b == td::HidBackend::kLibusb) what += " (USB, no hidraw node)";
       out.push_back({"hid", live::format_spec(live::Protocol::kHid, h.path, 0), h.path,
-                     hex4(h.vendor_id) + ":" + hex4(h.product_id),
-                     h.product.empty() ? "HID sensor accelerometer" : h.product});
+                     hex4(h.vendor_id) + ":" + hex4(h.product_id), what});
     }
-  } else {
-    notes.push_back("HID devices: " + hid.error().message);
   }
   if (auto ctx = td::UsbContext::create()) {
     if (auto usb = ctx->list_imu_adapters()) {
@@ -162,11 +173,13 @@ void add_devices_command(CLI::App& app) {
       wu = std::max(wu, e.usb_id.size());
     }
     std::cout << std::left << std::setw(static_cast<int>(wk) + 2) << "kind"
-              << std::setw(static_cast<int>(ws) + 2) << "spec" << std::setw(static_cast<int>(wu) + 2)
-              << "usb id" << "description\n";
+              << std::setw(static_cast<int>(ws) + 2) << "spec"
+              << std::setw(static_cast<int>(wu) + 2) << "usb id"
+              << "description\n";
     for (const auto& e : entries)
-      std::cout << std::setw(static_cast<int>(wk) + 2) << e.kind << std::setw(static_cast<int>(ws) + 2)
-                << e.spec << std::setw(static_cast<int>(wu) + 2) << (e.usb_id.empty() ? "-" : e.usb_id)
+      std::cout << std::setw(static_cast<int>(wk) + 2) << e.kind
+                << std::setw(static_cast<int>(ws) + 2) << e.spec
+                << std::setw(static_cast<int>(wu) + 2) << (e.usb_id.empty() ? "-" : e.usb_id)
                 << e.description << "\n";
   });
 }
