@@ -412,16 +412,18 @@ TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
               dmdd, hold);
 }
 
-// M17 live: 17 sensors on one suit hub (6 with the protocol's site ids, 11 with user ids from
-// 32), more than the 16 the assembler and the protocol once took.
+// M17 live: 17 sensors on one suit hub, more than the 16 the assembler and the protocol once
+// took. The spec is given without its =NAMES: the sites are named from the hub's site ids (the
+// protocol has one for each M17 joint).
 TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
   const std::string rec = tmp("m17_rec.csv");
   Child fake({"fake-device", "--protocol", "suit", "--delay", "1.5", m17_log()}, tmp("fake.err"));
   const auto lines = fake.lines(1, 10s);
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
+  const std::string spec = split(split(lines[0], '\t').at(1), '=').at(0);
+  EXPECT_EQ(spec, "suit:" + split(lines[0], '\t').at(0) + "@921600");
   std::string out;
-  ASSERT_EQ(run({"record", split(lines[0], '\t').at(1), "--seconds", "5", "-q", "-o", rec}, &out, 30s),
-            0);
+  ASSERT_EQ(run({"record", spec, "--seconds", "5", "-q", "-o", rec}, &out, 30s), 0);
   fake.wait(10s);
   const std::string err = slurp(tmp("run.err"));
   const auto src = takens::sim::read_log(m17_log());

@@ -120,12 +120,16 @@ struct SiteId {
   std::uint8_t id;
   const char* name;
 };
-// docs/suit-protocol.md, section 3.1 site ids; Takens' canonical names where it has one.
+// docs/suit-protocol.md, section 3.2 site ids; Takens' canonical names where it has one.
 constexpr SiteId kSuitSites[] = {
     {1, "Root"},          {2, "Spine1"},       {3, "Head"},        {4, "LeftArm"},
     {5, "LeftForeArm"},   {6, "LeftHand"},     {7, "RightArm"},    {8, "RightForeArm"},
     {9, "RightHand"},     {10, "LeftUpLeg"},   {11, "LeftLeg"},    {12, "LeftFoot"},
     {13, "RightUpLeg"},   {14, "RightLeg"},    {15, "RightFoot"},
+    // The M17 (Human3.6M) joints the list above lacks.
+    {16, "RightHip"},     {17, "RightKnee"},   {18, "LeftHip"},    {19, "LeftKnee"},
+    {20, "Spine"},        {21, "Thorax"},      {22, "Neck"},       {23, "LeftShoulder"},
+    {24, "LeftElbow"},    {25, "RightShoulder"}, {26, "RightElbow"},
 };
 }  // namespace
 
