@@ -9,19 +9,19 @@
 
 #include <gtest/gtest.h>
 
+#include <fcntl.h>
+#include <poll.h>
+#include <sys/wait.h>
+#include <unistd.h>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
-#include <fcntl.h>
 #include <filesystem>
 #include <fstream>
-#include <poll.h>
 #include <sstream>
 #include <string>
-#include <sys/wait.h>
 #include <thread>
-#include <unistd.h>
 #include <vector>
 
 namespace fs = std::filesystem;
@@ -158,7 +158,8 @@ int run(const std::vector<std::string>& args, std::string* out = nullptr,
 const std::string& m5_log() {
   static const std::string path = [] {
     const std::string p = tmp("m5.csv");
-    const std::string bvh = (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string();
+    const std::string bvh =
+        (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string();
     run({"simulate", bvh, "--sites", "M5", "--rate", "100", "--lowpass", "10", "-o", p});
     return p;
   }();
@@ -178,7 +179,8 @@ const std::vector<std::string>& m17_sites() {
 const std::string& m17_log() {
   static const std::string path = [] {
     const std::string cmu = tmp("m17_cmu.csv"), p = tmp("m17.csv");
-    const std::string bvh = (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string();
+    const std::string bvh =
+        (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string();
     run({"simulate", bvh, "--sites",
          "Root,RightUpLeg,RightLeg,RightFoot,LeftUpLeg,LeftLeg,LeftFoot,Spine,Spine1,Neck,Head,"
          "LeftArm,LeftForeArm,LeftHand,RightArm,RightForeArm,RightHand",
@@ -219,7 +221,8 @@ std::vector<Match> match(const takens::sim::AccelerometerLog& src,
       double e = 0;
       for (int s = 0; s < rec.sites(); ++s)
         if (rec.present(s, i) && src.present(s, k))
-          for (int ax = 0; ax < 3; ++ax) e = std::max(e, std::abs(rec.accel(3 * s + ax, i) - src.accel(3 * s + ax, k)));
+          for (int ax = 0; ax < 3; ++ax)
+            e = std::max(e, std::abs(rec.accel(3 * s + ax, i) - src.accel(3 * s + ax, k)));
       if (e < m.error) {
         m.error = e;
         m.source = k;
@@ -235,8 +238,10 @@ std::vector<std::pair<int, int>> runs(const std::vector<Match>& ms) {
   std::vector<std::pair<int, int>> r;
   int prev_row = -2;
   for (const auto& m : ms) {
-    if (!r.empty() && m.row == prev_row + 1 && m.source == r.back().second + 1) r.back().second = m.source;
-    else r.push_back({m.source, m.source});
+    if (!r.empty() && m.row == prev_row + 1 && m.source == r.back().second + 1)
+      r.back().second = m.source;
+    else
+      r.push_back({m.source, m.source});
     prev_row = m.row;
   }
   return r;
@@ -324,7 +329,8 @@ TEST_P(LiveRoundTrip, RecordGivesBackTheSamplesToTheProtocolsQuantisation) {
     worst = std::max(worst, m.error);
   }
   // WitMotion and suit: int16 counts of 16 g / 32768 (the suit scale is a float); Xbus: float32.
-  const double tol = proto == "xbus" ? 1e-5 : static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
+  const double tol =
+      proto == "xbus" ? 1e-5 : static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
   EXPECT_LE(worst, tol);
   std::printf("[ figures  ] %s: %zu rows, max |recorded - log| = %.3g m/s^2 (tolerance %.3g)\n",
               proto.c_str(), ms.size(), worst, tol);
@@ -396,9 +402,10 @@ TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
   const double median = latency[latency.size() / 2];
   EXPECT_GE(median, 0.0);
   EXPECT_LT(median, 50000.0);  // 50 ms on a loaded 2-core machine; measured ~50 us idle
-  std::printf("[ figures  ] anticipate M5F5 h=20: %zu forecasts, latency from sample arrival to "
-              "forecast median %.0f us, max %.0f us\n",
-              latency.size(), median, latency.back());
+  std::printf(
+      "[ figures  ] anticipate M5F5 h=20: %zu forecasts, latency from sample arrival to "
+      "forecast median %.0f us, max %.0f us\n",
+      latency.size(), median, latency.back());
   EXPECT_NE(err.find("latency from sample arrival to forecast"), std::string::npos) << err;
   // The live score: DMDd beats holding the last frame 0.2 s ahead on the walk.
   const auto p = err.find("(m/s^2)^2: DMDd ");
@@ -408,8 +415,9 @@ TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
   ASSERT_NE(q, std::string::npos) << err;
   const double hold = std::stod(err.substr(q + 16));
   EXPECT_LT(dmdd, hold) << err;
-  std::printf("[ figures  ] anticipate live score h=20: DMDd %.4g, zero-order hold %.4g (m/s^2)^2\n",
-              dmdd, hold);
+  std::printf(
+      "[ figures  ] anticipate live score h=20: DMDd %.4g, zero-order hold %.4g (m/s^2)^2\n", dmdd,
+      hold);
 }
 
 // M17 live: 17 sensors on one suit hub, more than the 16 the assembler and the protocol once
@@ -456,8 +464,8 @@ TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
   const auto lines = fake.lines(1, 10s);
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
   std::string out;
-  ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M17F17", "--horizon",
-                 "20", "--seconds", "4"},
+  ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M17F17", "--horizon", "20",
+                 "--seconds", "4"},
                 &out, 30s),
             0);
   const std::string err = slurp(tmp("run.err"));
@@ -486,9 +494,10 @@ TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
   const double hold = std::stod(err.substr(q + 16));
   EXPECT_TRUE(std::isfinite(dmdd)) << err;
   EXPECT_LT(dmdd, hold) << err;
-  std::printf("[ figures  ] anticipate M17F17 h=20: %zu forecasts, live score DMDd %.4g, zero-order "
-              "hold %.4g (m/s^2)^2\n",
-              rows.size() - 1, dmdd, hold);
+  std::printf(
+      "[ figures  ] anticipate M17F17 h=20: %zu forecasts, live score DMDd %.4g, zero-order "
+      "hold %.4g (m/s^2)^2\n",
+      rows.size() - 1, dmdd, hold);
 }
 
 TEST(LiveCli, FakeSuitHubRejectsABatchBeyondThePayloadLimit) {
@@ -590,10 +599,10 @@ TEST(LiveCli, RecordShowsLiveCountersWhenStderrIsATerminal) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
   // script(1) gives the recorder a terminal; what it wrote there comes out on script's stdout.
   const std::string rec = tmp("tty_rec.csv");
-  const std::string cmd = std::string("'") + TAKENS_BIN + "' record '" + split(lines[0], '\t').at(1) +
-                          "' --seconds 2 -o '" + rec + "'";
-  const std::string full = "script -q -e -c \"" + cmd + "\" /dev/null > '" + tmp("script.out") +
-                           "' 2>&1 < /dev/null";
+  const std::string cmd = std::string("'") + TAKENS_BIN + "' record '" +
+                          split(lines[0], '\t').at(1) + "' --seconds 2 -o '" + rec + "'";
+  const std::string full =
+      "script -q -e -c \"" + cmd + "\" /dev/null > '" + tmp("script.out") + "' 2>&1 < /dev/null";
   const int st = system(("timeout 20 " + full).c_str());
   ASSERT_EQ(WEXITSTATUS(st), 0) << slurp(tmp("script.out"));
   const std::string out = slurp(tmp("script.out"));

@@ -70,8 +70,8 @@ void add_anticipate_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--rate", a->rate_hz, "frames per second")->capture_default_str();
   cmd->add_option("--seconds", a->seconds, "stop after this long (0: at Ctrl-C)");
-  cmd->add_option("--max-latency", a->max_latency_s,
-                  "seconds a frame waits for a late sensor")->capture_default_str();
+  cmd->add_option("--max-latency", a->max_latency_s, "seconds a frame waits for a late sensor")
+      ->capture_default_str();
   cmd->add_flag("--configure", a->configure, "configure the devices at every connection");
   cmd->callback([a] {
     live::install_stop_signals();
@@ -106,9 +106,11 @@ void add_anticipate_command(CLI::App& app) {
     for (const auto& t : target_sites) {
       auto it = std::find(context_sites.begin(), context_sites.end(), t);
       if (it == context_sites.end())
-        throw sim::Error("--config " + a->config + ": forecast sites must be among the context sites");
+        throw sim::Error("--config " + a->config +
+                         ": forecast sites must be among the context sites");
       const int base = 3 * static_cast<int>(it - context_sites.begin());
-      for (int ax = 0; ax < 3; ++ax) cc.targets[static_cast<std::size_t>(cc.target_count++)] = base + ax;
+      for (int ax = 0; ax < 3; ++ax)
+        cc.targets[static_cast<std::size_t>(cc.target_count++)] = base + ax;
     }
     if (a->horizon < 1 || a->horizon > Core::max_horizon)
       throw sim::Error("--horizon: 1 to " + std::to_string(Core::max_horizon));
@@ -156,13 +158,17 @@ void add_anticipate_command(CLI::App& app) {
             }
             frame[c] = fr.accel_mps2[s][c % 3];
           }
-          while (!pending.empty() && pending.front().index + static_cast<std::uint64_t>(a->horizon) <= fr.index) {
+          while (!pending.empty() &&
+                 pending.front().index + static_cast<std::uint64_t>(a->horizon) <= fr.index) {
             const Pending& p = pending.front();
             if (p.index + static_cast<std::uint64_t>(a->horizon) == fr.index) {
               for (int k = 0; k < T; ++k) {
-                const double truth = frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
-                se_dmdd += (p.forecast[static_cast<std::size_t>(k)] - truth) * (p.forecast[static_cast<std::size_t>(k)] - truth);
-                se_hold += (p.hold[static_cast<std::size_t>(k)] - truth) * (p.hold[static_cast<std::size_t>(k)] - truth);
+                const double truth =
+                    frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
+                se_dmdd += (p.forecast[static_cast<std::size_t>(k)] - truth) *
+                           (p.forecast[static_cast<std::size_t>(k)] - truth);
+                se_hold += (p.hold[static_cast<std::size_t>(k)] - truth) *
+                           (p.hold[static_cast<std::size_t>(k)] - truth);
               }
               ++scored;
             }
@@ -179,9 +185,11 @@ void add_anticipate_command(CLI::App& app) {
           ages.push_back(age);
           const double t = static_cast<double>(fr.index) * period_s;
           const double* last = &out[static_cast<std::size_t>((a->horizon - 1) * T)];
-          Pending pf{fr.index, std::vector<double>(last, last + T), std::vector<double>(static_cast<std::size_t>(T))};
+          Pending pf{fr.index, std::vector<double>(last, last + T),
+                     std::vector<double>(static_cast<std::size_t>(T))};
           for (int k = 0; k < T; ++k)
-            pf.hold[static_cast<std::size_t>(k)] = frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
+            pf.hold[static_cast<std::size_t>(k)] =
+                frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
           pending.push_back(std::move(pf));
           if (csv) {
             std::printf("%.4f,%.4f,%.0f,%.0f,%s", t, t + a->horizon * period_s, latency, age,
@@ -202,7 +210,8 @@ void add_anticipate_command(CLI::App& app) {
         },
         [&] {
           return live::stop_requested() ||
-                 (a->seconds > 0 && static_cast<double>(live::now_us() - start) >= a->seconds * 1e6);
+                 (a->seconds > 0 &&
+                  static_cast<double>(live::now_us() - start) >= a->seconds * 1e6);
         },
         {});
     if (scored > 0) {

@@ -21,6 +21,7 @@
 #include "takens/drivers/xbus.hpp"
 #include "takens/sim/log.hpp"
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -28,7 +29,6 @@
 #include <filesystem>
 #include <fstream>
 #include <thread>
-#include <unistd.h>
 
 namespace takens::cli {
 namespace {
@@ -79,9 +79,17 @@ td::witmotion::PacketBytes witmotion_time(std::uint64_t us) {
   ms /= 60;
   const auto hour = static_cast<std::uint8_t>(ms % 24);
   const auto day = static_cast<std::uint8_t>(1 + (ms / 24) % 28);
-  td::witmotion::PacketBytes p{0x55, 0x50, 26, 1, day, hour, min, sec,
+  td::witmotion::PacketBytes p{0x55,
+                               0x50,
+                               26,
+                               1,
+                               day,
+                               hour,
+                               min,
+                               sec,
                                static_cast<std::uint8_t>(milli & 0xFF),
-                               static_cast<std::uint8_t>(milli >> 8), 0};
+                               static_cast<std::uint8_t>(milli >> 8),
+                               0};
   p[10] = td::witmotion::checksum(std::span<const std::uint8_t>(p.data(), 10));
   return p;
 }
@@ -106,11 +114,12 @@ void answer_xbus(Port& p, std::span<const std::uint8_t> in) {
     std::size_t n = 0;
     if (m->is(td::xbus::Mid::kGoToConfig)) {
       p.measuring = false;
-      n = td::xbus::encode_message(static_cast<std::uint8_t>(td::xbus::Mid::kGoToConfigAck), {}, out);
+      n = td::xbus::encode_message(static_cast<std::uint8_t>(td::xbus::Mid::kGoToConfigAck), {},
+                                   out);
     } else if (m->is(td::xbus::Mid::kGoToMeasurement)) {
       p.measuring = true;
-      n = td::xbus::encode_message(static_cast<std::uint8_t>(td::xbus::Mid::kGoToMeasurementAck), {},
-                                   out);
+      n = td::xbus::encode_message(static_cast<std::uint8_t>(td::xbus::Mid::kGoToMeasurementAck),
+                                   {}, out);
     } else if (m->is(td::xbus::Mid::kSetOutputConfiguration)) {
       n = td::xbus::encode_message(static_cast<std::uint8_t>(td::xbus::Mid::kOutputConfiguration),
                                    m->data, out);
@@ -142,10 +151,12 @@ void add_fake_device_command(CLI::App& app) {
                   "site when there are several), so that a restarted fake device keeps its path");
   cmd->add_option("--sites", a->sites, "the sites to stream (M1/M5/M17 or names); default all");
   cmd->add_option("--batch", a->batch, "suit: samples per batch")->capture_default_str();
-  cmd->add_option("--seconds", a->seconds, "stop after this long (0: at the log's end, or never "
-                                           "with --loop)");
-  cmd->add_option("--delay", a->delay, "seconds between announcing the terminals and the first "
-                                       "sample (time for a reader to open them)");
+  cmd->add_option("--seconds", a->seconds,
+                  "stop after this long (0: at the log's end, or never "
+                  "with --loop)");
+  cmd->add_option("--delay", a->delay,
+                  "seconds between announcing the terminals and the first "
+                  "sample (time for a reader to open them)");
   cmd->add_option("--linger", a->linger, "seconds to keep the terminals open after the last byte")
       ->capture_default_str();
   cmd->callback([a] {
@@ -164,7 +175,8 @@ void add_fake_device_command(CLI::App& app) {
     } else {
       for (const auto& name : parse_sites(a->sites)) {
         auto it = std::find(header.sites.begin(), header.sites.end(), name);
-        if (it == header.sites.end()) throw sim::Error("--sites: '" + name + "' is not in " + a->log);
+        if (it == header.sites.end())
+          throw sim::Error("--sites: '" + name + "' is not in " + a->log);
         chosen.push_back(static_cast<std::size_t>(it - header.sites.begin()));
       }
     }
@@ -193,8 +205,10 @@ void add_fake_device_command(CLI::App& app) {
       auto pty = td::PseudoTerminal::open();
       if (!pty) throw sim::Error(pty.error().message);
       Port p{std::move(*pty), {}, {}, 0, {}, 0, {}, true};
-      if (proto == live::Protocol::kSuit) p.sites = chosen;
-      else p.sites = {chosen[i]};
+      if (proto == live::Protocol::kSuit)
+        p.sites = chosen;
+      else
+        p.sites = {chosen[i]};
       if (!a->link.empty())
         p.link = n_ports == 1 ? a->link : a->link + "-" + header.sites[chosen[i]];
       ports.push_back(std::move(p));
@@ -206,8 +220,8 @@ void add_fake_device_command(CLI::App& app) {
       if (!p.link.empty()) make_link(p.pty.slave_path(), p.link);
       std::string site;
       for (std::size_t s : p.sites) site += (site.empty() ? "" : ",") + header.sites[s];
-      const std::string spec = live::format_spec(proto, p.link.empty() ? p.pty.slave_path() : p.link,
-                                                 live::default_baud(proto), site);
+      const std::string spec = live::format_spec(
+          proto, p.link.empty() ? p.pty.slave_path() : p.link, live::default_baud(proto), site);
       std::printf("%s\t%s\n", p.pty.slave_path().c_str(), spec.c_str());
       if (regf) regf << spec << "\tfake " << a->protocol << " device streaming " << a->log << "\n";
     }
@@ -226,7 +240,8 @@ void add_fake_device_command(CLI::App& app) {
       const char serial[] = "FAKE0001";
       std::copy(serial, serial + 8, id.serial.begin());
       id.sensor_count = static_cast<std::uint8_t>(chosen.size());
-      for (std::size_t s = 0; s < chosen.size(); ++s) id.sensors[s] = {ids[s], td::suit::SensorKind::kAccelerometer, scale};
+      for (std::size_t s = 0; s < chosen.size(); ++s)
+        id.sensors[s] = {ids[s], td::suit::SensorKind::kAccelerometer, scale};
       td::suit::Header h;
       h.type = td::suit::MessageType::kIdentity;
       h.sequence = sequence++;
@@ -257,7 +272,8 @@ void add_fake_device_command(CLI::App& app) {
         if (!n || *n == 0) continue;
         // Xbus: the configuration sequence is answered at once; WitMotion's writes (unlock,
         // content, rate) have no answer in the protocol and change nothing here.
-        if (proto == live::Protocol::kXbus) answer_xbus(p, std::span<const std::uint8_t>(in.data(), *n));
+        if (proto == live::Protocol::kXbus)
+          answer_xbus(p, std::span<const std::uint8_t>(in.data(), *n));
         if (!p.bytes.empty()) {
           auto w = p.pty.write(p.bytes, 20ms);
           if (!w) throw sim::Error(w.error().message);
@@ -350,11 +366,12 @@ void add_fake_device_command(CLI::App& app) {
       if (!p.link.empty()) fs::remove(p.link, ec);
     }
     fs::remove(reg, ec);
-    std::fprintf(stderr, "takens: fake %s device: sent %lld rows of %zu sites%s\n",
-                 a->protocol.c_str(), static_cast<long long>(rows), chosen.size(),
-                 short_writes ? (", " + std::to_string(short_writes) +
-                                 " writes cut short (nobody reading)").c_str()
-                              : "");
+    std::fprintf(
+        stderr, "takens: fake %s device: sent %lld rows of %zu sites%s\n", a->protocol.c_str(),
+        static_cast<long long>(rows), chosen.size(),
+        short_writes
+            ? (", " + std::to_string(short_writes) + " writes cut short (nobody reading)").c_str()
+            : "");
   });
 }
 

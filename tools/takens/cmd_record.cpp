@@ -34,8 +34,7 @@ std::string utc_now() {
 void add_record_command(CLI::App& app) {
   auto a = std::make_shared<RecordArgs>();
   CLI::App* cmd = app.add_subcommand("record", "Record live accelerometers into a log");
-  cmd->add_option("SPEC", a->specs,
-                  "devices, PROTOCOL:PATH[@BAUD][=SITE] (see `takens devices`)")
+  cmd->add_option("SPEC", a->specs, "devices, PROTOCOL:PATH[@BAUD][=SITE] (see `takens devices`)")
       ->required();
   cmd->add_option("--seconds", a->seconds, "stop after this long (0: at Ctrl-C)");
   cmd->add_option("--rate", a->rate_hz, "frames per second of the log")->capture_default_str();
@@ -84,7 +83,8 @@ void add_record_command(CLI::App& app) {
             const auto i = static_cast<Eigen::Index>(s);
             present(i) = f.present[s];
             for (Eigen::Index ax = 0; ax < 3; ++ax)
-              accel(3 * i + ax) = f.present[s] ? f.accel_mps2[s][static_cast<std::size_t>(ax)] : 0.0;
+              accel(3 * i + ax) =
+                  f.present[s] ? f.accel_mps2[s][static_cast<std::size_t>(ax)] : 0.0;
             missing += f.present[s] ? 0 : 1;
           }
           writer.write(static_cast<double>(f.index) * period_s, accel, present);
@@ -92,13 +92,14 @@ void add_record_command(CLI::App& app) {
         },
         [&] {
           return live::stop_requested() ||
-                 (a->seconds > 0 && static_cast<double>(live::now_us() - start) >= a->seconds * 1e6);
+                 (a->seconds > 0 &&
+                  static_cast<double>(live::now_us() - start) >= a->seconds * 1e6);
         },
         [&] {
           const std::uint64_t now = live::now_us();
           if (!live_counters || now < next_status) return;
-          shown_rate = static_cast<double>(rows - status_rows) * 1e6 /
-                       static_cast<double>(now - status_t);
+          shown_rate =
+              static_cast<double>(rows - status_rows) * 1e6 / static_cast<double>(now - status_t);
           status_rows = rows;
           status_t = now;
           next_status = now + 500000;
@@ -112,23 +113,23 @@ void add_record_command(CLI::App& app) {
         });
     writer.close();
     const double secs = static_cast<double>(live::now_us() - start) * 1e-6;
-    std::fprintf(stderr,
-                 "%stakens: wrote %s: %llu rows of %zu sites in %.1f s (%.1f rows/s), %llu samples "
-                 "received, %llu written, %llu missing samples (empty cells), %llu late, %llu unused, %llu "
-                 "checksum errors, "
-                 "%llu samples lost by the devices, %llu disconnects, %llu reconnects\n",
-                 live_counters ? "\r\033[K" : "", a->out.c_str(),
-                 static_cast<unsigned long long>(rows), S, secs,
-                 secs > 0 ? static_cast<double>(rows) / secs : 0.0,
-                 static_cast<unsigned long long>(session.samples()),
-                 static_cast<unsigned long long>(rows * S - missing),
-                 static_cast<unsigned long long>(missing),
-                 static_cast<unsigned long long>(session.assembler_stats().samples_late),
-                 static_cast<unsigned long long>(session.assembler_stats().samples_unused),
-                 static_cast<unsigned long long>(session.checksum_errors()),
-                 static_cast<unsigned long long>(session.sequence_gaps()),
-                 static_cast<unsigned long long>(session.disconnects()),
-                 static_cast<unsigned long long>(session.reconnects()));
+    std::fprintf(
+        stderr,
+        "%stakens: wrote %s: %llu rows of %zu sites in %.1f s (%.1f rows/s), %llu samples "
+        "received, %llu written, %llu missing samples (empty cells), %llu late, %llu unused, %llu "
+        "checksum errors, "
+        "%llu samples lost by the devices, %llu disconnects, %llu reconnects\n",
+        live_counters ? "\r\033[K" : "", a->out.c_str(), static_cast<unsigned long long>(rows), S,
+        secs, secs > 0 ? static_cast<double>(rows) / secs : 0.0,
+        static_cast<unsigned long long>(session.samples()),
+        static_cast<unsigned long long>(rows * S - missing),
+        static_cast<unsigned long long>(missing),
+        static_cast<unsigned long long>(session.assembler_stats().samples_late),
+        static_cast<unsigned long long>(session.assembler_stats().samples_unused),
+        static_cast<unsigned long long>(session.checksum_errors()),
+        static_cast<unsigned long long>(session.sequence_gaps()),
+        static_cast<unsigned long long>(session.disconnects()),
+        static_cast<unsigned long long>(session.reconnects()));
   });
 }
 

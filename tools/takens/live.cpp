@@ -11,13 +11,13 @@
 #include "takens/drivers/xbus_config.hpp"
 #include "takens/sim/motion.hpp"
 
+#include <unistd.h>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
 #include <sstream>
-#include <unistd.h>
 
 namespace takens::cli::live {
 
@@ -28,20 +28,28 @@ using namespace std::chrono_literals;
 
 const char* protocol_name(Protocol p) {
   switch (p) {
-    case Protocol::kWitmotion: return "witmotion";
-    case Protocol::kXbus: return "xbus";
-    case Protocol::kHid: return "hid";
-    case Protocol::kSuit: return "suit";
+    case Protocol::kWitmotion:
+      return "witmotion";
+    case Protocol::kXbus:
+      return "xbus";
+    case Protocol::kHid:
+      return "hid";
+    case Protocol::kSuit:
+      return "suit";
   }
   return "?";
 }
 
 std::uint32_t default_baud(Protocol p) {
   switch (p) {
-    case Protocol::kWitmotion: return 115200;
-    case Protocol::kXbus: return 921600;
-    case Protocol::kSuit: return 921600;
-    case Protocol::kHid: return 0;
+    case Protocol::kWitmotion:
+      return 115200;
+    case Protocol::kXbus:
+      return 921600;
+    case Protocol::kSuit:
+      return 921600;
+    case Protocol::kHid:
+      return 0;
   }
   return 0;
 }
@@ -68,10 +76,14 @@ DeviceSpec parse_spec(const std::string& text) {
     throw sim::Error("device '" + text +
                      "': expected PROTOCOL:PATH[@BAUD][=SITE] (witmotion, xbus, hid, suit)");
   const std::string proto = text.substr(0, colon);
-  if (proto == "witmotion") d.protocol = Protocol::kWitmotion;
-  else if (proto == "xbus") d.protocol = Protocol::kXbus;
-  else if (proto == "hid") d.protocol = Protocol::kHid;
-  else if (proto == "suit") d.protocol = Protocol::kSuit;
+  if (proto == "witmotion")
+    d.protocol = Protocol::kWitmotion;
+  else if (proto == "xbus")
+    d.protocol = Protocol::kXbus;
+  else if (proto == "hid")
+    d.protocol = Protocol::kHid;
+  else if (proto == "suit")
+    d.protocol = Protocol::kSuit;
   else
     throw sim::Error("device '" + text + "': unknown protocol '" + proto +
                      "' (witmotion, xbus, hid, suit)");
@@ -120,16 +132,16 @@ struct SiteId {
   std::uint8_t id;
   const char* name;
 };
-// docs/suit-protocol.md, section 3.2 site ids; Takens' canonical names where it has one.
+// docs/suit-protocol.md, section 3.2 site ids; Takens' canonical names where it has one (16..26:
+// the M17 joints the first fifteen lack).
 constexpr SiteId kSuitSites[] = {
-    {1, "Root"},          {2, "Spine1"},       {3, "Head"},        {4, "LeftArm"},
-    {5, "LeftForeArm"},   {6, "LeftHand"},     {7, "RightArm"},    {8, "RightForeArm"},
-    {9, "RightHand"},     {10, "LeftUpLeg"},   {11, "LeftLeg"},    {12, "LeftFoot"},
-    {13, "RightUpLeg"},   {14, "RightLeg"},    {15, "RightFoot"},
-    // The M17 (Human3.6M) joints the list above lacks.
-    {16, "RightHip"},     {17, "RightKnee"},   {18, "LeftHip"},    {19, "LeftKnee"},
-    {20, "Spine"},        {21, "Thorax"},      {22, "Neck"},       {23, "LeftShoulder"},
-    {24, "LeftElbow"},    {25, "RightShoulder"}, {26, "RightElbow"},
+    {1, "Root"},           {2, "Spine1"},      {3, "Head"},          {4, "LeftArm"},
+    {5, "LeftForeArm"},    {6, "LeftHand"},    {7, "RightArm"},      {8, "RightForeArm"},
+    {9, "RightHand"},      {10, "LeftUpLeg"},  {11, "LeftLeg"},      {12, "LeftFoot"},
+    {13, "RightUpLeg"},    {14, "RightLeg"},   {15, "RightFoot"},    {16, "RightHip"},
+    {17, "RightKnee"},     {18, "LeftHip"},    {19, "LeftKnee"},     {20, "Spine"},
+    {21, "Thorax"},        {22, "Neck"},       {23, "LeftShoulder"}, {24, "LeftElbow"},
+    {25, "RightShoulder"}, {26, "RightElbow"},
 };
 }  // namespace
 
@@ -153,7 +165,9 @@ std::uint64_t now_us() {
 
 namespace {
 std::atomic<bool> g_stop{false};
-extern "C" void on_stop_signal(int) { g_stop.store(true); }
+extern "C" void on_stop_signal(int) {
+  g_stop.store(true);
+}
 }  // namespace
 
 void install_stop_signals() {
@@ -165,7 +179,9 @@ void install_stop_signals() {
   std::signal(SIGPIPE, SIG_IGN);
 }
 
-bool stop_requested() { return g_stop.load(); }
+bool stop_requested() {
+  return g_stop.load();
+}
 
 // --- a device ----------------------------------------------------------------------------
 
@@ -221,10 +237,14 @@ struct Device::Decoders {
 };
 
 Device::Device(const DeviceSpec& spec, Session& session)
-    : spec_(spec), session_(session), link_(std::make_unique<Link>()),
+    : spec_(spec),
+      session_(session),
+      link_(std::make_unique<Link>()),
       dec_(std::make_unique<Decoders>()) {}
 
-Device::~Device() { stop(); }
+Device::~Device() {
+  stop();
+}
 
 bool Device::try_open(std::string& why) {
   link_->close();
@@ -239,7 +259,8 @@ bool Device::try_open(std::string& why) {
     td::hid::AccelerometerLayout acc;
     if (pr.status != td::hid::ParseStatus::kOk ||
         td::hid::find_accelerometer(layout, acc) != td::hid::FindStatus::kOk) {
-      why = "no HID sensor accelerometer (Accelerometer 3D with three axes) in its report descriptor";
+      why =
+          "no HID sensor accelerometer (Accelerometer 3D with three axes) in its report descriptor";
       return false;
     }
     dec_->hid.emplace(acc);
@@ -542,10 +563,10 @@ void Device::loop() {
     if (!n) {
       ++counters_.disconnects;
       counters_.connected = false;
-      session_.post_event(spec_.text + ": " +
-                          (n.error().code == td::Errc::kDisconnected ? "disconnected"
-                                                                     : "read failed") +
-                          " (" + n.error().message + "); retrying with back-off");
+      session_.post_event(
+          spec_.text + ": " +
+          (n.error().code == td::Errc::kDisconnected ? "disconnected" : "read failed") + " (" +
+          n.error().message + "); retrying with back-off");
       link_->close();
       for (std::uint32_t w = 0; w < backoff && !stop_; w += 10) std::this_thread::sleep_for(10ms);
       continue;
@@ -612,9 +633,12 @@ std::vector<std::string> Session::site_names(
   for (const auto& d : devices_) {
     const auto& ids = d->hub_site_ids();
     for (std::size_t k = 0; k < d->sensors(); ++k) {
-      if (k < d->spec().sites.size()) out.push_back(d->spec().sites[k]);
-      else if (!ids.empty()) out.push_back(suit_site_name(ids[k]));
-      else out.push_back(fallback(out.size()));
+      if (k < d->spec().sites.size())
+        out.push_back(d->spec().sites[k]);
+      else if (!ids.empty())
+        out.push_back(suit_site_name(ids[k]));
+      else
+        out.push_back(fallback(out.size()));
     }
   }
   return out;

@@ -74,7 +74,7 @@ struct DeviceCounters {
 
 struct SessionOptions {
   double rate_hz = 100.0;
-  std::uint32_t max_latency_us = 100000;   // assembler: a frame waits at most this long
+  std::uint32_t max_latency_us = 100000;      // assembler: a frame waits at most this long
   std::uint32_t discovery_timeout_ms = 3000;  // a suit hub must send a batch within this
   std::uint32_t backoff_min_ms = 100, backoff_max_ms = 2000;
   bool report_to_stderr = true;  // device events (disconnects, reconnects) as they happen
@@ -97,7 +97,8 @@ class Session {
 
   // One name per sensor, in assembler order: the spec's =SITE, the hub's site ids, or
   // `fallback(i)` for sensor i (the caller's default naming).
-  std::vector<std::string> site_names(const std::function<std::string(std::size_t)>& fallback) const;
+  std::vector<std::string> site_names(
+      const std::function<std::string(std::size_t)>& fallback) const;
   std::size_t sensors() const { return sensors_; }
 
   // Starts the readers and calls on_frame(frame, arrival_us) for every frame until `stop()`
