@@ -22,6 +22,8 @@ target_include_directories(test_sim PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(test_sim PRIVATE ${HDF5_C_LIBRARIES})
 takens_add_test(test_paper SOURCES paper/test_table4.cpp paper/test_replay_vs_eval.cpp LIBS takens::sim)
 takens_add_test(test_robust_dmdd SOURCES core/test_robust_dmdd.cpp LIBS takens::core)
+# Its streaming form (issue 6): equal to the batch at every origin, bad input.
+takens_add_test(test_robust_anticipator SOURCES core/test_robust_anticipator.cpp LIBS takens::core)
 # The streaming anticipator (issue 3): unit tests, the no-allocation proof, batch equivalence.
 takens_add_test(test_anticipator SOURCES core/test_anticipator.cpp LIBS takens::core)
 takens_add_test(test_no_alloc SOURCES core/test_no_alloc.cpp LIBS takens::core)

@@ -2,6 +2,7 @@
 
 #include "takens/baselines.hpp"
 #include "takens/dmd_snapshots.hpp"
+#include "takens/robust_dmdd.hpp"
 #include "takens/sim/h36m.hpp"
 
 #include <algorithm>
@@ -19,7 +20,8 @@ Method parse_method(const std::string& name) {
   if (name == "dmdd" || name == "paper") return Method::dmdd;
   if (name == "zero") return Method::zero;
   if (name == "cv") return Method::cv;
-  throw Error("unknown method '" + name + "' (expected dmdd, zero or cv)");
+  if (name == "robust" || name == "default") return Method::robust;
+  throw Error("unknown method '" + name + "' (expected dmdd, robust, zero or cv)");
 }
 
 Metric parse_metric(const std::string& name) {
@@ -49,6 +51,8 @@ const char* to_string(Method m) {
       return "zero";
     case Method::cv:
       return "cv";
+    case Method::robust:
+      return "robust";
   }
   return "?";
 }
@@ -158,6 +162,16 @@ WindowResult run_window(const Window& w, const EvalOptions& o,
     case Method::cv:
       pred = forecast_constant_velocity(input, hmax);
       break;
+    case Method::robust: {
+      RobustDmddOptions<double> ro;
+      ro.delays = o.delays;
+      RobustDmddInfo info;
+      if (forecast_robust_dmdd(input, hmax, ro, pred, &info) != Status::ok || info.held) {
+        res.failed = true;
+        pred = forecast_zero_order_hold(input, hmax);
+      }
+      break;
+    }
     case Method::dmdd: {
       DmdModel<double> model;
       Status st = o.solver == Solver::svd ? fit_dmd(input, o.delays, o.dmd, model)
@@ -195,7 +209,8 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   for (int h : o.horizons)
     if (h < 1 || h > o.chunk_extra)
       throw Error("horizon " + std::to_string(h) + " outside 1.." + std::to_string(o.chunk_extra));
-  if (o.method == Method::dmdd || o.reconstruct) {
+  if (o.method == Method::robust && o.delays < 1) throw Error("--delays must be 1 or more");
+  if (o.method == Method::dmdd || o.method == Method::robust || o.reconstruct) {
     if (o.delays < 0) throw Error("--delays must be 0 or more");
     if (delay_columns(o.context, o.delays) < 3)
       throw Error(std::to_string(o.delays) + " delays do not fit a context of " +

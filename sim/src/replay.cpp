@@ -1,6 +1,5 @@
 #include "takens/sim/replay.hpp"
 
-#include "takens/anticipator.hpp"
 #include "takens/baselines.hpp"
 #include "takens/delay_embedding.hpp"
 
@@ -13,10 +12,13 @@
 namespace takens::sim {
 namespace {
 
-// The host's anticipator: capacities large enough for every setting the tools accept (M17 plus
-// spare channels, 8 s of context at 50 Hz, 4 s at 100 Hz); its loops run over the runtime sizes.
-using HostAnticipator = Anticipator<double, kReplayMaxChannels, kReplayMaxContext,
-                                    kReplayMaxColumns, kReplayMaxHorizon>;
+// The host's anticipators: capacities large enough for every setting the tools accept (M17
+// plus spare channels, 8 s of context at 50 Hz, 4 s at 100 Hz); their loops run over the
+// runtime sizes.
+std::unique_ptr<Forecaster> make_replay_forecaster(const ForecasterSettings& s) {
+  return make_forecaster<kReplayMaxChannels, kReplayMaxContext, kReplayMaxColumns,
+                         kReplayMaxHorizon>(s);
+}
 
 double median(std::vector<double> v) {
   if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
@@ -52,9 +54,14 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
                 std::to_string(o.context) + " frames (at most " + std::to_string(o.context - 3) +
                 ")");
   const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
-  const std::size_t n_methods = 3;
+  if (o.methods.empty()) throw Error("no method given");
+  const std::size_t n_stream = o.methods.size();
+  const std::size_t n_methods = n_stream + 2;
 
   ReplayResult result;
+  for (StreamMethod m : o.methods) result.methods.push_back(method_label(m));
+  result.methods.push_back("zero");
+  result.methods.push_back("cv");
   std::vector<std::string> sites, targets;
   // errors[method][target][horizon] -> one value per scored origin
   std::vector<std::vector<std::vector<std::vector<double>>>> errors;
@@ -89,22 +96,19 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
           static_cast<int>(std::find(sites.begin(), sites.end(), t) - sites.begin()));
     const int m = 3 * static_cast<int>(sites.size());
 
-    // The streaming anticipator, fed frame by frame as live sensors would feed it; the baselines
-    // need only the last two frames.
-    auto dmdd = std::make_unique<HostAnticipator>();
-    HostAnticipator::Config cfg;
-    cfg.channels = m;
-    cfg.context = o.context;
-    cfg.delays = o.delays;
-    cfg.target_count = -1;
-    cfg.clamp_unstable = o.clamp_unstable;
-    cfg.runaway_factor = o.runaway_factor;
-    if (const Status st = dmdd->configure(cfg); st != Status::ok)
-      throw Error(std::string("the anticipator cannot take this setting: ") + to_string(st) +
-                  " (capacity: " + std::to_string(kReplayMaxChannels) + " channels, context " +
-                  std::to_string(kReplayMaxContext) + ", context - delays " +
-                  std::to_string(kReplayMaxColumns) + ", horizon " +
-                  std::to_string(kReplayMaxHorizon) + ")");
+    // The streaming anticipators, fed frame by frame as live sensors would feed them; the
+    // baselines need only the last two frames.
+    std::vector<std::unique_ptr<Forecaster>> streams;
+    for (StreamMethod method : o.methods) {
+      ForecasterSettings fs;
+      fs.method = method;
+      fs.channels = m;
+      fs.context = o.context;
+      fs.delays = o.delays;
+      fs.clamp_unstable = o.clamp_unstable;
+      fs.runaway_factor = o.runaway_factor;
+      streams.push_back(make_replay_forecaster(fs));
+    }
     std::deque<Eigen::VectorXd> window;  // the last two whole frames (no gap between)
     std::deque<Pending> pending;
     LogRow row;
@@ -162,13 +166,13 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
       if (!whole) {
         ++result.gaps;
         window.clear();
-        dmdd->reset();
+        for (auto& f : streams) f->reset();
         run = 0;
         continue;
       }
       window.push_back(x);
       if (window.size() > 2) window.pop_front();
-      dmdd->push(x.data());
+      for (auto& f : streams) f->push(x.data());
       ++run;
       if (run < o.context || (run - o.context) % o.stride != 0) continue;
 
@@ -179,16 +183,18 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
       p.f.t_s = row.t_s;
       p.f.frame = frame;
       p.f.truth = Eigen::MatrixXd::Zero(3 * static_cast<Eigen::Index>(targets.size()), hmax);
-      Eigen::MatrixXd forecast_dmdd(m, hmax);
-      if (dmdd->forecast(hmax, forecast_dmdd.data()) != Status::ok) ++result.failed_fits;
+      std::vector<Eigen::MatrixXd> all;  // every method's forecast, m x hmax
+      for (auto& f : streams) {
+        all.emplace_back(m, hmax);
+        if (f->forecast(hmax, all.back().data()) != Status::ok) ++result.failed_fits;
+      }
       const auto last_two = win.leftCols(static_cast<Eigen::Index>(window.size()));
-      const Eigen::MatrixXd zero = forecast_zero_order_hold(last_two, hmax);
-      const Eigen::MatrixXd cv = forecast_constant_velocity(last_two, hmax);
-      for (const Eigen::MatrixXd* f : {static_cast<const Eigen::MatrixXd*>(&forecast_dmdd),
-                                       static_cast<const Eigen::MatrixXd*>(&zero), &cv}) {
+      all.push_back(forecast_zero_order_hold(last_two, hmax));
+      all.push_back(forecast_constant_velocity(last_two, hmax));
+      for (const Eigen::MatrixXd& f : all) {
         Eigen::MatrixXd sel(3 * static_cast<Eigen::Index>(targets.size()), hmax);
         for (std::size_t t = 0; t < targets.size(); ++t)
-          sel.middleRows(3 * static_cast<Eigen::Index>(t), 3) = f->middleRows(3 * target_of[t], 3);
+          sel.middleRows(3 * static_cast<Eigen::Index>(t), 3) = f.middleRows(3 * target_of[t], 3);
         p.f.forecasts.push_back(std::move(sel));
       }
       pending.push_back(std::move(p));
@@ -214,6 +220,11 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
         r.mean.push_back(v.empty() ? std::numeric_limits<double>::quiet_NaN()
                                    : sum / double(v.size()));
         r.median.push_back(median(v));
+        const auto& z = errors[n_stream][t][hi];  // zero-order hold, the same origins
+        double worst = 0;
+        for (std::size_t i = 0; i < v.size() && i < z.size(); ++i)
+          if (z[i] > 0) worst = std::max(worst, v[i] / z[i]);
+        r.worst_vs_zero.push_back(v.empty() ? std::numeric_limits<double>::quiet_NaN() : worst);
       }
       result.rows.push_back(std::move(r));
     }

@@ -1,6 +1,7 @@
 // Replaying a simulated log and `takens eval` on the same motion give the same DMDd errors where
 // the settings match (issue 4): Human3.6M Walking, ideal accelerometers at the take's own 50 Hz,
-// M5 seen, the right hand scored, origins every 150 frames as eval's chunks.
+// M5 seen, the right hand scored, origins every 150 frames as eval's chunks; for the paper's
+// DMDd and for the robust one (issue 6), whose streaming form replay runs.
 #include "data_path.hpp"
 #include "takens/sim/accelerometer.hpp"
 #include "takens/sim/h36m.hpp"
@@ -11,10 +12,13 @@
 
 namespace {
 
-TEST(ReplayVsEval, SameDmddErrorsOnTheSameMotion) {
+// Runs eval (batch, method `eval_method`) and replay (streaming, `stream`) on the same motion
+// and compares their errors for the right hand at every horizon.
+void compare(takens::sim::Method eval_method, takens::sim::StreamMethod stream, const char* label) {
   TAKENS_REQUIRE_SHARED("h36m/S5/Walking.h5");
   const auto take = takens::test::shared_data() / "h36m/S5/Walking.h5";
-  const auto dir = std::filesystem::path(testing::TempDir()) / "replay_vs_eval";
+  const auto dir =
+      std::filesystem::path(testing::TempDir()) / (std::string("replay_vs_eval_") + label);
   std::filesystem::create_directories(dir);
   std::filesystem::remove(dir / "Walking.h5");
   std::filesystem::create_symlink(take, dir / "Walking.h5");
@@ -26,6 +30,7 @@ TEST(ReplayVsEval, SameDmddErrorsOnTheSameMotion) {
   e.sites = m5;
   e.targets = {"RightHand"};
   e.horizons = horizons;
+  e.method = eval_method;
   const auto eval = takens::sim::evaluate({dir / "Walking.h5"}, e);
   ASSERT_EQ(eval.size(), 1u);
 
@@ -38,16 +43,28 @@ TEST(ReplayVsEval, SameDmddErrorsOnTheSameMotion) {
   r.targets = {"RightHand"};
   r.horizons = horizons;
   r.stride = 150;
+  r.methods = {stream};
   const auto rep = takens::sim::replay({path}, r);
   EXPECT_EQ(rep.origins_scored, static_cast<std::int64_t>(eval[0].windows));
   // eval: mm per frame^2 at 50 Hz; the log: m/s^2 = mm/frame^2 * 50^2 / 1000.
   const double to_mps2_squared = (2500.0 / 1000.0) * (2500.0 / 1000.0);
+  int compared = 0;
   for (const auto& row : rep.rows) {
-    if (row.method != "dmdd" || row.site != "RightHand") continue;
+    if (row.method != label || row.site != "RightHand") continue;
+    ++compared;
     for (std::size_t k = 0; k < horizons.size(); ++k)
       EXPECT_NEAR(row.mean[k], eval[0].errors[k] * to_mps2_squared, 1e-6 * row.mean[k])
           << "horizon " << horizons[k];
   }
+  EXPECT_EQ(compared, 1);
 }
 
+TEST(ReplayVsEval, SameDmddErrorsOnTheSameMotion) {
+  compare(takens::sim::Method::dmdd, takens::sim::StreamMethod::paper, "dmdd");
+}
+
+// The robust method: the streaming core in replay against the batch function in eval.
+TEST(ReplayVsEval, SameRobustErrorsOnTheSameMotion) {
+  compare(takens::sim::Method::robust, takens::sim::StreamMethod::robust, "robust");
+}
 }  // namespace

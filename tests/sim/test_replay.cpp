@@ -49,12 +49,21 @@ TEST(Replay, ForecastsANoiseFreeSumOfSinusoidsExactly) {
   o.delays = 20;
   o.horizons = {5, 10};
   o.stride = 10;
+  o.methods = {takens::sim::StreamMethod::robust, takens::sim::StreamMethod::paper};
   const auto r = takens::sim::replay({path}, o);
+  ASSERT_EQ(r.methods, (std::vector<std::string>{"robust", "dmdd", "zero", "cv"}));
   // origins at frames 59, 69, ..., whose 10-frame future lies inside the 300 frames
   EXPECT_EQ(r.origins_scored, 24);
   EXPECT_EQ(r.gaps, 0);
   EXPECT_LT(row(r, "dmdd", "all").mean[1], 1e-12);
   EXPECT_GT(row(r, "zero", "all").mean[1], 1e-2);
+  // The robust method's ridge shrinks it towards holding: close, not exact.
+  EXPECT_LT(row(r, "robust", "all").mean[1], 1e-2 * row(r, "zero", "all").mean[1]);
+  // Worst origin against holding: 1 for holding itself, tiny for an exact forecast.
+  EXPECT_DOUBLE_EQ(row(r, "zero", "all").worst_vs_zero[1], 1.0);
+  EXPECT_LT(row(r, "dmdd", "all").worst_vs_zero[1], 1e-9);
+  EXPECT_LT(row(r, "robust", "all").worst_vs_zero[1], 0.1);
+  EXPECT_GT(row(r, "robust", "all").worst_vs_zero[1], 0.0);
   EXPECT_EQ(row(r, "dmdd", "RightHand").origins, 24u);
   // Each log is its own stream: two copies pool twice the origins with the same errors.
   const auto r2 = takens::sim::replay({path, path}, o);
@@ -71,6 +80,7 @@ TEST(Replay, DroppedSamplesAreNeverFilledAndAreCounted) {
   o.delays = 20;
   o.horizons = {10};
   o.stride = 1;
+  o.methods = {takens::sim::StreamMethod::paper};
   const auto r = takens::sim::replay({path}, o);
   EXPECT_EQ(r.gaps, 1);
   EXPECT_EQ(r.origins_dropped_future, 10);  // origins 90..99

@@ -27,6 +27,7 @@ struct ReplayArgs {
   std::string plot;
   std::string plot_site;
   std::string format = "table";
+  std::string method = "robust";
 };
 
 // "M5F1" -> context M5, targets RightHand (F1 = the right hand, F5 = the M5 sites, F17 = M17).
@@ -54,11 +55,13 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
     std::cout << "method,site,origins";
     for (int h : horizons) std::cout << ",mean_h" << h;
     for (int h : horizons) std::cout << ",median_h" << h;
+    for (int h : horizons) std::cout << ",worst_vs_zero_h" << h;
     std::cout << "\n";
     for (const auto& row : r.rows) {
       std::cout << row.method << "," << row.site << "," << row.origins;
       for (double v : row.mean) std::cout << "," << fmt(v);
       for (double v : row.median) std::cout << "," << fmt(v);
+      for (double v : row.worst_vs_zero) std::cout << "," << fmt(v);
       std::cout << "\n";
     }
     return;
@@ -79,6 +82,9 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
       std::cout << "], \"median\": [";
       for (std::size_t k = 0; k < row.median.size(); ++k)
         std::cout << (k ? ", " : "") << fmt(row.median[k]);
+      std::cout << "], \"worst_vs_zero\": [";
+      for (std::size_t k = 0; k < row.worst_vs_zero.size(); ++k)
+        std::cout << (k ? ", " : "") << fmt(row.worst_vs_zero[k]);
       std::cout << "]}" << (i + 1 < r.rows.size() ? "," : "") << "\n";
     }
     std::cout << "  ]\n}\n";
@@ -102,14 +108,23 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
     for (double v : row.median) std::cout << std::setw(12) << std::setprecision(4) << v;
     std::cout << "\n";
   }
+  // How badly each streaming method can fail: its worst origin against holding.
+  std::cout << "worst error / zero-order hold's on the same origin (all channels):";
+  for (const auto& row : r.rows) {
+    if (row.site != "all" || row.method == "zero") continue;
+    std::cout << "  " << row.method;
+    for (double v : row.worst_vs_zero) std::cout << " " << std::setprecision(3) << v;
+  }
+  std::cout << "\n";
   std::cout << "frames " << r.frames << ", gaps (dropped context samples) " << r.gaps
             << ", origins not scored for a dropped sample ahead " << r.origins_dropped_future
-            << ", failed DMDd fits " << r.failed_fits << "\n";
+            << ", forecasts that held the last frame " << r.failed_fits << "\n";
 }
 
 // Forecasts at one horizon against the truth, for one site's three axes, drawn with gnuplot.
 void plot(const std::string& png, const std::string& data, const std::string& site, int horizon,
-          double rate_hz, const Eigen::Array3d& lo, const Eigen::Array3d& hi) {
+          double rate_hz, const Eigen::Array3d& lo, const Eigen::Array3d& hi,
+          const std::string& method) {
   const std::string script = png + ".gp";
   {
     std::ofstream gp(script);
@@ -130,7 +145,8 @@ void plot(const std::string& png, const std::string& data, const std::string& si
       if (a == 2) gp << "set xlabel 'time (s)'\n";
       gp << "plot '" << data << "' using 1:" << 2 + a
          << " with lines lw 2 lc rgb 'black' title 'log', "
-         << "'' using 1:" << 5 + a << " with lines lw 1.5 lc rgb '#d62728' title 'DMDd', "
+         << "'' using 1:" << 5 + a << " with lines lw 1.5 lc rgb '#d62728' title '"
+         << (method == "robust" ? "robust DMDd" : "DMDd (paper)") << "', "
          << "'' using 1:" << 8 + a
          << " with lines lw 1 dt 2 lc rgb '#1f77b4' title 'zero-order hold', "
          << "'' using 1:" << 11 + a
@@ -156,6 +172,11 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("--targets", a->targets, "forecast sites; default: the context sites");
   cmd->add_option("--context", a->context, "frames the model sees")->capture_default_str();
   cmd->add_option("--delays", a->delays, "delays d")->capture_default_str();
+  cmd->add_option("--method", a->method,
+                  "robust (the default: differences, forward-backward ridge, clamp, bag of three "
+                  "embeddings), paper (DMDd as published) or both")
+      ->check(CLI::IsMember({"robust", "default", "paper", "dmdd", "both"}))
+      ->capture_default_str();
   cmd->add_option("--horizons", a->horizons, "horizons in frames")->capture_default_str();
   cmd->add_option("--stride", a->stride, "frames between forecast origins")->capture_default_str();
   cmd->add_flag("--realtime", a->realtime, "pace the log at its timestamps, as a live stream");
@@ -175,6 +196,14 @@ void add_replay_command(CLI::App& app) {
     o.horizons = parse_int_list(a->horizons, "--horizons");
     o.stride = a->stride;
     o.realtime = a->realtime;
+    if (a->method == "both")
+      o.methods = {sim::StreamMethod::robust, sim::StreamMethod::paper};
+    else
+      o.methods = {sim::parse_stream_method(a->method)};
+    std::vector<std::string> methods;  // the labels of ReplayResult::methods, for the sink
+    for (sim::StreamMethod m : o.methods) methods.push_back(sim::method_label(m));
+    methods.push_back("zero");
+    methods.push_back("cv");
     const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
     const double rate_hz = sim::LogReader(a->logs.front()).header().rate_hz;
 
@@ -194,7 +223,6 @@ void add_replay_command(CLI::App& app) {
     Eigen::Array3d plot_lo = Eigen::Array3d::Constant(1e300), plot_hi = -plot_lo;
     std::string plot_site;
     auto sink = [&](const sim::OriginForecast& f) {
-      static const char* methods[] = {"dmdd", "zero", "cv"};
       static const char* axes[] = {"ax", "ay", "az"};
       if (predictions.is_open()) {
         for (std::size_t k = 0; k < f.forecasts.size(); ++k)
@@ -214,7 +242,9 @@ void add_replay_command(CLI::App& app) {
           plot_hi(ax) = std::max(plot_hi(ax), v);
           plot_out << "," << fmt(v);
         }
-        for (std::size_t k = 0; k < 3; ++k)
+        // The first streaming method and the two baselines.
+        const std::size_t n = f.forecasts.size();
+        for (std::size_t k : {std::size_t{0}, n - 2, n - 1})
           for (int ax = 0; ax < 3; ++ax)
             plot_out << "," << fmt(f.forecasts[k](3 * plot_target + ax, h));
         plot_out << "\n";
@@ -236,7 +266,7 @@ void add_replay_command(CLI::App& app) {
     if (plot_out.is_open()) {
       plot_out.close();
       if (plot_lo(0) > plot_hi(0)) throw sim::Error("--plot: no scored forecast to draw");
-      plot(a->plot, plot_data, plot_site, hmax, rate_hz, plot_lo, plot_hi);
+      plot(a->plot, plot_data, plot_site, hmax, rate_hz, plot_lo, plot_hi, methods.front());
       std::remove(plot_data.c_str());
       std::cerr << "takens: wrote " << a->plot << "\n";
     }

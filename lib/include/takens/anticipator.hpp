@@ -26,8 +26,8 @@
 // context 100, d = 80, h = 20 (Table 4): all-double 1338.10 mm^2 mean over actions, float
 // frames + double Gram 1338.07 (streaming = batch to 1.2e-8 relative in double, 6e-5 in
 // float); the alternatives measured: the Gram in float fails (on 507 of 565 windows
-// Cholesky breaks or the forecast overflows) and still does after subtracting a reference frame (first,
-// newest or mean frame of the window: 89..231 failures) or with a 1e-6 ridge; subtracting a
+// Cholesky breaks or the forecast overflows) and still does after subtracting a reference frame
+// (first, newest or mean frame of the window: 89..231 failures) or with a 1e-6 ridge; subtracting a
 // reference frame in double changes the model (the constant becomes exact, no longer a
 // lambda ~ 1 mode) and costs +2.6 % (first frame) to +32 % (window mean) error; the batch SVD
 // in float with its eps rank cut gives 2482 (+85 %).
@@ -43,7 +43,8 @@
 // roots found (Aberth-Ehrlich, warm-started from the previous roots, a few p^2 complex
 // operations per sweep) and each root with |lambda| > 1 moved to lambda/|lambda| by adding
 // (lambda'^h - lambda^h) times its mode, from the companion's closed-form eigenvectors (left:
-// [1, lambda, .., lambda^(p-1)]): exactly what the batch's clamp does to Theta L^h b.
+// [1, lambda, .., lambda^(p-1)]): exactly what the batch's clamp does to Theta L^h b
+// (detail::ArClamp, ar_clamp.hpp, shared with robust_anticipator.hpp).
 // A forecast that is not finite, or (runaway_factor > 0) moves further from the last frame
 // than runaway_factor times the window's span, is replaced by holding the last frame.
 //
@@ -59,6 +60,7 @@
 // ~1.9k); a float-float Accum type would keep the precision on the FPU (not done here).
 #pragma once
 
+#include "takens/ar_clamp.hpp"
 #include "takens/small_complex.hpp"
 #include "takens/status.hpp"
 
@@ -105,17 +107,17 @@ class Anticipator {
   };
 
   struct Stats {
-    std::uint64_t frames = 0;             // frames accepted
-    std::uint64_t rejected_frames = 0;    // frames refused (NaN/inf), state unchanged
-    std::uint64_t refits = 0;             // models fitted (any outcome)
-    std::uint64_t truncated_refits = 0;   // rank-deficient windows: truncated snapshots form
-    std::uint64_t rank_zero_refits = 0;   // no usable signal: forecasts hold
-    std::uint64_t clamped_refits = 0;     // at least one eigenvalue clamped
-    std::uint64_t root_failures = 0;      // root finder did not converge: forecasts hold
-    std::uint64_t root_sweeps = 0;        // Aberth sweeps (each ~p^2 complex operations)
-    std::uint64_t forecasts = 0;          // forecast() calls with valid arguments
-    std::uint64_t fallback_forecasts = 0; // held because there was no valid model
-    std::uint64_t guarded_forecasts = 0;  // held because the model's forecast ran away / NaN
+    std::uint64_t frames = 0;              // frames accepted
+    std::uint64_t rejected_frames = 0;     // frames refused (NaN/inf), state unchanged
+    std::uint64_t refits = 0;              // models fitted (any outcome)
+    std::uint64_t truncated_refits = 0;    // rank-deficient windows: truncated snapshots form
+    std::uint64_t rank_zero_refits = 0;    // no usable signal: forecasts hold
+    std::uint64_t clamped_refits = 0;      // at least one eigenvalue clamped
+    std::uint64_t root_failures = 0;       // root finder did not converge: forecasts hold
+    std::uint64_t root_sweeps = 0;         // Aberth sweeps (each ~p^2 complex operations)
+    std::uint64_t forecasts = 0;           // forecast() calls with valid arguments
+    std::uint64_t fallback_forecasts = 0;  // held because there was no valid model
+    std::uint64_t guarded_forecasts = 0;   // held because the model's forecast ran away / NaN
   };
 
   Anticipator() = default;
@@ -138,9 +140,8 @@ class Anticipator {
     c_ = n_ - d_;
     p_ = c_ - 1;
     mt_ = cfg_.target_count;
-    tol_ = cfg_.rank_tolerance >= Accum(0)
-               ? cfg_.rank_tolerance
-               : Accum(1e4) * std::numeric_limits<Accum>::epsilon();
+    tol_ = cfg_.rank_tolerance >= Accum(0) ? cfg_.rank_tolerance
+                                           : Accum(1e4) * std::numeric_limits<Accum>::epsilon();
     z_.fill(Scalar(0));  // the recurrence runs over every MaxTargets lane
     configured_ = true;
     reset();
@@ -156,8 +157,7 @@ class Anticipator {
     since_refit_ = 0;
     model_ = Model::none;
     rank_ = 0;
-    roots_valid_ = false;
-    unstable_count_ = 0;
+    clamp_.reset();
     stats_ = Stats{};
   }
 
@@ -173,7 +173,7 @@ class Anticipator {
   int rank() const { return rank_; }
   bool truncated() const { return model_ == Model::truncated; }
   // Eigenvalues clamped by the last refit.
-  int clamped_modes() const { return unstable_count_; }
+  int clamped_modes() const { return clamp_.unstable_count(); }
 
   // Takes the newest frame (`channels` values). NaN/inf anywhere: non_finite_input, the
   // frame is dropped and the state left as it was (only the counter moves). Refits when one is
@@ -227,7 +227,7 @@ class Anticipator {
     if (!ready()) return Status::not_ready;
     since_refit_ = 0;
     ++stats_.refits;
-    unstable_count_ = 0;
+    clamp_.clear_unstable();
     const Status st = fit();
     if (st != Status::ok) {
       model_ = Model::none;
@@ -270,7 +270,6 @@ class Anticipator {
 
  private:
   enum class Model : unsigned char { none, companion, truncated };
-  using Complex = SmallComplex<Accum>;
 
   Status check(const Config& c) const {
     if (c.channels < 1 || c.context < 1 || c.delays < 0 || c.refit_period < 1 || c.max_rank < 0)
@@ -329,7 +328,7 @@ class Anticipator {
     const int p = p_;
     Accum dmax = 0;
     for (int t = 0; t < p; ++t) {
-      const Accum* row = gram_back(p - t);  // <h_t, h_{t-k}>
+      const Accum* row = gram_back(p - t);                    // <h_t, h_{t-k}>
       for (int s = 0; s <= t; ++s) A(L_, t, s) = row[t - s];  // lower triangle of G_XX
       dmax = dmax > A(L_, t, t) ? dmax : A(L_, t, t);
     }
@@ -367,130 +366,20 @@ class Anticipator {
     }
     for (int i = 0; i < p; ++i) {
       if (!std::isfinite(coef_[static_cast<std::size_t>(i)])) return Status::rank_zero;
-      coef_s_[static_cast<std::size_t>(i)] = static_cast<Scalar>(coef_[static_cast<std::size_t>(i)]);
+      coef_s_[static_cast<std::size_t>(i)] =
+          static_cast<Scalar>(coef_[static_cast<std::size_t>(i)]);
     }
     model_ = Model::companion;
     rank_ = p;
-    if (cfg_.clamp_unstable && !schur_cohn_stable()) {
-      if (!find_roots()) {
+    if (cfg_.clamp_unstable && !clamp_.stable(coef_.data(), p)) {
+      if (!clamp_.find_roots(p, stats_.root_sweeps)) {
         ++stats_.root_failures;
         return Status::rank_zero;
       }
-      collect_unstable();
-      if (unstable_count_ > 0) ++stats_.clamped_refits;
+      clamp_.collect_unstable(coef_.data(), p);
+      if (clamp_.unstable_count() > 0) ++stats_.clamped_refits;
     }
     return Status::ok;
-  }
-
-  // All roots of z^p - sum_i k_i z^(i-1) (the companion's eigenvalues) strictly inside the
-  // unit circle? Step-down (Schur-Cohn / Levinson) recursion: stable iff every reflection
-  // coefficient has |r| < 1.
-  bool schur_cohn_stable() {
-    const int p = p_;
-    // a[j], j = 0..p: coefficient of z^(p-j); a[0] = 1.
-    std::array<Accum, kMaxP + 1>& a = poly_;
-    a[0] = 1;
-    for (int j = 1; j <= p; ++j) a[static_cast<std::size_t>(j)] = -coef_[static_cast<std::size_t>(p - j)];
-    std::array<Accum, kMaxP + 1> w = a;
-    std::array<Accum, kMaxP + 1> nxt{};
-    for (int i = p; i >= 1; --i) {
-      const Accum r = w[static_cast<std::size_t>(i)];
-      if (!(std::abs(r) < Accum(1))) return false;
-      const Accum den = Accum(1) - r * r;
-      for (int j = 1; j < i; ++j)
-        nxt[static_cast<std::size_t>(j)] =
-            (w[static_cast<std::size_t>(j)] - r * w[static_cast<std::size_t>(i - j)]) / den;
-      for (int j = 1; j < i; ++j) w[static_cast<std::size_t>(j)] = nxt[static_cast<std::size_t>(j)];
-    }
-    return true;
-  }
-
-  // Aberth-Ehrlich iteration for every root of poly_ (monic, degree p), warm-started from
-  // the previous roots when there are any (the model moves little between frames).
-  bool find_roots() {
-    const int p = p_;
-    if (!roots_valid_) {
-      // Cold start: a circle of radius 1 (AR roots of smooth motion lie near it), turned off
-      // the real axis so that the iteration can leave it.
-      for (int i = 0; i < p; ++i)
-        roots_[static_cast<std::size_t>(i)] =
-            takens::polar(Accum(1), Accum(6.283185307179586) * (Accum(i) + Accum(0.25)) / Accum(p) +
-                                     Accum(0.4));
-    } else {
-      // Warm start, turned slightly so that real roots may become complex pairs.
-      const Complex turn = takens::polar(Accum(1), Accum(1e-3));
-      for (int i = 0; i < p; ++i) roots_[static_cast<std::size_t>(i)] *= turn;
-    }
-    const Accum eps = std::numeric_limits<Accum>::epsilon();
-    // Convergence is cubic: once every step is below sqrt(eps) the roots are at rounding level.
-    const Accum done = std::sqrt(eps);
-    for (int sweep = 0; sweep < 200; ++sweep) {
-      ++stats_.root_sweeps;
-      Accum worst = 0;
-      for (int i = 0; i < p; ++i) {
-        Complex& z = roots_[static_cast<std::size_t>(i)];
-        Complex f(1), df(0);
-        Accum bound = 1;  // sum |a_j| |z|^(p-j): Horner's rounding scale
-        const Accum az = takens::abs(z);
-        for (int j = 1; j <= p; ++j) {
-          df = df * z + f;
-          f = f * z + poly_[static_cast<std::size_t>(j)];
-          bound = bound * az + std::abs(poly_[static_cast<std::size_t>(j)]);
-        }
-        // At the rounding level of the evaluation the root is as good as it gets.
-        if (takens::abs(f) <= Accum(4 * p) * eps * bound) continue;
-        const Complex ratio = f / df;
-        Complex sum(0);
-        for (int j = 0; j < p; ++j) {
-          if (j == i) continue;
-          const Complex w = z - roots_[static_cast<std::size_t>(j)];  // 1/w = conj(w)/|w|^2
-          const Accum inv = Accum(1) / (w.re * w.re + w.im * w.im);
-          sum += Complex(w.re * inv, -w.im * inv);
-        }
-        const Complex step = ratio / (Complex(1) - ratio * sum);
-        if (!takens::isfinite(step)) {
-          roots_valid_ = false;
-          return false;
-        }
-        z -= step;
-        const Accum rel = takens::abs(step) / (Accum(1) + takens::abs(z));
-        worst = worst > rel ? worst : rel;
-      }
-      if (worst < done) {
-        roots_valid_ = true;
-        return true;
-      }
-    }
-    roots_valid_ = false;
-    return false;
-  }
-
-  // Roots with |lambda| > 1: their left-eigenvector weights, so that forecast() can move them.
-  void collect_unstable() {
-    unstable_count_ = 0;
-    const int p = p_;
-    for (int r = 0; r < p; ++r) {
-      const Complex lam = roots_[static_cast<std::size_t>(r)];
-      if (!(takens::abs(lam) > Accum(1))) continue;
-      // Right eigenvector q (q_p = 1): q_1 = k_1 / lambda, q_i = (q_{i-1} + k_i) / lambda.
-      // Left eigenvector w = (1, lambda, .., lambda^(p-1)). The mode of the newest frames is
-      // Y q, its amplitude w^T e_p / w^T q = lambda^(p-1) / w^T q.
-      auto& q = unstable_q_[static_cast<std::size_t>(unstable_count_)];
-      Complex prev(0), wq(0), lp(1);
-      for (int i = 0; i < p; ++i) {
-        const Complex qi = i == p - 1 ? Complex(1)
-                                      : (prev + coef_[static_cast<std::size_t>(i)]) / lam;
-        q[static_cast<std::size_t>(i)] = qi;
-        wq += lp * qi;
-        if (i < p - 1) lp *= lam;
-        prev = qi;
-      }
-      const Complex amp = lp / wq;
-      if (!takens::isfinite(amp)) continue;
-      for (int i = 0; i < p; ++i) q[static_cast<std::size_t>(i)] *= amp;
-      unstable_lambda_[static_cast<std::size_t>(unstable_count_)] = lam;
-      ++unstable_count_;
-    }
   }
 
   // Rank-deficient window: the minimum-norm least-squares operator K = X^+ Y from the r
@@ -504,8 +393,10 @@ class Anticipator {
     std::array<int, kMaxP> order{};
     for (int i = 0; i < p; ++i) order[static_cast<std::size_t>(i)] = i;
     for (int i = 1; i < p; ++i)
-      for (int j = i; j > 0 && A(E_, order[static_cast<std::size_t>(j)], order[static_cast<std::size_t>(j)]) >
-                                   A(E_, order[static_cast<std::size_t>(j - 1)], order[static_cast<std::size_t>(j - 1)]);
+      for (int j = i;
+           j > 0 && A(E_, order[static_cast<std::size_t>(j)], order[static_cast<std::size_t>(j)]) >
+                        A(E_, order[static_cast<std::size_t>(j - 1)],
+                          order[static_cast<std::size_t>(j - 1)]);
            --j) {
         const int tmp = order[static_cast<std::size_t>(j)];
         order[static_cast<std::size_t>(j)] = order[static_cast<std::size_t>(j - 1)];
@@ -521,7 +412,9 @@ class Anticipator {
     if (r == 0) return Status::rank_zero;
     // W = V_r^T G_XY (r x p) into E_ rows (E_ no longer needed beyond the eigenvalues).
     std::array<Accum, kMaxP> mu{};
-    for (int a = 0; a < r; ++a) mu[static_cast<std::size_t>(a)] = A(E_, order[static_cast<std::size_t>(a)], order[static_cast<std::size_t>(a)]);
+    for (int a = 0; a < r; ++a)
+      mu[static_cast<std::size_t>(a)] =
+          A(E_, order[static_cast<std::size_t>(a)], order[static_cast<std::size_t>(a)]);
     for (int a = 0; a < r; ++a) {
       const int col = order[static_cast<std::size_t>(a)];
       for (int t = 0; t < p; ++t) {
@@ -596,7 +489,8 @@ class Anticipator {
   void hold(int h, Scalar* out) const {
     const Scalar* last = frame_back(0);
     for (int j = 0; j < h; ++j)
-      for (int t = 0; t < mt_; ++t) out[j * mt_ + t] = last[cfg_.targets[static_cast<std::size_t>(t)]];
+      for (int t = 0; t < mt_; ++t)
+        out[j * mt_ + t] = last[cfg_.targets[static_cast<std::size_t>(t)]];
   }
 
   // AR(p) recurrence on the target channels, in Scalar; then the clamped modes' corrections.
@@ -614,24 +508,8 @@ class Anticipator {
       Scalar* dst = &z_[static_cast<std::size_t>((p + j) * MaxTargets)];
       for (int t = 0; t < mt; ++t) dst[t] = out[j * mt + t] = acc[static_cast<std::size_t>(t)];
     }
-    for (int u = 0; u < unstable_count_; ++u) {
-      const auto& q = unstable_q_[static_cast<std::size_t>(u)];
-      const Complex lam = unstable_lambda_[static_cast<std::size_t>(u)];
-      const Complex lam_c = lam / takens::abs(lam);
-      for (int t = 0; t < mt; ++t) {
-        // Mode value at the newest frame: Y q (q already carries the amplitude).
-        Complex mode(0);
-        for (int i = 0; i < p; ++i)
-          mode += q[static_cast<std::size_t>(i)] * static_cast<Accum>(recent(i, t));
-        Complex pw(1), pwc(1);
-        for (int j = 0; j < h; ++j) {
-          pw *= lam;
-          pwc *= lam_c;
-          const Accum delta = (mode * (pwc - pw)).real();
-          out[j * mt + t] = static_cast<Scalar>(static_cast<Accum>(out[j * mt + t]) + delta);
-        }
-      }
-    }
+    clamp_.correct(
+        p, h, mt, [this](int i, int t) { return recent(i, t); }, out);
   }
 
   // Y K^h e_p with the truncated K, in Accum.
@@ -697,12 +575,7 @@ class Anticipator {
   std::array<Accum, kMaxP * kMaxP> L_{};  // Cholesky factor of G_XX (lower)
   std::array<Accum, kMaxP> coef_{};       // k, the AR coefficients
   std::array<Scalar, kMaxP> coef_s_{};    // k in Scalar for the recurrence
-  std::array<Accum, kMaxP + 1> poly_{};   // monic characteristic polynomial
-  std::array<Complex, kMaxP> roots_{};
-  bool roots_valid_ = false;
-  int unstable_count_ = 0;
-  std::array<Complex, kMaxP> unstable_lambda_{};
-  std::array<std::array<Complex, kMaxP>, kMaxP> unstable_q_{};  // amplitude-scaled q
+  detail::ArClamp<Accum, kMaxP> clamp_;   // stability test, roots, unstable modes
   // Truncated form: eigen workspace, eigenvectors, K = X^+ Y.
   std::array<Accum, kMaxP * kMaxP> E_{}, V_{}, K_{};
   std::array<Scalar, static_cast<std::size_t>(kMaxP + MaxHorizon) * MaxTargets> z_{};

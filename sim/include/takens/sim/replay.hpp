@@ -1,7 +1,8 @@
 // Replay: a recorded accelerometer log streamed through the anticipator as live sensors would be.
 //
-// Rows are read one at a time (LogReader). Every frame goes to the streaming anticipator
-// (lib/include/takens/anticipator.hpp, which refits every frame); at each forecast
+// Rows are read one at a time (LogReader). Every frame goes to the streaming anticipators of
+// the methods asked for (forecaster.hpp: the robust DMDd by default, the paper's DMDd with
+// `paper`; both refit every frame); at each forecast
 // origin (every `stride` frames from frame `context` on) each method forecasts the next
 // max(horizons) frames, and the forecast waits in a queue until the log has delivered those
 // frames, then is scored: per target site, the mean squared error over its three axes and the
@@ -13,6 +14,7 @@
 // and the pending forecasts, O((context + horizon) channels); the per-origin errors for medians.
 #pragma once
 
+#include "takens/sim/forecaster.hpp"
 #include "takens/sim/log.hpp"
 
 #include <cstdint>
@@ -25,7 +27,7 @@ namespace takens::sim {
 // Capacities of the anticipator replay runs (lib/anticipator.hpp is fixed-capacity).
 inline constexpr int kReplayMaxChannels = 64;
 inline constexpr int kReplayMaxContext = 400;
-inline constexpr int kReplayMaxColumns = 160;  // context - delays
+inline constexpr int kReplayMaxColumns = 160;  // context - delays (the robust core: 3/2 of it)
 inline constexpr int kReplayMaxHorizon = 200;
 
 struct ReplayOptions {
@@ -36,8 +38,10 @@ struct ReplayOptions {
   std::vector<int> horizons{5, 10, 20};  // frames
   int stride = 1;                        // frames between forecast origins
   bool realtime = false;                 // pace the rows by their timestamps
-  // The streaming anticipator's settings. Defaults: the published method (numerical rank, no
-  // eigenvalue clamping, no runaway guard), as the paper's reproduction needs.
+  // The streaming methods scored, in this order, before the two baselines.
+  std::vector<StreamMethod> methods{StreamMethod::robust};
+  // The paper's method's settings. Defaults: as published (numerical rank, no eigenvalue
+  // clamping, no runaway guard), as the paper's reproduction needs.
   bool clamp_unstable = false;
   double runaway_factor = 0.0;
 };
@@ -47,27 +51,30 @@ struct OriginForecast {
   int log = 0;             // index of the log
   double t_s = 0.0;        // timestamp of the origin frame
   std::int64_t frame = 0;  // row index of the origin in its log
-  // per method (dmdd, zero, cv): targets x 3 x max horizon, column h-1 = h frames ahead
+  // per method (ReplayResult::methods): targets x 3 x max horizon, column h-1 = h frames ahead
   std::vector<Eigen::MatrixXd> forecasts;
   Eigen::MatrixXd truth;  // the same shape: what the log held
 };
 
 struct ReplayRow {
-  std::string method;  // dmdd, zero, cv
+  std::string method;  // robust, dmdd (the paper's), zero, cv
   std::string site;    // a target site, or "all" (every target channel)
   std::size_t origins = 0;
   std::vector<double> mean, median;  // per horizon
+  // Per horizon, the largest ratio over origins of this method's error to zero-order hold's on
+  // the same origin (origins where holding is exact are left out): how badly it can fail.
+  std::vector<double> worst_vs_zero;
 };
 
 struct ReplayResult {
-  std::vector<std::string> methods{"dmdd", "zero", "cv"};
+  std::vector<std::string> methods;  // the streaming methods' labels, then "zero", "cv"
   std::vector<std::string> targets;
   std::vector<ReplayRow> rows;  // method-major, sites in target order, then "all"
   std::int64_t frames = 0;      // rows read over all logs
   std::int64_t origins_scored = 0;
   std::int64_t origins_dropped_future = 0;  // not scored: a dropped sample in their future
   std::int64_t gaps = 0;                    // frames with a dropped context site (stream restarts)
-  std::int64_t failed_fits = 0;     // DMDd forecasts that fell back to holding the last frame
+  std::int64_t failed_fits = 0;     // forecasts (any streaming method) that held the last frame
   std::int64_t truncated_logs = 0;  // logs whose last line was cut off (skipped)
   std::vector<std::string> notes;   // one line per truncated log, ...
 };

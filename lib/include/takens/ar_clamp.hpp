@@ -1,0 +1,182 @@
+// ArClamp: the stability test and the unit-circle clamp of one AR(p) / companion-form model.
+//
+// A DMDd model with its amplitudes on the newest delay vector is the recurrence
+// x_{n+1} = sum_i k_i x_{n+1-p-1+i}, i = 1..p (anticipator.hpp); its eigenvalues are the roots
+// of z^p - sum_i k_i z^(i-1). stable() runs the Schur-Cohn step-down test (~p^2/2 MACs): are
+// all roots strictly inside the unit circle? Only when not, find_roots() finds them
+// (Aberth-Ehrlich, warm-started from the previous model's roots, a few p^2 complex operations
+// per sweep) and collect_unstable() keeps, for each root with |lambda| > 1, its eigenvector
+// scaled by its amplitude (from the companion's closed-form eigenvectors; left:
+// [1, lambda, .., lambda^(p-1)]). correct() then adds (lambda'^h - lambda^h) times each such
+// mode to a forecast the plain recurrence made, lambda' = lambda / |lambda|: exactly what a
+// batch clamp of Theta L^h b does. Shared by the paper's streaming core (anticipator.hpp) and
+// the robust one (robust_anticipator.hpp).
+//
+// Memory: MaxP^2 complex values for the unstable modes' eigenvectors, MaxP roots; fixed, no
+// allocation, no exceptions.
+#pragma once
+
+#include "takens/small_complex.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <limits>
+
+namespace takens::detail {
+
+template <typename Accum, int MaxP>
+class ArClamp {
+ public:
+  using Complex = SmallComplex<Accum>;
+
+  // Forgets the warm start and the unstable modes (a new stream).
+  void reset() {
+    roots_valid_ = false;
+    unstable_count_ = 0;
+  }
+  // Forgets the unstable modes of the previous fit (keeps the warm start).
+  void clear_unstable() { unstable_count_ = 0; }
+  int unstable_count() const { return unstable_count_; }
+
+  // All roots of z^p - sum_i coef[i-1] z^(i-1) strictly inside the unit circle? Step-down
+  // (Schur-Cohn / Levinson) recursion: stable iff every reflection coefficient has |r| < 1.
+  // Also sets the polynomial find_roots() works on.
+  bool stable(const Accum* coef, int p) {
+    // a[j], j = 0..p: coefficient of z^(p-j); a[0] = 1.
+    std::array<Accum, MaxP + 1>& a = poly_;
+    a[0] = 1;
+    for (int j = 1; j <= p; ++j) a[idx(j)] = -coef[p - j];
+    std::array<Accum, MaxP + 1> w = a;
+    std::array<Accum, MaxP + 1> nxt{};
+    for (int i = p; i >= 1; --i) {
+      const Accum r = w[idx(i)];
+      if (!(std::abs(r) < Accum(1))) return false;
+      const Accum den = Accum(1) - r * r;
+      for (int j = 1; j < i; ++j) nxt[idx(j)] = (w[idx(j)] - r * w[idx(i - j)]) / den;
+      for (int j = 1; j < i; ++j) w[idx(j)] = nxt[idx(j)];
+    }
+    return true;
+  }
+
+  // Aberth-Ehrlich iteration for every root of the polynomial stable() set (monic, degree p),
+  // warm-started from the previous roots when there are any (the model moves little between
+  // frames). Adds the sweeps made to `sweeps`; false when it did not converge in 200 sweeps.
+  bool find_roots(int p, std::uint64_t& sweeps) {
+    if (!roots_valid_) {
+      // Cold start: a circle of radius 1 (AR roots of smooth motion lie near it), turned off
+      // the real axis so that the iteration can leave it.
+      for (int i = 0; i < p; ++i)
+        roots_[idx(i)] = takens::polar(
+            Accum(1), Accum(6.283185307179586) * (Accum(i) + Accum(0.25)) / Accum(p) + Accum(0.4));
+    } else {
+      // Warm start, turned slightly so that real roots may become complex pairs.
+      const Complex turn = takens::polar(Accum(1), Accum(1e-3));
+      for (int i = 0; i < p; ++i) roots_[idx(i)] *= turn;
+    }
+    const Accum eps = std::numeric_limits<Accum>::epsilon();
+    // Convergence is cubic: once every step is below sqrt(eps) the roots are at rounding level.
+    const Accum done = std::sqrt(eps);
+    for (int sweep = 0; sweep < 200; ++sweep) {
+      ++sweeps;
+      Accum worst = 0;
+      for (int i = 0; i < p; ++i) {
+        Complex& z = roots_[idx(i)];
+        Complex f(1), df(0);
+        Accum bound = 1;  // sum |a_j| |z|^(p-j): Horner's rounding scale
+        const Accum az = takens::abs(z);
+        for (int j = 1; j <= p; ++j) {
+          df = df * z + f;
+          f = f * z + poly_[idx(j)];
+          bound = bound * az + std::abs(poly_[idx(j)]);
+        }
+        // At the rounding level of the evaluation the root is as good as it gets.
+        if (takens::abs(f) <= Accum(4 * p) * eps * bound) continue;
+        const Complex ratio = f / df;
+        Complex sum(0);
+        for (int j = 0; j < p; ++j) {
+          if (j == i) continue;
+          const Complex w = z - roots_[idx(j)];  // 1/w = conj(w)/|w|^2
+          const Accum inv = Accum(1) / (w.re * w.re + w.im * w.im);
+          sum += Complex(w.re * inv, -w.im * inv);
+        }
+        const Complex step = ratio / (Complex(1) - ratio * sum);
+        if (!takens::isfinite(step)) {
+          roots_valid_ = false;
+          return false;
+        }
+        z -= step;
+        const Accum rel = takens::abs(step) / (Accum(1) + takens::abs(z));
+        worst = worst > rel ? worst : rel;
+      }
+      if (worst < done) {
+        roots_valid_ = true;
+        return true;
+      }
+    }
+    roots_valid_ = false;
+    return false;
+  }
+
+  // Roots with |lambda| > 1: their amplitude-scaled eigenvectors, for correct().
+  void collect_unstable(const Accum* coef, int p) {
+    unstable_count_ = 0;
+    for (int r = 0; r < p; ++r) {
+      const Complex lam = roots_[idx(r)];
+      if (!(takens::abs(lam) > Accum(1))) continue;
+      // Right eigenvector q (q_p = 1): q_1 = k_1 / lambda, q_i = (q_{i-1} + k_i) / lambda.
+      // Left eigenvector w = (1, lambda, .., lambda^(p-1)). The mode of the newest frames is
+      // Y q, its amplitude w^T e_p / w^T q = lambda^(p-1) / w^T q.
+      auto& q = unstable_q_[idx(unstable_count_)];
+      Complex prev(0), wq(0), lp(1);
+      for (int i = 0; i < p; ++i) {
+        const Complex qi = i == p - 1 ? Complex(1) : (prev + coef[i]) / lam;
+        q[idx(i)] = qi;
+        wq += lp * qi;
+        if (i < p - 1) lp *= lam;
+        prev = qi;
+      }
+      const Complex amp = lp / wq;
+      if (!takens::isfinite(amp)) continue;
+      for (int i = 0; i < p; ++i) q[idx(i)] *= amp;
+      unstable_lambda_[idx(unstable_count_)] = lam;
+      ++unstable_count_;
+    }
+  }
+
+  // Moves the unstable modes of a forecast made by the plain recurrence onto the unit circle:
+  // out[j * mt + t] (steps j < h, targets t < mt) += Re(mode_t (lambda'^(j+1) - lambda^(j+1))),
+  // mode_t = sum_i q_i recent(i, t) over the p newest values (oldest first).
+  template <typename Scalar, typename Recent>
+  void correct(int p, int h, int mt, const Recent& recent, Scalar* out) const {
+    for (int u = 0; u < unstable_count_; ++u) {
+      const auto& q = unstable_q_[idx(u)];
+      const Complex lam = unstable_lambda_[idx(u)];
+      const Complex lam_c = lam / takens::abs(lam);
+      for (int t = 0; t < mt; ++t) {
+        Complex mode(0);  // Y q (q already carries the amplitude)
+        for (int i = 0; i < p; ++i) mode += q[idx(i)] * static_cast<Accum>(recent(i, t));
+        Complex pw(1), pwc(1);
+        for (int j = 0; j < h; ++j) {
+          pw *= lam;
+          pwc *= lam_c;
+          const Accum delta = (mode * (pwc - pw)).real();
+          out[j * mt + t] = static_cast<Scalar>(static_cast<Accum>(out[j * mt + t]) + delta);
+        }
+      }
+    }
+  }
+
+ private:
+  static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
+
+  std::array<Accum, MaxP + 1> poly_{};  // monic characteristic polynomial
+  std::array<Complex, MaxP> roots_{};
+  bool roots_valid_ = false;
+  int unstable_count_ = 0;
+  std::array<Complex, MaxP> unstable_lambda_{};
+  std::array<std::array<Complex, MaxP>, MaxP> unstable_q_{};  // amplitude-scaled q
+};
+
+}  // namespace takens::detail

@@ -1,0 +1,115 @@
+// Forecaster: one streaming method behind one interface, for the host tools that let the user
+// choose (`takens replay --method`, `takens anticipate --method`).
+//
+// Two methods: `robust` (the default: robust_anticipator.hpp, issue 6) and `paper` (the
+// published DMDd: anticipator.hpp, unchanged). Both are fixed-capacity cores; make_forecaster()
+// builds one on the heap (a few MB for the host's capacities) and turns a configuration it
+// cannot take into an Error that names the capacity. A virtual call per frame costs nothing
+// next to the model's work; the firmware uses the cores directly.
+#pragma once
+
+#include "takens/anticipator.hpp"
+#include "takens/robust_anticipator.hpp"
+#include "takens/sim/motion.hpp"
+
+#include <memory>
+#include <string>
+#include <vector>
+
+namespace takens::sim {
+
+enum class StreamMethod { robust, paper };
+
+// "robust" (alias "default"), "paper" (alias "dmdd"); throws Error otherwise.
+inline StreamMethod parse_stream_method(const std::string& name) {
+  if (name == "robust" || name == "default") return StreamMethod::robust;
+  if (name == "paper" || name == "dmdd") return StreamMethod::paper;
+  throw Error("unknown method '" + name + "' (expected robust or paper)");
+}
+// The label of a method in tables: "robust" or "dmdd" (the paper's name for its method).
+inline const char* method_label(StreamMethod m) {
+  return m == StreamMethod::robust ? "robust" : "dmdd";
+}
+
+struct ForecasterSettings {
+  StreamMethod method = StreamMethod::robust;
+  int channels = 0;
+  int context = 100;
+  int delays = 80;
+  std::vector<int> targets;  // channel indices; empty: every channel
+  int refit_period = 1;
+  // The paper's method only (the robust one always clamps and guards; see its header).
+  bool clamp_unstable = false;
+  double runaway_factor = 0.0;
+};
+
+class Forecaster {
+ public:
+  virtual ~Forecaster() = default;
+  virtual Status push(const double* frame) = 0;
+  // out: targets x h, column-major, as the cores write it.
+  virtual Status forecast(int h, double* out) = 0;
+  virtual void reset() = 0;
+  virtual int max_horizon() const = 0;
+};
+
+namespace detail {
+
+template <typename Core>
+class CoreForecaster final : public Forecaster {
+ public:
+  Status configure(const typename Core::Config& c) { return core_.configure(c); }
+  Status push(const double* frame) override { return core_.push(frame); }
+  Status forecast(int h, double* out) override { return core_.forecast(h, out); }
+  void reset() override { core_.reset(); }
+  int max_horizon() const override { return Core::max_horizon; }
+  const Core& core() const { return core_; }
+
+ private:
+  Core core_;
+};
+
+template <typename Core>
+std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core::Config cfg,
+                                      const char* columns_note) {
+  cfg.channels = s.channels;
+  cfg.context = s.context;
+  cfg.delays = s.delays;
+  cfg.refit_period = s.refit_period;
+  if (s.targets.size() > static_cast<std::size_t>(Core::max_targets))
+    throw Error("too many forecast channels (" + std::to_string(s.targets.size()) + "; capacity " +
+                std::to_string(Core::max_targets) + ")");
+  cfg.target_count = s.targets.empty() ? -1 : static_cast<int>(s.targets.size());
+  for (std::size_t i = 0; i < s.targets.size(); ++i) cfg.targets[i] = s.targets[i];
+  auto f = std::make_unique<CoreForecaster<Core>>();
+  if (const Status st = f->configure(cfg); st != Status::ok)
+    throw Error(std::string("the ") + method_label(s.method) + " anticipator cannot take context " +
+                std::to_string(s.context) + ", delays " + std::to_string(s.delays) + ", " +
+                std::to_string(s.channels) + " channels: " + to_string(st) +
+                " (capacity: " + std::to_string(Core::max_channels) + " channels, context " +
+                std::to_string(Core::max_context) + ", " + columns_note + " " +
+                std::to_string(Core::max_columns) + ", horizon " +
+                std::to_string(Core::max_horizon) + ")");
+  return f;
+}
+
+}  // namespace detail
+
+// The paper's core holds context - delays <= MaxColumns delay vectors; the robust one's largest
+// model needs round(3 (context - delays) / 2), so it gets MaxColumns * 3 / 2 + 1.
+template <int MaxChannels, int MaxContext, int MaxColumns, int MaxHorizon>
+std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
+  if (s.method == StreamMethod::paper) {
+    using Core = Anticipator<double, MaxChannels, MaxContext, MaxColumns, MaxHorizon>;
+    typename Core::Config cfg;
+    cfg.clamp_unstable = s.clamp_unstable;
+    cfg.runaway_factor = s.runaway_factor;
+    return detail::make_core<Core>(s, cfg, "context - delays");
+  }
+  constexpr int kRobustColumns = MaxColumns * 3 / 2 + 1;
+  constexpr int kRobustContext = MaxContext > kRobustColumns ? MaxContext : kRobustColumns;
+  using Core = RobustAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;
+  return detail::make_core<Core>(s, typename Core::Config{}, "3 (context - delays) / 2");
+}
+
+}  // namespace takens::sim
