@@ -6,6 +6,7 @@
 #include "data_path.hpp"
 
 #include "takens/sim/log.hpp"
+#include "takens/sim/motion.hpp"
 
 #include <gtest/gtest.h>
 
@@ -170,11 +171,7 @@ const std::string& m5_log() {
 // joints at the same places simulated (100 Hz, 10 Hz low-pass), the columns then given the M17
 // names, so that `anticipate --config M17F17` finds its sites. Made once per process.
 const std::vector<std::string>& m17_sites() {
-  static const std::vector<std::string> names = {
-      "Root",      "RightHip", "RightKnee",     "RightFoot",  "LeftHip",  "LeftKnee",
-      "LeftFoot",  "Spine",    "Thorax",        "Neck",       "Head",     "LeftShoulder",
-      "LeftElbow", "LeftHand", "RightShoulder", "RightElbow", "RightHand"};
-  return names;
+  return takens::sim::site_names(takens::sim::SiteSet::M17);
 }
 const std::string& m17_log() {
   static const std::string path = [] {
@@ -247,6 +244,29 @@ std::vector<std::pair<int, int>> runs(const std::vector<Match>& ms) {
   return r;
 }
 
+// The recording holds every sample of the source, in order, each in its own row, none partial.
+struct RoundTrip {
+  std::size_t rows = 0;
+  double worst = 0;  // max |recorded - source| over the present cells, m/s^2
+};
+RoundTrip expect_every_sample_once(const takens::sim::AccelerometerLog& src,
+                                   const takens::sim::AccelerometerLog& got) {
+  RoundTrip rt;
+  const auto ms = match(src, got);
+  const auto r = runs(ms);
+  rt.rows = ms.size();
+  EXPECT_EQ(r.size(), 1u) << "runs of source rows: " << r.size();
+  if (!r.empty()) {
+    EXPECT_EQ(r[0].first, 0);
+    EXPECT_EQ(r[0].second, src.samples() - 1);
+  }
+  for (const auto& m : ms) {
+    EXPECT_FALSE(m.partial) << "row " << m.row;
+    rt.worst = std::max(rt.worst, m.error);
+  }
+  return rt;
+}
+
 // A number from the summary line: the integer just before `label` (", 1420 samples received").
 long long summary_count(const std::string& err, const std::string& label) {
   const auto p = err.rfind(" " + label);
@@ -317,23 +337,13 @@ TEST_P(LiveRoundTrip, RecordGivesBackTheSamplesToTheProtocolsQuantisation) {
   const auto got = takens::sim::read_log(rec);
   EXPECT_FALSE(got.truncated);
   ASSERT_EQ(got.header.sites, src.header.sites);
-  const auto ms = match(src, got);
-  const auto r = runs(ms);
-  // Every sample, in order, each in its own row, none partial.
-  ASSERT_EQ(r.size(), 1u) << "runs of source rows: " << r.size();
-  EXPECT_EQ(r[0].first, 0);
-  EXPECT_EQ(r[0].second, src.samples() - 1);
-  double worst = 0;
-  for (const auto& m : ms) {
-    EXPECT_FALSE(m.partial) << "row " << m.row;
-    worst = std::max(worst, m.error);
-  }
+  const auto [rows, worst] = expect_every_sample_once(src, got);
   // WitMotion and suit: int16 counts of 16 g / 32768 (the suit scale is a float); Xbus: float32.
   const double tol =
       proto == "xbus" ? 1e-5 : static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
   EXPECT_LE(worst, tol);
   std::printf("[ figures  ] %s: %zu rows, max |recorded - log| = %.3g m/s^2 (tolerance %.3g)\n",
-              proto.c_str(), ms.size(), worst, tol);
+              proto.c_str(), rows, worst, tol);
   RecordProperty("max_error_mps2", std::to_string(worst));
   EXPECT_EQ(summary_count(err, "checksum errors"), 0) << err;
   EXPECT_EQ(summary_count(err, "samples received"), summary_count(err, "written")) << err;
@@ -439,23 +449,14 @@ TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
   const auto got = takens::sim::read_log(rec);
   EXPECT_FALSE(got.truncated);
   ASSERT_EQ(got.header.sites, m17_sites());
-  const auto ms = match(src, got);
-  const auto r = runs(ms);
-  ASSERT_EQ(r.size(), 1u) << "runs of source rows: " << r.size();
-  EXPECT_EQ(r[0].first, 0);
-  EXPECT_EQ(r[0].second, src.samples() - 1);
-  double worst = 0;
-  for (const auto& m : ms) {
-    EXPECT_FALSE(m.partial) << "row " << m.row;
-    worst = std::max(worst, m.error);
-  }
+  const auto [rows, worst] = expect_every_sample_once(src, got);
   const double tol = static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
   EXPECT_LE(worst, tol);
   EXPECT_EQ(summary_count(err, "samples received"), 17LL * src.samples()) << err;
   EXPECT_EQ(summary_count(err, "samples received"), summary_count(err, "written")) << err;
   EXPECT_EQ(summary_count(err, "checksum errors"), 0) << err;
   std::printf("[ figures  ] suit M17: %zu rows of 17 sites, max |recorded - log| = %.3g m/s^2\n",
-              ms.size(), worst);
+              rows, worst);
 }
 
 TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
