@@ -20,6 +20,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <limits>
 #include <sstream>
 #include <string>
 #include <thread>
@@ -275,6 +276,17 @@ long long summary_count(const std::string& err, const std::string& label) {
   return std::stoll(err.substr(b + 1, p - b - 1));
 }
 
+// The live score `anticipate` prints at the end: DMDd's and zero-order hold's mean squared
+// errors; NaNs when the line is not there.
+std::pair<double, double> live_score(const std::string& err) {
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  const auto p = err.find("(m/s^2)^2: DMDd ");
+  if (p == std::string::npos) return {nan, nan};
+  const auto q = err.find("zero-order hold ", p);
+  if (q == std::string::npos) return {nan, nan};
+  return {std::stod(err.substr(p + 16)), std::stod(err.substr(q + 16))};
+}
+
 const double kInt16Step = 16 * 9.80665 / 32768;  // WitMotion and the fake suit hub: +-16 g
 
 }  // namespace
@@ -418,12 +430,8 @@ TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
       latency.size(), median, latency.back());
   EXPECT_NE(err.find("latency from sample arrival to forecast"), std::string::npos) << err;
   // The live score: DMDd beats holding the last frame 0.2 s ahead on the walk.
-  const auto p = err.find("(m/s^2)^2: DMDd ");
-  ASSERT_NE(p, std::string::npos) << err;
-  const double dmdd = std::stod(err.substr(p + 16));
-  const auto q = err.find("zero-order hold ", p);
-  ASSERT_NE(q, std::string::npos) << err;
-  const double hold = std::stod(err.substr(q + 16));
+  const auto [dmdd, hold] = live_score(err);
+  ASSERT_TRUE(std::isfinite(dmdd) && std::isfinite(hold)) << err;
   EXPECT_LT(dmdd, hold) << err;
   std::printf(
       "[ figures  ] anticipate live score h=20: DMDd %.4g, zero-order hold %.4g (m/s^2)^2\n", dmdd,
@@ -487,13 +495,8 @@ TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
     }
   }
   EXPECT_EQ(ok, rows.size() - 1) << err;
-  const auto p = err.find("(m/s^2)^2: DMDd ");
-  ASSERT_NE(p, std::string::npos) << err;
-  const double dmdd = std::stod(err.substr(p + 16));
-  const auto q = err.find("zero-order hold ", p);
-  ASSERT_NE(q, std::string::npos) << err;
-  const double hold = std::stod(err.substr(q + 16));
-  EXPECT_TRUE(std::isfinite(dmdd)) << err;
+  const auto [dmdd, hold] = live_score(err);
+  ASSERT_TRUE(std::isfinite(dmdd) && std::isfinite(hold)) << err;
   EXPECT_LT(dmdd, hold) << err;
   std::printf(
       "[ figures  ] anticipate M17F17 h=20: %zu forecasts, live score DMDd %.4g, zero-order "
