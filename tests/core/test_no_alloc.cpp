@@ -1,4 +1,5 @@
-// Proof that the streaming anticipator never allocates after construction.
+// Proof that the streaming anticipators (the paper's and the robust one) never allocate after
+// construction.
 //
 // A counting replacement of every global operator new (and, outside sanitizer builds, of C's
 // malloc/calloc/realloc through glibc's __libc_* entry points) counts allocations while
@@ -10,6 +11,7 @@
 #include <Eigen/Core>
 
 #include "takens/anticipator.hpp"
+#include "takens/robust_anticipator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -49,11 +51,15 @@ void* realloc(void* p, std::size_t n) {
 }
 #define TAKENS_TEST_MALLOC_HOOKED 1
 namespace {
-void* raw_alloc(std::size_t n) { return __libc_malloc(n); }  // counted once, by operator new
+void* raw_alloc(std::size_t n) {
+  return __libc_malloc(n);
+}  // counted once, by operator new
 }  // namespace
 #else
 namespace {
-void* raw_alloc(std::size_t n) { return std::malloc(n); }
+void* raw_alloc(std::size_t n) {
+  return std::malloc(n);
+}
 }  // namespace
 #endif
 
@@ -84,16 +90,33 @@ void* operator new(std::size_t n, std::align_val_t a) {
   if (void* p = std::aligned_alloc(al, (n + al - 1) / al * al)) return p;
   throw std::bad_alloc();
 }
-void* operator new[](std::size_t n, std::align_val_t a) { return operator new(n, a); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
-void operator delete(void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::align_val_t) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t, std::align_val_t) noexcept { std::free(p); }
-
+void* operator new[](std::size_t n, std::align_val_t a) {
+  return operator new(n, a);
+}
+void operator delete(void* p) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete(void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
+void operator delete[](void* p, std::size_t, std::align_val_t) noexcept {
+  std::free(p);
+}
 
 namespace {
 
@@ -174,7 +197,8 @@ void run_10000_frames(int m, int targets, int refit_period) {
       make_frame<Scalar>(k, m, rng, frame.data());
       core->push(frame.data());
       core->forecast(20, out.data());
-      for (int j = 0; j < 20 * targets; ++j) bad += std::isfinite(out[static_cast<std::size_t>(j)]) ? 0 : 1;
+      for (int j = 0; j < 20 * targets; ++j)
+        bad += std::isfinite(out[static_cast<std::size_t>(j)]) ? 0 : 1;
     }
   }
   EXPECT_EQ(g_allocations.load(), 0);
@@ -196,6 +220,50 @@ TEST(NoAlloc, M17F17DoubleTenThousandFrames) {
 }
 TEST(NoAlloc, M5F1FloatRefitEveryFourthFrame) {
   run_10000_frames<takens::Anticipator<float, 15, 100, 20, 20, 3>>(15, 3, 4);
+}
+
+// The robust core over the same input: every path (fitted, clamped, still windows, rejected
+// frames) without an allocation.
+template <typename Core>
+void run_robust_10000_frames(int m, int targets, int refit_period) {
+  using Scalar = typename Core::scalar_type;
+  typename Core::Config cfg;
+  cfg.channels = m;
+  cfg.context = 100;
+  cfg.delays = 80;
+  cfg.target_count = targets;
+  for (int t = 0; t < targets; ++t) cfg.targets[static_cast<std::size_t>(t)] = (t * 7) % m;
+  cfg.refit_period = refit_period;
+  auto core = std::make_unique<Core>();
+  ASSERT_EQ(core->configure(cfg), takens::Status::ok);
+  std::mt19937 rng(42);
+  std::array<Scalar, Core::max_channels> frame{};
+  std::array<Scalar, Core::max_targets * 20> out{};
+  int bad = 0;
+  {
+    Armed armed;
+    for (int k = 0; k < 10000; ++k) {
+      make_frame<Scalar>(k, m, rng, frame.data());
+      core->push(frame.data());
+      core->forecast(20, out.data());
+      for (int j = 0; j < 20 * targets; ++j)
+        bad += std::isfinite(out[static_cast<std::size_t>(j)]) ? 0 : 1;
+    }
+  }
+  EXPECT_EQ(g_allocations.load(), 0);
+  EXPECT_EQ(bad, 0);
+  const auto& s = core->stats();
+  EXPECT_EQ(s.frames + s.rejected_frames, 10000u);
+  EXPECT_GT(s.rejected_frames, 0u);
+  EXPECT_GT(s.still_models, 0u);
+  EXPECT_GT(s.clamped_models, 0u);
+}
+
+TEST(NoAlloc, RobustM5F5FloatTenThousandFrames) {
+  run_robust_10000_frames<takens::RobustAnticipator<float, 15, 100, 30, 20>>(15, 15, 1);
+}
+TEST(NoAlloc, RobustM17F17DoubleTenThousandFrames) {
+  run_robust_10000_frames<takens::RobustAnticipator<double, 51, 100, 30, 20>>(51, 51, 1);
 }
 
 }  // namespace

@@ -5,15 +5,19 @@
 // when a protocol window's 100 frames are in, its forecast(20) is compared with fit_dmd's on
 // the same window. Double: within 1e-6 relative with clamping off (the paper's setting), and
 // with clamping on against the batch's clamp. Float: the Table 4 d = 80 mean over actions
-// within 5 % of double's.
+// within 5 % of double's. The same for the robust DMDd (issue 6): its streaming core against
+// forecast_robust_dmdd on every window, and its Table 4 mean no worse than the paper's DMDd80.
 #include "data_path.hpp"
 #include "takens/anticipator.hpp"
 #include "takens/dmd.hpp"
+#include "takens/robust_anticipator.hpp"
+#include "takens/robust_dmdd.hpp"
 #include "takens/sim/h36m.hpp"
 #include "takens/sim/protocol.hpp"
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <map>
 #include <memory>
 
@@ -158,6 +162,91 @@ TEST(StreamEquivalence, FloatTable4MeanWithinFivePercentOfDouble) {
   EXPECT_LT(worst, 1e-3);
   EXPECT_NEAR(d, 1338.1, 1.0);  // the batch's (takens eval ... --delays 80)
   EXPECT_LT(std::abs(f / d - 1.0), 0.05);
+}
+
+// The robust core: M17 x 3 = 51 channels, its largest model 3c/2 = 30 columns.
+template <typename Scalar>
+using RobustStream = takens::RobustAnticipator<Scalar, 51, kContext, 30, kHorizon>;
+
+// Streams every take through the robust core; at each protocol window compares with the batch
+// (double) and returns the Table 4 style mean over actions at h = 5, 10, 20.
+template <typename Scalar>
+std::array<double, 3> robust_means(const std::vector<Take>& takes, double tol, double* worst_out) {
+  std::map<std::string, std::array<double, 4>> acc;  // sums at h = 5, 10, 20, count
+  double worst = 0;
+  std::size_t windows = 0;
+  takens::RobustDmddOptions<double> o;
+  o.delays = kDelays;
+  for (const Take& t : takes) {
+    const int m = static_cast<int>(t.x.rows());
+    typename RobustStream<Scalar>::Config cfg;
+    cfg.channels = m;
+    cfg.context = kContext;
+    cfg.delays = kDelays;
+    cfg.runaway_factor = 0;
+    auto s = std::make_unique<RobustStream<Scalar>>();
+    EXPECT_EQ(s->configure(cfg), takens::Status::ok);
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> xs = t.x.cast<Scalar>();
+    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> f(m, kHorizon);
+    for (Eigen::Index k = 0; k < xs.cols(); ++k) {
+      s->push(xs.col(k).data());
+      const Eigen::Index start = k + 1 - kContext;
+      if (start < 0 || start % kChunk != 0 || start + kChunk > xs.cols()) continue;
+      EXPECT_EQ(s->forecast(kHorizon, f.data()), takens::Status::ok) << t.action << " " << start;
+      const Eigen::MatrixXd fd = f.template cast<double>();
+      Eigen::MatrixXd b;
+      EXPECT_EQ(takens::forecast_robust_dmdd(t.x.middleCols(start, kContext), kHorizon, o, b),
+                takens::Status::ok);
+      // Relative to the motion over the horizon (the forecasts are absolute positions, ~1 m).
+      const Eigen::MatrixXd truth = t.x.middleCols(start + kContext, kHorizon);
+      const double scale = (b - truth).norm() + (truth.colwise() - truth.col(0)).norm() + 1e-9;
+      const double rel = (fd - b).norm() / scale;
+      worst = std::max(worst, rel);
+      EXPECT_LT(rel, tol) << t.action << " window at frame " << start;
+      auto& a = acc[t.action];
+      const int hs[3] = {5, 10, 20};
+      for (int i = 0; i < 3; ++i)
+        a[static_cast<std::size_t>(i)] +=
+            (fd.leftCols(hs[i]) - truth.leftCols(hs[i])).squaredNorm() / double(m * hs[i]);
+      a[3] += 1;
+      ++windows;
+    }
+  }
+  EXPECT_EQ(windows, 565u);
+  std::array<double, 3> mean{};
+  for (const auto& [action, a] : acc)
+    for (std::size_t i = 0; i < 3; ++i) mean[i] += a[i] / a[3] / double(acc.size());
+  *worst_out = worst;
+  return mean;
+}
+
+TEST(StreamEquivalence, RobustDoubleEqualsRobustBatchAndIsNoWorseThanDmdd80) {
+  TAKENS_REQUIRE_SHARED("h36m/S5");
+  const auto takes = load(takens::sim::site_names(takens::sim::SiteSet::M17));
+  double worst = 0;
+  const auto mean = robust_means<double>(takes, 1e-6, &worst);
+  std::printf(
+      "[ stream ] robust, M17, double: max relative difference to batch %.3g; mean over "
+      "actions %.2f / %.2f / %.2f mm^2 at 0.1 / 0.2 / 0.4 s\n",
+      worst, mean[0], mean[1], mean[2]);
+  // The paper's DMDd80 in our reproduction (takens eval --delays 80): 28.28 / 196.1 / 1338.1;
+  // constant velocity at 0.1 s: 39.46 (docs/beyond-the-paper.md).
+  EXPECT_LE(mean[0], 28.28);
+  EXPECT_LE(mean[1], 196.1);
+  EXPECT_LE(mean[2], 1338.1);
+  EXPECT_LE(mean[0], 39.46);
+}
+
+TEST(StreamEquivalence, RobustFloatStaysCloseToTheDoubleBatch) {
+  TAKENS_REQUIRE_SHARED("h36m/S5");
+  const auto takes = load(takens::sim::site_names(takens::sim::SiteSet::M17));
+  double worst = 0;
+  const auto mean = robust_means<float>(takes, 1e-3, &worst);
+  std::printf(
+      "[ stream ] robust, M17, float frames: max relative difference to the double batch %.3g; "
+      "mean over actions %.2f / %.2f / %.2f mm^2\n",
+      worst, mean[0], mean[1], mean[2]);
+  EXPECT_LE(mean[2], 1338.1 * 1.01);
 }
 
 }  // namespace
