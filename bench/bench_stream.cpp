@@ -4,6 +4,9 @@
 //     Anticipator defaults (clamping on), context 100, 80 delays; frames stream through a
 //     Human3.6M S5 Walking take (synthetic multi-sine motion without ../shared/data; the label
 //     says which). Counter state_bytes = sizeof(anticipator).
+//   robust_update/<config>/<scalar>: the same step of the robust DMDd (robust_anticipator.hpp,
+//     the default of replay and anticipate: three models of 10, 20 and 30 delay vectors on
+//     frame differences), on the same frames; issue 6 bounds it by 4x stream_update.
 //   naive_refit/<config>/<scalar>: the same step done plainly: the window's explicit delay
 //     matrix ((d+1) m x (n-d)), Eigen's BDCSVD of X, exact DMD (S~ = U^T Y V S^-1, its
 //     eigenpairs, the newest block of the modes, amplitudes on the newest column, clamped
@@ -15,6 +18,7 @@
 
 #include "takens/anticipator.hpp"
 #include "takens/delay_embedding.hpp"
+#include "takens/robust_anticipator.hpp"
 #include "takens/sim/h36m.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -41,7 +45,8 @@ const Frames& frames_of(takens::sim::SiteSet set) {
   static Frames cache[3];
   Frames& f = cache[static_cast<int>(set)];
   if (f.x.size()) return f;
-  const std::filesystem::path file = std::filesystem::path(TAKENS_SHARED_DATA) / "h36m/S5/Walking.h5";
+  const std::filesystem::path file =
+      std::filesystem::path(TAKENS_SHARED_DATA) / "h36m/S5/Walking.h5";
   if (std::filesystem::exists(file)) {
     f.x = takens::sim::select(takens::sim::read_h36m(file), takens::sim::site_names(set)).positions;
     f.label = "h36m S5 Walking";
@@ -57,9 +62,11 @@ const Frames& frames_of(takens::sim::SiteSet set) {
   return f;
 }
 
-template <typename Scalar, int M>
-void stream_update(benchmark::State& state, takens::sim::SiteSet set) {
-  using Core = takens::Anticipator<Scalar, M, kContext, kColumns, kHorizon>;
+// push + forecast(20) of `Core` over the take, looping; the core's counters alongside.
+template <typename Core>
+void run_core(benchmark::State& state, takens::sim::SiteSet set) {
+  using Scalar = typename Core::scalar_type;
+  constexpr int M = Core::max_channels;
   const Frames& fr = frames_of(set);
   const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x = fr.x.template cast<Scalar>();
   typename Core::Config cfg;
@@ -80,7 +87,21 @@ void stream_update(benchmark::State& state, takens::sim::SiteSet set) {
   state.SetLabel(fr.label);
   state.counters["state_bytes"] = static_cast<double>(sizeof(Core));
   const auto& s = core->stats();
-  state.counters["clamped_frac"] = double(s.clamped_refits) / double(s.refits ? s.refits : 1);
+  if constexpr (requires { s.clamped_refits; })
+    state.counters["clamped_frac"] = double(s.clamped_refits) / double(s.refits ? s.refits : 1);
+  else
+    state.counters["clamped_frac"] = double(s.clamped_models) / double(s.refits ? 3 * s.refits : 1);
+}
+
+template <typename Scalar, int M>
+void stream_update(benchmark::State& state, takens::sim::SiteSet set) {
+  run_core<takens::Anticipator<Scalar, M, kContext, kColumns, kHorizon>>(state, set);
+}
+
+// The robust core's largest model has 3 kColumns / 2 = 30 delay vectors.
+template <typename Scalar, int M>
+void robust_update(benchmark::State& state, takens::sim::SiteSet set) {
+  run_core<takens::RobustAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state, set);
 }
 
 template <typename Scalar, int M>
@@ -112,8 +133,8 @@ void naive_refit(benchmark::State& state, takens::sim::SiteSet set) {
     const CMatrix W = eig.eigenvectors();
     // Modes Theta = Y V S^-1 W L^-1; amplitudes Theta^+ x_c from the reduced coordinates
     // (Theta = U S~ W L^-1 on range U): b = L W^-1 S~^-1 U^T x_c.
-    const CMatrix thetaN = YVS.bottomRows(M).template cast<Complex>() * W *
-                           lambda.cwiseInverse().asDiagonal();
+    const CMatrix thetaN =
+        YVS.bottomRows(M).template cast<Complex>() * W * lambda.cwiseInverse().asDiagonal();
     const CVector coord = (U.transpose() * H.col(kColumns - 1)).template cast<Complex>();
     CVector b = W.partialPivLu().solve(
         (U.transpose() * YVS).template cast<Complex>().partialPivLu().solve(coord));
@@ -145,6 +166,12 @@ const bool registered = [] {
   add("stream_update/M5F5/double", stream_update<double, 15>, SiteSet::M5);
   add("stream_update/M17F17/float", stream_update<float, 51>, SiteSet::M17);
   add("stream_update/M17F17/double", stream_update<double, 51>, SiteSet::M17);
+  add("robust_update/M1F1/float", robust_update<float, 3>, SiteSet::M1);
+  add("robust_update/M1F1/double", robust_update<double, 3>, SiteSet::M1);
+  add("robust_update/M5F5/float", robust_update<float, 15>, SiteSet::M5);
+  add("robust_update/M5F5/double", robust_update<double, 15>, SiteSet::M5);
+  add("robust_update/M17F17/float", robust_update<float, 51>, SiteSet::M17);
+  add("robust_update/M17F17/double", robust_update<double, 51>, SiteSet::M17);
   add("naive_refit/M1F1/float", naive_refit<float, 3>, SiteSet::M1);
   add("naive_refit/M1F1/double", naive_refit<double, 3>, SiteSet::M1);
   add("naive_refit/M5F5/float", naive_refit<float, 15>, SiteSet::M5);
