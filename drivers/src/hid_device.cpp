@@ -115,8 +115,9 @@ bool split_usb_path(const std::string& p, std::string& port, int& interface) {
   if (dot == std::string::npos || dot == 0 || dot + 1 >= ci.size() ||
       ci.find_first_not_of("0123456789.") != std::string::npos || ci.find('.', dot + 1) != ci.npos)
     return false;
+  if (dot > 3 || ci.size() - dot - 1 > 3) return false;  // each 0..255
   interface = std::stoi(ci.substr(dot + 1));
-  return interface <= 255;
+  return interface <= 255 && std::stoi(ci.substr(0, dot)) <= 255;
 }
 
 // The HID devices (0003:VID:PID.NNNN) the kernel made under a USB interface's sysfs directory.

@@ -33,6 +33,10 @@ endif()
 
 # The live subcommands end to end (fake-device, record, anticipate, devices) through ptys.
 if(TARGET takens)
+  if(TARGET test_drivers_transport)  # `takens record` of a mocked suit hub on USB
+    target_compile_definitions(test_drivers_transport PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
+    add_dependencies(test_drivers_transport takens)
+  endif()
   takens_add_test(test_live_cli SOURCES test_live_cli.cpp LIBS takens::sim)
   target_compile_definitions(test_live_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
   target_include_directories(test_live_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
@@ -46,6 +50,10 @@ if(TARGET takens)
         -- $<TARGET_FILE:takens> devices --format json)
     set_tests_properties(drivers.live.devices_umockdev_ftdi PROPERTIES TIMEOUT 30
       PASS_REGULAR_EXPRESSION "\"kind\": \"serial\", \"spec\": \"witmotion:/dev/ttyUSB0@115200\", \"path\": \"/dev/ttyUSB0\", \"usb_id\": \"0403:6001\"")
+    if(TAKENS_SANITIZE)  # the preload library comes before the ASan runtime
+      set_tests_properties(drivers.live.devices_umockdev_ftdi PROPERTIES
+        ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
+    endif()
     # A suit hub (1209:7a4b at 1-4) and a USB HID sensor hub whose kernel driver made no hidraw
     # node (1-5, the AMD SFH accelerometer descriptor in sysfs): listed as suit:usb:1-4 (libusb)
     # and hid:usb:1-5:1.0 (hidapi's libusb backend).
@@ -54,5 +62,9 @@ if(TARGET takens)
         -- $<TARGET_FILE:takens> devices --format json)
     set_tests_properties(drivers.live.devices_umockdev_usb PROPERTIES TIMEOUT 30
       PASS_REGULAR_EXPRESSION "\"kind\": \"hid\", \"spec\": \"hid:usb:1-5:1.0\", \"path\": \"usb:1-5:1.0\", \"usb_id\": \"1022:0001\", \"description\": \"Sensor Hub [(]USB, no hidraw node[)]\"}.*\"kind\": \"usb\", \"spec\": \"suit:usb:1-4\", \"path\": \"usb:1-4\", \"usb_id\": \"1209:7a4b\"")
+    if(TAKENS_SANITIZE)  # the preload library comes before the ASan runtime
+      set_tests_properties(drivers.live.devices_umockdev_usb PROPERTIES
+        ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
+    endif()
   endif()
 endif()

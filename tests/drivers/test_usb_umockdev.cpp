@@ -3,12 +3,21 @@
 // UsbBulkDevice claims its interface and reads its bulk IN endpoint, and the bytes (suit-protocol
 // frames encoded here by the project's encoder) go through the suit decoder. Skips unless run
 // under umockdev-wrapper (CTest: drivers.transport.umockdev).
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <umockdev.h>
+#include <unistd.h>
 
 #include <array>
 #include <chrono>
+#include <cmath>
 #include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
 #include <random>
 #include <string>
 #include <thread>
@@ -520,7 +529,8 @@ TEST(TransportHidLibusb, UmockdevSensorHubDescriptorFromSysfs) {
 }
 
 TEST(TransportHidLibusb, BadUsbPathsAreClearErrors) {
-  for (const char* p : {"usb:", "usb:abc", "usb:1-3:1", "usb:1-3:x.0", "usb:1-3:1.0.2"}) {
+  for (const char* p : {"usb:", "usb:abc", "usb:1-3:1", "usb:1-3:x.0", "usb:1-3:1.0.2",
+                        "usb:1-3:1.99999999999999999999", "usb:1-3:1.256", "usb:1-3:.0"}) {
     auto d = td::HidDevice::open(p);
     ASSERT_FALSE(d) << p;
     if (td::hid_backend_available(td::HidBackend::kLibusb)) {
@@ -558,3 +568,144 @@ TEST(TransportHidLibusb, BothBackendsLoadAndEnumerate) {
     EXPECT_EQ(d.path.rfind("usb:", 0), 0u) << d.path;
   }
 }
+
+// --- `takens record` of the mocked hub -----------------------------------------------------------
+
+#ifdef TAKENS_BIN
+namespace {
+
+std::vector<std::string> split_csv(const std::string& line) {
+  std::vector<std::string> out;
+  std::string cell;
+  for (char c : line) {
+    if (c == ',') {
+      out.push_back(cell);
+      cell.clear();
+    } else {
+      cell += c;
+    }
+  }
+  out.push_back(cell);
+  return out;
+}
+
+}  // namespace
+
+// The whole live path: a `takens record` child process (it inherits the preload library and
+// $UMOCKDEV_DIR, and its usbdevfs ioctls come to this process's handler) reads the mocked hub
+// over libusb while this process queues one batch every 40 ms in real time. Every recorded
+// value must be one of the encoded samples, in order, with none skipped.
+TEST(TransportUsbSuitHub, UmockdevTakensRecordGetsTheEncodedSamples) {
+  MockHub hub;
+  REQUIRE_UMOCKDEV();
+  ASSERT_TRUE(hub.ok);
+  constexpr int kBatches = 60;  // 4 samples each at 100 Hz: 2.4 s
+  const auto batches = make_batches(kBatches, 2024);
+  std::vector<std::uint8_t> frame(suit::kMaxFrameSize);
+  std::vector<std::vector<std::uint8_t>> frames;
+  {
+    const auto all = encode_stream(batches, 0);  // identity, then the batches
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < all.size(); ++i) {
+      if (all[i] != 0) continue;
+      frames.emplace_back(all.begin() + static_cast<long>(at),
+                          all.begin() + static_cast<long>(i + 1));
+      at = i + 1;
+    }
+  }
+  ASSERT_EQ(frames.size(), static_cast<std::size_t>(kBatches + 1));
+  char dir_template[] = "/tmp/takens-usb-record-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  const std::string dir = dir_template;
+  const std::string log = dir + "/rec.csv", err = dir + "/rec.err";
+
+  const std::string sites = "RightHand,LeftHand,RightFoot,LeftFoot,Root";
+  std::vector<std::string> args = {TAKENS_BIN, "record", "suit:usb:1-4=" + sites, "--seconds", "4",
+                                   "-o",       log};
+  std::vector<char*> argv;
+  for (auto& a : args) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  posix_spawn_file_actions_t fa;
+  posix_spawn_file_actions_init(&fa);
+  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  pid_t pid = -1;
+  ASSERT_EQ(posix_spawn(&pid, TAKENS_BIN, &fa, nullptr, argv.data(), environ), 0);
+  posix_spawn_file_actions_destroy(&fa);
+
+  std::this_thread::sleep_for(500ms);  // the recorder opens the hub
+  for (const auto& f : frames) {
+    hub.emu.queue_in(0x81, f);
+    std::this_thread::sleep_for(40ms);
+  }
+  int status = 0;
+  for (int i = 0; i < 200 && waitpid(pid, &status, WNOHANG) == 0; ++i)
+    std::this_thread::sleep_for(50ms);
+  if (waitpid(pid, &status, WNOHANG) == 0) {
+    kill(pid, SIGKILL);
+    waitpid(pid, &status, 0);
+    FAIL() << "takens record did not end";
+  }
+  std::ifstream errs(err);
+  const std::string err_text((std::istreambuf_iterator<char>(errs)),
+                             std::istreambuf_iterator<char>());
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << err_text;
+
+  // The encoded values, per site and axis, in time order.
+  const float scale = batches[0].sensors[0].scale;
+  std::vector<std::array<std::vector<double>, 3>> want(5);
+  for (const auto& b : batches)
+    for (std::size_t s = 0; s < 5; ++s)
+      for (std::size_t k = 0; k < 4; ++k)
+        for (std::size_t a = 0; a < 3; ++a)
+          want[s][a].push_back(static_cast<double>(b.sensors[s].raw[k][a]) *
+                               static_cast<double>(scale));
+  std::ifstream in(log);
+  ASSERT_TRUE(in) << err_text;
+  std::string line, header;
+  std::vector<std::vector<std::string>> rows;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (header.empty()) {
+      header = line;
+      continue;
+    }
+    rows.push_back(split_csv(line));
+  }
+  EXPECT_EQ(header,
+            "t_s,RightHand_ax,RightHand_ay,RightHand_az,LeftHand_ax,LeftHand_ay,LeftHand_az,"
+            "RightFoot_ax,RightFoot_ay,RightFoot_az,LeftFoot_ax,LeftFoot_ay,LeftFoot_az,"
+            "Root_ax,Root_ay,Root_az");
+  // Rows with samples: consecutive samples of the stream, starting anywhere (the first row the
+  // assembler writes), none missing in between.
+  std::size_t first = 0, full_rows = 0, max_err_count = 0;
+  double max_err = 0;
+  bool anchored = false;
+  for (const auto& r : rows) {
+    ASSERT_EQ(r.size(), 16u) << "a row of " << r.size() << " cells";
+    if (r[1].empty()) continue;
+    const double v = std::stod(r[1]);
+    if (!anchored) {
+      for (first = 0; first < want[0][0].size() && std::abs(want[0][0][first] - v) > 1e-6;) ++first;
+      ASSERT_LT(first, want[0][0].size()) << "the first recorded value is no encoded sample";
+      anchored = true;
+    }
+    const std::size_t i = first + full_rows;
+    ASSERT_LT(i, want[0][0].size()) << "more rows than samples";
+    for (std::size_t s = 0; s < 5; ++s)
+      for (std::size_t a = 0; a < 3; ++a) {
+        const std::string& cell = r[1 + 3 * s + a];
+        ASSERT_FALSE(cell.empty()) << "row " << i << ": a site missing";
+        const double e = std::abs(std::stod(cell) - want[s][a][i]);
+        if (e > max_err) max_err = e;
+        if (e > 1e-6) ++max_err_count;
+      }
+    ++full_rows;
+  }
+  std::printf(
+      "  takens record: %zu rows with samples of %zu sent (from sample %zu), max |err| %.3g\n",
+      full_rows, want[0][0].size(), first, max_err);
+  EXPECT_EQ(max_err_count, 0u);
+  EXPECT_GE(full_rows, want[0][0].size() * 3 / 4) << err_text;
+  std::filesystem::remove_all(dir);
+}
+#endif
