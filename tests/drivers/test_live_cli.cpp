@@ -276,15 +276,18 @@ long long summary_count(const std::string& err, const std::string& label) {
   return std::stoll(err.substr(b + 1, p - b - 1));
 }
 
-// The live score `anticipate` prints at the end: DMDd's and zero-order hold's mean squared
+// The live score `anticipate` prints at the end: the DMDd's and zero-order hold's mean squared
 // errors; NaNs when the line is not there.
 std::pair<double, double> live_score(const std::string& err) {
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  const auto p = err.find("(m/s^2)^2: DMDd ");
+  // "(m/s^2)^2: robust DMDd X, zero-order hold Y" (or "DMDd X" for --method paper)
+  const auto s = err.find("(m/s^2)^2: ");
+  if (s == std::string::npos) return {nan, nan};
+  const auto p = err.find("DMDd ", s);
   if (p == std::string::npos) return {nan, nan};
   const auto q = err.find("zero-order hold ", p);
   if (q == std::string::npos) return {nan, nan};
-  return {std::stod(err.substr(p + 16)), std::stod(err.substr(q + 16))};
+  return {std::stod(err.substr(p + 5)), std::stod(err.substr(q + 16))};
 }
 
 const double kInt16Step = 16 * 9.80665 / 32768;  // WitMotion and the fake suit hub: +-16 g

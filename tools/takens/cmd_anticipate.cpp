@@ -1,6 +1,8 @@
-// takens anticipate: live devices through the streaming Anticipator, forecasts as they are made.
+// takens anticipate: live devices through a streaming anticipator, forecasts as they are made.
 //
-// Each frame of the context sites goes into the fixed-memory Anticipator (takens/anticipator.hpp);
+// Each frame of the context sites goes into the fixed-memory core of the method chosen
+// (takens/sim/forecaster.hpp: the robust DMDd by default, robust_anticipator.hpp; the paper's
+// with --method paper, anticipator.hpp);
 // once it holds `context` frames, every frame gives a forecast `horizon` frames ahead of the
 // target sites. A frame with a context site missing restarts the window (as `takens replay`
 // does: nothing is filled in). The latency is measured from the arrival of the sample that
@@ -9,7 +11,7 @@
 #include "commands.hpp"
 #include "live.hpp"
 
-#include "takens/anticipator.hpp"
+#include "takens/sim/forecaster.hpp"
 #include "takens/sim/motion.hpp"
 
 #include <algorithm>
@@ -21,10 +23,14 @@ namespace takens::cli {
 namespace {
 
 // Capacities: the frame assembler's 32 sensors (M17F17 uses 51 of the 96 channels), windows up
-// to 1000 frames with up to 100 delay vectors, forecasts up to 500 frames ahead (about 1.9 MB,
-// allocated once).
+// to 1000 frames with up to 100 delay vectors (the robust core's largest model: 150), forecasts
+// up to 500 frames ahead (about 1.9 MB for the paper's core, 3 MB for the robust one, allocated
+// once).
 constexpr int kMaxSensors = static_cast<int>(drivers::AssemblerSettings::kMaxSensors);
-using Core = Anticipator<double, 3 * kMaxSensors, 1000, 100, 500>;
+constexpr int kMaxHorizon = 500;
+std::unique_ptr<sim::Forecaster> make_core(const sim::ForecasterSettings& s) {
+  return sim::make_forecaster<3 * kMaxSensors, 1000, 100, kMaxHorizon>(s);
+}
 
 struct AnticipateArgs {
   std::vector<std::string> specs;
@@ -34,6 +40,7 @@ struct AnticipateArgs {
   int delays = 80;
   int refit = 1;
   bool clamp = true;
+  std::string method = "robust";
   std::string output = "csv";
   double rate_hz = 100;
   double seconds = 0;
@@ -64,7 +71,13 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_option("--context", a->context, "frames the model sees")->capture_default_str();
   cmd->add_option("--delays", a->delays, "delays d")->capture_default_str();
   cmd->add_option("--refit", a->refit, "frames between refits")->capture_default_str();
-  cmd->add_flag("!--no-clamp", a->clamp, "keep unstable eigenvalues (the paper's method)");
+  cmd->add_option("--method", a->method,
+                  "robust (the default: differences, forward-backward ridge, clamp, bag of three "
+                  "embeddings) or paper (DMDd as published)")
+      ->check(CLI::IsMember({"robust", "default", "paper", "dmdd"}))
+      ->capture_default_str();
+  cmd->add_flag("!--no-clamp", a->clamp,
+                "--method paper: keep unstable eigenvalues (as the paper does)");
   cmd->add_option("--output", a->output, "csv (one line per forecast) or terminal")
       ->check(CLI::IsMember({"csv", "terminal"}))
       ->capture_default_str();
@@ -96,31 +109,29 @@ void add_anticipate_command(CLI::App& app) {
                          " (give SPEC=" + site + ")");
       sensor_of.push_back(static_cast<std::size_t>(it - names.begin()));
     }
-    Core::Config cc;
+    sim::ForecasterSettings cc;
+    cc.method = sim::parse_stream_method(a->method);
     cc.channels = 3 * static_cast<int>(context_sites.size());
     cc.context = a->context;
     cc.delays = a->delays;
     cc.refit_period = a->refit;
     cc.clamp_unstable = a->clamp;
-    cc.target_count = 0;
+    cc.runaway_factor = 1000;  // a live forecast is never allowed to run away
     for (const auto& t : target_sites) {
       auto it = std::find(context_sites.begin(), context_sites.end(), t);
       if (it == context_sites.end())
         throw sim::Error("--config " + a->config +
                          ": forecast sites must be among the context sites");
       const int base = 3 * static_cast<int>(it - context_sites.begin());
-      for (int ax = 0; ax < 3; ++ax)
-        cc.targets[static_cast<std::size_t>(cc.target_count++)] = base + ax;
+      for (int ax = 0; ax < 3; ++ax) cc.targets.push_back(base + ax);
     }
-    if (a->horizon < 1 || a->horizon > Core::max_horizon)
-      throw sim::Error("--horizon: 1 to " + std::to_string(Core::max_horizon));
-    auto core = std::make_unique<Core>();
-    if (const Status st = core->configure(cc); st != Status::ok)
-      throw sim::Error(std::string("anticipator configuration (context ") +
-                       std::to_string(a->context) + ", delays " + std::to_string(a->delays) +
-                       "): " + to_string(st));
+    if (a->horizon < 1 || a->horizon > kMaxHorizon)
+      throw sim::Error("--horizon: 1 to " + std::to_string(kMaxHorizon));
+    const std::unique_ptr<sim::Forecaster> core = make_core(cc);
+    const std::string label =
+        a->method == "robust" || a->method == "default" ? "robust DMDd" : "DMDd";
 
-    const int T = cc.target_count;
+    const int T = static_cast<int>(cc.targets.size());
     std::vector<double> frame(static_cast<std::size_t>(cc.channels));
     std::vector<double> out(static_cast<std::size_t>(T * a->horizon));
     const double period_s = static_cast<double>(session.period_us()) * 1e-6;
@@ -150,7 +161,7 @@ void add_anticipate_command(CLI::App& app) {
           for (std::size_t c = 0; c < frame.size(); ++c) {
             const std::size_t s = sensor_of[c / 3];
             if (!fr.present[s]) {
-              refits += core->stats().refits;
+              refits += core->refits();
               core->reset();
               pending.clear();
               ++gaps;
@@ -218,10 +229,10 @@ void add_anticipate_command(CLI::App& app) {
       const double n = static_cast<double>(scored) * static_cast<double>(T);
       std::fprintf(stderr,
                    "takens: live score over %llu forecasts %d frames ahead, mean squared error "
-                   "per channel, (m/s^2)^2: DMDd %.4g, zero-order hold %.4g\n",
-                   static_cast<unsigned long long>(scored), a->horizon, se_dmdd / n, se_hold / n);
+                   "per channel, (m/s^2)^2: %s %.4g, zero-order hold %.4g\n",
+                   static_cast<unsigned long long>(scored), a->horizon, label.c_str(), se_dmdd / n,
+                   se_hold / n);
     }
-    const auto& st = core->stats();
     std::fprintf(stderr,
                  "takens: %zu forecasts (%llu held the last frame), %llu window restarts for "
                  "missing samples, %llu refits; latency from sample arrival to forecast: median "
@@ -229,8 +240,8 @@ void add_anticipate_command(CLI::App& app) {
                  "%.0f us; %llu checksum errors, %llu reconnects\n",
                  latencies.size(), static_cast<unsigned long long>(held),
                  static_cast<unsigned long long>(gaps),
-                 static_cast<unsigned long long>(refits + st.refits), percentile(latencies, 0.5),
-                 percentile(latencies, 0.99),
+                 static_cast<unsigned long long>(refits + core->refits()),
+                 percentile(latencies, 0.5), percentile(latencies, 0.99),
                  latencies.empty() ? 0.0 : *std::max_element(latencies.begin(), latencies.end()),
                  percentile(ages, 0.5), static_cast<unsigned long long>(session.checksum_errors()),
                  static_cast<unsigned long long>(session.reconnects()));

@@ -12,6 +12,7 @@
 #include "takens/robust_anticipator.hpp"
 #include "takens/sim/motion.hpp"
 
+#include <cstdint>
 #include <memory>
 #include <string>
 #include <vector>
@@ -51,6 +52,7 @@ class Forecaster {
   virtual Status forecast(int h, double* out) = 0;
   virtual void reset() = 0;
   virtual int max_horizon() const = 0;
+  virtual std::uint64_t refits() const = 0;  // models fitted since the last reset
 };
 
 namespace detail {
@@ -63,6 +65,7 @@ class CoreForecaster final : public Forecaster {
   Status forecast(int h, double* out) override { return core_.forecast(h, out); }
   void reset() override { core_.reset(); }
   int max_horizon() const override { return Core::max_horizon; }
+  std::uint64_t refits() const override { return core_.stats().refits; }
   const Core& core() const { return core_; }
 
  private:
