@@ -589,6 +589,48 @@ std::vector<std::string> split_csv(const std::string& line) {
   return out;
 }
 
+// `takens ARGS...` as a child process (stderr to `err`), inheriting the environment: under
+// umockdev-wrapper the preload library and $UMOCKDEV_DIR, so that its usbdevfs ioctls come to
+// this process's handler.
+struct TakensChild {
+  pid_t pid = -1;
+  std::string err;
+  TakensChild(std::vector<std::string> args, std::string err_file) : err(std::move(err_file)) {
+    args.insert(args.begin(), TAKENS_BIN);
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    posix_spawn_file_actions_t fa;
+    posix_spawn_file_actions_init(&fa);
+    posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (posix_spawn(&pid, TAKENS_BIN, &fa, nullptr, argv.data(), environ) != 0) pid = -1;
+    posix_spawn_file_actions_destroy(&fa);
+  }
+  ~TakensChild() {
+    if (pid > 0) {
+      kill(pid, SIGKILL);
+      waitpid(pid, nullptr, 0);
+    }
+  }
+  // Waits up to `timeout` for a clean exit; the child's stderr in `text`.
+  bool finish(std::chrono::milliseconds timeout, std::string& text) {
+    int status = 0;
+    bool done = false;
+    for (auto t = 0ms; t < timeout && !done; t += 50ms) {
+      done = waitpid(pid, &status, WNOHANG) == pid;
+      if (!done) std::this_thread::sleep_for(50ms);
+    }
+    std::ifstream e(err);
+    text.assign(std::istreambuf_iterator<char>(e), std::istreambuf_iterator<char>());
+    if (!done) {
+      text = "takens did not end; stderr: " + text;
+      return false;
+    }
+    pid = -1;
+    return WIFEXITED(status) && WEXITSTATUS(status) == 0;
+  }
+};
+
 }  // namespace
 
 // The whole live path: a `takens record` child process (it inherits the preload library and
@@ -620,35 +662,15 @@ TEST(TransportUsbSuitHub, UmockdevTakensRecordGetsTheEncodedSamples) {
   const std::string log = dir + "/rec.csv", err = dir + "/rec.err";
 
   const std::string sites = "RightHand,LeftHand,RightFoot,LeftFoot,Root";
-  std::vector<std::string> args = {TAKENS_BIN, "record", "suit:usb:1-4=" + sites, "--seconds", "4",
-                                   "-o",       log};
-  std::vector<char*> argv;
-  for (auto& a : args) argv.push_back(a.data());
-  argv.push_back(nullptr);
-  posix_spawn_file_actions_t fa;
-  posix_spawn_file_actions_init(&fa);
-  posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  pid_t pid = -1;
-  ASSERT_EQ(posix_spawn(&pid, TAKENS_BIN, &fa, nullptr, argv.data(), environ), 0);
-  posix_spawn_file_actions_destroy(&fa);
-
+  TakensChild rec({"record", "suit:usb:1-4=" + sites, "--seconds", "4", "-o", log}, err);
+  ASSERT_GT(rec.pid, 0);
   std::this_thread::sleep_for(500ms);  // the recorder opens the hub
   for (const auto& f : frames) {
     hub.emu.queue_in(0x81, f);
     std::this_thread::sleep_for(40ms);
   }
-  int status = 0;
-  for (int i = 0; i < 200 && waitpid(pid, &status, WNOHANG) == 0; ++i)
-    std::this_thread::sleep_for(50ms);
-  if (waitpid(pid, &status, WNOHANG) == 0) {
-    kill(pid, SIGKILL);
-    waitpid(pid, &status, 0);
-    FAIL() << "takens record did not end";
-  }
-  std::ifstream errs(err);
-  const std::string err_text((std::istreambuf_iterator<char>(errs)),
-                             std::istreambuf_iterator<char>());
-  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == 0) << err_text;
+  std::string err_text;
+  ASSERT_TRUE(rec.finish(10s, err_text)) << err_text;
 
   // The encoded values, per site and axis, in time order.
   const float scale = batches[0].sensors[0].scale;
@@ -706,6 +728,67 @@ TEST(TransportUsbSuitHub, UmockdevTakensRecordGetsTheEncodedSamples) {
       full_rows, want[0][0].size(), first, max_err);
   EXPECT_EQ(max_err_count, 0u);
   EXPECT_GE(full_rows, want[0][0].size() * 3 / 4) << err_text;
+  std::filesystem::remove_all(dir);
+}
+#endif
+
+#ifdef TAKENS_BIN
+// `takens record hid:usb:1-5` of the mocked USB sensor hub (no hidraw node): hidapi's libusb
+// backend in the child, input reports queued here every 10 ms. HID reports carry no device
+// time, so the frames follow arrival times: every recorded value must be an encoded sample, in
+// order, and nearly all of them must be there.
+TEST(TransportHidLibusb, UmockdevTakensRecordGetsTheReports) {
+  MockSensorHub hub(true);
+  if (!umockdev_in_mock_environment())
+    GTEST_SKIP() << "needs the umockdev preload library: run under umockdev-wrapper";
+  ASSERT_TRUE(hub.ok);
+  char dir_template[] = "/tmp/takens-hid-record-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  const std::string dir = dir_template;
+  const std::string log = dir + "/rec.csv";
+  TakensChild rec({"record", "hid:usb:1-5=RightHand", "--seconds", "3", "-o", log},
+                  dir + "/rec.err");
+  ASSERT_GT(rec.pid, 0);
+  std::this_thread::sleep_for(500ms);
+  constexpr int kReports = 200;
+  std::vector<double> want;
+  for (int i = 0; i < kReports; ++i) {
+    const std::int32_t x = (i * 37) % 1000 - 500;  // distinct along the stream
+    hub.emu.queue_in(0x81, accel_report(i, x, 100));
+    want.push_back(i * 0.01 * 9.80665);
+    std::this_thread::sleep_for(10ms);
+  }
+  std::string err_text;
+  ASSERT_TRUE(rec.finish(10s, err_text)) << err_text;
+  std::ifstream in(log);
+  ASSERT_TRUE(in) << err_text;
+  std::string line;
+  bool header = false;
+  std::size_t next = 0, got = 0, not_encoded = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      EXPECT_EQ(line, "t_s,RightHand_ax,RightHand_ay,RightHand_az");
+      header = true;
+      continue;
+    }
+    const auto cells = split_csv(line);
+    ASSERT_EQ(cells.size(), 4u);
+    if (cells[1].empty()) continue;
+    const double v = std::stod(cells[1]);
+    std::size_t i = next;
+    while (i < want.size() && std::abs(want[i] - v) > 1e-9) ++i;
+    if (i == want.size()) {
+      ++not_encoded;
+      continue;
+    }
+    EXPECT_NEAR(std::stod(cells[3]), 9.80665, 1e-9);
+    next = i + 1;
+    ++got;
+  }
+  std::printf("  takens record hid:usb: %zu of %d reports written, in order\n", got, kReports);
+  EXPECT_EQ(not_encoded, 0u);
+  EXPECT_GE(got, static_cast<std::size_t>(kReports * 3 / 4)) << err_text;
   std::filesystem::remove_all(dir);
 }
 #endif
