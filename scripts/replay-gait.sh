@@ -18,7 +18,7 @@ for t in 1 2 3 4 5 6; do
   "$takens" convert xsens-mtw "$gait/1-${t}_lb.txt" "$gait/1-${t}_lf.txt" "$gait/1-${t}_rf.txt" \
     -o "$tmp/1-$t.csv"
 done
-setting=(--stride 240 --context 200 --delays 160 --horizons 10,20,40 "$@")
+setting=(--stride 240 --context 200 --delays 160 --horizons 10,20,40 --method both "$@")
 "$takens" replay "$tmp/1-1.csv" "${setting[@]}"
 "$takens" replay "$tmp/1-1.csv" "${setting[@]}" --format csv > docs/results/gait-replay-1-1.csv
 "$takens" replay "$tmp"/1-?.csv "${setting[@]}"

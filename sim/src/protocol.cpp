@@ -124,6 +124,7 @@ struct Window {
 
 struct WindowResult {
   std::vector<double> errors;
+  std::vector<double> vs_zero;  // forecasts: error / zero-order hold's error, per horizon
   bool failed = false;
   Eigen::MatrixXd truth, predicted;  // pskl only: targets x max horizon
 };
@@ -191,8 +192,13 @@ WindowResult run_window(const Window& w, const EvalOptions& o,
   }
   const Eigen::MatrixXd truth = x.middleCols(w.start + o.context, hmax)(target_rows, Eigen::all);
   const Eigen::MatrixXd p = pred(target_rows, Eigen::all);
-  for (int h : o.horizons)
-    res.errors.push_back((p.leftCols(h) - truth.leftCols(h)).squaredNorm() / double(p.rows() * h));
+  const Eigen::MatrixXd hold = forecast_zero_order_hold(input, hmax)(target_rows, Eigen::all);
+  for (int h : o.horizons) {
+    const double e = (p.leftCols(h) - truth.leftCols(h)).squaredNorm() / double(p.rows() * h);
+    const double z = (hold.leftCols(h) - truth.leftCols(h)).squaredNorm() / double(p.rows() * h);
+    res.errors.push_back(e);
+    res.vs_zero.push_back(z > 0 ? e / z : 0.0);
+  }
   if (o.metric == Metric::pskl) {
     res.truth = truth;
     res.predicted = p;
@@ -290,6 +296,10 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
     ++r.windows;
     if (results[i].failed) ++r.failed_fits;
     for (std::size_t k = 0; k < n_err; ++k) r.errors[k] += results[i].errors[k];
+    const auto& vz = results[i].vs_zero;
+    if (r.worst_vs_zero.size() < vz.size()) r.worst_vs_zero.resize(vz.size(), 0.0);
+    for (std::size_t k = 0; k < vz.size(); ++k)
+      r.worst_vs_zero[k] = std::max(r.worst_vs_zero[k], vz[k]);
     if (!pskl[windows[i].action].empty())
       for (std::size_t k = 0; k < o.horizons.size(); ++k)
         pskl[windows[i].action][k].add(results[i].truth.leftCols(o.horizons[k]),

@@ -164,3 +164,30 @@ TEST(CliRealData, EvalCsvIsExactlyTheHeaderAndOneRowPerAction) {
 }
 
 }  // namespace
+
+namespace {
+
+// eval's last table line: each method's worst window against holding; holding itself is 1.
+TEST(Cli, EvalReportsTheWorstWindowAgainstHolding) {
+  TAKENS_REQUIRE_SHARED("h36m/S5");
+  const std::string s5 = (takens::test::shared_data() / "h36m/S5").string();
+  CliRun r = takens("eval '" + s5 + "' --method zero --horizons 5,20");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto p = r.out.find("worst / zero-order hold");
+  ASSERT_NE(p, std::string::npos) << r.out;
+  std::istringstream in(r.out.substr(p + 23));
+  double a = 0, b = 0;
+  in >> a >> b;
+  EXPECT_EQ(a, 1.0);
+  EXPECT_EQ(b, 1.0);
+  r = takens("eval '" + s5 + "' --method robust --horizons 20");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto q = r.out.find("worst / zero-order hold");
+  ASSERT_NE(q, std::string::npos) << r.out;
+  std::istringstream rin(r.out.substr(q + 23));
+  rin >> a;
+  EXPECT_GT(a, 1.0);  // no extrapolator beats holding on every window
+  EXPECT_LT(a, 1e3);
+}
+
+}  // namespace

@@ -46,8 +46,14 @@ void print_results(const std::vector<sim::ActionResult>& results,
       std::cout << "  {\"action\": \"" << r.action << "\", \"windows\": " << r.windows;
       for (std::size_t k = 0; k < cols.size(); ++k)
         std::cout << ", \"" << cols[k] << "\": " << std::setprecision(8) << r.errors[k];
-      std::cout << ", \"failed_fits\": " << r.failed_fits << "}"
-                << (i + 1 < results.size() ? "," : "") << "\n";
+      std::cout << ", \"failed_fits\": " << r.failed_fits;
+      if (!r.worst_vs_zero.empty()) {
+        std::cout << ", \"worst_vs_zero\": [";
+        for (std::size_t k = 0; k < r.worst_vs_zero.size(); ++k)
+          std::cout << (k ? ", " : "") << std::setprecision(6) << r.worst_vs_zero[k];
+        std::cout << "]";
+      }
+      std::cout << "}" << (i + 1 < results.size() ? "," : "") << "\n";
     }
     std::cout << "]\n";
   } else {
@@ -67,6 +73,18 @@ void print_results(const std::vector<sim::ActionResult>& results,
     std::cout << std::left << std::setw(22) << "mean over actions" << std::right;
     for (double m : mean) std::cout << std::setw(14) << std::setprecision(5) << m;
     std::cout << "\n";
+    // How badly the method can fail: its worst window against holding the last frame.
+    std::vector<double> worst;
+    for (const auto& r : results) {
+      if (worst.size() < r.worst_vs_zero.size()) worst.resize(r.worst_vs_zero.size(), 0.0);
+      for (std::size_t k = 0; k < r.worst_vs_zero.size(); ++k)
+        worst[k] = std::max(worst[k], r.worst_vs_zero[k]);
+    }
+    if (!worst.empty()) {
+      std::cout << std::left << std::setw(22) << "worst / zero-order hold" << std::right;
+      for (double w : worst) std::cout << std::setw(14) << std::setprecision(3) << w;
+      std::cout << "\n";
+    }
   }
 }
 

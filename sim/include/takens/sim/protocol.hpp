@@ -60,6 +60,9 @@ struct ActionResult {
   std::size_t windows = 0;
   std::vector<double> errors;   // one per horizon (reconstruct: one value)
   std::size_t failed_fits = 0;  // windows whose DMDd fit failed (forecast held the last frame)
+  // Forecasts, per horizon: the largest ratio over the action's windows of the window's error to
+  // zero-order hold's on the same window (windows where holding is exact are left out).
+  std::vector<double> worst_vs_zero;
 };
 
 // Runs the protocol over `files` (Human3.6M takes). Results are sorted by action name.
