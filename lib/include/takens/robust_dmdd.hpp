@@ -36,8 +36,8 @@
 // per-frame work (bench/explore/stream_cost.cpp): 3.0x. The Gram of differences is well
 // conditioned (no offset, and the ridge bounds its condition number by about p / ridge), so
 // unlike the paper's uncentred Gram it survives the method of snapshots, and float. This batch
-// function allocates (Eigen dynamic matrices); the fixed-memory streaming form is described in
-// docs/beyond-the-paper.md.
+// function allocates (Eigen dynamic matrices); its fixed-memory streaming form, equal to it to
+// rounding, is robust_anticipator.hpp (2.4x to 2.8x the paper's streaming core per frame).
 #pragma once
 
 #include "takens/delay_embedding.hpp"
