@@ -19,10 +19,16 @@ how the recurrence is run:
            displacement at lag h inside the window
   fb       1: forward-backward least squares for k (modified covariance method, fbDMD)
   halflife weighted LS: block row l weighted 2^-((d - l) / (halflife (d + 1))), newest rows most
-  agg      mean | median: how the bag's forecasts are combined (element-wise)
+  agg      mean | median | shrink: how the bag's forecasts are combined (element-wise; shrink:
+           the mean displacement times mean^2 / (mean^2 + var / models), towards holding where
+           the models disagree)
   growth   with clamp: clamp only roots with |lambda|^hmax > growth (1: every |lambda| > 1)
   mixlevels 1: average with the bag of level models (delays + 1, no clamp, lag clip);
            mixdelays=80/.. sets that bag's delays, mixfb=1 fits it forward-backward
+  velclip  with diff=1: clip each channel's forecast velocity to the range of its differences
+           inside the window (no faster than it moved in the window)
+  accclip  with diff=1: clip each step's change of forecast velocity to the largest change of
+           velocity inside the window
   guard    replace a forecast by zero-order hold when it leaves the window's range by more
            than `guard` times the window's span (0: off)
 
@@ -191,12 +197,25 @@ def forecast(w, hmax, v):
             mv = dw.mean(axis=1, keepdims=True) if v["ref"] == "mean" else 0.0  # mean velocity
             k = ar_coefficients(dw - mv, d, v["ridge"], v["rank"], v["fb"] == "1", v["halflife"])
             vel = companion_forecast(dw - mv, k, hmax, v["clamp"], v["growth"]) + mv
+            if v["accclip"] == "1":  # no channel's velocity changing faster than in the window
+                amax = np.max(np.abs(np.diff(dw, axis=1)), axis=1)
+                prev = dw[:, -1]
+                for s in range(hmax):
+                    vel[:, s] = np.clip(vel[:, s], prev - amax, prev + amax)
+                    prev = vel[:, s]
+            if v["velclip"] == "1":  # no channel faster than it went inside the window
+                vel = np.clip(vel, dw.min(axis=1, keepdims=True), dw.max(axis=1, keepdims=True))
             f = w[:, -1:] + np.cumsum(vel, axis=1)
         else:
             k = ar_coefficients(wc, d, v["ridge"], v["rank"], v["fb"] == "1", v["halflife"])
             f = companion_forecast(wc, k, hmax, v["clamp"], v["growth"]) + r
         fs.append(f)
-    f = np.median(fs, axis=0) if v["agg"] == "median" else np.mean(fs, axis=0)
+    if v["agg"] == "shrink":  # the bag's mean displacement, shrunk where its members disagree
+        D = np.array(fs) - w[:, -1:][None]
+        mean, var = D.mean(axis=0), D.var(axis=0) / len(fs)
+        f = w[:, -1:] + mean * mean ** 2 / np.maximum(mean ** 2 + var, 1e-300)
+    else:
+        f = np.median(fs, axis=0) if v["agg"] == "median" else np.mean(fs, axis=0)
     if v["mixlevels"] == "1":  # average with the level-domain bag (d+1 delays, no clamp, lag clip)
         lv = dict(v, diff="0", clamp=v["mixclamp"], ridge=0.0, lagclip="1", mixlevels="0",
                   delays=v["mixdelays"] or [d + 1 for d in ds], fb=v["mixfb"])
@@ -223,7 +242,7 @@ def baseline(w, hmax, kind):
 DEFAULT = dict(ref="none", ridge=0.0, rank="eps", clamp="none", guard=0.0, diff="0", lagclip="0", growth=1.0,
                mixlevels="0", mixclamp="none", fb="0",
                mixdelays=None, mixfb="0", halflife=0.0,
-               agg="mean")
+               agg="mean", velclip="0", accclip="0")
 
 
 def parse_variant(text, delays):
