@@ -174,8 +174,10 @@ void make_frame(int k, int m, std::mt19937& rng, Scalar* out) {
   if (k % 997 == 5) out[k % m] = std::numeric_limits<Scalar>::quiet_NaN();
 }
 
-template <typename Core>
-void run_10000_frames(int m, int targets, int refit_period) {
+// Constructs `Core`, then runs 10,000 frames of push + forecast(20) armed; `paths(stats)` checks
+// that the input took the core's paths.
+template <typename Core, typename Paths>
+void run_10000_frames_with(int m, int targets, int refit_period, Paths paths) {
   using Scalar = typename Core::scalar_type;
   typename Core::Config cfg;
   cfg.channels = m;
@@ -206,10 +208,26 @@ void run_10000_frames(int m, int targets, int refit_period) {
   const auto& s = core->stats();
   EXPECT_EQ(s.frames + s.rejected_frames, 10000u);
   EXPECT_GT(s.rejected_frames, 0u);
-  EXPECT_GT(s.truncated_refits, 0u);
-  EXPECT_GT(s.rank_zero_refits, 0u);
-  EXPECT_GT(s.clamped_refits, 0u);
-  EXPECT_GT(s.guarded_forecasts + s.fallback_forecasts, 0u);
+  paths(s);
+}
+
+template <typename Core>
+void run_10000_frames(int m, int targets, int refit_period) {
+  run_10000_frames_with<Core>(m, targets, refit_period, [](const auto& s) {
+    EXPECT_GT(s.truncated_refits, 0u);
+    EXPECT_GT(s.rank_zero_refits, 0u);
+    EXPECT_GT(s.clamped_refits, 0u);
+    EXPECT_GT(s.guarded_forecasts + s.fallback_forecasts, 0u);
+  });
+}
+
+// The robust core: fitted, clamped and still (zero-velocity) models.
+template <typename Core>
+void run_robust_10000_frames(int m, int targets, int refit_period) {
+  run_10000_frames_with<Core>(m, targets, refit_period, [](const auto& s) {
+    EXPECT_GT(s.still_models, 0u);
+    EXPECT_GT(s.clamped_models, 0u);
+  });
 }
 
 TEST(NoAlloc, M5F5FloatTenThousandFrames) {
@@ -220,43 +238,6 @@ TEST(NoAlloc, M17F17DoubleTenThousandFrames) {
 }
 TEST(NoAlloc, M5F1FloatRefitEveryFourthFrame) {
   run_10000_frames<takens::Anticipator<float, 15, 100, 20, 20, 3>>(15, 3, 4);
-}
-
-// The robust core over the same input: every path (fitted, clamped, still windows, rejected
-// frames) without an allocation.
-template <typename Core>
-void run_robust_10000_frames(int m, int targets, int refit_period) {
-  using Scalar = typename Core::scalar_type;
-  typename Core::Config cfg;
-  cfg.channels = m;
-  cfg.context = 100;
-  cfg.delays = 80;
-  cfg.target_count = targets;
-  for (int t = 0; t < targets; ++t) cfg.targets[static_cast<std::size_t>(t)] = (t * 7) % m;
-  cfg.refit_period = refit_period;
-  auto core = std::make_unique<Core>();
-  ASSERT_EQ(core->configure(cfg), takens::Status::ok);
-  std::mt19937 rng(42);
-  std::array<Scalar, Core::max_channels> frame{};
-  std::array<Scalar, Core::max_targets * 20> out{};
-  int bad = 0;
-  {
-    Armed armed;
-    for (int k = 0; k < 10000; ++k) {
-      make_frame<Scalar>(k, m, rng, frame.data());
-      core->push(frame.data());
-      core->forecast(20, out.data());
-      for (int j = 0; j < 20 * targets; ++j)
-        bad += std::isfinite(out[static_cast<std::size_t>(j)]) ? 0 : 1;
-    }
-  }
-  EXPECT_EQ(g_allocations.load(), 0);
-  EXPECT_EQ(bad, 0);
-  const auto& s = core->stats();
-  EXPECT_EQ(s.frames + s.rejected_frames, 10000u);
-  EXPECT_GT(s.rejected_frames, 0u);
-  EXPECT_GT(s.still_models, 0u);
-  EXPECT_GT(s.clamped_models, 0u);
 }
 
 TEST(NoAlloc, RobustM5F5FloatTenThousandFrames) {

@@ -61,6 +61,7 @@
 #pragma once
 
 #include "takens/ar_clamp.hpp"
+#include "takens/small_cholesky.hpp"
 #include "takens/small_complex.hpp"
 #include "takens/status.hpp"
 
@@ -335,35 +336,13 @@ class Anticipator {
     if (!(dmax > Accum(0))) return Status::rank_zero;
     const Accum floor = tol_ * dmax;
     bool full = cfg_.max_rank == 0 || cfg_.max_rank >= p;
-    // In-place Cholesky G_XX = L L^T.
-    for (int j = 0; full && j < p; ++j) {
-      Accum djj = A(L_, j, j);
-      for (int k = 0; k < j; ++k) djj -= A(L_, j, k) * A(L_, j, k);
-      if (!(djj > floor)) {
-        full = false;
-        break;
-      }
-      const Accum ljj = std::sqrt(djj);
-      A(L_, j, j) = ljj;
-      for (int i = j + 1; i < p; ++i) {
-        Accum v = A(L_, i, j);
-        for (int k = 0; k < j; ++k) v -= A(L_, i, k) * A(L_, j, k);
-        A(L_, i, j) = v / ljj;
-      }
-    }
+    // In-place Cholesky G_XX = L L^T (small_cholesky.hpp).
+    full = full && detail::cholesky_in_place(L_.data(), p, kMaxP, floor);
     if (!full) return fit_truncated(floor);
     // k = G_XX^-1 g, g = X^T x_c.
     const Accum* newest = gram_back(0);  // g(i) = <h_i, h_p> = newest[p - i]
-    for (int i = 0; i < p; ++i) {
-      Accum v = newest[p - i];
-      for (int k = 0; k < i; ++k) v -= A(L_, i, k) * coef_[static_cast<std::size_t>(k)];
-      coef_[static_cast<std::size_t>(i)] = v / A(L_, i, i);
-    }
-    for (int i = p - 1; i >= 0; --i) {
-      Accum v = coef_[static_cast<std::size_t>(i)];
-      for (int k = i + 1; k < p; ++k) v -= A(L_, k, i) * coef_[static_cast<std::size_t>(k)];
-      coef_[static_cast<std::size_t>(i)] = v / A(L_, i, i);
-    }
+    for (int i = 0; i < p; ++i) coef_[static_cast<std::size_t>(i)] = newest[p - i];
+    detail::cholesky_solve(L_.data(), p, kMaxP, coef_.data());
     for (int i = 0; i < p; ++i) {
       if (!std::isfinite(coef_[static_cast<std::size_t>(i)])) return Status::rank_zero;
       coef_s_[static_cast<std::size_t>(i)] =

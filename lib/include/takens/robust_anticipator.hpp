@@ -39,6 +39,7 @@
 #pragma once
 
 #include "takens/ar_clamp.hpp"
+#include "takens/small_cholesky.hpp"
 #include "takens/status.hpp"
 
 #include <array>
@@ -401,32 +402,12 @@ class RobustAnticipator {
     }
     const Accum shift = cfg_.ridge * trace / static_cast<Accum>(p);
     for (int t = 0; t < p; ++t) L(t, t) += shift;
-    // In-place Cholesky, then L y = r, L^T k = y (in coef).
-    for (int j = 0; j < p; ++j) {
-      Accum djj = L(j, j);
-      for (int k = 0; k < j; ++k) djj -= L(j, k) * L(j, k);
-      if (!(djj > Accum(0))) {
-        ++stats_.failed_models;
-        return;
-      }
-      const Accum ljj = std::sqrt(djj);
-      L(j, j) = ljj;
-      for (int i = j + 1; i < p; ++i) {
-        Accum v = L(i, j);
-        for (int k = 0; k < j; ++k) v -= L(i, k) * L(j, k);
-        L(i, j) = v / ljj;
-      }
+    // In-place Cholesky, then L L^T k = r (in coef; small_cholesky.hpp).
+    if (!detail::cholesky_in_place(chol_.data(), p, kMaxP, Accum(0))) {
+      ++stats_.failed_models;
+      return;
     }
-    for (int i = 0; i < p; ++i) {
-      Accum v = md.coef[idx(i)];
-      for (int k = 0; k < i; ++k) v -= L(i, k) * md.coef[idx(k)];
-      md.coef[idx(i)] = v / L(i, i);
-    }
-    for (int i = p - 1; i >= 0; --i) {
-      Accum v = md.coef[idx(i)];
-      for (int k = i + 1; k < p; ++k) v -= L(k, i) * md.coef[idx(k)];
-      md.coef[idx(i)] = v / L(i, i);
-    }
+    detail::cholesky_solve(chol_.data(), p, kMaxP, md.coef.data());
     for (int i = 0; i < p; ++i) {
       if (!std::isfinite(md.coef[idx(i)])) {
         ++stats_.failed_models;

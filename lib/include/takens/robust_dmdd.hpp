@@ -56,21 +56,21 @@ namespace takens {
 
 template <typename Scalar>
 struct RobustDmddOptions {
-  int delays = 80;                // d, as the paper's: sets the middle model's columns c = n - d
-  Scalar ridge = Scalar(1e-3);    // Tikhonov weight relative to trace(G_XX) / p; 0: plain LS
-  bool clamp_unstable = true;     // |lambda| > 1 onto the unit circle
-  bool bag = true;                // average the models with c/2, c, 3c/2 columns (else c only)
-  bool differences = true;        // model frame differences (false: the frames, as the paper)
+  int delays = 80;              // d, as the paper's: sets the middle model's columns c = n - d
+  Scalar ridge = Scalar(1e-3);  // Tikhonov weight relative to trace(G_XX) / p; 0: plain LS
+  bool clamp_unstable = true;   // |lambda| > 1 onto the unit circle
+  bool bag = true;              // average the models with c/2, c, 3c/2 columns (else c only)
+  bool differences = true;      // model frame differences (false: the frames, as the paper)
   // Forward-backward least squares: k must also predict each delay vector from the p after it,
   // reversed in time (Marple's modified covariance method; fbDMD's idea against noise bias).
   bool forward_backward = true;
 };
 
 struct RobustDmddInfo {
-  int models = 0;         // models averaged
-  int clamped_models = 0; // models with at least one eigenvalue clamped
-  int failed_models = 0;  // models left out (singular solve or eigensolver failure)
-  bool held = false;      // no usable model or a non-finite forecast: zero-order hold returned
+  int models = 0;          // models averaged
+  int clamped_models = 0;  // models with at least one eigenvalue clamped
+  int failed_models = 0;   // models left out (singular solve or eigensolver failure)
+  bool held = false;       // no usable model or a non-finite forecast: zero-order hold returned
 };
 
 namespace detail {
@@ -233,7 +233,8 @@ Status robust_dmdd_filter(const Eigen::MatrixBase<Derived>& window, int horizon,
     // x_{n+h} = x_n + sum_{s<=h} v_s, v_s = sum_i V(s, i) (f_{i+1} - f_i) over the last L
     // frames f_0..f_{L-1}.
     filter.setZero(horizon, L);
-    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> cum = Eigen::Matrix<Scalar, 1, Eigen::Dynamic>::Zero(p_max);
+    Eigen::Matrix<Scalar, 1, Eigen::Dynamic> cum =
+        Eigen::Matrix<Scalar, 1, Eigen::Dynamic>::Zero(p_max);
     for (int h = 0; h < horizon; ++h) {
       cum += V.row(h);
       filter(h, L - 1) = Scalar(1);

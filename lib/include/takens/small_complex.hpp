@@ -20,8 +20,12 @@ struct SmallComplex {
   constexpr T real() const { return re; }
   constexpr T imag() const { return im; }
 
-  friend constexpr SmallComplex operator+(SmallComplex a, SmallComplex b) { return {a.re + b.re, a.im + b.im}; }
-  friend constexpr SmallComplex operator-(SmallComplex a, SmallComplex b) { return {a.re - b.re, a.im - b.im}; }
+  friend constexpr SmallComplex operator+(SmallComplex a, SmallComplex b) {
+    return {a.re + b.re, a.im + b.im};
+  }
+  friend constexpr SmallComplex operator-(SmallComplex a, SmallComplex b) {
+    return {a.re - b.re, a.im - b.im};
+  }
   friend constexpr SmallComplex operator*(SmallComplex a, SmallComplex b) {
     return {a.re * b.re - a.im * b.im, a.re * b.im + a.im * b.re};
   }
@@ -41,16 +45,24 @@ struct SmallComplex {
   SmallComplex& operator+=(SmallComplex b) { return *this = *this + b; }
   SmallComplex& operator-=(SmallComplex b) { return *this = *this - b; }
   SmallComplex& operator*=(SmallComplex b) { return *this = *this * b; }
-  friend constexpr bool operator==(SmallComplex a, SmallComplex b) { return a.re == b.re && a.im == b.im; }
+  friend constexpr bool operator==(SmallComplex a, SmallComplex b) {
+    return a.re == b.re && a.im == b.im;
+  }
 };
 
 template <typename T>
-T abs(SmallComplex<T> z) { return std::sqrt(z.re * z.re + z.im * z.im); }  // not hypot: 10x slower, and our magnitudes are far from overflow
+T abs(SmallComplex<T> z) {
+  return std::sqrt(z.re * z.re + z.im * z.im);
+}  // not hypot: 10x slower, and our magnitudes are far from overflow
 
 template <typename T>
-bool isfinite(SmallComplex<T> z) { return std::isfinite(z.re) && std::isfinite(z.im); }
+bool isfinite(SmallComplex<T> z) {
+  return std::isfinite(z.re) && std::isfinite(z.im);
+}
 
 template <typename T>
-SmallComplex<T> polar(T r, T theta) { return {r * std::cos(theta), r * std::sin(theta)}; }
+SmallComplex<T> polar(T r, T theta) {
+  return {r * std::cos(theta), r * std::sin(theta)};
+}
 
 }  // namespace takens
