@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <cerrno>
+#include <cstdlib>
 #include <cwchar>
 #include <fstream>
 #include <iterator>
@@ -87,6 +88,10 @@ Result<const Hidapi*> hidapi(HidBackend b) {
   std::call_once(once[i], [&h, i] {
     h.soname = i == 0 ? "libhidapi-hidraw.so.0" : "libhidapi-libusb.so.0";
     h.package = i == 0 ? "libhidapi-hidraw0" : "libhidapi-libusb0";
+    // Another file instead (tests of a missing library; a hidapi built elsewhere).
+    if (const char* o = std::getenv(i == 0 ? "TAKENS_HIDAPI_HIDRAW" : "TAKENS_HIDAPI_LIBUSB");
+        o && *o)
+      h.soname = o;
     load(h);
   });
   if (!h.lib) return Error{Errc::kNotSupported, 0, h.load_error};

@@ -29,6 +29,12 @@ if(UMOCKDEV_FOUND)
         ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
     endif()
   endif()
+  # hidapi's libusb backend absent (another file name to dlopen): a clear error, hidraw works.
+  add_test(NAME drivers.transport.hidapi_libusb_absent
+    COMMAND test_drivers_transport --gtest_filter=TransportHidLibusb.AbsentLibraryIsAClearError)
+  set_tests_properties(drivers.transport.hidapi_libusb_absent PROPERTIES
+    ENVIRONMENT "TAKENS_HIDAPI_LIBUSB=libhidapi-libusb-absent.so.0"
+    PASS_REGULAR_EXPRESSION "\\[  PASSED  \\] 1 test")
 endif()
 
 # The live subcommands end to end (fake-device, record, anticipate, devices) through ptys.

@@ -15,6 +15,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -552,7 +553,33 @@ TEST(TransportHidLibusb, AbsentUsbHidDeviceIsNotFound) {
   EXPECT_EQ(d2.error().code, td::Errc::kNotFound) << d2.error().message;
 }
 
+// Run by CTest drivers.transport.hidapi_libusb_absent with $TAKENS_HIDAPI_LIBUSB naming a file
+// that does not exist: the libusb backend is a clear error, hidraw still works.
+TEST(TransportHidLibusb, AbsentLibraryIsAClearError) {
+  const char* lib = std::getenv("TAKENS_HIDAPI_LIBUSB");
+  if (!lib || !*lib) GTEST_SKIP() << "set TAKENS_HIDAPI_LIBUSB to a missing file (CTest does)";
+  const auto st = td::hid_backend_available(td::HidBackend::kLibusb);
+  ASSERT_FALSE(st);
+  EXPECT_EQ(st.error().code, td::Errc::kNotSupported);
+  EXPECT_NE(st.error().message.find(std::string("cannot load ") + lib), std::string::npos)
+      << st.error().message;
+  EXPECT_NE(st.error().message.find("Debian package libhidapi-libusb0"), std::string::npos)
+      << st.error().message;
+  auto open = td::HidDevice::open("usb:1-3:1.0");
+  ASSERT_FALSE(open);
+  EXPECT_EQ(open.error().code, td::Errc::kNotSupported);
+  EXPECT_EQ(open.error().message.rfind("open HID usb:1-3:1.0: cannot load ", 0), 0u)
+      << open.error().message;
+  auto usb = td::list_hid_devices(td::HidBackend::kLibusb);
+  ASSERT_FALSE(usb);
+  EXPECT_EQ(usb.error().code, td::Errc::kNotSupported);
+  EXPECT_TRUE(td::hid_backend_available(td::HidBackend::kHidraw));
+  EXPECT_TRUE(td::list_hid_devices());  // hidraw alone
+}
+
 TEST(TransportHidLibusb, BothBackendsLoadAndEnumerate) {
+  if (const char* lib = std::getenv("TAKENS_HIDAPI_LIBUSB"); lib && *lib)
+    GTEST_SKIP() << "TAKENS_HIDAPI_LIBUSB is set";
   // Debian 12's libhidapi-dev depends on both runtime packages (scripts/setup.sh installs them).
   ASSERT_TRUE(td::hid_backend_available(td::HidBackend::kHidraw))
       << td::hid_backend_available(td::HidBackend::kHidraw).error().message;

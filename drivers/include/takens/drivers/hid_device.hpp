@@ -7,7 +7,7 @@
 // same symbols and call their own exported functions through the PLT, so neither is linked: each
 // is loaded with dlopen(RTLD_LOCAL) on first use, where its calls bind to itself. A library that
 // is absent gives Errc::kNotSupported naming the file and the package; the other backend still
-// works.
+// works. $TAKENS_HIDAPI_HIDRAW / $TAKENS_HIDAPI_LIBUSB name another file to load instead.
 //
 // A device's `path` is what follows "hid:" in a device spec: "/dev/hidraw3" (hidraw), or
 // "usb:1-3:1.0" (libusb: bus-port[.port...]:configuration.interface, hidapi's libusb path;
