@@ -63,21 +63,27 @@ constexpr const char* kHubDescriptors =
 
 const std::string kHubSys = "/devices/pci0000:00/0000:00:14.0/usb1/1-4";
 
+// The hub alone (hub_description() adds the root hub, which add_again() must not add twice).
+std::string hub_only_description();
+
 std::string hub_description() {
-  return "P: " + kHubSys +
-         "\nN: bus/usb/001/007\nE: BUSNUM=001\nE: DEVNAME=/dev/bus/usb/001/007\nE: DEVNUM=007\n"
-         "E: DEVTYPE=usb_device\nE: DRIVER=usb\nE: SUBSYSTEM=usb\nA: busnum=1\nA: devnum=7\n"
-         "A: idProduct=7a4b\nA: idVendor=1209\nA: manufacturer=Takens\nA: product=Suit hub\n"
-         "A: serial=HUB0001\nA: speed=12\nA: devpath=4\nA: bConfigurationValue=1\n"
-         "H: descriptors=" +
-         std::string(kHubDescriptors) +
-         "\n\n"
+  return hub_only_description() +
          "P: /devices/pci0000:00/0000:00:14.0/usb1\nN: bus/usb/001/001\nE: BUSNUM=001\n"
          "E: DEVNAME=/dev/bus/usb/001/001\nE: DEVNUM=001\nE: DEVTYPE=usb_device\nE: DRIVER=usb\n"
          "E: SUBSYSTEM=usb\nA: busnum=1\nA: devnum=1\nA: idProduct=0002\nA: idVendor=1d6b\n"
          "A: speed=480\nA: devpath=0\nA: bConfigurationValue=1\n"
          "H: descriptors=12010002090001406B1D020006050302010109021900010100E0000904000001090000000"
          "705810304000C\n\n";
+}
+
+std::string hub_only_description() {
+  return "P: " + kHubSys +
+         "\nN: bus/usb/001/007\nE: BUSNUM=001\nE: DEVNAME=/dev/bus/usb/001/007\nE: DEVNUM=007\n"
+         "E: DEVTYPE=usb_device\nE: DRIVER=usb\nE: SUBSYSTEM=usb\nA: busnum=1\nA: devnum=7\n"
+         "A: idProduct=7a4b\nA: idVendor=1209\nA: manufacturer=Takens\nA: product=Suit hub\n"
+         "A: serial=HUB0001\nA: speed=12\nA: devpath=4\nA: bConfigurationValue=1\n"
+         "H: descriptors=" +
+         std::string(kHubDescriptors) + "\n\n";
 }
 
 std::vector<std::uint8_t> unhex(const std::string& s) {
@@ -111,6 +117,16 @@ struct MockHub {
   ~MockHub() {
     g_object_unref(handler);
     g_object_unref(tb);
+  }
+  // Back after remove(): described and attached again, a fresh device to libusb.
+  bool add_again() {
+    GError* err = nullptr;
+    umockdev_testbed_detach_ioctl(tb, "/dev/bus/usb/001/007", nullptr);
+    emu.replug();
+    if (!umockdev_testbed_add_from_string(tb, hub_only_description().c_str(), &err)) return false;
+    if (!umockdev_testbed_attach_ioctl(tb, "/dev/bus/usb/001/007", handler, &err)) return false;
+    umockdev_testbed_uevent(tb, ("/sys" + kHubSys).c_str(), "add");
+    return true;
   }
   void remove() {
     umockdev_testbed_uevent(tb, ("/sys" + kHubSys).c_str(), "remove");
@@ -816,6 +832,104 @@ TEST(TransportHidLibusb, UmockdevTakensRecordGetsTheReports) {
   std::printf("  takens record hid:usb: %zu of %d reports written, in order\n", got, kReports);
   EXPECT_EQ(not_encoded, 0u);
   EXPECT_GE(got, static_cast<std::size_t>(kReports * 3 / 4)) << err_text;
+  std::filesystem::remove_all(dir);
+}
+#endif
+
+#ifdef TAKENS_BIN
+// The hub unplugged for 0.6 s in the middle of `takens record`, then plugged in again: the
+// recorder reports the disconnect, reopens the hub (a new libusb context finds it again) and
+// resumes; everything received before and after is in the log, in order, nothing invented.
+TEST(TransportUsbSuitHub, UmockdevTakensRecordResumesAfterUnplug) {
+  MockHub hub;
+  REQUIRE_UMOCKDEV();
+  ASSERT_TRUE(hub.ok);
+  constexpr int kBatches = 60;
+  const auto batches = make_batches(kBatches, 77);
+  // A hub that loses power restarts: after the replug its clock and sequence numbers start
+  // again, and it sends its identity first. Frames: identity + batches 0..29, then identity +
+  // batches 30..59 with the timestamps and sequence numbers of a fresh start.
+  const auto split_frames = [](const std::vector<std::uint8_t>& all) {
+    std::vector<std::vector<std::uint8_t>> out;
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < all.size(); ++i)
+      if (all[i] == 0) {
+        out.emplace_back(all.begin() + static_cast<long>(at),
+                         all.begin() + static_cast<long>(i + 1));
+        at = i + 1;
+      }
+    return out;
+  };
+  const auto before_frames =
+      split_frames(encode_stream({batches.begin(), batches.begin() + kBatches / 2}, 0));
+  const auto after_frames =
+      split_frames(encode_stream({batches.begin() + kBatches / 2, batches.end()}, 0));
+  ASSERT_EQ(before_frames.size() + after_frames.size(), static_cast<std::size_t>(kBatches + 2));
+  char dir_template[] = "/tmp/takens-usb-replug-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  const std::string dir = dir_template;
+  const std::string log = dir + "/rec.csv";
+  TakensChild rec({"record", "suit:usb:1-4=RightHand,LeftHand,RightFoot,LeftFoot,Root", "--seconds",
+                   "5", "-o", log},
+                  dir + "/rec.err");
+  ASSERT_GT(rec.pid, 0);
+  std::this_thread::sleep_for(500ms);
+  for (const auto& f : before_frames) {
+    hub.emu.queue_in(0x81, f);
+    std::this_thread::sleep_for(40ms);
+  }
+  std::this_thread::sleep_for(100ms);
+  hub.emu.unplug();
+  hub.remove();
+  std::this_thread::sleep_for(600ms);
+  ASSERT_TRUE(hub.add_again());
+  std::this_thread::sleep_for(600ms);  // the recorder's back-off (0.1 s doubling) finds it
+  for (const auto& f : after_frames) {
+    hub.emu.queue_in(0x81, f);
+    std::this_thread::sleep_for(40ms);
+  }
+  std::string err_text;
+  ASSERT_TRUE(rec.finish(15s, err_text)) << err_text;
+  EXPECT_NE(err_text.find("1 disconnects, 1 reconnects"), std::string::npos) << err_text;
+
+  std::vector<double> want;  // RightHand x, in time order
+  for (const auto& b : batches)
+    for (std::size_t k = 0; k < 4; ++k)
+      want.push_back(static_cast<double>(b.sensors[0].raw[k][0]) *
+                     static_cast<double>(b.sensors[0].scale));
+  std::ifstream in(log);
+  ASSERT_TRUE(in) << err_text;
+  std::string line;
+  bool header = false;
+  std::size_t next = 0, before = 0, after = 0, not_encoded = 0, empty = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    if (!header) {
+      header = true;
+      continue;
+    }
+    const auto cells = split_csv(line);
+    ASSERT_EQ(cells.size(), 16u);
+    if (cells[1].empty()) {
+      ++empty;
+      continue;
+    }
+    const double v = std::stod(cells[1]);
+    std::size_t i = next;
+    while (i < want.size() && std::abs(want[i] - v) > 1e-6) ++i;
+    if (i == want.size()) {
+      ++not_encoded;
+      continue;
+    }
+    (i < 120 ? before : after)++;
+    next = i + 1;
+  }
+  std::printf("  unplug/replug: %zu samples before, %zu empty rows, %zu samples after\n", before,
+              empty, after);
+  EXPECT_EQ(not_encoded, 0u);
+  EXPECT_GE(before, 110u) << err_text;  // of the 120 sent before the unplug
+  EXPECT_GE(after, 100u) << err_text;   // of the 120 sent after
+  EXPECT_GT(empty, 0u);                 // the outage, as empty cells
   std::filesystem::remove_all(dir);
 }
 #endif

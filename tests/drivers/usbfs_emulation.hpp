@@ -55,6 +55,16 @@ class UsbfsEmulation {
     std::lock_guard lock(m);
     unplugged_ = true;
   }
+  // Plugged in again: a fresh device (URBs of the old connection are dropped).
+  void replug() {
+    std::lock_guard lock(m);
+    for (auto& u : pending_) g_object_unref(u.urb);
+    for (auto& u : done_) g_object_unref(u.urb);
+    pending_.clear();
+    done_.clear();
+    in_.clear();
+    unplugged_ = false;
+  }
   std::size_t queued_in(std::uint8_t ep) {
     std::lock_guard lock(m);
     std::size_t n = 0;
