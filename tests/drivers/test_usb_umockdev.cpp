@@ -638,7 +638,8 @@ std::vector<std::string> split_csv(const std::string& line) {
 struct TakensChild {
   pid_t pid = -1;
   std::string err;
-  TakensChild(std::vector<std::string> args, std::string err_file) : err(std::move(err_file)) {
+  TakensChild(std::vector<std::string> args, std::string err_file, const std::string& out_file = "")
+      : err(std::move(err_file)) {
     args.insert(args.begin(), TAKENS_BIN);
     std::vector<char*> argv;
     for (auto& a : args) argv.push_back(a.data());
@@ -646,6 +647,9 @@ struct TakensChild {
     posix_spawn_file_actions_t fa;
     posix_spawn_file_actions_init(&fa);
     posix_spawn_file_actions_addopen(&fa, 2, err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    if (!out_file.empty())
+      posix_spawn_file_actions_addopen(&fa, 1, out_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC,
+                                       0644);
     if (posix_spawn(&pid, TAKENS_BIN, &fa, nullptr, argv.data(), environ) != 0) pid = -1;
     posix_spawn_file_actions_destroy(&fa);
   }
@@ -930,6 +934,74 @@ TEST(TransportUsbSuitHub, UmockdevTakensRecordResumesAfterUnplug) {
   EXPECT_GE(before, 110u) << err_text;  // of the 120 sent before the unplug
   EXPECT_GE(after, 100u) << err_text;   // of the 120 sent after
   EXPECT_GT(empty, 0u);                 // the outage, as empty cells
+  std::filesystem::remove_all(dir);
+}
+#endif
+
+#ifdef TAKENS_BIN
+// `takens anticipate` M5F5 on the mocked hub: the sites from the config, forecasts 20 frames
+// ahead once 100 frames (1 s) of context are held, one CSV row per frame after that.
+TEST(TransportUsbSuitHub, UmockdevTakensAnticipateForecasts) {
+  MockHub hub;
+  REQUIRE_UMOCKDEV();
+  ASSERT_TRUE(hub.ok);
+  constexpr int kBatches = 60;  // 240 frames
+  // A smooth motion (so that the forecasts are of something): sines per site and axis.
+  std::vector<suit::SampleBatch> batches = make_batches(kBatches, 5);
+  for (int b = 0; b < kBatches; ++b)
+    for (std::size_t s = 0; s < 5; ++s)
+      for (std::size_t k = 0; k < 4; ++k)
+        for (std::size_t a = 0; a < 3; ++a)
+          batches[static_cast<std::size_t>(b)].sensors[s].raw[k][a] =
+              static_cast<std::int16_t>(4000 * std::sin(0.05 * (4 * b + static_cast<int>(k)) *
+                                                            (1 + 0.3 * static_cast<double>(a)) +
+                                                        static_cast<double>(s)));
+  std::vector<std::vector<std::uint8_t>> frames;
+  {
+    const auto all = encode_stream(batches, 0);
+    std::size_t at = 0;
+    for (std::size_t i = 0; i < all.size(); ++i)
+      if (all[i] == 0) {
+        frames.emplace_back(all.begin() + static_cast<long>(at),
+                            all.begin() + static_cast<long>(i + 1));
+        at = i + 1;
+      }
+  }
+  char dir_template[] = "/tmp/takens-usb-anticipate-XXXXXX";
+  ASSERT_NE(mkdtemp(dir_template), nullptr);
+  const std::string dir = dir_template;
+  TakensChild ant({"anticipate", "suit:usb:1-4=RightHand,LeftHand,RightFoot,LeftFoot,Root",
+                   "--config", "M5F5", "--horizon", "20", "--seconds", "4"},
+                  dir + "/ant.err", dir + "/ant.csv");
+  ASSERT_GT(ant.pid, 0);
+  std::this_thread::sleep_for(500ms);
+  for (const auto& f : frames) {
+    hub.emu.queue_in(0x81, f);
+    std::this_thread::sleep_for(40ms);
+  }
+  std::string err_text;
+  ASSERT_TRUE(ant.finish(15s, err_text)) << err_text;
+  std::ifstream in(dir + "/ant.csv");
+  std::string line;
+  ASSERT_TRUE(std::getline(in, line)) << err_text;
+  EXPECT_EQ(line.rfind("t_s,forecast_t_s,latency_us,frame_age_us,status,", 0), 0u) << line;
+  const std::size_t columns = split_csv(line).size();
+  EXPECT_EQ(columns, 5u + 15u);
+  std::size_t rows = 0, finite = 0;
+  while (std::getline(in, line)) {
+    const auto cells = split_csv(line);
+    ASSERT_EQ(cells.size(), columns) << line;
+    ++rows;
+    bool ok = true;
+    for (std::size_t c = 5; c < cells.size(); ++c)
+      ok = ok && !cells[c].empty() && std::isfinite(std::stod(cells[c]));
+    finite += ok ? 1 : 0;
+  }
+  std::printf("  takens anticipate suit:usb: %zu forecasts (%zu finite)\n", rows, finite);
+  std::printf("  %s", err_text.substr(err_text.rfind("takens:")).c_str());
+  // 240 frames, forecasts from frame 100 on: 141 when every frame is released.
+  EXPECT_GE(rows, 130u) << err_text;
+  EXPECT_EQ(finite, rows);
   std::filesystem::remove_all(dir);
 }
 #endif
