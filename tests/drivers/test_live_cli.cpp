@@ -530,8 +530,11 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
   std::vector<std::string> args = {"record"};
   for (const auto& l : lines) args.push_back(split(l, '\t').at(1));
   EXPECT_EQ(args[1], "witmotion:" + link + "-RightHand@115200=RightHand");
-  // 7 s: room for one more back-off step (2.5 s + 1.6 or 3.2 s to the reconnection).
-  for (const char* a : {"--seconds", "7", "-o"}) args.push_back(a);
+  // 7 s: room for one more back-off step (2.5 s + 1.6 or 3.2 s to the reconnection). A latency
+  // bound of 0.5 s instead of 0.1 s: on a loaded CI machine (parallel tests and builds) the
+  // reader threads can stall past 0.1 s, and a sample later than the bound is counted "late"
+  // and not written, which is the assembler's documented recovery, not what this test is about.
+  for (const char* a : {"--seconds", "7", "--max-latency", "0.5", "-o"}) args.push_back(a);
   args.push_back(rec);
   Child record(args, tmp("kill_rec.err"), tmp("kill_rec.out"));
   std::this_thread::sleep_for(2500ms);  // 1.5 s of samples
