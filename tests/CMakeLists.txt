@@ -1,16 +1,21 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# takens_add_test(NAME SOURCES... [LIBS ...]): one GoogleTest binary, its tests registered in CTest.
+# takens_add_test(NAME SOURCES... [LIBS ...] [TEST_FILTER expr]): one GoogleTest binary, its
+# tests registered in CTest (TEST_FILTER: only those matching the GoogleTest filter).
 function(takens_add_test name)
-  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  cmake_parse_arguments(ARG "" "TEST_FILTER" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
   target_link_libraries(${name} PRIVATE GTest::gtest_main takens_warnings ${ARG_LIBS})
   target_compile_definitions(${name} PRIVATE
     TAKENS_SHARED_DATA="${TAKENS_SHARED_DATA}"
     TAKENS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  set(filter "")
+  if(ARG_TEST_FILTER)
+    set(filter TEST_FILTER ${ARG_TEST_FILTER})
+  endif()
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 ${filter})
 endfunction()
 
 takens_add_test(test_core SOURCES core/test_delay_embedding.cpp core/test_dmd.cpp

@@ -530,11 +530,10 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
   std::vector<std::string> args = {"record"};
   for (const auto& l : lines) args.push_back(split(l, '\t').at(1));
   EXPECT_EQ(args[1], "witmotion:" + link + "-RightHand@115200=RightHand");
-  // 7 s: room for one more back-off step (2.5 s + 1.6 or 3.2 s to the reconnection). A latency
-  // bound of 0.5 s instead of 0.1 s: on a loaded CI machine (parallel tests and builds) the
-  // reader threads can stall past 0.1 s, and a sample later than the bound is counted "late"
-  // and not written, which is the assembler's documented recovery, not what this test is about.
-  for (const char* a : {"--seconds", "7", "--max-latency", "0.5", "-o"}) args.push_back(a);
+  // 7 s: room for one more back-off step (2.5 s + 1.6 or 3.2 s to the reconnection). CTest runs
+  // this test alone (tests/drivers/CMakeLists.txt): the pty numbers freed by the kill must not go
+  // to another test's fake device.
+  for (const char* a : {"--seconds", "7", "-o"}) args.push_back(a);
   args.push_back(rec);
   Child record(args, tmp("kill_rec.err"), tmp("kill_rec.out"));
   std::this_thread::sleep_for(2500ms);  // 1.5 s of samples
@@ -642,4 +641,11 @@ TEST(LiveCli, BadSpecsAndAbsentDevicesAreErrors) {
     const std::string err = slurp(err_file);
     EXPECT_NE(err.find(c.message), std::string::npos) << c.spec << ": " << err;
   }
+  // An option of the paper's method given to the robust one is an error, not ignored.
+  Child ant({"anticipate", "witmotion:" + tmp("absent-tty"), "--no-clamp", "--seconds", "1"},
+            tmp("bad_ant.err"), tmp("bad_ant.out"));
+  EXPECT_EQ(ant.wait(15s), 1);
+  EXPECT_NE(slurp(tmp("bad_ant.err")).find("--no-clamp applies to --method paper"),
+            std::string::npos)
+      << slurp(tmp("bad_ant.err"));
 }

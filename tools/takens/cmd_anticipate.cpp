@@ -88,6 +88,8 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_flag("--configure", a->configure, "configure the devices at every connection");
   cmd->callback([a] {
     live::install_stop_signals();
+    if (!a->clamp && sim::parse_stream_method(a->method) != sim::StreamMethod::paper)
+      throw sim::Error("--no-clamp applies to --method paper (the robust method always clamps)");
     const auto f = a->config.find_first_of("Ff");
     if (a->config.size() < 4 || (a->config[0] != 'M' && a->config[0] != 'm') ||
         f == std::string::npos)
