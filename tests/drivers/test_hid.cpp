@@ -11,14 +11,6 @@ namespace hid = takens::drivers::hid;
 
 namespace {
 
-std::vector<std::uint8_t> amd_descriptor() {
-  std::vector<std::uint8_t> d;
-  for (auto& line : takens::test::read_hex_lines(takens::test::drivers_data() /
-                                                 "amd-sfh-accel3-report-descriptor.hex"))
-    d.insert(d.end(), line.begin(), line.end());
-  return d;
-}
-
 void put_i32(std::vector<std::uint8_t>& r, std::int32_t v) {
   for (int k = 0; k < 4; ++k)
     r.push_back(static_cast<std::uint8_t>(static_cast<std::uint32_t>(v) >> (8 * k)));
@@ -27,7 +19,7 @@ void put_i32(std::vector<std::uint8_t>& r, std::int32_t v) {
 }  // namespace
 
 TEST(HidDescriptor, RealAccelerometerDescriptorParses) {
-  const auto d = amd_descriptor();
+  const auto d = takens::test::amd_accel_descriptor();
   ASSERT_EQ(d.size(), 358u);  // sanity: the whole array was transcribed
   hid::ReportLayout l;
   const auto r = hid::parse_report_descriptor(d, l);
@@ -54,7 +46,8 @@ TEST(HidDescriptor, RealAccelerometerDescriptorParses) {
 
 TEST(HidSensor, FindsAxesOfRealDescriptorAndDecodes) {
   hid::ReportLayout l;
-  ASSERT_EQ(hid::parse_report_descriptor(amd_descriptor(), l).status, hid::ParseStatus::kOk);
+  ASSERT_EQ(hid::parse_report_descriptor(takens::test::amd_accel_descriptor(), l).status,
+            hid::ParseStatus::kOk);
   hid::AccelerometerLayout a;
   ASSERT_EQ(hid::find_accelerometer(l, a), hid::FindStatus::kOk);
   EXPECT_EQ(a.report_id, 1);
@@ -183,7 +176,7 @@ TEST(HidSensor, FindStatuses) {
 }
 
 TEST(HidDescriptor, RandomAndMutatedDescriptorsNeverBreakInvariants) {
-  const auto real = amd_descriptor();
+  const auto real = takens::test::amd_accel_descriptor();
   for (std::uint32_t seed = 1; seed <= 300; ++seed) {
     std::mt19937 rng(seed);
     std::uniform_int_distribution<int> byte(0, 255);

@@ -122,24 +122,6 @@ std::string add_ftdi(Testbed& t) {
   return t.sys() + "/devices/pci0000:00/0000:00:14.0/usb1/1-2/1-2:1.0/ttyUSB0";
 }
 
-std::vector<std::uint8_t> amd_descriptor() {
-  std::vector<std::uint8_t> d;
-  for (auto& line : takens::test::read_hex_lines(takens::test::drivers_data() /
-                                                 "amd-sfh-accel3-report-descriptor.hex"))
-    d.insert(d.end(), line.begin(), line.end());
-  return d;
-}
-
-std::string hex(const std::vector<std::uint8_t>& b) {
-  static const char* digits = "0123456789ABCDEF";
-  std::string s;
-  for (auto x : b) {
-    s += digits[x >> 4];
-    s += digits[x & 15];
-  }
-  return s;
-}
-
 // A hidraw node of a sensor hub exposing the AMD SFH accelerometer descriptor, on USB.
 std::string hidraw_description(const std::vector<std::uint8_t>& desc) {
   const std::string hid = "/devices/pci0000:00/0000:00:14.0/usb1/1-3/1-3:1.0/0003:1022:0001.0001";
@@ -152,7 +134,7 @@ std::string hidraw_description(const std::vector<std::uint8_t>& desc) {
          "E: HID_NAME=AMD Sensor Fusion Hub\nE: HID_PHYS=usb-0000:00:14.0-3/input0\n"
          "E: HID_UNIQ=SFH0001\nE: MODALIAS=hid:b0003g0001v00001022p00000001\nE: SUBSYSTEM=hid\n"
          "H: report_descriptor=" +
-         hex(desc) +
+         takens::test::hex_string(desc) +
          "\n\n"
          "P: /devices/pci0000:00/0000:00:14.0/usb1/1-3/1-3:1.0\nE: DEVTYPE=usb_interface\n"
          "E: DRIVER=usbhid\nE: SUBSYSTEM=usb\nA: bInterfaceNumber=00\nA: bInterfaceClass=03\n\n"
@@ -419,7 +401,7 @@ TEST(TransportHid, UmockdevHidrawAccelerometerUnderHidapi) {
   Testbed t;
   REQUIRE_UMOCKDEV();
   HidrawEmulation emu;
-  emu.descriptor = amd_descriptor();
+  emu.descriptor = takens::test::amd_accel_descriptor();
   GError* err = nullptr;
   ASSERT_TRUE(
       umockdev_testbed_add_from_string(t.tb, hidraw_description(emu.descriptor).c_str(), &err))
@@ -498,7 +480,7 @@ TEST(TransportHid, UmockdevDescriptorThroughIoctlWhenSysfsHasNone) {
   Testbed t;
   REQUIRE_UMOCKDEV();
   HidrawEmulation emu;
-  emu.descriptor = amd_descriptor();
+  emu.descriptor = takens::test::amd_accel_descriptor();
   std::string desc = hidraw_description(emu.descriptor);
   const auto h = desc.find("H: report_descriptor=");
   desc.erase(h, desc.find('\n', h) - h + 1);  // no sysfs copy of the descriptor

@@ -93,30 +93,41 @@ std::vector<std::uint8_t> unhex(const std::string& s) {
   return b;
 }
 
-struct MockHub {
+// A testbed with one mocked USB device whose usbfs node is served by a UsbfsEmulation.
+struct MockUsbDevice {
   UMockdevTestbed* tb = umockdev_testbed_new();
   UMockdevIoctlBase* handler = umockdev_ioctl_base_new();
   takens::test::UsbfsEmulation emu;
   bool ok = false;
-  MockHub() {
-    emu.device_descriptor = unhex(std::string(kHubDescriptors).substr(0, 36));
-    emu.config_descriptor = unhex(std::string(kHubDescriptors).substr(36));
-    emu.strings = {"Takens", "Suit hub", "HUB0001"};
+  MockUsbDevice() = default;
+  MockUsbDevice(const MockUsbDevice&) = delete;
+  MockUsbDevice& operator=(const MockUsbDevice&) = delete;
+  ~MockUsbDevice() {
+    g_object_unref(handler);
+    g_object_unref(tb);
+  }
+  // Adds the device's umockdev description and serves its usbfs node; sets ok.
+  void plug(const std::string& description, const char* usbfs_node) {
     GError* err = nullptr;
-    if (!umockdev_testbed_add_from_string(tb, hub_description().c_str(), &err)) {
+    if (!umockdev_testbed_add_from_string(tb, description.c_str(), &err)) {
       ADD_FAILURE() << "umockdev: " << (err ? err->message : "?");
       return;
     }
     emu.connect(handler);
-    if (!umockdev_testbed_attach_ioctl(tb, "/dev/bus/usb/001/007", handler, &err)) {
+    if (!umockdev_testbed_attach_ioctl(tb, usbfs_node, handler, &err)) {
       ADD_FAILURE() << "umockdev attach_ioctl: " << (err ? err->message : "?");
       return;
     }
     ok = true;
   }
-  ~MockHub() {
-    g_object_unref(handler);
-    g_object_unref(tb);
+};
+
+struct MockHub : MockUsbDevice {
+  MockHub() {
+    emu.device_descriptor = unhex(std::string(kHubDescriptors).substr(0, 36));
+    emu.config_descriptor = unhex(std::string(kHubDescriptors).substr(36));
+    emu.strings = {"Takens", "Suit hub", "HUB0001"};
+    plug(hub_description(), "/dev/bus/usb/001/007");
   }
   // Back after remove(): described and attached again, a fresh device to libusb.
   bool add_again() {
@@ -396,29 +407,7 @@ std::string sensor_hub_description(const std::string& hid_child) {
          "705810304000C\n\n";
 }
 
-std::vector<std::uint8_t> amd_report_descriptor() {
-  std::vector<std::uint8_t> d;
-  for (auto& line : takens::test::read_hex_lines(takens::test::drivers_data() /
-                                                 "amd-sfh-accel3-report-descriptor.hex"))
-    d.insert(d.end(), line.begin(), line.end());
-  return d;
-}
-
-std::string hexstr(const std::vector<std::uint8_t>& b) {
-  static const char* digits = "0123456789ABCDEF";
-  std::string s;
-  for (auto x : b) {
-    s += digits[x >> 4];
-    s += digits[x & 15];
-  }
-  return s;
-}
-
-struct MockSensorHub {
-  UMockdevTestbed* tb = umockdev_testbed_new();
-  UMockdevIoctlBase* handler = umockdev_ioctl_base_new();
-  takens::test::UsbfsEmulation emu;
-  bool ok = false;
+struct MockSensorHub : MockUsbDevice {
   // sysfs_descriptor: a kernel HID driver (hid-sensor-hub) bound, its copy of the descriptor in
   // sysfs and no hidraw node; otherwise no driver, and the descriptor only over the control pipe.
   explicit MockSensorHub(bool sysfs_descriptor) {
@@ -426,29 +415,14 @@ struct MockSensorHub {
     emu.device_descriptor = unhex(all.substr(0, 36));
     emu.config_descriptor = unhex(all.substr(36));
     emu.strings = {"AMD", "Sensor Hub", "SH0001"};
-    emu.hid_report_descriptor = amd_report_descriptor();
-    std::string child;
+    emu.hid_report_descriptor = takens::test::amd_accel_descriptor();
     std::string desc = sensor_hub_description("");
     if (sysfs_descriptor) {
       desc = "P: " + kSensorHubSys + "/1-5:1.0/0003:1022:0001.0002\nE: DRIVER=hid-sensor-hub\n" +
              "E: HID_ID=0003:00001022:00000001\nE: SUBSYSTEM=hid\nH: report_descriptor=" +
-             hexstr(emu.hid_report_descriptor) + "\n\n" + desc;
+             takens::test::hex_string(emu.hid_report_descriptor) + "\n\n" + desc;
     }
-    GError* err = nullptr;
-    if (!umockdev_testbed_add_from_string(tb, desc.c_str(), &err)) {
-      ADD_FAILURE() << "umockdev: " << (err ? err->message : "?");
-      return;
-    }
-    emu.connect(handler);
-    if (!umockdev_testbed_attach_ioctl(tb, "/dev/bus/usb/001/008", handler, &err)) {
-      ADD_FAILURE() << "umockdev attach_ioctl: " << (err ? err->message : "?");
-      return;
-    }
-    ok = true;
-  }
-  ~MockSensorHub() {
-    g_object_unref(handler);
-    g_object_unref(tb);
+    plug(desc, "/dev/bus/usb/001/008");
   }
 };
 

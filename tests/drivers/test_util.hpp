@@ -38,4 +38,24 @@ inline std::vector<std::uint8_t> parse_hex(const std::string& s) {
   return bytes;
 }
 
+// The real accelerometer report descriptor of the HID golden tests (AMD SFH, see
+// drivers/README.md).
+inline std::vector<std::uint8_t> amd_accel_descriptor() {
+  std::vector<std::uint8_t> d;
+  for (auto& line : read_hex_lines(drivers_data() / "amd-sfh-accel3-report-descriptor.hex"))
+    d.insert(d.end(), line.begin(), line.end());
+  return d;
+}
+
+// Bytes as upper-case hex digits without separators (umockdev's sysfs attribute values).
+inline std::string hex_string(const std::vector<std::uint8_t>& b) {
+  static const char* digits = "0123456789ABCDEF";
+  std::string s;
+  for (auto x : b) {
+    s += digits[x >> 4];
+    s += digits[x & 15];
+  }
+  return s;
+}
+
 }  // namespace takens::test
