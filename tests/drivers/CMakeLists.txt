@@ -56,30 +56,26 @@ if(TARGET takens)
   target_compile_definitions(test_live_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
   target_include_directories(test_live_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
   add_dependencies(test_live_cli takens)
-  # `takens devices` on a machine with one FTDI adapter (umockdev's description of a FT232R at
-  # 1-2 with its ttyUSB0, as in test_transport.cpp): listed with its USB id and spec.
   find_program(UMOCKDEV_RUN umockdev-run)
   if(UMOCKDEV_RUN)
-    add_test(NAME drivers.live.devices_umockdev_ftdi
-      COMMAND ${UMOCKDEV_RUN} --device ${CMAKE_CURRENT_SOURCE_DIR}/data/ftdi-ft232r-ttyusb0.umockdev
-        -- $<TARGET_FILE:takens> devices --format json)
-    set_tests_properties(drivers.live.devices_umockdev_ftdi PROPERTIES TIMEOUT 30
-      PASS_REGULAR_EXPRESSION "\"kind\": \"serial\", \"spec\": \"witmotion:/dev/ttyUSB0@115200\", \"path\": \"/dev/ttyUSB0\", \"usb_id\": \"0403:6001\"")
-    if(TAKENS_SANITIZE)  # the preload library comes before the ASan runtime
-      set_tests_properties(drivers.live.devices_umockdev_ftdi PROPERTIES
-        ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
-    endif()
+    # `takens devices --format json` on the machine DEVICE_FILE describes; passes on REGEX.
+    function(takens_add_devices_test name device_file regex)
+      add_test(NAME ${name}
+        COMMAND ${UMOCKDEV_RUN} --device ${CMAKE_CURRENT_SOURCE_DIR}/data/${device_file}
+          -- $<TARGET_FILE:takens> devices --format json)
+      set_tests_properties(${name} PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "${regex}")
+      if(TAKENS_SANITIZE)  # the preload library comes before the ASan runtime
+        set_tests_properties(${name} PROPERTIES ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
+      endif()
+    endfunction()
+    # One FTDI adapter (umockdev's description of a FT232R at 1-2 with its ttyUSB0, as in
+    # test_transport.cpp): listed with its USB id and spec.
+    takens_add_devices_test(drivers.live.devices_umockdev_ftdi ftdi-ft232r-ttyusb0.umockdev
+      "\"kind\": \"serial\", \"spec\": \"witmotion:/dev/ttyUSB0@115200\", \"path\": \"/dev/ttyUSB0\", \"usb_id\": \"0403:6001\"")
     # A suit hub (1209:7a4b at 1-4) and a USB HID sensor hub whose kernel driver made no hidraw
     # node (1-5, the AMD SFH accelerometer descriptor in sysfs): listed as suit:usb:1-4 (libusb)
     # and hid:usb:1-5:1.0 (hidapi's libusb backend).
-    add_test(NAME drivers.live.devices_umockdev_usb
-      COMMAND ${UMOCKDEV_RUN} --device ${CMAKE_CURRENT_SOURCE_DIR}/data/suit-hub-and-sensor-hub-usb.umockdev
-        -- $<TARGET_FILE:takens> devices --format json)
-    set_tests_properties(drivers.live.devices_umockdev_usb PROPERTIES TIMEOUT 30
-      PASS_REGULAR_EXPRESSION "\"kind\": \"hid\", \"spec\": \"hid:usb:1-5:1.0\", \"path\": \"usb:1-5:1.0\", \"usb_id\": \"1022:0001\", \"description\": \"Sensor Hub [(]USB, no hidraw node[)]\"}.*\"kind\": \"usb\", \"spec\": \"suit:usb:1-4\", \"path\": \"usb:1-4\", \"usb_id\": \"1209:7a4b\"")
-    if(TAKENS_SANITIZE)  # the preload library comes before the ASan runtime
-      set_tests_properties(drivers.live.devices_umockdev_usb PROPERTIES
-        ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")
-    endif()
+    takens_add_devices_test(drivers.live.devices_umockdev_usb suit-hub-and-sensor-hub-usb.umockdev
+      "\"kind\": \"hid\", \"spec\": \"hid:usb:1-5:1.0\", \"path\": \"usb:1-5:1.0\", \"usb_id\": \"1022:0001\", \"description\": \"Sensor Hub [(]USB, no hidraw node[)]\"}.*\"kind\": \"usb\", \"spec\": \"suit:usb:1-4\", \"path\": \"usb:1-4\", \"usb_id\": \"1209:7a4b\"")
   endif()
 endif()
