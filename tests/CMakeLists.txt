@@ -29,6 +29,9 @@ takens_add_test(test_paper SOURCES paper/test_table4.cpp paper/test_replay_vs_ev
 takens_add_test(test_robust_dmdd SOURCES core/test_robust_dmdd.cpp LIBS takens::core)
 # Its streaming form (issue 6): equal to the batch at every origin, bad input.
 takens_add_test(test_robust_anticipator SOURCES core/test_robust_anticipator.cpp LIBS takens::core)
+# The default, adaptive DMDd (issue 11): the stream against the plain reference, its decisions.
+takens_add_test(test_adaptive_anticipator SOURCES core/test_adaptive_anticipator.cpp
+  LIBS takens::core)
 # The streaming anticipator (issue 3): unit tests, the no-allocation proof, batch equivalence.
 takens_add_test(test_anticipator SOURCES core/test_anticipator.cpp LIBS takens::core)
 takens_add_test(test_no_alloc SOURCES core/test_no_alloc.cpp LIBS takens::core)

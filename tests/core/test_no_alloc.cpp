@@ -10,6 +10,7 @@
 // rank zero, rejected frames, guarded forecasts), disarms and expects zero allocations.
 #include <Eigen/Core>
 
+#include "takens/adaptive_anticipator.hpp"
 #include "takens/anticipator.hpp"
 #include "takens/robust_anticipator.hpp"
 
@@ -238,6 +239,24 @@ TEST(NoAlloc, M17F17DoubleTenThousandFrames) {
 }
 TEST(NoAlloc, M5F1FloatRefitEveryFourthFrame) {
   run_10000_frames<takens::Anticipator<float, 15, 100, 20, 20, 3>>(15, 3, 4);
+}
+
+// The adaptive core (the default): the robust core's paths, and both of its own decisions.
+template <typename Core>
+void run_adaptive_10000_frames(int m, int targets, int refit_period) {
+  run_10000_frames_with<Core>(m, targets, refit_period, [](const auto& s) {
+    EXPECT_GT(s.still_models, 0u);
+    EXPECT_GT(s.clamped_models, 0u);
+    EXPECT_GT(s.still_forecasts + s.shrunk_forecasts, 0u);
+    EXPECT_GT(s.clipped_values, 0u);
+  });
+}
+
+TEST(NoAlloc, AdaptiveM5F5FloatTenThousandFrames) {
+  run_adaptive_10000_frames<takens::AdaptiveAnticipator<float, 15, 100, 30, 20>>(15, 15, 1);
+}
+TEST(NoAlloc, AdaptiveM17F17DoubleTenThousandFrames) {
+  run_adaptive_10000_frames<takens::AdaptiveAnticipator<double, 51, 100, 30, 20>>(51, 51, 1);
 }
 
 TEST(NoAlloc, RobustM5F5FloatTenThousandFrames) {

@@ -1,7 +1,7 @@
 // takens anticipate: live devices through a streaming anticipator, forecasts as they are made.
 //
 // Each frame of the context sites goes into the fixed-memory core of the method chosen
-// (takens/sim/forecaster.hpp: the robust DMDd by default, robust_anticipator.hpp; the paper's
+// (takens/sim/forecaster.hpp: the adaptive DMDd by default, adaptive_anticipator.hpp; the paper's
 // with --method paper, anticipator.hpp);
 // once it holds `context` frames, every frame gives a forecast `horizon` frames ahead of the
 // target sites. A frame with a context site missing restarts the window (as `takens replay`
@@ -40,7 +40,7 @@ struct AnticipateArgs {
   int delays = 80;
   int refit = 1;
   bool clamp = true;
-  std::string method = "robust";
+  std::string method = "adaptive";
   std::string output = "csv";
   double rate_hz = 100;
   double seconds = 0;
@@ -72,9 +72,10 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_option("--delays", a->delays, "delays d")->capture_default_str();
   cmd->add_option("--refit", a->refit, "frames between refits")->capture_default_str();
   cmd->add_option("--method", a->method,
-                  "robust (the default: differences, forward-backward ridge, clamp, bag of three "
-                  "embeddings) or paper (DMDd as published)")
-      ->check(CLI::IsMember({"robust", "default", "paper", "dmdd"}))
+                  "adaptive (the default: the robust DMDd clipped to the context's range and "
+                  "held in proportion to stillness), robust (differences, forward-backward ridge, "
+                  "clamp, bag of three embeddings) or paper (DMDd as published)")
+      ->check(CLI::IsMember({"adaptive", "default", "robust", "paper", "dmdd"}))
       ->capture_default_str();
   cmd->add_flag("!--no-clamp", a->clamp,
                 "--method paper: keep unstable eigenvalues (as the paper does)");
@@ -130,8 +131,9 @@ void add_anticipate_command(CLI::App& app) {
     if (a->horizon < 1 || a->horizon > kMaxHorizon)
       throw sim::Error("--horizon: 1 to " + std::to_string(kMaxHorizon));
     const std::unique_ptr<sim::Forecaster> core = make_core(cc);
+    const sim::StreamMethod method = sim::parse_stream_method(a->method);
     const std::string label =
-        a->method == "robust" || a->method == "default" ? "robust DMDd" : "DMDd";
+        method == sim::StreamMethod::paper ? "DMDd" : sim::method_title(method);
 
     const int T = static_cast<int>(cc.targets.size());
     std::vector<double> frame(static_cast<std::size_t>(cc.channels));

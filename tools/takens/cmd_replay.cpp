@@ -27,7 +27,7 @@ struct ReplayArgs {
   std::string plot;
   std::string plot_site;
   std::string format = "table";
-  std::string method = "robust";
+  std::string method = "adaptive";
 };
 
 // "M5F1" -> context M5, targets RightHand (F1 = the right hand, F5 = the M5 sites, F17 = M17).
@@ -146,7 +146,7 @@ void plot(const std::string& png, const std::string& data, const std::string& si
       gp << "plot '" << data << "' using 1:" << 2 + a
          << " with lines lw 2 lc rgb 'black' title 'log', "
          << "'' using 1:" << 5 + a << " with lines lw 1.5 lc rgb '#d62728' title '"
-         << (method == "robust" ? "robust DMDd" : "DMDd (paper)") << "', "
+         << sim::method_title(sim::parse_stream_method(method)) << "', "
          << "'' using 1:" << 8 + a
          << " with lines lw 1 dt 2 lc rgb '#1f77b4' title 'zero-order hold', "
          << "'' using 1:" << 11 + a
@@ -173,9 +173,11 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("--context", a->context, "frames the model sees")->capture_default_str();
   cmd->add_option("--delays", a->delays, "delays d")->capture_default_str();
   cmd->add_option("--method", a->method,
-                  "robust (the default: differences, forward-backward ridge, clamp, bag of three "
-                  "embeddings), paper (DMDd as published) or both")
-      ->check(CLI::IsMember({"robust", "default", "paper", "dmdd", "both"}))
+                  "adaptive (the default: the robust DMDd clipped to the context's range and "
+                  "held in proportion to stillness), robust (differences, forward-backward ridge, "
+                  "clamp, bag of three embeddings), paper (DMDd as published), both (robust and "
+                  "paper) or all (the three)")
+      ->check(CLI::IsMember({"adaptive", "default", "robust", "paper", "dmdd", "both", "all"}))
       ->capture_default_str();
   cmd->add_option("--horizons", a->horizons, "horizons in frames")->capture_default_str();
   cmd->add_option("--stride", a->stride, "frames between forecast origins")->capture_default_str();
@@ -198,6 +200,9 @@ void add_replay_command(CLI::App& app) {
     o.realtime = a->realtime;
     if (a->method == "both")
       o.methods = {sim::StreamMethod::robust, sim::StreamMethod::paper};
+    else if (a->method == "all")
+      o.methods = {sim::StreamMethod::adaptive, sim::StreamMethod::robust,
+                   sim::StreamMethod::paper};
     else
       o.methods = {sim::parse_stream_method(a->method)};
     std::vector<std::string> methods;  // the labels of ReplayResult::methods, for the sink

@@ -1,13 +1,15 @@
 // Forecaster: one streaming method behind one interface, for the host tools that let the user
 // choose (`takens replay --method`, `takens anticipate --method`).
 //
-// Two methods: `robust` (the default: robust_anticipator.hpp, issue 6) and `paper` (the
-// published DMDd: anticipator.hpp, unchanged). Both are fixed-capacity cores; make_forecaster()
+// Three methods: `adaptive` (the default: adaptive_anticipator.hpp, issue 11: the robust model
+// told when to hold), `robust` (robust_anticipator.hpp, issue 6) and `paper` (the published
+// DMDd: anticipator.hpp, unchanged). All are fixed-capacity cores; make_forecaster()
 // builds one on the heap (a few MB for the host's capacities) and turns a configuration it
 // cannot take into an Error that names the capacity. A virtual call per frame costs nothing
 // next to the model's work; the firmware uses the cores directly.
 #pragma once
 
+#include "takens/adaptive_anticipator.hpp"
 #include "takens/anticipator.hpp"
 #include "takens/robust_anticipator.hpp"
 #include "takens/sim/motion.hpp"
@@ -19,21 +21,44 @@
 
 namespace takens::sim {
 
-enum class StreamMethod { robust, paper };
+enum class StreamMethod { adaptive, robust, paper };
+inline constexpr StreamMethod kDefaultStreamMethod = StreamMethod::adaptive;
 
-// "robust" (alias "default"), "paper" (alias "dmdd"); throws Error otherwise.
+// "adaptive" (alias "default"), "robust", "paper" (alias "dmdd"); throws Error otherwise.
 inline StreamMethod parse_stream_method(const std::string& name) {
-  if (name == "robust" || name == "default") return StreamMethod::robust;
+  if (name == "adaptive" || name == "default") return StreamMethod::adaptive;
+  if (name == "robust") return StreamMethod::robust;
   if (name == "paper" || name == "dmdd") return StreamMethod::paper;
-  throw Error("unknown method '" + name + "' (expected robust or paper)");
+  throw Error("unknown method '" + name + "' (expected adaptive, robust or paper)");
 }
-// The label of a method in tables: "robust" or "dmdd" (the paper's name for its method).
+// The label of a method in tables: "adaptive", "robust" or "dmdd" (the paper's name for its
+// method).
 inline const char* method_label(StreamMethod m) {
-  return m == StreamMethod::robust ? "robust" : "dmdd";
+  switch (m) {
+    case StreamMethod::adaptive:
+      return "adaptive";
+    case StreamMethod::robust:
+      return "robust";
+    case StreamMethod::paper:
+      break;
+  }
+  return "dmdd";
+}
+// A longer name, for figure keys and live status lines.
+inline const char* method_title(StreamMethod m) {
+  switch (m) {
+    case StreamMethod::adaptive:
+      return "adaptive DMDd";
+    case StreamMethod::robust:
+      return "robust DMDd";
+    case StreamMethod::paper:
+      break;
+  }
+  return "DMDd (paper)";
 }
 
 struct ForecasterSettings {
-  StreamMethod method = StreamMethod::robust;
+  StreamMethod method = kDefaultStreamMethod;
   int channels = 0;
   int context = 100;
   int delays = 80;
@@ -42,6 +67,9 @@ struct ForecasterSettings {
   // The paper's method only (the robust one always clamps and guards; see its header).
   bool clamp_unstable = false;
   double runaway_factor = 0.0;
+  // The adaptive method only: clip each target to its range over the context (accelerations;
+  // off for positions, which are not bounded so).
+  bool range_clip = true;
 };
 
 class Forecaster {
@@ -99,7 +127,8 @@ std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core
 }  // namespace detail
 
 // The paper's core holds context - delays <= MaxColumns delay vectors; the robust one's largest
-// model needs round(3 (context - delays) / 2), so it gets MaxColumns * 3 / 2 + 1.
+// model (and so the adaptive one's) needs round(3 (context - delays) / 2), so it gets
+// MaxColumns * 3 / 2 + 1.
 template <int MaxChannels, int MaxContext, int MaxColumns, int MaxHorizon>
 std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
   if (s.method == StreamMethod::paper) {
@@ -111,6 +140,13 @@ std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
   }
   constexpr int kRobustColumns = MaxColumns * 3 / 2 + 1;
   constexpr int kRobustContext = MaxContext > kRobustColumns ? MaxContext : kRobustColumns;
+  if (s.method == StreamMethod::adaptive) {
+    using Core =
+        AdaptiveAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;
+    typename Core::Config cfg;
+    cfg.range_clip = s.range_clip;
+    return detail::make_core<Core>(s, cfg, "3 (context - delays) / 2");
+  }
   using Core = RobustAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;
   return detail::make_core<Core>(s, typename Core::Config{}, "3 (context - delays) / 2");
 }

@@ -39,7 +39,7 @@ struct ReplayOptions {
   int stride = 1;                        // frames between forecast origins
   bool realtime = false;                 // pace the rows by their timestamps
   // The streaming methods scored, in this order, before the two baselines.
-  std::vector<StreamMethod> methods{StreamMethod::robust};
+  std::vector<StreamMethod> methods{kDefaultStreamMethod};
   // The paper's method's settings. Defaults: as published (numerical rank, no eigenvalue
   // clamping, no runaway guard), as the paper's reproduction needs.
   bool clamp_unstable = false;

@@ -1,0 +1,205 @@
+// AdaptiveAnticipator: the fixed-memory streaming form of the adaptive DMDd (adaptive_dmdd.hpp),
+// the default forecaster of `takens replay` and `takens anticipate` (issue 11).
+//
+// What it is. A RobustAnticipator (robust_anticipator.hpp) whose every forecast goes through
+// the two decisions of adaptive_dmdd.hpp, made from the frames that have arrived only: each
+// target channel clipped to the range it took over the latest `context` frames (its highest and
+// lowest tenth left out, the last frame taken in), and the
+// displacement from the last frame scaled by the stillness weight phi = 1 - s_1 / s_J of the
+// newest L frames (all channels), so a still pose holds and predictable motion keeps the
+// model. Equal to forecast_adaptive_dmdd() on the same window to rounding (tests/core).
+//
+// How. Besides the robust core it keeps a ring of the newest `context` frames and, per frame,
+// the two norms |x_t - x_{t-1}| and |x_t - x_{t-J}| (computed once, when the frame arrives);
+// a forecast sums the L newest of each afresh (nothing accumulates by add/subtract, so nothing
+// drifts) and scans the ring for the targets' ranges.
+//
+// What it costs. On top of the robust core: per frame 2 m subtractions and squares into Accum;
+// per forecast 2 L adds, two selections (nth_element) over `context` values per target and
+// h x targets multiply-adds. Memory: the
+// robust core plus context x channels Scalars and 2 context Accums (sizeof; README, Speed).
+// Nothing is allocated after construction, no exceptions, no RTTI, no iostream.
+#pragma once
+
+#include "takens/adaptive_dmdd.hpp"
+#include "takens/robust_anticipator.hpp"
+#include "takens/status.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+
+namespace takens {
+
+template <typename Scalar, int MaxChannels, int MaxContext, int MaxColumns, int MaxHorizon,
+          int MaxTargets = MaxChannels, typename Accum = double>
+class AdaptiveAnticipator {
+ public:
+  using Robust =
+      RobustAnticipator<Scalar, MaxChannels, MaxContext, MaxColumns, MaxHorizon, MaxTargets, Accum>;
+  using scalar_type = Scalar;
+  using accum_type = Accum;
+  static constexpr int max_channels = MaxChannels;
+  static constexpr int max_context = MaxContext;
+  static constexpr int max_columns = MaxColumns;
+  static constexpr int max_horizon = MaxHorizon;
+  static constexpr int max_targets = MaxTargets;
+
+  // The robust core's settings, and the two decisions (both on: the default).
+  struct Config : Robust::Config {
+    bool range_clip = true;    // clip each target to its range over the context (off: positions)
+    bool still_shrink = true;  // scale the displacement by the stillness weight
+  };
+
+  struct Stats : Robust::Stats {
+    std::uint64_t adapted_forecasts = 0;  // forecasts the two decisions were applied to
+    std::uint64_t still_forecasts = 0;    // of those, held whole (phi = 0: a still pose)
+    std::uint64_t shrunk_forecasts = 0;   // of those, displacement scaled (0 < phi < 1)
+    std::uint64_t clipped_values = 0;     // forecast values clipped to their channel's range
+  };
+
+  AdaptiveAnticipator() = default;
+  explicit AdaptiveAnticipator(const Config& config) { configure(config); }
+
+  // As RobustAnticipator::configure().
+  Status configure(const Config& config) {
+    configured_ = false;
+    const Status st = robust_.configure(config);
+    if (st != Status::ok) return st;
+    cfg_ = config;
+    cfg_.target_count = robust_.config().target_count;
+    cfg_.targets = robust_.config().targets;
+    span_ = stillness_span(cfg_.context, cfg_.delays);
+    configured_ = true;
+    reset();
+    return Status::ok;
+  }
+
+  // Forgets every frame and the models; keeps the configuration. Statistics restart.
+  void reset() {
+    robust_.reset();
+    held_ = 0;
+    head_ = -1;
+    stats_ = Stats{};
+  }
+
+  Status config_status() const { return robust_.config_status(); }
+  const Config& config() const { return cfg_; }
+  const Stats& stats() const {
+    static_cast<typename Robust::Stats&>(stats_) = robust_.stats();
+    return stats_;
+  }
+  int frames_held() const { return robust_.frames_held(); }
+  bool ready() const { return robust_.ready(); }
+  const Robust& robust() const { return robust_; }
+  // The stillness weight phi the next forecast applies (1 before L + J frames have arrived, and
+  // with still_shrink off).
+  double stillness_weight() const { return configured_ && cfg_.still_shrink ? phi() : 1.0; }
+
+  // As RobustAnticipator::push(): a rejected frame (NaN/inf) leaves every state as it was.
+  Status push(const Scalar* frame) {
+    const Status st = robust_.push(frame);
+    if (st != Status::ok && st != Status::not_ready) return st;
+    head_ = head_ + 1 == cfg_.context ? 0 : head_ + 1;
+    Scalar* dst = frame_back(0);
+    for (int i = 0; i < cfg_.channels; ++i) dst[i] = frame[i];
+    ++held_;
+    Accum n1 = 0, nj = 0;
+    if (held_ > 1) n1 = distance(0, 1);
+    if (held_ > static_cast<std::uint64_t>(span_.lag)) nj = distance(0, span_.lag);
+    norm1_[idx(head_)] = n1;
+    normj_[idx(head_)] = nj;
+    return st;
+  }
+
+  // Fits the robust core's models now (RobustAnticipator::refit()).
+  Status refit() { return robust_.refit(); }
+
+  // As RobustAnticipator::forecast() (out: target_count x h, column-major), then the two
+  // decisions whenever the robust core forecast from a model (ok); a held forecast stays held.
+  Status forecast(int h, Scalar* out) {
+    const Status st = robust_.forecast(h, out);
+    if (st != Status::ok) return st;
+    const int mt = cfg_.target_count;
+    ++stats_.adapted_forecasts;
+    if (cfg_.range_clip) {
+      for (int t = 0; t < mt; ++t) {
+        const int ch = cfg_.targets[idx(t)];
+        for (int k = 0; k < cfg_.context; ++k) scratch_[idx(k)] = frame_back(k)[ch];
+        Scalar lo, hi;
+        trimmed_range(scratch_.data(), cfg_.context, frame_back(0)[ch], lo, hi);
+        for (int j = 0; j < h; ++j) {
+          Scalar& v = out[j * mt + t];
+          const Scalar c = v < lo ? lo : (v > hi ? hi : v);
+          stats_.clipped_values += c != v ? 1 : 0;
+          v = c;
+        }
+      }
+    }
+    if (cfg_.still_shrink) {
+      const double w = phi();
+      if (w <= 0.0)
+        ++stats_.still_forecasts;
+      else if (w < 1.0)
+        ++stats_.shrunk_forecasts;
+      const Scalar ws = static_cast<Scalar>(w);
+      const Scalar* last = frame_back(0);
+      for (int j = 0; j < h; ++j)
+        for (int t = 0; t < mt; ++t) {
+          const Scalar l = last[cfg_.targets[idx(t)]];
+          out[j * mt + t] = l + ws * (out[j * mt + t] - l);
+        }
+    }
+    return Status::ok;
+  }
+
+ private:
+  static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
+  Scalar* frame_back(int k) {
+    const int slot = head_ - k < 0 ? head_ - k + cfg_.context : head_ - k;
+    return &frames_[idx(slot) * MaxChannels];
+  }
+  const Scalar* frame_back(int k) const {
+    const int slot = head_ - k < 0 ? head_ - k + cfg_.context : head_ - k;
+    return &frames_[idx(slot) * MaxChannels];
+  }
+  // |x_{t-a} - x_{t-b}| over all channels, the differences taken in Accum.
+  Accum distance(int a, int b) const {
+    const Scalar* x = frame_back(a);
+    const Scalar* y = frame_back(b);
+    Accum s = 0;
+    for (int i = 0; i < cfg_.channels; ++i) {
+      const Accum d = static_cast<Accum>(x[i]) - static_cast<Accum>(y[i]);
+      s += d * d;
+    }
+    return std::sqrt(s);
+  }
+  // phi over the newest L frames; 1 until L + J frames are held (the core is not ready then).
+  double phi() const {
+    if (held_ < static_cast<std::uint64_t>(span_.frames + span_.lag)) return 1.0;
+    double s1 = 0, sj = 0;
+    for (int k = 0; k < span_.frames; ++k) {
+      const int slot = head_ - k < 0 ? head_ - k + cfg_.context : head_ - k;
+      s1 += static_cast<double>(norm1_[idx(slot)]);
+      sj += static_cast<double>(normj_[idx(slot)]);
+    }
+    if (!(sj > 0)) return 0.0;
+    const double w = 1.0 - s1 / sj;
+    return w < 0 ? 0.0 : (w > 1 ? 1.0 : w);
+  }
+
+  Robust robust_{};
+  Config cfg_{};
+  bool configured_ = false;
+  StillnessSpan span_{};
+  std::uint64_t held_ = 0;  // frames accepted since reset
+  int head_ = -1;           // ring slot of the newest frame
+  mutable Stats stats_{};   // the robust core's counters are copied in by stats()
+  std::array<Scalar, static_cast<std::size_t>(MaxContext) * MaxChannels> frames_{};
+  std::array<Accum, MaxContext> norm1_{}, normj_{};
+  std::array<Scalar, MaxContext> scratch_{};  // one channel's context, for its range
+};
+
+}  // namespace takens
