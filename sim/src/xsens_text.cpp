@@ -101,14 +101,23 @@ XsensText read_xsens_text(const std::string& path) {
     if (!parse_double(fields[col[0]], c) || c != std::floor(c) || c < 0 || c >= kCounterWrap)
       fail(line_no, "bad PacketCounter '" + std::string(fields[col[0]]) + "'");
     const auto raw = static_cast<std::int64_t>(c);
+    std::array<double, 3> a{};  // read first: a repeated packet's numbers must be numbers too
+    for (int k = 1; k <= 3; ++k)
+      if (!parse_double(fields[col[k]], a[k - 1]))
+        fail(line_no, "bad number '" + std::string(fields[col[k]]) + "' in column " +
+                          std::to_string(col[k] + 1));
     if (raw_prev < 0) {
       unwrapped = raw;
     } else {
       std::int64_t step = raw - raw_prev;
       if (step <= -kCounterWrap / 2) step += kCounterWrap;  // the 16-bit counter wrapped
-      if (step <= 0)
+      if (step < 0)
         fail(line_no, "PacketCounter goes back from " + std::to_string(raw_prev) + " to " +
                           std::to_string(raw));
+      if (step == 0) {  // the same counter again: keep the first sample, count this one
+        if (out.repeated++ == 0) out.first_repeat_line = line_no;
+        continue;
+      }
       if (step > 1) {
         ++out.gaps;
         out.missing += step - 1;
@@ -117,13 +126,7 @@ XsensText read_xsens_text(const std::string& path) {
     }
     raw_prev = raw;
     out.counter.push_back(unwrapped);
-    for (int k = 1; k <= 3; ++k) {
-      double v = 0.0;
-      if (!parse_double(fields[col[k]], v))
-        fail(line_no, "bad number '" + std::string(fields[col[k]]) + "' in column " +
-                          std::to_string(col[k] + 1));
-      acc.push_back(v);
-    }
+    acc.insert(acc.end(), a.begin(), a.end());
   }
   if (in.bad()) throw Error(path + ": read error");
   if (out.counter.empty()) fail(line_no, "no data lines");
@@ -132,10 +135,14 @@ XsensText read_xsens_text(const std::string& path) {
   return out;
 }
 
-AccelerometerLog xsens_mtw_to_log(const std::string& lower_back, const std::string& left_foot,
-                                  const std::string& right_foot) {
+namespace {
+
+// The log of xsens_mtw_to_log, with each sensor's count of repeated counters.
+AccelerometerLog align_mtw(const std::string& lower_back, const std::string& left_foot,
+                           const std::string& right_foot, std::array<std::int64_t, 3>& repeated) {
   std::array<XsensText, 3> s{read_xsens_text(lower_back), read_xsens_text(left_foot),
                              read_xsens_text(right_foot)};
+  for (int k = 0; k < 3; ++k) repeated[k] = s[k].repeated;
   for (int k = 1; k < 3; ++k) {
     if (s[k].rate_hz != s[0].rate_hz)
       throw Error(s[k].path + ": acquisition frequency " + std::to_string(s[k].rate_hz) +
@@ -159,8 +166,11 @@ AccelerometerLog xsens_mtw_to_log(const std::string& lower_back, const std::stri
   log.header.model = "xsens-mtw";
   log.header.frame = "sensor";
   log.header.source = lower_back + " " + left_foot + " " + right_foot;
-  log.header.extra = {{"device", "Xsens MTw Awinda (MT Manager text export)"},
-                      {"first_packet_counter", std::to_string(first % kCounterWrap)}};
+  log.header.extra = {
+      {"device", "Xsens MTw Awinda (MT Manager text export)"},
+      {"first_packet_counter", std::to_string(first % kCounterWrap)},
+      {"repeated_packets", std::to_string(s[0].repeated) + "," + std::to_string(s[1].repeated) +
+                               "," + std::to_string(s[2].repeated)}};
   log.t_s.resize(N);
   for (Eigen::Index n = 0; n < N; ++n) log.t_s(n) = static_cast<double>(n) / s[0].rate_hz;
   log.accel.setConstant(9, N, std::numeric_limits<double>::quiet_NaN());
@@ -175,10 +185,19 @@ AccelerometerLog xsens_mtw_to_log(const std::string& lower_back, const std::stri
   return log;
 }
 
+}  // namespace
+
+AccelerometerLog xsens_mtw_to_log(const std::string& lower_back, const std::string& left_foot,
+                                  const std::string& right_foot) {
+  std::array<std::int64_t, 3> repeated{};
+  return align_mtw(lower_back, left_foot, right_foot, repeated);
+}
+
 XsensConvertStats convert_xsens_mtw(const std::string& lower_back, const std::string& left_foot,
                                     const std::string& right_foot, const std::string& out_path,
                                     const LogWriterOptions& options) {
-  const AccelerometerLog log = xsens_mtw_to_log(lower_back, left_foot, right_foot);
+  std::array<std::int64_t, 3> repeated{};
+  const AccelerometerLog log = align_mtw(lower_back, left_foot, right_foot, repeated);
   write_log(out_path, log, options);
   XsensConvertStats stats;
   stats.rows = log.samples();
@@ -186,6 +205,7 @@ XsensConvertStats convert_xsens_mtw(const std::string& lower_back, const std::st
     stats.present.push_back(log.present.row(k).count());
     stats.dropped.push_back(stats.rows - stats.present.back());
   }
+  stats.repeated.assign(repeated.begin(), repeated.end());
   return stats;
 }
 

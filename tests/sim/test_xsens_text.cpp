@@ -100,6 +100,44 @@ TEST(XsensText, GapsBecomeEmptyCellsInTheLog) {
   EXPECT_TRUE(std::isnan(back.accel(3, 1)));
 }
 
+// A real MT Manager export repeats counter 308 with two different samples: the first is kept,
+// the repeat dropped and counted (per sensor, in the log's header too), the file not refused.
+TEST(XsensText, RepeatedCounterKeepsTheFirstSampleAndIsCounted) {
+  TempFiles t;
+  const auto lb = temp_file("rep_lb.txt").string();
+  t.paths.push_back(lb);
+  {
+    std::ofstream f(lb);
+    f << "Acquisition frequency: 100 Hz\nPacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n"
+      << "307.0\t1\t2\t3\n308.0\t4\t5\t6\n308.0\t7\t8\t9\n309.0\t10\t11\t12\n"
+      << "309.0\t0\t0\t0\n309.0\t0\t0\t0\n311.0\t13\t14\t15\n";
+  }
+  const auto x = takens::sim::read_xsens_text(lb);
+  EXPECT_EQ(x.counter, (std::vector<std::int64_t>{307, 308, 309, 311}));
+  EXPECT_EQ(x.repeated, 3);
+  EXPECT_EQ(x.first_repeat_line, 5);
+  EXPECT_EQ(x.gaps, 1);
+  EXPECT_EQ(x.missing, 1);
+  ASSERT_EQ(x.acc.cols(), 4);
+  EXPECT_EQ(x.acc(0, 1), 4.0);  // counter 308: the first sample, not the repeat's 7
+  EXPECT_EQ(x.acc(0, 2), 10.0);
+  EXPECT_EQ(x.acc(2, 3), 15.0);
+
+  t.paths.push_back(export_file("rep_lf.txt", {307, 308, 309, 310, 311}));
+  t.paths.push_back(export_file("rep_rf.txt", {307, 308, 308, 309, 310, 311}));
+  const auto out = temp_file("rep.csv").string();
+  t.paths.push_back(out);
+  const auto stats = takens::sim::convert_xsens_mtw(lb, t.paths[1], t.paths[2], out);
+  EXPECT_EQ(stats.rows, 5);
+  EXPECT_EQ(stats.repeated, (std::vector<std::int64_t>{3, 0, 1}));
+  EXPECT_EQ(stats.dropped, (std::vector<std::int64_t>{1, 0, 0}));
+  const auto back = takens::sim::read_log(out);
+  EXPECT_EQ(back.header.get("repeated_packets"), "3,0,1");
+  EXPECT_EQ(back.samples(), 5);
+  EXPECT_EQ(back.accel(0, 1), 4.0);
+  EXPECT_EQ(back.accel(6, 1), 308.0);
+}
+
 TEST(XsensText, BadFilesAreErrorsWithTheLine) {
   TempFiles t;
   const auto bad = temp_file("bad.txt").string();
@@ -123,7 +161,9 @@ TEST(XsensText, BadFilesAreErrorsWithTheLine) {
   expect_error(head + "0.0\t1\t2\t3\n1.0\t1\tx\t3\n", "4", "bad number 'x'");
   expect_error(head + "0.0\t1\t2\t3\n1.0\t1\t2\n", "4", "expected at least 4");
   expect_error(head + "5.0\t1\t2\t3\n4.0\t1\t2\t3\n", "4", "PacketCounter goes back");
-  expect_error(head + "5.0\t1\t2\t3\n5.0\t1\t2\t3\n", "4", "PacketCounter goes back");
+  expect_error(head + "5.0\t1\t2\t3\n6.0\t1\t2\t3\n6.0\t1\t2\t3\n5.0\t1\t2\t3\n", "6",
+               "PacketCounter goes back from 6 to 5");
+  expect_error(head + "5.0\t1\t2\t3\n5.0\t1\ty\t3\n", "4", "bad number 'y'");  // a repeat too
   expect_error(head + "0.5\t1\t2\t3\n", "3", "bad PacketCounter");
   expect_error("PacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n0.0\t1\t2\t3\n", "1",
                "expected 'Acquisition frequency");
@@ -160,6 +200,7 @@ TEST(XsensTextReal, GaitTrial) {
   EXPECT_EQ(stats.rows, 3045);
   EXPECT_EQ(stats.present, (std::vector<std::int64_t>{2913, 2913, 2913}));
   EXPECT_EQ(stats.dropped, (std::vector<std::int64_t>{132, 132, 132}));
+  EXPECT_EQ(stats.repeated, (std::vector<std::int64_t>{0, 0, 0}));
 
   // Stream it back: standing still at the start, each sensor reads about 1 g (these MTws read
   // 10.1-10.3 m/s^2 at rest: 3-5 % high).

@@ -90,6 +90,11 @@ void add_convert_command(CLI::App& app) {
         out->c_str(), static_cast<long long>(stats.rows),
         static_cast<long long>(stats.dropped.at(0)), static_cast<long long>(stats.dropped.at(1)),
         static_cast<long long>(stats.dropped.at(2)));
+    const auto& r = stats.repeated;
+    if (r.at(0) + r.at(1) + r.at(2) > 0)
+      std::fprintf(stderr, "takens: repeated PacketCounter, first sample kept: %lld, %lld, %lld\n",
+                   static_cast<long long>(r[0]), static_cast<long long>(r[1]),
+                   static_cast<long long>(r[2]));
   });
 }
 

@@ -4,7 +4,10 @@
 // column header (PacketCounter, Acc_X, Acc_Y, Acc_Z, Gyr_X..., Mag_X...; columns are found by
 // name, others ignored, lines starting with "//" skipped), then one line per received packet.
 // PacketCounter is written as a float ("12.0"), counts packets at the acquisition rate and wraps
-// at 65536; a packet the radio lost leaves a gap in it. Acc_* are m/s^2 in the sensor frame,
+// at 65536; a packet the radio lost leaves a gap in it. A packet may repeat the counter of the one
+// before (a real MT Manager export repeats counter 308 with two different samples): the first
+// sample of a counter is kept, later ones are dropped and counted (`repeated`), so the log holds
+// one sample per counter value. Acc_* are m/s^2 in the sensor frame,
 // gravity included (a sensor at rest reads +9.81 m/s^2 upward).
 //
 // convert_xsens_mtw() aligns the three sensors of the Xsens MTw gait recordings (lower back =
@@ -34,21 +37,25 @@ struct XsensText {
   Eigen::Matrix3Xd acc;               // Acc_X..Z of each packet, m/s^2
   std::int64_t gaps = 0;              // places where the counter skips values
   std::int64_t missing = 0;           // counter values skipped in all
+  std::int64_t repeated = 0;          // packets dropped for repeating the counter before them
+  int first_repeat_line = 0;          // 1-based line of the first of those, 0 when none
 };
 
 // Reads one MT Manager text export. Throws Error on a missing file, a missing
 // "Acquisition frequency" line or column, a bad number, or a counter that goes back (other than
-// its wrap at 65536).
+// its wrap at 65536); a counter equal to the one before is a repeat (kept first, counted).
 XsensText read_xsens_text(const std::string& path);
 
 struct XsensConvertStats {
-  std::int64_t rows = 0;              // log rows written (counter span of the three)
-  std::vector<std::int64_t> present;  // per site: rows holding that sensor's sample
-  std::vector<std::int64_t> dropped;  // per site: rows left empty
+  std::int64_t rows = 0;               // log rows written (counter span of the three)
+  std::vector<std::int64_t> present;   // per site: rows holding that sensor's sample
+  std::vector<std::int64_t> dropped;   // per site: rows left empty
+  std::vector<std::int64_t> repeated;  // per site: packets dropped for a repeated counter
 };
 
 // The three sensors aligned into a log in memory (sites Root, LeftFoot, RightFoot, model
-// "xsens-mtw", frame "sensor"). Throws Error when their rates differ.
+// "xsens-mtw", frame "sensor"; header `repeated_packets` gives the repeats per site). Throws
+// Error when their rates differ.
 AccelerometerLog xsens_mtw_to_log(const std::string& lower_back, const std::string& left_foot,
                                   const std::string& right_foot);
 // The same written to `out_path` (a takens log, see log.hpp); returns what it wrote.
