@@ -1,6 +1,7 @@
 #include "takens/drivers/xbus.hpp"
 
 #include <bit>
+#include <cmath>
 #include <cstring>
 
 #include "takens/drivers/detail/bytes.hpp"
@@ -196,25 +197,57 @@ double value_at(const std::uint8_t* p, Precision prec) {
   return 0.0;
 }
 
+enum class Item : std::uint8_t { kGood, kBadSize, kNonFinite };
+
 template <std::size_t N>
-bool decode_values(std::uint16_t id, std::span<const std::uint8_t> payload,
+Item decode_values(std::uint16_t id, std::span<const std::uint8_t> payload,
                    std::optional<Values<N>>& out) {
   Values<N> v;
   v.precision = static_cast<Precision>(id & 0x3u);
   const unsigned frame_bits = (id >> 2) & 0x3u;
-  if (frame_bits == 3) return false;  // reserved
+  if (frame_bits == 3) return Item::kBadSize;  // reserved
   v.frame = static_cast<CoordinateFrame>(frame_bits);
   const std::size_t w = width(v.precision);
-  if (payload.size() != N * w) return false;
-  for (std::size_t i = 0; i < N; ++i) v.v[i] = value_at(payload.data() + i * w, v.precision);
+  if (payload.size() != N * w) return Item::kBadSize;
+  for (std::size_t i = 0; i < N; ++i) {
+    v.v[i] = value_at(payload.data() + i * w, v.precision);
+    // A float NaN or inf is not a measurement: the item is dropped (counted), never passed on.
+    if (!std::isfinite(v.v[i])) return Item::kNonFinite;
+  }
   out = v;
-  return true;
+  return Item::kGood;
+}
+
+Item sized(bool good) {
+  return good ? Item::kGood : Item::kBadSize;
 }
 
 }  // namespace
 
+const char* to_string(AccelQuantity q) {
+  switch (q) {
+    case AccelQuantity::kNone:
+      return "none";
+    case AccelQuantity::kAcceleration:
+      return "Acceleration (0x4020)";
+    case AccelQuantity::kAccelerationHr:
+      return "AccelerationHR (0x4040)";
+    case AccelQuantity::kFreeAcceleration:
+      return "FreeAcceleration (0x4030)";
+  }
+  return "none";
+}
+
+AccelQuantity MtData2::accel_quantity() const {
+  if (acceleration_mps2) return AccelQuantity::kAcceleration;
+  if (acceleration_hr_mps2) return AccelQuantity::kAccelerationHr;
+  if (free_acceleration_mps2) return AccelQuantity::kFreeAcceleration;
+  return AccelQuantity::kNone;
+}
+
 MtData2Status decode_mtdata2(std::span<const std::uint8_t> data, MtData2& out) {
   MtData2Status st;
+  bool gnss = false, inertial = false;
   std::size_t i = 0;
   while (i < data.size()) {
     if (data.size() - i < 3) {
@@ -228,69 +261,160 @@ MtData2Status decode_mtdata2(std::span<const std::uint8_t> data, MtData2& out) {
       break;
     }
     const auto payload = data.subspan(i + 3, size);
+    const std::uint8_t* p = payload.data();
     i += 3 + size;
     ++st.items;
     const std::uint16_t type = id & 0xFFF0u;
-    bool known = true, good = false;
+    // Orientation (0x2xxx), acceleration (0x4xxx), angular velocity (0x8xxx) and magnetic
+    // (0xCxxx) items make a message an inertial one, whose SampleTimeFine is the sample's.
+    const unsigned group = type >> 12;
+    if (group == 0x2 || group == 0x4 || group == 0x8 || group == 0xC) inertial = true;
+    bool known = true;
+    Item r = Item::kGood;
     switch (type) {
       case data_id::kPacketCounter:
-        good = size == 2;
-        if (good) out.packet_counter = detail::load_u16_be(payload.data());
+        if ((r = sized(size == 2)) == Item::kGood) out.packet_counter = detail::load_u16_be(p);
         break;
       case data_id::kSampleTimeFine:
-        good = size == 4;
-        if (good) out.sample_time_fine = detail::load_u32_be(payload.data());
+        if ((r = sized(size == 4)) == Item::kGood) out.sample_time_fine = detail::load_u32_be(p);
+        break;
+      case data_id::kSampleTimeCoarse:
+        if ((r = sized(size == 4)) == Item::kGood) out.sample_time_coarse = detail::load_u32_be(p);
+        break;
+      case data_id::kUtcTime:
+        if ((r = sized(size == 12)) == Item::kGood)
+          out.utc_time = UtcTime{detail::load_u32_be(p),
+                                 detail::load_u16_be(p + 4),
+                                 p[6],
+                                 p[7],
+                                 p[8],
+                                 p[9],
+                                 p[10],
+                                 p[11]};
         break;
       case data_id::kBaroPressure:
-        good = size == 4;
-        if (good) out.baro_pressure_pa = detail::load_u32_be(payload.data());
+        if ((r = sized(size == 4)) == Item::kGood) out.baro_pressure_pa = detail::load_u32_be(p);
         break;
       case data_id::kStatusWord:
-        good = size == 4;
-        if (good) out.status_word = detail::load_u32_be(payload.data());
+        if ((r = sized(size == 4)) == Item::kGood) out.status_word = detail::load_u32_be(p);
+        break;
+      case data_id::kStatusByte:
+        if ((r = sized(size == 1)) == Item::kGood) out.status_byte = p[0];
+        break;
+      case data_id::kGnssPvtData:
+      case data_id::kGnssSatInfo:
+        gnss = true;
+        known = false;
+        ++st.skipped;
         break;
       case data_id::kTemperature:
-        good = decode_values(id, payload, out.temperature_degc);
+        r = decode_values(id, payload, out.temperature_degc);
         break;
       case data_id::kAcceleration:
-        good = decode_values(id, payload, out.acceleration_mps2);
+        r = decode_values(id, payload, out.acceleration_mps2);
         break;
       case data_id::kFreeAcceleration:
-        good = decode_values(id, payload, out.free_acceleration_mps2);
+        r = decode_values(id, payload, out.free_acceleration_mps2);
+        break;
+      case data_id::kAccelerationHr:
+        r = decode_values(id, payload, out.acceleration_hr_mps2);
         break;
       case data_id::kRateOfTurn:
-        good = decode_values(id, payload, out.rate_of_turn_radps);
+        r = decode_values(id, payload, out.rate_of_turn_radps);
+        break;
+      case data_id::kRateOfTurnHr:
+        r = decode_values(id, payload, out.rate_of_turn_hr_radps);
         break;
       case data_id::kDeltaV:
-        good = decode_values(id, payload, out.delta_v_mps);
+        r = decode_values(id, payload, out.delta_v_mps);
         break;
       case data_id::kMagneticField:
-        good = decode_values(id, payload, out.magnetic_field_au);
+        r = decode_values(id, payload, out.magnetic_field_au);
         break;
       case data_id::kQuaternion:
-        good = decode_values(id, payload, out.quaternion);
+        r = decode_values(id, payload, out.quaternion);
         break;
       case data_id::kDeltaQ:
-        good = decode_values(id, payload, out.delta_q);
+        r = decode_values(id, payload, out.delta_q);
         break;
       case data_id::kEulerAngles:
-        good = decode_values(id, payload, out.euler_deg);
+        r = decode_values(id, payload, out.euler_deg);
         break;
       case data_id::kRotationMatrix:
-        good = decode_values(id, payload, out.rotation_matrix);
+        r = decode_values(id, payload, out.rotation_matrix);
+        break;
+      case data_id::kLatLon:
+        r = decode_values(id, payload, out.lat_lon_deg);
+        break;
+      case data_id::kAltitudeEllipsoid:
+        r = decode_values(id, payload, out.altitude_ellipsoid_m);
+        break;
+      case data_id::kVelocityXyz:
+        r = decode_values(id, payload, out.velocity_mps);
         break;
       default:
         known = false;
+        ++st.unknown;
         break;
     }
-    if (!known)
-      ++st.unknown;
-    else if (good)
+    if (!known) continue;
+    if (r == Item::kGood)
       ++st.decoded;
-    else
+    else if (r == Item::kBadSize)
       ++st.bad_size;
+    else
+      ++st.non_finite;
   }
+  out.gnss_only = gnss && !inertial;
   return st;
+}
+
+AccelerationPicker::Pick AccelerationPicker::pick(const MtData2& m) {
+  Pick out;
+  out.quantity = m.accel_quantity();
+  if (const auto t = m.clock_ticks()) {
+    out.has_time = true;
+    out.device_time_us = std::uint64_t{*t} * 100;
+  }
+  if (m.gnss_only) {
+    ++skipped_gnss_;
+    return out;
+  }
+  switch (out.quantity) {
+    case AccelQuantity::kNone:
+      return out;
+    case AccelQuantity::kAcceleration:
+      seen_acceleration_ = true;
+      ++recorded_;
+      out.action = Action::kRecord;
+      out.accel_mps2 = m.acceleration_mps2->v;
+      return out;
+    case AccelQuantity::kAccelerationHr:
+      ++skipped_hr_;
+      break;
+    case AccelQuantity::kFreeAcceleration:
+      ++skipped_free_;
+      break;
+  }
+  if (seen_acceleration_) return out;
+  ++without_;
+  bool refuse = without_ >= kRefuseAfterMessages;
+  if (m.sample_time_fine) {  // device time, when there is one (unsigned: the clock's wrap)
+    if (!first_without_ticks_) first_without_ticks_ = *m.sample_time_fine;
+    refuse = *m.sample_time_fine - *first_without_ticks_ >= kRefuseAfterTicks;
+  }
+  if (!refuse) return out;
+  out.action = Action::kRefuse;
+  out.message =
+      out.quantity == AccelQuantity::kFreeAcceleration
+          ? "the device sends FreeAcceleration (0x4030: earth frame, gravity removed) and no "
+            "Acceleration (0x4020): configure Acceleration output (takens record --configure "
+            "does; or MT Manager, Device Settings, Output Configuration, Inertial Data, "
+            "Acceleration); a log with frame 'sensor' never holds free acceleration"
+          : "the device sends AccelerationHR (0x4040) and no Acceleration (0x4020): configure "
+            "Acceleration output at the recording rate (takens record --configure does; or MT "
+            "Manager, Device Settings, Output Configuration, Inertial Data, Acceleration)";
+  return out;
 }
 
 // --- Encoders ----------------------------------------------------------------------------

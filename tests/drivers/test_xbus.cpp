@@ -1,9 +1,17 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <bit>
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <iterator>
+#include <limits>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "data_path.hpp"
@@ -526,4 +534,381 @@ TEST(Xbus, AcksErrorsAndMtData2EncoderRoundTrip) {
   EXPECT_EQ(v.acceleration_mps2->v[1], static_cast<double>(static_cast<float>(-9.80665)));
   std::array<std::uint8_t, 20> small{};
   EXPECT_EQ(xb::encode_mtdata2_acceleration(1, 2, {0, 0, 0}, small), 0u);
+}
+
+// --- Issue 13: what real MTi output carries, and which acceleration a sample is ------------
+
+namespace {
+
+std::vector<std::uint8_t> read_bytes(const std::filesystem::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+// output.golden of einride/xsens-go: blocks separated by blank lines; in a block, "Name:" lines
+// followed by indented "  value" or "  Key:value" lines.
+using GoldenBlock =
+    std::vector<std::pair<std::string, std::vector<std::pair<std::string, std::string>>>>;
+std::vector<GoldenBlock> read_golden(const std::filesystem::path& p) {
+  std::ifstream f(p);
+  std::vector<GoldenBlock> out(1);
+  std::string line;
+  while (std::getline(f, line)) {
+    if (line.empty()) {
+      if (!out.back().empty()) out.emplace_back();
+      continue;
+    }
+    if (line.rfind("  ", 0) == 0) {
+      const std::string v = line.substr(2);
+      const auto colon = v.find(':');
+      // "2019-01-20T13:47:24.1219Z" has colons too: a Key starts with a letter.
+      const bool keyed =
+          colon != std::string::npos && std::isalpha(static_cast<unsigned char>(v[0]));
+      out.back().back().second.emplace_back(keyed ? v.substr(0, colon) : "",
+                                            keyed ? v.substr(colon + 1) : v);
+    } else {
+      out.back().emplace_back(line.substr(0, line.size() - 1), decltype(GoldenBlock{}[0].second){});
+    }
+  }
+  if (out.back().empty()) out.pop_back();
+  return out;
+}
+
+std::string bits(std::uint32_t v, int n) {
+  std::string s;
+  for (int k = n - 1; k >= 0; --k) s += ((v >> k) & 1u) ? '1' : '0';
+  return s;
+}
+
+// Go's RFC 3339 with nanoseconds, trailing zeros of the fraction trimmed.
+std::string iso(const xb::UtcTime& t) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%04u-%02u-%02uT%02u:%02u:%02u", unsigned{t.year},
+                unsigned{t.month}, unsigned{t.day}, unsigned{t.hour}, unsigned{t.minute},
+                unsigned{t.second});
+  std::string s = buf;
+  if (t.nanosecond != 0) {
+    std::snprintf(buf, sizeof buf, ".%09u", static_cast<unsigned>(t.nanosecond));
+    std::string frac = buf;
+    while (frac.back() == '0') frac.pop_back();
+    s += frac;
+  }
+  return s + "Z";
+}
+
+struct RealCapture {
+  std::vector<xb::MtData2> msgs;
+  std::vector<xb::MtData2Status> status;
+};
+
+RealCapture decode_capture(const std::string& dir) {
+  const auto bytes = read_bytes(takens::test::drivers_data() / "xsens-go" / dir / "output.bin");
+  EXPECT_GT(bytes.size(), 14000u);
+  RealCapture c;
+  xb::Decoder dec;
+  std::span<const std::uint8_t> in(bytes);
+  while (auto m = dec.next(in)) {
+    EXPECT_TRUE(m->is(xb::Mid::kMtData2));
+    c.msgs.emplace_back();
+    c.status.push_back(xb::decode_mtdata2(m->data, c.msgs.back()));
+  }
+  EXPECT_EQ(dec.stats().bytes_skipped, 0u);
+  EXPECT_EQ(dec.stats().bad_checksum, 0u);
+  EXPECT_EQ(dec.pending(), 0u);
+  return c;
+}
+
+template <std::size_t N>
+void expect_golden(const std::optional<xb::Values<N>>& v,
+                   const std::vector<std::pair<std::string, std::string>>& g,
+                   const std::string& what) {
+  ASSERT_TRUE(v.has_value()) << what;
+  ASSERT_EQ(g.size(), N) << what;
+  // Exact: the golden numbers are the shortest text of the same doubles (float32 widened, or
+  // the 12.20 fixed-point value).
+  for (std::size_t i = 0; i < N; ++i) EXPECT_EQ(v->v[i], std::stod(g[i].second)) << what << i;
+}
+
+void check_against_golden(const std::string& dir, xb::Precision precision) {
+  const auto c = decode_capture(dir);
+  const auto golden =
+      read_golden(takens::test::drivers_data() / "xsens-go" / dir / "output.golden");
+  ASSERT_EQ(c.msgs.size(), 100u);
+  ASSERT_EQ(golden.size(), 100u);
+  int gnss = 0, fields = 0;
+  for (std::size_t k = 0; k < c.msgs.size(); ++k) {
+    SCOPED_TRACE("message " + std::to_string(k));
+    const auto& m = c.msgs[k];
+    const auto& st = c.status[k];
+    EXPECT_TRUE(st.ok());
+    EXPECT_EQ(st.unknown, 0u);
+    EXPECT_EQ(st.decoded + st.skipped, st.items);
+    EXPECT_EQ(st.items, golden[k].size());  // every item of the message is in the golden block
+    for (const auto& [name, g] : golden[k]) {
+      ++fields;
+      const std::string base = name.substr(0, name.find('('));
+      if (name.find('(') != std::string::npos) {
+        EXPECT_NE(name.find(precision == xb::Precision::kFloat32 ? "Float32" : "FP1220"),
+                  std::string::npos)
+            << name;
+      }
+      if (base == "PacketCounter") {
+        ASSERT_TRUE(m.packet_counter);
+        EXPECT_EQ(std::to_string(*m.packet_counter), g.at(0).second);
+      } else if (base == "SampleTimeFine") {
+        ASSERT_TRUE(m.sample_time_fine);
+        EXPECT_EQ(std::to_string(*m.sample_time_fine), g.at(0).second);
+      } else if (base == "UTCTime") {
+        ASSERT_TRUE(m.utc_time);
+        EXPECT_EQ(iso(*m.utc_time), g.at(0).second);
+      } else if (base == "StatusWord") {
+        ASSERT_TRUE(m.status_word);
+        EXPECT_EQ(bits(*m.status_word, 32), g.at(0).second);
+      } else if (base == "StatusByte") {
+        ASSERT_TRUE(m.status_byte);
+        EXPECT_EQ(bits(*m.status_byte, 8), g.at(0).second);
+      } else if (base == "EulerAngles") {
+        expect_golden(m.euler_deg, g, name);
+        EXPECT_EQ(m.euler_deg->frame, xb::CoordinateFrame::kEnu);
+        EXPECT_EQ(m.euler_deg->precision, precision);
+      } else if (base == "Acceleration") {
+        expect_golden(m.acceleration_mps2, g, name);
+        EXPECT_EQ(m.acceleration_mps2->precision, precision);
+      } else if (base == "DeltaV") {
+        expect_golden(m.delta_v_mps, g, name);
+      } else if (base == "RateOfTurn") {
+        expect_golden(m.rate_of_turn_radps, g, name);
+      } else if (base == "DeltaQ") {
+        expect_golden(m.delta_q, g, name);
+      } else if (base == "LatLon") {
+        expect_golden(m.lat_lon_deg, g, name);
+      } else if (base == "AltitudeEllipsoid") {
+        expect_golden(m.altitude_ellipsoid_m, g, name);
+      } else if (base == "VelocityXYZ") {
+        expect_golden(m.velocity_mps, g, name);
+        EXPECT_EQ(m.velocity_mps->frame, xb::CoordinateFrame::kEnu);
+      } else if (base == "GNSSPVTData") {
+        ++gnss;
+        EXPECT_TRUE(m.gnss_only);  // skipped by name, and the message marked
+        EXPECT_EQ(st.skipped, 1u);
+      } else {
+        ADD_FAILURE() << "golden field not checked: " << name;
+      }
+    }
+    EXPECT_EQ(m.gnss_only, st.skipped == 1);
+    EXPECT_FALSE(m.free_acceleration_mps2);
+  }
+  EXPECT_EQ(gnss, 4);
+  EXPECT_GT(fields, 900);
+}
+
+}  // namespace
+
+TEST(XbusRealMti, Float32CaptureDecodesToGoldenValues) {
+  check_against_golden("1", xb::Precision::kFloat32);
+}
+
+TEST(XbusRealMti, Fixed1220CaptureDecodesToGoldenValues) {
+  check_against_golden("2", xb::Precision::kFixed1220);
+}
+
+TEST(XbusRealMti, BundledCopiesMatchSharedData) {
+  TAKENS_REQUIRE_SHARED("xsens/xsens-go");
+  for (const char* d : {"1", "2"})
+    for (const char* f : {"output.bin", "output.golden"})
+      EXPECT_EQ(read_bytes(takens::test::drivers_data() / "xsens-go" / d / f),
+                read_bytes(takens::test::shared_data() / "xsens" / "xsens-go" / d / f))
+          << d << "/" << f;
+}
+
+// The GNSS-only messages' SampleTimeFine goes back; the inertial ones' is a 100 Hz clock. The
+// picker records the 96 Acceleration samples at their device times and never the GNSS time.
+TEST(XbusRealMti, GnssOnlyMessagesDoNotMoveTheClock) {
+  for (const char* dir : {"1", "2"}) {
+    SCOPED_TRACE(dir);
+    const auto c = decode_capture(dir);
+    std::optional<std::uint32_t> last;
+    int backwards = 0;
+    std::uint32_t worst_back = 0;
+    xb::AccelerationPicker picker;
+    std::uint64_t last_us = 0;
+    for (const auto& m : c.msgs) {
+      ASSERT_TRUE(m.sample_time_fine);
+      if (last && *m.sample_time_fine < *last) {
+        ++backwards;
+        worst_back = std::max(worst_back, *last - *m.sample_time_fine);
+        EXPECT_TRUE(m.gnss_only);  // only GNSS messages go back
+      }
+      if (m.gnss_only) {
+        EXPECT_FALSE(m.clock_ticks());
+      } else {
+        ASSERT_TRUE(m.clock_ticks());
+        if (last) {
+          EXPECT_EQ(*m.clock_ticks() - *last, 100u);  // 10 kHz ticks at 100 Hz
+        }
+        last = m.clock_ticks();
+      }
+      const auto p = picker.pick(m);
+      if (m.gnss_only) {
+        EXPECT_EQ(p.action, xb::AccelerationPicker::Action::kSkip);
+        EXPECT_FALSE(p.has_time);
+      } else {
+        ASSERT_EQ(p.action, xb::AccelerationPicker::Action::kRecord);
+        EXPECT_EQ(p.quantity, xb::AccelQuantity::kAcceleration);
+        EXPECT_STREQ(p.frame, "sensor");
+        EXPECT_EQ(p.accel_mps2, m.acceleration_mps2->v);
+        ASSERT_TRUE(p.has_time);
+        EXPECT_GT(p.device_time_us, last_us);
+        last_us = p.device_time_us;
+      }
+    }
+    EXPECT_EQ(backwards, 4);      // every GNSS message of the capture
+    EXPECT_GT(worst_back, 400u);  // 0.04 s and more
+    EXPECT_EQ(picker.recorded(), 96u);
+    EXPECT_EQ(picker.skipped_gnss(), 4u);
+  }
+}
+
+namespace {
+void put_item(std::vector<std::uint8_t>& d, std::uint16_t id, std::vector<std::uint8_t> bytes) {
+  d.push_back(static_cast<std::uint8_t>(id >> 8));
+  d.push_back(static_cast<std::uint8_t>(id & 0xFF));
+  d.push_back(static_cast<std::uint8_t>(bytes.size()));
+  d.insert(d.end(), bytes.begin(), bytes.end());
+}
+std::vector<std::uint8_t> f32x3(float a, float b, float c) {
+  std::vector<std::uint8_t> out;
+  for (float f : {a, b, c}) {
+    const auto u = std::bit_cast<std::uint32_t>(f);
+    for (int k = 3; k >= 0; --k) out.push_back(static_cast<std::uint8_t>(u >> (8 * k)));
+  }
+  return out;
+}
+std::vector<std::uint8_t> be32(std::uint32_t u) {
+  return {static_cast<std::uint8_t>(u >> 24), static_cast<std::uint8_t>(u >> 16),
+          static_cast<std::uint8_t>(u >> 8), static_cast<std::uint8_t>(u)};
+}
+}  // namespace
+
+TEST(Xbus, TimeStatusAndHighRateItemsDecode) {
+  std::vector<std::uint8_t> d;
+  put_item(d, xb::data_id::kUtcTime, {0x07, 0x44, 0x0B, 0xE0, 0x07, 0xE3, 1, 20, 13, 47, 24, 0x37});
+  put_item(d, xb::data_id::kSampleTimeCoarse, be32(5170));
+  put_item(d, xb::data_id::kStatusByte, {0x05});
+  put_item(d, xb::data_id::kAccelerationHr, f32x3(0.5f, -9.75f, 1.25f));
+  put_item(d, xb::data_id::kRateOfTurnHr, f32x3(0.125f, 0.25f, -0.5f));
+  xb::MtData2 m;
+  const auto st = xb::decode_mtdata2(d, m);
+  EXPECT_EQ(st.items, 5u);
+  EXPECT_EQ(st.decoded, 5u);
+  EXPECT_EQ(st.unknown, 0u);
+  ASSERT_TRUE(m.utc_time);
+  EXPECT_EQ(iso(*m.utc_time), "2019-01-20T13:47:24.1219Z");
+  EXPECT_EQ(m.utc_time->flags, 0x37);
+  EXPECT_EQ(m.sample_time_coarse, 5170u);
+  EXPECT_EQ(m.status_byte, 0x05);
+  ASSERT_TRUE(m.acceleration_hr_mps2);
+  EXPECT_EQ(m.acceleration_hr_mps2->v, (std::array<double, 3>{0.5, -9.75, 1.25}));
+  ASSERT_TRUE(m.rate_of_turn_hr_radps);
+  EXPECT_EQ(m.rate_of_turn_hr_radps->v[2], -0.5);
+  EXPECT_FALSE(m.acceleration_mps2);
+  EXPECT_EQ(m.accel_quantity(), xb::AccelQuantity::kAccelerationHr);
+  EXPECT_FALSE(m.gnss_only);
+  // Wrong sizes are counted, not decoded.
+  std::vector<std::uint8_t> bad;
+  put_item(bad, xb::data_id::kUtcTime, {1, 2, 3});
+  put_item(bad, xb::data_id::kStatusByte, {1, 2});
+  xb::MtData2 b;
+  EXPECT_EQ(xb::decode_mtdata2(bad, b).bad_size, 2u);
+  EXPECT_FALSE(b.utc_time);
+  EXPECT_FALSE(b.status_byte);
+}
+
+TEST(Xbus, NonFiniteValuesAreDroppedAndCounted) {
+  std::vector<std::uint8_t> d;
+  put_item(d, xb::data_id::kAcceleration,
+           f32x3(1.0f, std::numeric_limits<float>::quiet_NaN(), 2.0f));
+  put_item(d, xb::data_id::kRateOfTurn, f32x3(std::numeric_limits<float>::infinity(), 0, 0));
+  xb::MtData2 m;
+  const auto st = xb::decode_mtdata2(d, m);
+  EXPECT_EQ(st.non_finite, 2u);
+  EXPECT_EQ(st.decoded, 0u);
+  EXPECT_FALSE(st.ok());
+  EXPECT_FALSE(m.acceleration_mps2);
+  EXPECT_FALSE(m.rate_of_turn_radps);
+}
+
+// FreeAcceleration (earth frame, gravity removed) is never what is recorded as acceleration;
+// a device sending it without Acceleration is refused after 1 s of its clock, saying what to
+// configure.
+TEST(XbusAccelerationPicker, FreeAccelerationOnlyIsRefusedNeverRecorded) {
+  xb::AccelerationPicker picker;
+  using A = xb::AccelerationPicker::Action;
+  int skipped = 0;
+  xb::AccelerationPicker::Pick p;
+  for (std::uint32_t k = 0; k < 200; ++k) {
+    std::vector<std::uint8_t> d;
+    put_item(d, xb::data_id::kSampleTimeFine, be32(4294967000u + 100 * k));  // wraps at 2^32
+    put_item(d, xb::data_id::kFreeAcceleration, f32x3(0.1f, 0.2f, 0.3f));
+    xb::MtData2 m;
+    ASSERT_TRUE(xb::decode_mtdata2(d, m).ok());
+    EXPECT_EQ(m.accel_quantity(), xb::AccelQuantity::kFreeAcceleration);
+    EXPECT_FALSE(m.acceleration_mps2);  // never filled from 0x4030
+    p = picker.pick(m);
+    ASSERT_NE(p.action, A::kRecord);
+    if (p.action == A::kRefuse) break;
+    ++skipped;
+  }
+  EXPECT_EQ(p.action, A::kRefuse);
+  EXPECT_EQ(skipped, 100);  // messages 0..99 span 0.99 s; the 101st makes 1 s
+  EXPECT_NE(std::string(p.message).find("FreeAcceleration (0x4030"), std::string::npos);
+  EXPECT_NE(std::string(p.message).find("configure Acceleration"), std::string::npos);
+  EXPECT_EQ(picker.recorded(), 0u);
+  EXPECT_EQ(picker.skipped_free(), 101u);
+  picker.reset();
+  EXPECT_EQ(picker.skipped_free(), 0u);
+}
+
+TEST(XbusAccelerationPicker, HighRateBesideAccelerationRecordsOnlyAcceleration) {
+  // 1 kHz AccelerationHR with Acceleration in every 10th message (as an MTi interleaves them):
+  // only the Acceleration samples are recorded, the HR-only ones skipped and counted, no refusal.
+  xb::AccelerationPicker picker;
+  using A = xb::AccelerationPicker::Action;
+  for (std::uint32_t k = 0; k < 5000; ++k) {
+    std::vector<std::uint8_t> d;
+    put_item(d, xb::data_id::kSampleTimeFine, be32(10 * k + 5));
+    put_item(d, xb::data_id::kAccelerationHr, f32x3(1, 2, 3));
+    if (k % 10 == 9) put_item(d, xb::data_id::kAcceleration, f32x3(4, 5, 6));
+    xb::MtData2 m;
+    ASSERT_TRUE(xb::decode_mtdata2(d, m).ok());
+    const auto p = picker.pick(m);
+    ASSERT_NE(p.action, A::kRefuse) << k;
+    if (k % 10 == 9) {
+      ASSERT_EQ(p.action, A::kRecord);
+      EXPECT_EQ(p.quantity, xb::AccelQuantity::kAcceleration);
+      EXPECT_EQ(p.accel_mps2, (std::array<double, 3>{4, 5, 6}));
+      EXPECT_EQ(p.device_time_us, std::uint64_t{10 * k + 5} * 100);
+    } else {
+      EXPECT_EQ(p.action, A::kSkip);
+      EXPECT_EQ(p.quantity, xb::AccelQuantity::kAccelerationHr);
+    }
+  }
+  EXPECT_EQ(picker.recorded(), 500u);
+  EXPECT_EQ(picker.skipped_hr(), 4500u);
+  // Only HR, and no device time: refused after 100 messages, naming AccelerationHR.
+  picker.reset();
+  xb::AccelerationPicker::Pick p;
+  int n = 0;
+  do {
+    std::vector<std::uint8_t> d;
+    put_item(d, xb::data_id::kAccelerationHr, f32x3(1, 2, 3));
+    xb::MtData2 m;
+    xb::decode_mtdata2(d, m);
+    p = picker.pick(m);
+    ++n;
+  } while (p.action == A::kSkip && n < 1000);
+  EXPECT_EQ(p.action, A::kRefuse);
+  EXPECT_EQ(n, 100);
+  EXPECT_NE(std::string(p.message).find("AccelerationHR (0x4040)"), std::string::npos);
+  EXPECT_FALSE(p.has_time);
 }

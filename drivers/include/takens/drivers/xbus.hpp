@@ -107,6 +107,7 @@ class Decoder {
 // Data identifiers (group/type; the low nibble carries precision and coordinate frame).
 namespace data_id {
 inline constexpr std::uint16_t kTemperature = 0x0810;
+inline constexpr std::uint16_t kUtcTime = 0x1010;
 inline constexpr std::uint16_t kPacketCounter = 0x1020;
 inline constexpr std::uint16_t kSampleTimeFine = 0x1060;
 inline constexpr std::uint16_t kSampleTimeCoarse = 0x1070;
@@ -115,11 +116,19 @@ inline constexpr std::uint16_t kRotationMatrix = 0x2020;
 inline constexpr std::uint16_t kEulerAngles = 0x2030;
 inline constexpr std::uint16_t kBaroPressure = 0x3010;
 inline constexpr std::uint16_t kDeltaV = 0x4010;
-inline constexpr std::uint16_t kAcceleration = 0x4020;
-inline constexpr std::uint16_t kFreeAcceleration = 0x4030;
+inline constexpr std::uint16_t kAcceleration = 0x4020;      // sensor frame, gravity included
+inline constexpr std::uint16_t kFreeAcceleration = 0x4030;  // earth frame, gravity removed
+inline constexpr std::uint16_t kAccelerationHr = 0x4040;    // sensor frame, high rate, unfiltered
+inline constexpr std::uint16_t kAltitudeEllipsoid = 0x5020;
+inline constexpr std::uint16_t kLatLon = 0x5040;
+inline constexpr std::uint16_t kGnssPvtData = 0x7010;  // skipped by name (94 bytes of u-blox PVT)
+inline constexpr std::uint16_t kGnssSatInfo = 0x7020;  // skipped by name
 inline constexpr std::uint16_t kRateOfTurn = 0x8020;
 inline constexpr std::uint16_t kDeltaQ = 0x8030;
+inline constexpr std::uint16_t kRateOfTurnHr = 0x8040;
 inline constexpr std::uint16_t kMagneticField = 0xC020;
+inline constexpr std::uint16_t kVelocityXyz = 0xD010;
+inline constexpr std::uint16_t kStatusByte = 0xE010;
 inline constexpr std::uint16_t kStatusWord = 0xE020;
 }  // namespace data_id
 
@@ -133,12 +142,38 @@ struct Values {
   CoordinateFrame frame = CoordinateFrame::kEnu;
 };
 
+// UtcTime (0x1010) as sent: nanoseconds within the second, date and time, validity flags.
+struct UtcTime {
+  std::uint32_t nanosecond = 0;
+  std::uint16_t year = 0;
+  std::uint8_t month = 0, day = 0, hour = 0, minute = 0, second = 0;
+  std::uint8_t flags = 0;  // bit 0 valid date, 1 valid time of day, 2 fully resolved (UTC)
+};
+
+// Which acceleration a sample holds. Only kAcceleration and kAccelerationHr are what a log
+// with `frame: sensor` means (sensor axes, gravity included); kFreeAcceleration is in the earth
+// frame with gravity removed and must never be written as if it were.
+enum class AccelQuantity : std::uint8_t {
+  kNone,
+  kAcceleration,      // 0x4020
+  kAccelerationHr,    // 0x4040
+  kFreeAcceleration,  // 0x4030
+};
+const char* to_string(AccelQuantity q);  // "Acceleration (0x4020)", ...
+
 struct MtData2 {
   std::optional<std::uint16_t> packet_counter;
-  std::optional<std::uint32_t> sample_time_fine;  // 10 kHz ticks
+  std::optional<std::uint32_t> sample_time_fine;    // 10 kHz ticks
+  std::optional<std::uint32_t> sample_time_coarse;  // seconds
+  std::optional<UtcTime> utc_time;
   std::optional<Values<3>> acceleration_mps2;
   std::optional<Values<3>> free_acceleration_mps2;
+  std::optional<Values<3>> acceleration_hr_mps2;
   std::optional<Values<3>> rate_of_turn_radps;
+  std::optional<Values<3>> rate_of_turn_hr_radps;
+  std::optional<Values<2>> lat_lon_deg;
+  std::optional<Values<1>> altitude_ellipsoid_m;
+  std::optional<Values<3>> velocity_mps;  // VelocityXYZ, in the frame of its bits
   std::optional<Values<3>> delta_v_mps;
   std::optional<Values<3>> magnetic_field_au;  // arbitrary units (normalised to the field)
   std::optional<Values<4>> quaternion;         // q0 (w), q1, q2, q3
@@ -148,18 +183,83 @@ struct MtData2 {
   std::optional<Values<1>> temperature_degc;
   std::optional<std::uint32_t> baro_pressure_pa;
   std::optional<std::uint32_t> status_word;
+  std::optional<std::uint8_t> status_byte;  // the low byte of StatusWord
+  // GNSS data (GnssPvtData / GnssSatInfo) came with no inertial or orientation item. An MTi-G
+  // sends these between its inertial messages with a SampleTimeFine of the GNSS epoch, which
+  // goes back by up to 0.05 s (the real captures in tests/drivers/data/xsens-go): it is not the
+  // time of an inertial sample and must not move a device clock (see clock_ticks()).
+  bool gnss_only = false;
+
+  // The acceleration this message holds, best first: Acceleration, AccelerationHR, then
+  // FreeAcceleration.
+  AccelQuantity accel_quantity() const;
+  // SampleTimeFine when it is the time of an inertial sample: nullopt without it and for a
+  // gnss_only message.
+  std::optional<std::uint32_t> clock_ticks() const {
+    return gnss_only ? std::nullopt : sample_time_fine;
+  }
 };
 
 struct MtData2Status {
-  std::uint16_t items = 0;     // items walked
-  std::uint16_t decoded = 0;   // items decoded into MtData2
-  std::uint16_t unknown = 0;   // ids this decoder does not know (skipped by their size)
-  std::uint16_t bad_size = 0;  // known ids whose size does not match their precision
-  bool truncated = false;      // the last item ran past the data (decoding stopped there)
-  bool ok() const { return !truncated && bad_size == 0; }
+  std::uint16_t items = 0;       // items walked
+  std::uint16_t decoded = 0;     // items decoded into MtData2
+  std::uint16_t skipped = 0;     // ids known by name and skipped (GnssPvtData, GnssSatInfo)
+  std::uint16_t unknown = 0;     // ids this decoder does not know (skipped by their size)
+  std::uint16_t bad_size = 0;    // known ids whose size does not match their precision
+  std::uint16_t non_finite = 0;  // float items holding NaN or inf (dropped, not decoded)
+  bool truncated = false;        // the last item ran past the data (decoding stopped there)
+  bool ok() const { return !truncated && bad_size == 0 && non_finite == 0; }
 };
 
 MtData2Status decode_mtdata2(std::span<const std::uint8_t> data, MtData2& out);
+
+// --- What a recorder writes ---------------------------------------------------------------
+
+// The recorder's choice for one MTData2 message, per device connection (reset() on a new one):
+// a log of `frame: sensor` holds Acceleration (sensor axes, gravity included), never
+// FreeAcceleration. Decision (issue 13): a device that sends acceleration but no Acceleration is
+// refused with a message saying what to configure, rather than recorded with another frame:
+// one log has one frame for all its devices, and everything downstream (the simulator's imu
+// model, the forecasts' scores) assumes gravity is in the values. AccelerationHR is the same
+// quantity at a higher rate without the Acceleration filter: a message that has only
+// AccelerationHR is skipped (an MTi interleaves them between the Acceleration messages; writing
+// both would mix two rates and two filters), and a device sending no Acceleration at all is
+// refused. Cost: a few comparisons per message, no allocation.
+class AccelerationPicker {
+ public:
+  enum class Action : std::uint8_t {
+    kRecord,  // write `accel_mps2` at `device_time_us` (when has_time)
+    kSkip,    // nothing to write from this message (no acceleration, gnss_only, HR or free only)
+    kRefuse,  // the device is not configured to send Acceleration: stop with `message`
+  };
+  struct Pick {
+    Action action = Action::kSkip;
+    AccelQuantity quantity = AccelQuantity::kNone;  // what the message held
+    std::array<double, 3> accel_mps2{};
+    bool has_time = false;  // SampleTimeFine present and not gnss_only
+    std::uint64_t device_time_us = 0;
+    const char* frame = "sensor";  // the log's `frame` for what is recorded
+    const char* message = "";      // for kRefuse: why, and what to configure
+  };
+  // Messages with acceleration but no Acceleration, spanning this much SampleTimeFine (this
+  // many messages when they carry no time) with no Acceleration since reset(), refuse the
+  // device: one second, so Acceleration at 1 Hz or more beside faster HR or free output passes.
+  static constexpr std::uint32_t kRefuseAfterTicks = 10000;
+  static constexpr std::uint32_t kRefuseAfterMessages = 100;
+
+  Pick pick(const MtData2& m);
+  void reset() { *this = AccelerationPicker{}; }
+  std::uint64_t recorded() const { return recorded_; }
+  std::uint64_t skipped_free() const { return skipped_free_; }  // FreeAcceleration only
+  std::uint64_t skipped_hr() const { return skipped_hr_; }      // AccelerationHR only
+  std::uint64_t skipped_gnss() const { return skipped_gnss_; }  // gnss_only messages
+
+ private:
+  bool seen_acceleration_ = false;
+  std::uint32_t without_ = 0;  // messages with acceleration, none of it Acceleration
+  std::optional<std::uint32_t> first_without_ticks_;
+  std::uint64_t recorded_ = 0, skipped_free_ = 0, skipped_hr_ = 0, skipped_gnss_ = 0;
+};
 
 // Fixed-point conversions as the MTi sends them (big endian).
 double fixed1220(const std::uint8_t* p);  // int32 / 2^20
