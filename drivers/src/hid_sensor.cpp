@@ -11,8 +11,6 @@ std::optional<double> acceleration_unit_mps2(std::uint32_t unit) {
       return 9.80665;
     case kUnitSensorMps2:
       return 1.0;
-    case kUnitSiCmPerS2:
-      return 0.01;
     case kUnitEnglishInPerS2:
       return 0.0254;
     default:
@@ -20,14 +18,46 @@ std::optional<double> acceleration_unit_mps2(std::uint32_t unit) {
   }
 }
 
+const char* describe(FindStatus s) {
+  switch (s) {
+    case FindStatus::kOk:
+      return "an Accelerometer 3D with three axes";
+    case FindStatus::kNoAccelerometer:
+      return "no HID sensor accelerometer (Accelerometer 3D, usage page 0x20) in the descriptor";
+    case FindStatus::kMissingAxis:
+      return "the Accelerometer 3D has fewer than three acceleration axes in its input reports";
+    case FindStatus::kAxesInDifferentReports:
+      return "the accelerometer's axes are in different reports";
+    case FindStatus::kUnsupportedUnit:
+      return "the accelerometer's Unit is not an acceleration (G, m/s^2 0xE011, in/s^2 0xE013)";
+    case FindStatus::kNotSensorData:
+      return "acceleration usages only in Constant fields or outside an Accelerometer 3D "
+             "collection (a vendor report, e.g. a gamepad's): not read, their scale is not given";
+  }
+  return "unknown status";
+}
+
+namespace {
+bool is_acceleration_usage(const Field& f) {
+  for (std::size_t e = 0; e < f.usages.size() && e < f.count; ++e)
+    if (f.usages[e] >= kUsageAccelerationX && f.usages[e] <= kUsageAccelerationZ) return true;
+  return false;
+}
+}  // namespace
+
 FindStatus find_accelerometer(const ReportLayout& layout, AccelerometerLayout& out) {
   const std::uint32_t want[3] = {kUsageAccelerationX, kUsageAccelerationY, kUsageAccelerationZ};
   const Field* found[3] = {nullptr, nullptr, nullptr};
   std::size_t element[3] = {0, 0, 0};
-  bool any = false;
+  bool any = false, not_data = false;
   for (const auto& f : layout.fields) {
-    if (f.type != ReportType::kInput || f.is_constant() || !f.is_variable()) continue;
-    if (!layout.within(f.collection, kUsageAccelerometer3D)) continue;
+    if (f.type != ReportType::kInput) continue;
+    if (f.is_constant() || !f.is_variable() ||
+        !layout.within(f.collection, kUsageAccelerometer3D)) {
+      // Declared, but not as sensor data: not read (see the header).
+      not_data = not_data || is_acceleration_usage(f);
+      continue;
+    }
     any = true;
     for (std::size_t a = 0; a < 3; ++a) {
       if (found[a]) continue;
@@ -39,7 +69,7 @@ FindStatus find_accelerometer(const ReportLayout& layout, AccelerometerLayout& o
         }
     }
   }
-  if (!any) return FindStatus::kNoAccelerometer;
+  if (!any) return not_data ? FindStatus::kNotSensorData : FindStatus::kNoAccelerometer;
   if (!found[0] || !found[1] || !found[2]) return FindStatus::kMissingAxis;
   if (found[0]->report_id != found[1]->report_id || found[0]->report_id != found[2]->report_id)
     return FindStatus::kAxesInDifferentReports;

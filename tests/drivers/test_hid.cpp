@@ -1,7 +1,11 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
+
+#include "data_path.hpp"
 
 #include "takens/drivers/hid_descriptor.hpp"
 #include "takens/drivers/hid_sensor.hpp"
@@ -98,8 +102,8 @@ TEST(HidDescriptor, ExtendedUsagesRangesPushPopUnits) {
       0xB4,                                //   pop: logical range back to 0/0
       0x05, 0x01,  //   usage page generic desktop (ignored by extended usages below)
       0x16, 0x00, 0x80, 0x26, 0xFF, 0x7F,        // logical -32768..32767
-      0x75, 0x10, 0x95, 0x03, 0x66, 0x11, 0xE0,  // unit 0xE011: SI linear, cm/s^2
-      0x55, 0xFE,                    // unit exponent as a signed byte: -2 (so 1e-4 m/s^2 per count)
+      0x75, 0x10, 0x95, 0x03, 0x66, 0x11, 0xE0,  // unit 0xE011: m/s^2 on the Sensors page
+      0x55, 0xFE,                    // unit exponent as a signed byte: -2 (so 0.01 m/s^2 per count)
       0x1B, 0x53, 0x04, 0x20, 0x00,  // usage minimum 0x00200453
       0x2B, 0x55, 0x04, 0x20, 0x00,  // usage maximum 0x00200455
       0x81, 0x02,                    //   input
@@ -118,14 +122,14 @@ TEST(HidDescriptor, ExtendedUsagesRangesPushPopUnits) {
   hid::AccelerometerLayout a;
   ASSERT_EQ(hid::find_accelerometer(l, a), hid::FindStatus::kOk);
   EXPECT_EQ(a.axes[0].bit_offset, 16u);
-  EXPECT_DOUBLE_EQ(a.axes[1].scale_mps2, 1e-4);
+  EXPECT_DOUBLE_EQ(a.axes[1].scale_mps2, 0.01);  // HID 1.11's cm/s^2 reading gave 1e-4
   hid::AccelerometerDecoder dec(a);
   const std::vector<std::uint8_t> report = {0x01, 0x00, 0x10, 0x27, 0xF0, 0xD8, 0x00, 0x80};
   auto s = dec.decode(report);
   ASSERT_TRUE(s);
-  EXPECT_DOUBLE_EQ(s->accel_mps2[0], 1.0);   // 10000 counts
-  EXPECT_DOUBLE_EQ(s->accel_mps2[1], -1.0);  // -10000
-  EXPECT_DOUBLE_EQ(s->accel_mps2[2], -3.2768);
+  EXPECT_DOUBLE_EQ(s->accel_mps2[0], 100.0);   // 10000 counts
+  EXPECT_DOUBLE_EQ(s->accel_mps2[1], -100.0);  // -10000
+  EXPECT_DOUBLE_EQ(s->accel_mps2[2], -327.68);
   std::int64_t state = 0;
   ASSERT_TRUE(hid::extract(l.fields[0], 0, report, state));
   EXPECT_EQ(state, 0x001);
@@ -205,4 +209,113 @@ TEST(HidDescriptor, RandomAndMutatedDescriptorsNeverBreakInvariants) {
       EXPECT_EQ(dec.stats().reports_ok + dec.stats().other_report_id + dec.stats().too_short, 1u);
     }
   }
+}
+
+// --- Issue 13: units as the HID Sensor Usages document gives them --------------------------
+
+namespace {
+
+std::vector<std::uint8_t> read_descriptor(const std::filesystem::path& p) {
+  std::vector<std::uint8_t> d;
+  for (auto& line : takens::test::read_hex_lines(p)) d.insert(d.end(), line.begin(), line.end());
+  return d;
+}
+
+std::vector<std::uint8_t> spec_accel3() {
+  return read_descriptor(takens::test::drivers_data() / "sensor-usages-accel3.hex");
+}
+
+// The input report of the spec example: sensor state, event, X, Y, Z (int16 LE), motion.
+std::vector<std::uint8_t> spec_report(std::int16_t x, std::int16_t y, std::int16_t z) {
+  std::vector<std::uint8_t> r = {0x02, 0x01};
+  for (std::int16_t v : {x, y, z}) {
+    r.push_back(static_cast<std::uint8_t>(static_cast<std::uint16_t>(v) & 0xFF));
+    r.push_back(static_cast<std::uint8_t>(static_cast<std::uint16_t>(v) >> 8));
+  }
+  r.push_back(0x01);
+  return r;
+}
+
+}  // namespace
+
+TEST(HidSensorSpec, Accelerometer3DExampleWithoutUnitIsG) {
+  const auto d = spec_accel3();
+  ASSERT_EQ(d.size(), 344u);
+  hid::ReportLayout l;
+  const auto r = hid::parse_report_descriptor(d, l);
+  ASSERT_EQ(r.status, hid::ParseStatus::kOk) << r.offset;
+  EXPECT_FALSE(l.uses_report_ids);
+  hid::AccelerometerLayout a;
+  ASSERT_EQ(hid::find_accelerometer(l, a), hid::FindStatus::kOk);
+  EXPECT_EQ(a.report_size, 9u);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_EQ(a.axes[i].bit_offset, 16u + 16u * i);
+    EXPECT_EQ(a.axes[i].bit_size, 16u);
+    EXPECT_TRUE(a.axes[i].is_signed);
+    EXPECT_DOUBLE_EQ(a.axes[i].scale_mps2, 9.80665 * 0.01);  // no unit: G; exponent 0x0E = -2
+  }
+  hid::AccelerometerDecoder dec(a);
+  const auto s = dec.decode(spec_report(0, -100, 100));  // (0, -1 g, +1 g)
+  ASSERT_TRUE(s);
+  EXPECT_DOUBLE_EQ(s->accel_mps2[0], 0.0);
+  EXPECT_DOUBLE_EQ(s->accel_mps2[1], -9.80665);
+  EXPECT_DOUBLE_EQ(s->accel_mps2[2], 9.80665);
+}
+
+TEST(HidSensorSpec, UnitE011IsMetresPerSecondSquared) {
+  // The example with the document's m/s^2 Unit item (66 11 E0) before the first axis.
+  auto d = spec_accel3();
+  const std::vector<std::uint8_t> x_axis = {0x0A, 0x53, 0x04};
+  const auto at = std::search(d.begin(), d.end(), x_axis.begin(), x_axis.end());
+  ASSERT_NE(at, d.end());
+  d.insert(at, {0x66, 0x11, 0xE0});
+  hid::ReportLayout l;
+  ASSERT_EQ(hid::parse_report_descriptor(d, l).status, hid::ParseStatus::kOk);
+  hid::AccelerometerLayout a;
+  ASSERT_EQ(hid::find_accelerometer(l, a), hid::FindStatus::kOk);
+  for (std::size_t i = 0; i < 3; ++i) {
+    EXPECT_DOUBLE_EQ(a.axes[i].scale_mps2, 0.01);  // not HID 1.11's cm/s^2 (1e-4)
+  }
+  hid::AccelerometerDecoder dec(a);
+  const auto s = dec.decode(spec_report(0, -981, 981));
+  ASSERT_TRUE(s);
+  EXPECT_DOUBLE_EQ(s->accel_mps2[1], -9.81);
+  EXPECT_DOUBLE_EQ(s->accel_mps2[2], 9.81);
+  EXPECT_EQ(hid::acceleration_unit_mps2(0xE011), 1.0);
+  EXPECT_EQ(hid::acceleration_unit_mps2(hid::kUnitNone), 9.80665);
+  EXPECT_EQ(hid::acceleration_unit_mps2(hid::kUnitSensorG), 9.80665);
+  EXPECT_FALSE(hid::acceleration_unit_mps2(0x11E0));  // the byte-swapped value is no unit
+}
+
+TEST(HidSensorSpec, BundledCopyMatchesSharedData) {
+  TAKENS_REQUIRE_SHARED("hid");
+  EXPECT_EQ(spec_accel3(),
+            read_descriptor(takens::test::shared_data() / "hid" / "sensor-usages-accel3.hex"));
+}
+
+// Decision (issue 13): acceleration usages declared Input(Const, Var, Abs) inside a vendor
+// collection (as a real gamepad does) are not read: Constant says "not data", and the scale of
+// such vendor counts is not in the descriptor. The status says so.
+TEST(HidSensor, ConstantAxesInVendorCollectionAreNotRead) {
+  const std::vector<std::uint8_t> pad = {
+      0x06, 0x00, 0xFF,                                      // usage page vendor 0xFF00
+      0x09, 0x01, 0xA1, 0x01,                                // usage 1, collection application
+      0x05, 0x20,                                            //   usage page sensors
+      0x0A, 0x53, 0x04, 0x0A, 0x54, 0x04, 0x0A, 0x55, 0x04,  // acceleration X, Y, Z
+      0x16, 0x01, 0x80, 0x26, 0xFF, 0x7F,                    //   logical -32767..32767
+      0x75, 0x10, 0x95, 0x03, 0x81, 0x03,  //   3 x 16 bits, Input(Const, Var, Abs)
+      0xC0};
+  hid::ReportLayout l;
+  ASSERT_EQ(hid::parse_report_descriptor(pad, l).status, hid::ParseStatus::kOk);
+  ASSERT_EQ(l.fields.size(), 1u);
+  EXPECT_TRUE(l.fields[0].is_constant());
+  hid::AccelerometerLayout a;
+  EXPECT_EQ(hid::find_accelerometer(l, a), hid::FindStatus::kNotSensorData);
+  EXPECT_NE(std::string(hid::describe(hid::FindStatus::kNotSensorData)).find("Constant"),
+            std::string::npos);
+  // The same fields as data inside a vendor collection: still not an Accelerometer 3D.
+  auto data = pad;
+  data[data.size() - 2] = 0x02;  // Input(Data, Var, Abs)
+  ASSERT_EQ(hid::parse_report_descriptor(data, l).status, hid::ParseStatus::kOk);
+  EXPECT_EQ(hid::find_accelerometer(l, a), hid::FindStatus::kNotSensorData);
 }

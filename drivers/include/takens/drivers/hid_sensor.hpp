@@ -1,7 +1,15 @@
 // HID sensor accelerometers (HID Sensor Usage Tables: usage page 0x20, Accelerometer 3D 0x73,
 // Acceleration Axis X/Y/Z 0x0453..0x0455): finds the three axes in a parsed report descriptor
-// and decodes input reports to m/s^2. The HID sensor unit of acceleration is G unless the Unit
-// item says otherwise; the Unit Exponent scales by a power of ten (often 0x0E = -2).
+// and decodes input reports to m/s^2. Units follow the HID Sensor Usages document, not HID
+// 1.11's unit table, on the Sensors page: no Unit item means the usage's default (G for
+// acceleration), and Unit 0xE011 (bytes 66 11 E0, which HID 1.11 would read as SI-linear
+// cm/s^2) is m/s^2, as Linux's hid-sensor drivers read it. The Unit Exponent scales by a power of
+// ten (often 0x0E = -2).
+//
+// Only data fields are read: an acceleration usage in a Constant field, or outside an
+// Accelerometer 3D collection (a gamepad's vendor collection declaring Input(Const, Var, Abs)),
+// is not read (kNotSensorData): Constant tells a host the field is not data, and such fields
+// carry vendor raw counts whose scale the descriptor does not give.
 //
 // Cost: find_accelerometer() walks the layout once. AccelerometerDecoder::decode() reads three
 // fields of one report: no allocation, a few dozen operations, never past the report.
@@ -22,14 +30,13 @@ inline constexpr std::uint32_t kUsageAccelerationX = 0x00200453;
 inline constexpr std::uint32_t kUsageAccelerationY = 0x00200454;
 inline constexpr std::uint32_t kUsageAccelerationZ = 0x00200455;
 
-// Units understood for acceleration.
-inline constexpr std::uint32_t kUnitNone = 0;        // sensor spec default: G
-inline constexpr std::uint32_t kUnitSensorG = 0x1A;  // HID_USAGE_SENSOR_UNITS_G
-inline constexpr std::uint32_t kUnitSensorMps2 =
-    0x11E0;  // HID_USAGE_SENSOR_UNITS_METERS_PER_SEC_SQRD
-inline constexpr std::uint32_t kUnitSiCmPerS2 = 0xE011;  // HID 1.11 encoding: SI linear, L T^-2
-inline constexpr std::uint32_t kUnitEnglishInPerS2 = 0xE013;  // English linear, L T^-2
-// m/s^2 per unit (before the exponent), or nullopt for a unit that is not an acceleration.
+// Units understood for acceleration on the Sensors page.
+inline constexpr std::uint32_t kUnitNone = 0;                 // the usage's default: G
+inline constexpr std::uint32_t kUnitSensorG = 0x1A;           // HID_USAGE_SENSOR_UNITS_DEPRECATED_G
+inline constexpr std::uint32_t kUnitSensorMps2 = 0xE011;      // Sensor Usages: m/s^2 (66 11 E0)
+inline constexpr std::uint32_t kUnitEnglishInPerS2 = 0xE013;  // English linear, L T^-2: in/s^2
+// m/s^2 per unit (before the exponent) of a Sensors-page acceleration field, or nullopt for a
+// unit that is not an acceleration.
 std::optional<double> acceleration_unit_mps2(std::uint32_t unit);
 
 struct AxisField {
@@ -52,7 +59,10 @@ enum class FindStatus : std::uint8_t {
   kMissingAxis,      // fewer than three acceleration axes in input reports
   kAxesInDifferentReports,
   kUnsupportedUnit,
+  kNotSensorData,  // acceleration usages only in Constant fields or outside Accelerometer 3D
 };
+// What a status means, for a message to the user.
+const char* describe(FindStatus s);
 
 FindStatus find_accelerometer(const ReportLayout& layout, AccelerometerLayout& out);
 
