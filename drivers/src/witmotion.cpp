@@ -62,6 +62,52 @@ std::optional<Time> as_time(const Packet& p) {
   return t;
 }
 
+std::optional<MagneticField> as_magnetic_field(const Packet& p) {
+  if (!p.is(PacketType::kMagneticField)) return std::nullopt;
+  MagneticField m;
+  for (std::size_t i = 0; i < 3; ++i) m.raw[i] = p.word(i);
+  m.temperature_degc = p.word(3) / 100.0;
+  return m;
+}
+
+std::optional<PortStatus> as_port_status(const Packet& p) {
+  if (!p.is(PacketType::kPortStatus)) return std::nullopt;
+  PortStatus s;
+  for (std::size_t i = 0; i < 4; ++i) s.port[i] = detail::load_u16_le(&p.payload[2 * i]);
+  return s;
+}
+
+std::optional<Pressure> as_pressure(const Packet& p) {
+  if (!p.is(PacketType::kPressure)) return std::nullopt;
+  const auto i32 = [&](std::size_t at) {
+    return static_cast<std::int32_t>(
+        std::uint32_t{p.payload[at]} | std::uint32_t{p.payload[at + 1]} << 8 |
+        std::uint32_t{p.payload[at + 2]} << 16 | std::uint32_t{p.payload[at + 3]} << 24);
+  };
+  Pressure r;
+  r.pressure_pa = i32(0);
+  r.altitude_m = i32(4) / 100.0;
+  return r;
+}
+
+std::optional<GpsAccuracy> as_gps_accuracy(const Packet& p) {
+  if (!p.is(PacketType::kGpsAccuracy)) return std::nullopt;
+  GpsAccuracy a;
+  a.satellites = detail::load_u16_le(&p.payload[0]);
+  a.pdop = detail::load_u16_le(&p.payload[2]) / 100.0;
+  a.hdop = detail::load_u16_le(&p.payload[4]) / 100.0;
+  a.vdop = detail::load_u16_le(&p.payload[6]) / 100.0;
+  return a;
+}
+
+const char* type_name(std::uint8_t type) {
+  static constexpr const char* kNames[16] = {
+      "time",     "acceleration", "angular rate", "angle",      "magnetic field", "port status",
+      "pressure", "gps position", "gps speed",    "quaternion", "gps accuracy",   "0x5B",
+      "0x5C",     "0x5D",         "0x5E",         "0x5F"};
+  return (type & 0xF0u) == 0x50u ? kNames[type & 0x0Fu] : "not a packet type";
+}
+
 namespace {
 std::int16_t to_count(double v) {
   const double r = std::nearbyint(v);
@@ -79,8 +125,8 @@ PacketBytes packet(std::uint8_t type, std::array<std::int16_t, 4> w) {
   p[10] = checksum(std::span<const std::uint8_t>(p.data(), 10));
   return p;
 }
-bool decoded_type(std::uint8_t t) {
-  return t == 0x50 || t == 0x51 || t == 0x52 || t == 0x53 || t == 0x59;
+bool decoded_type(std::uint8_t t) {  // an as_*() exists for it
+  return (t >= 0x50 && t <= 0x56) || t == 0x59 || t == 0x5A;
 }
 }  // namespace
 
@@ -142,6 +188,7 @@ std::optional<Packet> Decoder::next(std::span<const std::uint8_t>& in) {
     std::memcpy(p.payload.data(), buf_.data() + 2, 8);
     n_ = 0;
     ++stats_.frames_ok;
+    ++stats_.frames_by_type[p.type & 0x0Fu];  // the type byte is 0x5X (checked at n_ == 2)
     if (!decoded_type(p.type)) ++stats_.frames_unknown_type;
     if (skipped_since_ok_) ++stats_.resyncs;
     skipped_since_ok_ = false;

@@ -100,7 +100,70 @@ TEST(WitMotion, OtherTypesScaleAsDocumented) {
   EXPECT_EQ(t->hour, 0x0c);
   EXPECT_EQ(t->millisecond, 500);
   EXPECT_EQ(d.stats().frames_ok, 5u);
-  EXPECT_EQ(d.stats().frames_unknown_type, 1u);  // 0x54 magnetic: recognised, not decoded
+  EXPECT_EQ(d.stats().frames_unknown_type, 0u);  // 0x54 magnetic is decoded (issue 13)
+}
+
+// Real WitMotion output interleaves magnetometer, port status, pressure and GPS accuracy
+// packets with the acceleration: each is decoded and counted by type, none as unknown.
+TEST(WitMotion, InterleavedPacketTypesAreDecodedAndCountedByName) {
+  wm::Decoder d;
+  std::vector<std::uint8_t> s;
+  auto add = [&](const std::vector<std::uint8_t>& p) { s.insert(s.end(), p.begin(), p.end()); };
+  for (int k = 0; k < 3; ++k) {
+    add(make_packet(0x51, {0, 0, 2048, 2500}));
+    add(make_packet(0x54, {-1200, 340, 5600, 2712}));
+    add(make_packet(0x55, {1023, 0, -1, 2}));
+  }
+  // Pressure 101325 Pa = 0x00018BCD, altitude 12345 cm = 0x00003039 (int32 little endian).
+  add(make_packet(0x56, {static_cast<std::int16_t>(0x8BCD), 0x0001, 0x3039, 0}));
+  add(make_packet(0x56, {-100, -1, -250, -1}));  // -100 Pa (nonsense but decoded), -2.5 m
+  add(make_packet(0x5A, {9, 150, 90, 120}));
+  add(make_packet(0x57, {0, 0, 0, 0}));  // GPS position: not decoded, counted by type
+  add(make_packet(0x5F, {0, 0, 0, 0}));
+  const auto pk = decode_all(d, s);
+  ASSERT_EQ(pk.size(), 14u);
+  const auto m = wm::as_magnetic_field(pk[1]);
+  ASSERT_TRUE(m);
+  EXPECT_EQ(m->raw, (std::array<std::int16_t, 3>{-1200, 340, 5600}));
+  EXPECT_DOUBLE_EQ(m->temperature_degc, 27.12);
+  const auto ps = wm::as_port_status(pk[2]);
+  ASSERT_TRUE(ps);
+  EXPECT_EQ(ps->port, (std::array<std::uint16_t, 4>{1023, 0, 65535, 2}));
+  const auto pr = wm::as_pressure(pk[9]);
+  ASSERT_TRUE(pr);
+  EXPECT_DOUBLE_EQ(pr->pressure_pa, 101325.0);
+  EXPECT_DOUBLE_EQ(pr->altitude_m, 123.45);
+  const auto pr2 = wm::as_pressure(pk[10]);
+  ASSERT_TRUE(pr2);
+  EXPECT_DOUBLE_EQ(pr2->pressure_pa, -100.0);
+  EXPECT_DOUBLE_EQ(pr2->altitude_m, -2.5);
+  const auto g = wm::as_gps_accuracy(pk[11]);
+  ASSERT_TRUE(g);
+  EXPECT_EQ(g->satellites, 9u);
+  EXPECT_DOUBLE_EQ(g->pdop, 1.5);
+  EXPECT_DOUBLE_EQ(g->hdop, 0.9);
+  EXPECT_DOUBLE_EQ(g->vdop, 1.2);
+  EXPECT_FALSE(wm::as_pressure(pk[0]));
+  EXPECT_FALSE(wm::as_acceleration(pk[1]));
+
+  const auto& st = d.stats();
+  EXPECT_EQ(st.frames_ok, 14u);
+  EXPECT_EQ(st.frames(wm::PacketType::kAcceleration), 3u);
+  EXPECT_EQ(st.frames(wm::PacketType::kMagneticField), 3u);
+  EXPECT_EQ(st.frames(wm::PacketType::kPortStatus), 3u);
+  EXPECT_EQ(st.frames(wm::PacketType::kPressure), 2u);
+  EXPECT_EQ(st.frames(wm::PacketType::kGpsAccuracy), 1u);
+  EXPECT_EQ(st.frames(wm::PacketType::kGpsPosition), 1u);
+  EXPECT_EQ(st.frames_by_type[0xF], 1u);
+  EXPECT_EQ(st.frames_unknown_type, 2u);  // 0x57 and 0x5F
+  std::uint64_t sum = 0;
+  for (auto n : st.frames_by_type) sum += n;
+  EXPECT_EQ(sum, st.frames_ok);
+  EXPECT_STREQ(wm::type_name(0x54), "magnetic field");
+  EXPECT_STREQ(wm::type_name(0x55), "port status");
+  EXPECT_STREQ(wm::type_name(0x56), "pressure");
+  EXPECT_STREQ(wm::type_name(0x5A), "gps accuracy");
+  EXPECT_STREQ(wm::type_name(0x5F), "0x5F");
 }
 
 TEST(WitMotion, ConfigurationCommands) {

@@ -57,6 +57,26 @@ struct Angle {
 struct Quaternion {
   std::array<double, 4> q{};  // q0 (w), q1, q2, q3: raw / 32768
 };
+// 0x54: the magnetometer, in the sensor's counts (the scale differs between models and is not
+// in the packet), and the temperature.
+struct MagneticField {
+  std::array<std::int16_t, 3> raw{};
+  double temperature_degc = 0.0;  // raw / 100
+};
+// 0x55: the four port (D0..D3) readings, as sent (analogue counts or digital levels by mode).
+struct PortStatus {
+  std::array<std::uint16_t, 4> port{};
+};
+// 0x56: barometric pressure (int32, Pa) and the altitude derived from it (int32, cm).
+struct Pressure {
+  double pressure_pa = 0.0;
+  double altitude_m = 0.0;
+};
+// 0x5A: GPS accuracy: satellites in use and the dilutions of precision (raw / 100).
+struct GpsAccuracy {
+  std::uint16_t satellites = 0;
+  double pdop = 0.0, hdop = 0.0, vdop = 0.0;
+};
 struct Time {
   std::uint8_t year = 0;  // 20YY
   std::uint8_t month = 0, day = 0, hour = 0, minute = 0, second = 0;
@@ -69,6 +89,12 @@ std::optional<AngularRate> as_angular_rate(const Packet& p);
 std::optional<Angle> as_angle(const Packet& p);
 std::optional<Quaternion> as_quaternion(const Packet& p);
 std::optional<Time> as_time(const Packet& p);
+std::optional<MagneticField> as_magnetic_field(const Packet& p);
+std::optional<PortStatus> as_port_status(const Packet& p);
+std::optional<Pressure> as_pressure(const Packet& p);
+std::optional<GpsAccuracy> as_gps_accuracy(const Packet& p);
+// The name of a packet type ("acceleration", "magnetic field", ..., "0x5F" when not known).
+const char* type_name(std::uint8_t type);
 
 // Encoders of sample packets (what a sensor sends; used by fake devices and round-trip tests).
 // Values are rounded to the nearest count and clamped to the int16 range.
@@ -85,9 +111,14 @@ struct Stats {
   std::uint64_t bytes_skipped = 0;        // bytes thrown away: not part of any good packet
   std::uint64_t frames_ok = 0;            // packets with a good checksum (all types)
   std::uint64_t frames_unknown_type = 0;  // of frames_ok: type not decoded by as_*()
-  std::uint64_t bad_checksum = 0;         // complete 11-byte candidates whose checksum failed
-  std::uint64_t resyncs = 0;              // good packets that followed skipped bytes
-  std::uint64_t truncated = 0;            // partial packets dropped by finish()
+  // Of frames_ok, per type: [type - 0x50] (name: type_name()); they sum to frames_ok.
+  std::array<std::uint64_t, 16> frames_by_type{};
+  std::uint64_t frames(PacketType t) const {
+    return frames_by_type[static_cast<std::uint8_t>(t) - 0x50u];
+  }
+  std::uint64_t bad_checksum = 0;  // complete 11-byte candidates whose checksum failed
+  std::uint64_t resyncs = 0;       // good packets that followed skipped bytes
+  std::uint64_t truncated = 0;     // partial packets dropped by finish()
 };
 
 class Decoder {
