@@ -1,5 +1,6 @@
 // HID: the first half of the input is a report descriptor, the second a stream of reports; checks
 // the layout's invariants and decodes every report.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -27,13 +28,16 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     for (std::size_t i = 0; i < f.count && i < 4; ++i) (void)hid::extract(f, i, reports, v);
   }
   hid::AccelerometerLayout a;
-  if (hid::find_accelerometer(l, a) != hid::FindStatus::kOk) return 0;
+  const auto found = hid::find_accelerometer(l, a);
+  FUZZ_CHECK(hid::describe(found)[0] != '\0');
+  if (found != hid::FindStatus::kOk) return 0;
   hid::AccelerometerDecoder dec(a);
   // Reports of the decoder's own size, back to back.
   const std::size_t step = a.report_size > 0 ? a.report_size : 1;
   std::uint64_t calls = 0;
   for (std::size_t i = 0; i < reports.size(); i += step, ++calls)
-    (void)dec.decode(reports.subspan(i, std::min(step, reports.size() - i)));
+    if (auto v = dec.decode(reports.subspan(i, std::min(step, reports.size() - i))))
+      for (double x : v->accel_mps2) FUZZ_CHECK(std::isfinite(x));
   const auto& s = dec.stats();
   FUZZ_CHECK(s.reports_ok + s.other_report_id + s.too_short == calls);
   return 0;

@@ -1,5 +1,6 @@
 // Feeds arbitrary bytes, split at a data-chosen point, to the WitMotion decoder; checks that every
 // byte is accounted for and every packet it returns verifies.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -26,12 +27,20 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       (void)wm::as_angle(*p);
       (void)wm::as_quaternion(*p);
       (void)wm::as_time(*p);
+      (void)wm::as_magnetic_field(*p);
+      (void)wm::as_port_status(*p);
+      if (auto pr = wm::as_pressure(*p)) FUZZ_CHECK(std::isfinite(pr->altitude_m));
+      if (auto g = wm::as_gps_accuracy(*p)) FUZZ_CHECK(g->pdop >= 0 && g->pdop <= 655.35);
+      FUZZ_CHECK(wm::type_name(p->type)[0] != '\0');
     }
     FUZZ_CHECK(part.empty());
   }
   const auto& s = d.stats();
   FUZZ_CHECK(s.bytes_in == size);
   FUZZ_CHECK(s.frames_ok == packets);
+  std::uint64_t by_type = 0;
+  for (auto n : s.frames_by_type) by_type += n;
+  FUZZ_CHECK(by_type == s.frames_ok);
   FUZZ_CHECK(s.frames_ok * wm::kPacketSize + s.bytes_skipped + d.pending() == size);
   d.finish();
   FUZZ_CHECK(d.pending() == 0);

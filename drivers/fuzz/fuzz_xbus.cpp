@@ -1,6 +1,7 @@
 // Xbus: the streaming decoder (byte accounting, every message verifies), MTData2 decoding of
 // every message and of the raw input, and the configuration state machine driven by the
 // decoded messages.
+#include <cmath>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -18,6 +19,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
   (void)xb::decode_mtdata2(all, md);
 
   xb::Decoder d;
+  xb::AccelerationPicker picker;
   xb::Configurator cfg(xb::acceleration_settings(100));
   cfg.start(0);
   std::uint64_t now = 0, bytes_in_messages = 0;
@@ -35,7 +37,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (m.is(xb::Mid::kMtData2)) {
       xb::MtData2 v;
       const auto st = xb::decode_mtdata2(m.data, v);
-      FUZZ_CHECK(st.decoded + st.unknown + st.bad_size == st.items);
+      FUZZ_CHECK(st.decoded + st.skipped + st.unknown + st.bad_size + st.non_finite == st.items);
+      // What a recorder writes is Acceleration, finite, and a GNSS-only time never moves it.
+      const auto p = picker.pick(v);
+      if (p.action == xb::AccelerationPicker::Action::kRecord) {
+        FUZZ_CHECK(p.quantity == xb::AccelQuantity::kAcceleration && v.acceleration_mps2);
+        for (double a : p.accel_mps2) FUZZ_CHECK(std::isfinite(a));
+      }
+      FUZZ_CHECK(!(v.gnss_only && p.has_time));
     }
     cfg.on_message(m, now);
     now += 7;

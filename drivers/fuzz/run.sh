@@ -28,11 +28,16 @@ xb = hexlines(data / 'mti300-xbus-packets.hex')
 for i, m in enumerate(xb):
     (corpus / 'xbus' / f'msg{i:02d}').write_bytes(m)
 (corpus / 'xbus' / 'all').write_bytes(b''.join(xb))
+for d in ('1', '2'):  # real MTi-G-710 captures (xsens-go, MIT): GNSS-only messages included
+    (corpus / 'xbus' / f'xsens-go-{d}').write_bytes((data / 'xsens-go' / d / 'output.bin').read_bytes()[:4096])
 wm = bytes.fromhex('55 51 00 00 00 00 00 08 C4 09 7B')
 (corpus / 'witmotion' / 'golden').write_bytes(wm * 3)
 desc = b''.join(hexlines(data / 'amd-sfh-accel3-report-descriptor.hex'))
 report = bytes([1, 2, 4]) + (100).to_bytes(4, 'little', signed=True) * 3 + bytes([0])
 (corpus / 'hid' / 'amd').write_bytes(len(desc).to_bytes(2, 'big') + desc + report * 4)
+spec = b''.join(hexlines(data / 'sensor-usages-accel3.hex'))  # no report id, 9-byte reports
+report = bytes([2, 1]) + (100).to_bytes(2, 'little', signed=True) * 3 + bytes([1])
+(corpus / 'hid' / 'spec').write_bytes(len(spec).to_bytes(2, 'big') + spec + report * 4)
 (corpus / 'suit' / 'doc').write_bytes(bytes.fromhex(
     '00 04 01 03 07 04 40 42 0F 01 01 01 01 02 64 03 04 3E 01 01 04 10 48 64 00'
     '04 01 02 08 04 80 DE 0F 01 01 01 01 03 10 27 01 05 02 01 03 01 05 0A E8 9C 3B'
