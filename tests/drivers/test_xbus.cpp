@@ -762,8 +762,8 @@ TEST(XbusRealMti, GnssOnlyMessagesDoNotMoveTheClock) {
         last_us = p.device_time_us;
       }
     }
-    EXPECT_EQ(backwards, 4);      // every GNSS message of the capture
-    EXPECT_GT(worst_back, 400u);  // 0.04 s and more
+    EXPECT_EQ(backwards, 4);  // every GNSS message of the capture
+    EXPECT_EQ(worst_back, std::string(dir) == "1" ? 419u : 462u);  // ticks: 0.042, 0.046 s
     EXPECT_EQ(picker.recorded(), 96u);
     EXPECT_EQ(picker.skipped_gnss(), 4u);
   }

@@ -118,7 +118,7 @@ inline constexpr std::uint16_t kBaroPressure = 0x3010;
 inline constexpr std::uint16_t kDeltaV = 0x4010;
 inline constexpr std::uint16_t kAcceleration = 0x4020;      // sensor frame, gravity included
 inline constexpr std::uint16_t kFreeAcceleration = 0x4030;  // earth frame, gravity removed
-inline constexpr std::uint16_t kAccelerationHr = 0x4040;    // sensor frame, high rate, unfiltered
+inline constexpr std::uint16_t kAccelerationHr = 0x4040;    // sensor frame, high rate
 inline constexpr std::uint16_t kAltitudeEllipsoid = 0x5020;
 inline constexpr std::uint16_t kLatLon = 0x5040;
 inline constexpr std::uint16_t kGnssPvtData = 0x7010;  // skipped by name (94 bytes of u-blox PVT)
@@ -186,7 +186,7 @@ struct MtData2 {
   std::optional<std::uint8_t> status_byte;  // the low byte of StatusWord
   // GNSS data (GnssPvtData / GnssSatInfo) came with no inertial or orientation item. An MTi-G
   // sends these between its inertial messages with a SampleTimeFine of the GNSS epoch, which
-  // goes back by up to 0.05 s (the real captures in tests/drivers/data/xsens-go): it is not the
+  // goes back (by how much in the real captures: drivers/README.md): it is not the
   // time of an inertial sample and must not move a device clock (see clock_ticks()).
   bool gnss_only = false;
 
@@ -220,11 +220,11 @@ MtData2Status decode_mtdata2(std::span<const std::uint8_t> data, MtData2& out);
 // FreeAcceleration. Decision (issue 13): a device that sends acceleration but no Acceleration is
 // refused with a message saying what to configure, rather than recorded with another frame:
 // one log has one frame for all its devices, and everything downstream (the simulator's imu
-// model, the forecasts' scores) assumes gravity is in the values. AccelerationHR is the same
-// quantity at a higher rate without the Acceleration filter: a message that has only
-// AccelerationHR is skipped (an MTi interleaves them between the Acceleration messages; writing
-// both would mix two rates and two filters), and a device sending no Acceleration at all is
-// refused. Cost: a few comparisons per message, no allocation.
+// model, the forecasts' scores) assumes gravity is in the values. AccelerationHR is sensor-frame
+// acceleration too, at a higher rate and filtered differently: a message that has only
+// AccelerationHR is skipped (with both configured, HR-only messages come between the
+// Acceleration ones; writing both would mix two rates and two filters), and a device sending no
+// Acceleration at all is refused. Cost: a few comparisons per message, no allocation.
 class AccelerationPicker {
  public:
   enum class Action : std::uint8_t {
