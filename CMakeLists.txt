@@ -37,6 +37,7 @@ add_subdirectory(lib)
 add_subdirectory(sim)
 if(TAKENS_BUILD_DRIVERS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/drivers/CMakeLists.txt)
   add_subdirectory(drivers)
+  add_subdirectory(sinks)  # the live view and OSC of `takens anticipate` (issue 16)
 endif()
 add_subdirectory(tools)
 

@@ -9,6 +9,8 @@ packages=(
   libhidapi-hidraw0 libhidapi-libusb0  # both dlopened at run time (drivers/src/hid_device.cpp)
   gnuplot-nox python3 python3-numpy python3-h5py
   clang clang-format
+  nlohmann-json3-dev liblo-dev  # takens::sinks: the live view's JSON, OSC (issue 16)
+  chromium liblo-tools          # its tests: the page in a headless browser; oscdump
 )
 if [ "${TAKENS_FIRMWARE:-0}" = 1 ]; then
   packages+=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)

@@ -10,7 +10,7 @@ add_executable(takens
 target_link_libraries(takens PRIVATE takens::core takens::sim CLI11::CLI11 Threads::Threads
   takens_warnings)
 if(TARGET takens::drivers)
-  target_link_libraries(takens PRIVATE takens::drivers)
+  target_link_libraries(takens PRIVATE takens::drivers takens::sinks)
   target_compile_definitions(takens PRIVATE TAKENS_HAVE_DRIVERS=1)
   # The live-device subcommands (issue 5): devices, record, anticipate, fake-device.
   target_sources(takens PRIVATE

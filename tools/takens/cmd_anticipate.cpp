@@ -13,6 +13,7 @@
 
 #include "takens/sim/forecaster.hpp"
 #include "takens/sim/motion.hpp"
+#include "takens/sinks/live_outputs.hpp"
 
 #include <algorithm>
 #include <cstdio>
@@ -46,6 +47,7 @@ struct AnticipateArgs {
   double seconds = 0;
   double max_latency_s = 0.1;
   bool configure = false;
+  std::string serve, osc;  // HOST:PORT of the live view and of the OSC receiver
 };
 
 double percentile(std::vector<double> v, double q) {
@@ -86,6 +88,8 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_option("--max-latency", a->max_latency_s, "seconds a frame waits for a late sensor")
       ->capture_default_str();
   cmd->add_flag("--configure", a->configure, "configure the devices at every connection");
+  cmd->add_option("--serve", a->serve, "HOST:PORT: the live view in a browser (127.0.0.1:8080)");
+  cmd->add_option("--osc", a->osc, "HOST:PORT: each forecast as OSC messages over UDP");
   cmd->callback([a] {
     live::install_stop_signals();
     if (!a->clamp && sim::parse_stream_method(a->method) != sim::StreamMethod::paper)
@@ -133,6 +137,13 @@ void add_anticipate_command(CLI::App& app) {
     const std::string label =
         a->method == "robust" || a->method == "default" ? "robust DMDd" : "DMDd";
 
+    sinks::LiveOutputs outputs(a->serve, a->osc, target_sites, label, [&session] {
+      sinks::DevicesEvent e;
+      for (const auto& d : session.devices())
+        e.devices.push_back({d->spec().text, d->counters().connected, d->counters().disconnects,
+                             d->counters().reconnects});
+      return e;
+    });
     const int T = static_cast<int>(cc.targets.size());
     std::vector<double> frame(static_cast<std::size_t>(cc.channels));
     std::vector<double> out(static_cast<std::size_t>(T * a->horizon));
@@ -204,6 +215,8 @@ void add_anticipate_command(CLI::App& app) {
             pf.hold[static_cast<std::size_t>(k)] =
                 frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
           pending.push_back(std::move(pf));
+          outputs.forecast(t, t + a->horizon * period_s, last, pending.back().hold.data(), se_dmdd,
+                           se_hold, scored, latency, st != Status::ok);
           if (csv) {
             std::printf("%.4f,%.4f,%.0f,%.0f,%s", t, t + a->horizon * period_s, latency, age,
                         st == Status::ok ? "ok" : "hold");

@@ -1,0 +1,30 @@
+# takens::sinks: where forecasts go besides stdout (issue 16): the live view (an HTTP server for
+# the page and its Server-Sent Events) and OSC over UDP (liblo).
+find_package(nlohmann_json 3 REQUIRED)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
+find_package(Threads REQUIRED)
+
+# The page (sinks/web/) compiled in: a generated .cpp holding its bytes.
+set(web_files ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/style.css
+  ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js)
+set(web_cpp ${CMAKE_CURRENT_BINARY_DIR}/web_page.cpp)
+add_custom_command(OUTPUT ${web_cpp}
+  COMMAND ${CMAKE_COMMAND} -DWEB_DIR=${CMAKE_CURRENT_SOURCE_DIR}/web -DOUT=${web_cpp}
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  DEPENDS ${web_files} ${CMAKE_CURRENT_SOURCE_DIR}/embed_web.cmake
+  COMMENT "Embedding sinks/web into web_page.cpp")
+
+add_library(takens_sinks STATIC
+  src/event_json.cpp
+  src/event_server.cpp
+  src/osc_sender.cpp
+  src/live_outputs.cpp
+  ${web_cpp}
+)
+add_library(takens::sinks ALIAS takens_sinks)
+target_include_directories(takens_sinks PUBLIC
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+target_compile_features(takens_sinks PUBLIC cxx_std_20)
+target_link_libraries(takens_sinks PUBLIC Threads::Threads
+  PRIVATE takens_warnings nlohmann_json::nlohmann_json PkgConfig::LIBLO)

@@ -1,0 +1,21 @@
+// The JSON form of the events (forecast_event.hpp), one object on one line, as /events sends it
+// (`data: {JSON}`) and docs/live-view.md describes:
+//   {"type":"forecast","t_s":..,"forecast_t_s":..,"sites":[..],"forecast":{"Site":[ax,ay,az]},
+//    "measured":{"Site":[ax,ay,az]},"score":{"method":..,"model_mse":..,"hold_mse":..,
+//    "scored":n},"latency_us":..,"status":"ok"|"hold"}
+//   {"type":"devices","devices":[{"spec":..,"connected":true,"disconnects":n,"reconnects":n}]}
+// Every number is finite or null: a NaN or infinity becomes null, never a token JSON lacks.
+//
+// Cost: a few microseconds per forecast of five sites (nlohmann::json builds a tree).
+#pragma once
+
+#include "takens/sinks/forecast_event.hpp"
+
+#include <string>
+
+namespace takens::sinks {
+
+std::string to_json(const ForecastEvent& e);
+std::string to_json(const DevicesEvent& e);
+
+}  // namespace takens::sinks

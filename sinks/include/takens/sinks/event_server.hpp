@@ -1,0 +1,85 @@
+// A small HTTP/1.1 server for the live view: GET / is the page (web_page.hpp, compiled in), GET
+// /events a Server-Sent Events stream (text/event-stream) with one `data: {JSON}` line per
+// published event. Nothing else: any other path is 404, any other method 405.
+//
+// Threads: plain POSIX sockets and poll() on the server's own thread. publish() (the
+// anticipator's thread) only appends the event to each client's queue under a mutex and wakes the
+// server through a pipe: it never writes to a socket, so a slow or vanished browser cannot slow
+// the caller. Each client's queue is bounded (`queue_events`); when it is full the oldest queued
+// event is dropped and counted (stats().dropped), so a browser that falls behind sees the newest.
+// Binds exactly the host given (an IPv4 or IPv6 address, or a name resolving to one); the default
+// everywhere in Takens is 127.0.0.1, and all interfaces only when asked (0.0.0.0 or ::).
+//
+// Cost: one thread; per client a socket and at most `queue_events` queued strings (shared between
+// clients); at most `max_clients` connections (more get 503).
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <string>
+#include <thread>
+#include <vector>
+
+namespace takens::sinks {
+
+struct ServerOptions {
+  std::string host = "127.0.0.1";
+  std::uint16_t port = 0;          // 0: any free port (see EventServer::port())
+  std::size_t queue_events = 256;  // per client, about 2.5 s at 100 forecasts/s
+  std::size_t max_clients = 16;    // connections at once, page and streams together
+  int request_timeout_ms = 5000;   // a request must arrive whole within this
+  std::size_t max_request_bytes = 8192;
+  int retry_ms = 1000;  // the EventSource reconnection delay sent to browsers
+};
+
+struct ServerStats {
+  std::uint64_t connections = 0;  // accepted
+  std::uint64_t pages = 0;        // 200 for /
+  std::uint64_t streams = 0;      // 200 for /events
+  std::uint64_t not_found = 0;    // 404
+  std::uint64_t bad_method = 0;   // 405
+  std::uint64_t bad_request = 0;  // 400, 431, 503, timeouts
+  std::uint64_t published = 0;    // events given to publish()
+  std::uint64_t dropped = 0;      // events dropped from full client queues (per client)
+  std::size_t clients = 0;        // /events streams open now
+};
+
+// "HOST:PORT" ("127.0.0.1:8080", "[::1]:8080", "localhost:0"). Throws std::invalid_argument with a
+// message naming the text.
+void parse_host_port(const std::string& text, std::string& host, std::uint16_t& port);
+
+class EventServer {
+ public:
+  // Binds and listens, then starts the thread. Throws std::runtime_error (with the address and
+  // the system's reason) when the address cannot be bound.
+  EventServer(const ServerOptions& options, std::string page_html);
+  ~EventServer();  // stops the thread, closes every connection
+  EventServer(const EventServer&) = delete;
+  EventServer& operator=(const EventServer&) = delete;
+
+  std::uint16_t port() const { return port_; }
+  const std::string& host() const { return options_.host; }
+
+  // Queues `json` (one line, no newline) for every open stream. `retain`: also keep it and send
+  // it first to every stream that opens later (the devices' state).
+  void publish(const std::string& json, bool retain = false);
+  ServerStats stats() const;
+
+ private:
+  struct Client;
+  struct Shared;
+  void loop();
+
+  ServerOptions options_;
+  std::string page_;
+  int listen_fd_ = -1;
+  int wake_[2] = {-1, -1};
+  std::uint16_t port_ = 0;
+  std::unique_ptr<Shared> shared_;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+};
+
+}  // namespace takens::sinks

@@ -1,0 +1,112 @@
+#include "takens/sinks/live_outputs.hpp"
+
+#include "takens/sinks/event_json.hpp"
+#include "takens/sinks/web_page.hpp"
+
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+
+namespace takens::sinks {
+
+LiveOutputs::LiveOutputs(const std::string& serve, const std::string& osc,
+                         std::vector<std::string> sites, std::string method,
+                         std::function<DevicesEvent()> devices)
+    : sites_(std::move(sites)), method_(std::move(method)), devices_(std::move(devices)) {
+  if (!serve.empty()) {
+    ServerOptions o;
+    parse_host_port(serve, o.host, o.port);
+    server_ = std::make_unique<EventServer>(o, std::string(web_page()));
+    const bool v6 = o.host.find(':') != std::string::npos;
+    std::fprintf(stderr, "takens: live view at http://%s%s%s:%u/ (events at /events)\n",
+                 v6 ? "[" : "", o.host.c_str(), v6 ? "]" : "",
+                 static_cast<unsigned>(server_->port()));
+  }
+  if (!osc.empty()) {
+    std::string host;
+    std::uint16_t port = 0;
+    parse_host_port(osc, host, port);
+    osc_ = std::make_unique<OscSender>(host, port);
+  }
+  event_.sites = sites_;
+  event_.method = method_;
+  event_.forecast_mps2.resize(3 * sites_.size());
+  event_.measured_mps2.resize(3 * sites_.size());
+  if ((server_ || osc_) && devices_) {
+    poll_devices();  // the state at the start, retained for every browser that comes
+    poller_ = std::thread([this] {
+      std::unique_lock<std::mutex> lock(mutex_);
+      while (!cv_.wait_for(lock, std::chrono::milliseconds(100), [this] { return stop_; })) {
+        lock.unlock();
+        poll_devices();
+        lock.lock();
+      }
+    });
+  }
+}
+
+LiveOutputs::~LiveOutputs() {
+  {
+    std::lock_guard<std::mutex> lock(mutex_);
+    stop_ = true;
+  }
+  cv_.notify_all();
+  if (poller_.joinable()) poller_.join();
+  if (server_) {
+    const ServerStats s = server_->stats();
+    std::fprintf(
+        stderr,
+        "takens: live view: %llu events published, %llu pages and %llu event streams "
+        "served, %llu events dropped for slow browsers, %llu requests refused (404 "
+        "%llu, 405 %llu, other %llu)\n",
+        static_cast<unsigned long long>(s.published), static_cast<unsigned long long>(s.pages),
+        static_cast<unsigned long long>(s.streams), static_cast<unsigned long long>(s.dropped),
+        static_cast<unsigned long long>(s.not_found + s.bad_method + s.bad_request),
+        static_cast<unsigned long long>(s.not_found), static_cast<unsigned long long>(s.bad_method),
+        static_cast<unsigned long long>(s.bad_request));
+  }
+  if (osc_)
+    std::fprintf(stderr, "takens: OSC: %llu messages sent, %llu failed, %llu not finite\n",
+                 static_cast<unsigned long long>(osc_->sent()),
+                 static_cast<unsigned long long>(osc_->failed()),
+                 static_cast<unsigned long long>(osc_->skipped()));
+}
+
+void LiveOutputs::poll_devices() {
+  const DevicesEvent now = devices_();
+  // Published only on a change (connected or the counts); the last one is retained.
+  std::string json = to_json(now);
+  if (json == last_devices_) return;
+  last_devices_ = json;
+  if (server_) server_->publish(json, true);
+  if (osc_) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    osc_->send(now);
+  }
+}
+
+void LiveOutputs::forecast(double t_s, double forecast_t_s, const double* forecast_mps2,
+                           const double* measured_mps2, double se_model, double se_hold,
+                           std::uint64_t scored, double latency_us, bool held) {
+  if (!server_ && !osc_) return;
+  const std::size_t n = 3 * sites_.size();
+  event_.t_s = t_s;
+  event_.forecast_t_s = forecast_t_s;
+  event_.forecast_mps2.assign(forecast_mps2, forecast_mps2 + n);
+  event_.measured_mps2.assign(measured_mps2, measured_mps2 + n);
+  const double channels = static_cast<double>(scored) * static_cast<double>(n);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  event_.score_model_mse = scored ? se_model / channels : nan;
+  event_.score_hold_mse = scored ? se_hold / channels : nan;
+  event_.scored = scored;
+  event_.latency_us = latency_us;
+  event_.held = held;
+  if (server_) server_->publish(to_json(event_));
+  if (osc_) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    osc_->send(event_);
+  }
+}
+
+}  // namespace takens::sinks

@@ -1,0 +1,182 @@
+// The live view: keeps the last few seconds of each site's measured acceleration and of the
+// forecasts (drawn at the time they are for, so they run ahead of the measurement), and draws
+// them on the canvas. window.takensView holds the counts the browser test reads.
+"use strict";
+const WINDOW_S = 4;          // seconds of history drawn
+const KEEP = 2000;           // points kept per site and kind
+const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
+const view = window.takensView = {
+  events: 0, forecasts: 0, opens: 0, reconnects: 0, open: false, lastT: null, sites: [],
+  devices: [], awayBands: [], drawn: 0,
+};
+const data = {};             // site -> {measured: [[t, ax, ay, az]], forecast: [[t, ...]]}
+let latest = null;           // the last forecast event
+let latencies = [];
+let dirty = true;
+let awaySince = null;        // t_s when a device went away (null: all connected)
+
+const $ = (id) => document.getElementById(id);
+const fmt = (v, d = 3) => (v === null || v === undefined ? "–" : Number(v).toPrecision(d));
+
+function reset() {
+  for (const k of Object.keys(data)) delete data[k];
+  view.awayBands = [];
+  latencies = [];
+}
+
+function onForecast(e) {
+  // An anticipator that restarted starts its clock over: start the plot over too.
+  if (view.lastT !== null && e.t_s < view.lastT - 0.5) reset();
+  view.lastT = e.t_s;
+  view.sites = e.sites;
+  view.forecasts++;
+  latest = e;
+  for (const s of e.sites) {
+    const d = data[s] || (data[s] = { measured: [], forecast: [] });
+    const m = e.measured[s], f = e.forecast[s];
+    if (m && m.every((v) => v !== null)) d.measured.push([e.t_s, ...m]);
+    if (f && f.every((v) => v !== null)) d.forecast.push([e.forecast_t_s, ...f]);
+    if (d.measured.length > KEEP) d.measured.splice(0, d.measured.length - KEEP);
+    if (d.forecast.length > KEEP) d.forecast.splice(0, d.forecast.length - KEEP);
+  }
+  if (awaySince !== null && view.awayBands.length) view.awayBands.at(-1)[1] = e.t_s;
+  latencies.push(e.latency_us);
+  if (latencies.length > 200) latencies.shift();
+  dirty = true;
+}
+
+function onDevices(e) {
+  view.devices = e.devices;
+  const away = e.devices.some((d) => !d.connected);
+  const t = view.lastT === null ? 0 : view.lastT;
+  if (away && awaySince === null) {
+    awaySince = t;
+    view.awayBands.push([t, t]);
+  } else if (!away && awaySince !== null) {
+    awaySince = null;
+  }
+  const box = $("devices");
+  box.textContent = "";
+  for (const d of e.devices) {
+    const p = document.createElement("div");
+    p.className = "pill " + (d.connected ? "on" : "off");
+    p.textContent = d.spec + (d.connected ? " connected" : " disconnected") +
+      (d.reconnects ? ` (came back ${d.reconnects}×)` : "");
+    box.appendChild(p);
+  }
+  dirty = true;
+}
+
+function setStream(open, text) {
+  view.open = open;
+  const el = $("stream");
+  el.className = "pill " + (open ? "on" : "off");
+  el.textContent = text;
+}
+
+function connect() {
+  const es = new EventSource("/events");
+  es.onopen = () => {
+    view.opens++;
+    if (view.opens > 1) view.reconnects++;
+    setStream(true, view.reconnects ? `streaming (reconnected ${view.reconnects}×)` : "streaming");
+  };
+  es.onmessage = (m) => {
+    let e;
+    try { e = JSON.parse(m.data); } catch (err) { return; }
+    view.events++;
+    if (e.type === "forecast") onForecast(e);
+    else if (e.type === "devices") onDevices(e);
+  };
+  es.onerror = () => {
+    setStream(false, "anticipator gone: reconnecting");
+    // The browser retries by itself; a stream it gave up on (CLOSED) is opened again here.
+    if (es.readyState === EventSource.CLOSED) setTimeout(connect, 1000);
+  };
+}
+
+function drawSite(ctx, s, x0, y0, w, h, tEnd) {
+  const d = data[s];
+  const tStart = tEnd - WINDOW_S;
+  const pts = d.measured.filter((p) => p[0] >= tStart).concat(d.forecast.filter((p) => p[0] >= tStart));
+  let lo = Infinity, hi = -Infinity;
+  for (const p of pts) for (let k = 1; k <= 3; ++k) { lo = Math.min(lo, p[k]); hi = Math.max(hi, p[k]); }
+  if (!isFinite(lo)) { lo = -1; hi = 1; }
+  const pad = Math.max(0.5, 0.08 * (hi - lo));
+  lo -= pad; hi += pad;
+  const X = (t) => x0 + ((t - tStart) / WINDOW_S) * w;
+  const Y = (v) => y0 + h - ((v - lo) / (hi - lo)) * h;
+  ctx.fillStyle = "#fafafa";
+  ctx.fillRect(x0, y0, w, h);
+  ctx.fillStyle = "#fecaca";
+  for (const [a, b] of view.awayBands) {
+    if (b < tStart) continue;
+    const xa = Math.max(x0, X(a)), xb = Math.min(x0 + w, X(b) + 3);
+    ctx.fillRect(xa, y0, Math.max(3, xb - xa), h);
+  }
+  ctx.strokeStyle = "#e5e7eb"; ctx.lineWidth = 1;
+  ctx.strokeRect(x0, y0, w, h);
+  if (lo < 0 && hi > 0) { ctx.beginPath(); ctx.moveTo(x0, Y(0)); ctx.lineTo(x0 + w, Y(0)); ctx.stroke(); }
+  if (latest) {  // now: the newest measured frame
+    ctx.strokeStyle = "#9ca3af"; ctx.setLineDash([2, 3]);
+    ctx.beginPath(); ctx.moveTo(X(latest.t_s), y0); ctx.lineTo(X(latest.t_s), y0 + h); ctx.stroke();
+    ctx.setLineDash([]);
+  }
+  const line = (arr, k, dash, width) => {
+    ctx.strokeStyle = COLORS[k - 1]; ctx.lineWidth = width; ctx.setLineDash(dash);
+    ctx.beginPath();
+    let started = false, prev = null;
+    for (const p of arr) {
+      if (p[0] < tStart) continue;
+      // A gap longer than 0.1 s (an outage, a restart) is not bridged.
+      if (!started || p[0] - prev > 0.1) ctx.moveTo(X(p[0]), Y(p[k])); else ctx.lineTo(X(p[0]), Y(p[k]));
+      started = true; prev = p[0];
+    }
+    ctx.stroke(); ctx.setLineDash([]);
+  };
+  for (let k = 1; k <= 3; ++k) line(d.measured, k, [], 1.6);
+  for (let k = 1; k <= 3; ++k) line(d.forecast, k, [5, 3], 1.2);
+  ctx.fillStyle = "#1d2330"; ctx.font = "bold 13px system-ui, sans-serif";
+  ctx.fillText(s, x0 + 8, y0 + 16);
+  ctx.fillStyle = "#6b7280"; ctx.font = "11px system-ui, sans-serif";
+  ctx.fillText(`${hi.toFixed(1)} m/s²`, x0 + w - 70, y0 + 14);
+  ctx.fillText(`${lo.toFixed(1)}`, x0 + w - 70, y0 + h - 6);
+}
+
+function draw() {
+  if (!dirty) return;
+  dirty = false;
+  const c = $("plot");
+  const dpr = window.devicePixelRatio || 1;
+  const w = c.clientWidth, h = c.clientHeight;
+  if (c.width !== Math.round(w * dpr) || c.height !== Math.round(h * dpr)) {
+    c.width = Math.round(w * dpr); c.height = Math.round(h * dpr);
+  }
+  const ctx = c.getContext("2d");
+  ctx.setTransform(dpr, 0, 0, dpr, 0, 0);
+  ctx.clearRect(0, 0, w, h);
+  const sites = view.sites.filter((s) => data[s]);
+  if (!sites.length || !latest) {
+    ctx.fillStyle = "#6b7280"; ctx.font = "14px system-ui, sans-serif";
+    ctx.fillText("waiting for forecasts…", 12, 24);
+    return;
+  }
+  const tEnd = latest.forecast_t_s + 0.05;
+  const gap = 8, rowH = (h - 18 - gap * (sites.length - 1)) / sites.length;
+  sites.forEach((s, i) => drawSite(ctx, s, 0, i * (rowH + gap), w, rowH, tEnd));
+  ctx.fillStyle = "#6b7280"; ctx.font = "11px system-ui, sans-serif";
+  ctx.fillText(`t = ${latest.t_s.toFixed(2)} s; forecast ${(latest.forecast_t_s - latest.t_s).toFixed(2)} s ahead; last ${WINDOW_S} s`, 4, h - 4);
+  const sc = latest.score;
+  $("score").textContent = sc.model_mse === null ? "not scored yet"
+    : `${sc.method} ${fmt(sc.model_mse)}, hold ${fmt(sc.hold_mse)} (${sc.scored} forecasts)`;
+  const sorted = latencies.filter((v) => v !== null).sort((a, b) => a - b);
+  const med = sorted.length ? sorted[Math.floor(sorted.length / 2)] : null;
+  $("latency").textContent = med === null ? "–"
+    : `${(latest.latency_us / 1000).toFixed(2)} ms (median ${(med / 1000).toFixed(2)} ms)`;
+  $("events").textContent = String(view.events);
+  view.drawn++;
+}
+
+setInterval(draw, 50);
+window.addEventListener("resize", () => { dirty = true; });
+connect();
