@@ -52,3 +52,6 @@ add_test(NAME cli.main_job COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/main-job.s
 if(TARGET takens_drivers AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/drivers/CMakeLists.txt)
   add_subdirectory(drivers)
 endif()
+if(TARGET takens_sinks)
+  add_subdirectory(sinks)
+endif()

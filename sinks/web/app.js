@@ -14,6 +14,7 @@ let latest = null;           // the last forecast event
 let latencies = [];
 let dirty = true;
 let awaySince = null;        // t_s when a device went away (null: all connected)
+let bandOpen = false;        // the last band ends at the first forecast after the device is back
 
 const $ = (id) => document.getElementById(id);
 const fmt = (v, d = 3) => (v === null || v === undefined ? "–" : Number(v).toPrecision(d));
@@ -39,7 +40,12 @@ function onForecast(e) {
     if (d.measured.length > KEEP) d.measured.splice(0, d.measured.length - KEEP);
     if (d.forecast.length > KEEP) d.forecast.splice(0, d.forecast.length - KEEP);
   }
-  if (awaySince !== null && view.awayBands.length) view.awayBands.at(-1)[1] = e.t_s;
+  // No forecasts come while a device is away (nor while the model refills its window after):
+  // the band runs to the first forecast after the device is back.
+  if (bandOpen && view.awayBands.length) {
+    view.awayBands.at(-1)[1] = e.t_s;
+    if (awaySince === null) bandOpen = false;
+  }
   latencies.push(e.latency_us);
   if (latencies.length > 200) latencies.shift();
   dirty = true;
@@ -51,6 +57,7 @@ function onDevices(e) {
   const t = view.lastT === null ? 0 : view.lastT;
   if (away && awaySince === null) {
     awaySince = t;
+    bandOpen = true;
     view.awayBands.push([t, t]);
   } else if (!away && awaySince !== null) {
     awaySince = null;
@@ -139,8 +146,8 @@ function drawSite(ctx, s, x0, y0, w, h, tEnd) {
   ctx.fillStyle = "#1d2330"; ctx.font = "bold 13px system-ui, sans-serif";
   ctx.fillText(s, x0 + 8, y0 + 16);
   ctx.fillStyle = "#6b7280"; ctx.font = "11px system-ui, sans-serif";
-  ctx.fillText(`${hi.toFixed(1)} m/s²`, x0 + w - 70, y0 + 14);
-  ctx.fillText(`${lo.toFixed(1)}`, x0 + w - 70, y0 + h - 6);
+  ctx.fillText(`${hi.toFixed(1)} m/s²`, x0 + 8, y0 + 30);
+  ctx.fillText(`${lo.toFixed(1)} m/s²`, x0 + 8, y0 + h - 6);
 }
 
 function draw() {

@@ -1,0 +1,24 @@
+# takens::sinks (issue 16): the JSON form and the HTTP server over loopback; OSC end to end; the
+# page in a headless browser.
+find_package(nlohmann_json 3 REQUIRED)
+takens_add_test(test_sinks SOURCES test_event_json.cpp test_event_server.cpp
+  LIBS takens::sinks nlohmann_json::nlohmann_json)
+
+if(TARGET takens)
+  find_package(PkgConfig REQUIRED)
+  pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
+  takens_add_test(test_osc_live SOURCES test_osc_live.cpp LIBS PkgConfig::LIBLO)
+  target_compile_definitions(test_osc_live PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
+  target_include_directories(test_osc_live PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
+  add_dependencies(test_osc_live takens)
+
+  # The page in headless Chromium (tests/sinks/browser_test.py; skipped when chromium is absent).
+  # Alone: it kills and restarts a fake device on a pty, as the live kill/restart test does.
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME sinks.browser_live_view
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py
+      $<TARGET_FILE:takens> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser
+      --screenshot ${CMAKE_CURRENT_BINARY_DIR}/live-view.png)
+  set_tests_properties(sinks.browser_live_view PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
+    TIMEOUT 90)
+endif()
