@@ -115,7 +115,7 @@ function drawSite(ctx, s, x0, y0, w, h, tEnd) {
   const Y = (v) => y0 + h - ((v - lo) / (hi - lo)) * h;
   ctx.fillStyle = "#fafafa";
   ctx.fillRect(x0, y0, w, h);
-  ctx.fillStyle = "#fecaca";
+  ctx.fillStyle = "#fee2e2";
   for (const [a, b] of view.awayBands) {
     if (b < tStart) continue;
     const xa = Math.max(x0, X(a)), xb = Math.min(x0 + w, X(b) + 3);

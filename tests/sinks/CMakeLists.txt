@@ -4,7 +4,7 @@ find_package(nlohmann_json 3 REQUIRED)
 takens_add_test(test_sinks SOURCES test_event_json.cpp test_event_server.cpp
   LIBS takens::sinks nlohmann_json::nlohmann_json)
 
-if(TARGET takens)
+if(TARGET takens AND TARGET takens_drivers)  # `takens anticipate` and `fake-device`
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
   takens_add_test(test_osc_live SOURCES test_osc_live.cpp LIBS PkgConfig::LIBLO)

@@ -248,3 +248,46 @@ TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
             std::string::npos)
       << e;
 }
+
+TEST(OscLive, BadAddressesAreClearErrors) {
+  const std::string log = tmp("walk2.csv");
+  {
+    Child sim(
+        {"simulate", (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string(),
+         "--sites", "M5", "--rate", "100", "--lowpass", "10", "-o", log},
+        tmp("sim2.err"), tmp("sim2.out"));
+    ASSERT_EQ(sim.wait(30s), 0) << slurp(tmp("sim2.err"));
+  }
+  Child fake({"fake-device", "--protocol", "suit", "--loop", log}, tmp("fake2.err"), "");
+  const auto cols = split(fake.line(10s), '\t');
+  ASSERT_EQ(cols.size(), 2u) << slurp(tmp("fake2.err"));
+  // A port this test holds on 127.0.0.1.
+  const int sock = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  ASSERT_EQ(bind(sock, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(listen(sock, 1), 0);
+  socklen_t len = sizeof a;
+  getsockname(sock, reinterpret_cast<sockaddr*>(&a), &len);
+  const std::string held = "127.0.0.1:" + std::to_string(ntohs(a.sin_port));
+  struct Case {
+    std::vector<std::string> args;
+    std::string message;
+  };
+  const std::vector<Case> cases = {
+      {{"--serve", "8080"}, "'8080': expected HOST:PORT (no port)"},
+      {{"--serve", ":8080"}, "no host; 127.0.0.1 is this machine only"},
+      {{"--osc", "127.0.0.1:http"}, "'127.0.0.1:http': expected HOST:PORT"},
+      {{"--serve", held}, held + ": cannot listen: Address already in use"},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> args = {"anticipate", cols[1], "--seconds", "1"};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    Child ant(args, tmp("bad.err"), tmp("bad.out"));
+    EXPECT_EQ(ant.wait(20s), 1) << c.args[1];
+    EXPECT_NE(slurp(tmp("bad.err")).find(c.message), std::string::npos)
+        << c.args[1] << ": " << slurp(tmp("bad.err"));
+  }
+  close(sock);
+}

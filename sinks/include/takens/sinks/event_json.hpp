@@ -1,5 +1,5 @@
 // The JSON form of the events (forecast_event.hpp), one object on one line, as /events sends it
-// (`data: {JSON}`) and docs/live-view.md describes:
+// (`data: {JSON}`) and the README ("See it live") describes:
 //   {"type":"forecast","t_s":..,"forecast_t_s":..,"sites":[..],"forecast":{"Site":[ax,ay,az]},
 //    "measured":{"Site":[ax,ay,az]},"score":{"method":..,"model_mse":..,"hold_mse":..,
 //    "scored":n},"latency_us":..,"status":"ok"|"hold"}
