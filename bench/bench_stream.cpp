@@ -7,6 +7,10 @@
 //   robust_update/<config>/<scalar>: the same step of the robust DMDd (robust_anticipator.hpp,
 //     the default of replay and anticipate: three models of 10, 20 and 30 delay vectors on
 //     frame differences), on the same frames; issue 6 bounds it by 4x stream_update.
+//   default_update/<config>/<scalar>: the same step of the default method, exactly what replay
+//     and anticipate run by default: the adaptive DMDd (adaptive_anticipator.hpp: the robust
+//     core plus the range clip and the stillness weight), on the same frames; issue 11 bounds
+//     it by 4x stream_update.
 //   naive_refit/<config>/<scalar>: the same step done plainly: the window's explicit delay
 //     matrix ((d+1) m x (n-d)), Eigen's BDCSVD of X, exact DMD (S~ = U^T Y V S^-1, its
 //     eigenpairs, the newest block of the modes, amplitudes on the newest column, clamped
@@ -16,6 +20,7 @@
 // M17F17 = all 17 joints (51); F = M: every channel forecast.
 #include <benchmark/benchmark.h>
 
+#include "takens/adaptive_anticipator.hpp"
 #include "takens/anticipator.hpp"
 #include "takens/delay_embedding.hpp"
 #include "takens/robust_anticipator.hpp"
@@ -104,6 +109,13 @@ void robust_update(benchmark::State& state, takens::sim::SiteSet set) {
   run_core<takens::RobustAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state, set);
 }
 
+// The default: the robust core's capacities, plus its own rings.
+template <typename Scalar, int M>
+void default_update(benchmark::State& state, takens::sim::SiteSet set) {
+  run_core<takens::AdaptiveAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state,
+                                                                                          set);
+}
+
 template <typename Scalar, int M>
 void naive_refit(benchmark::State& state, takens::sim::SiteSet set) {
   using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
@@ -172,6 +184,12 @@ const bool registered = [] {
   add("robust_update/M5F5/double", robust_update<double, 15>, SiteSet::M5);
   add("robust_update/M17F17/float", robust_update<float, 51>, SiteSet::M17);
   add("robust_update/M17F17/double", robust_update<double, 51>, SiteSet::M17);
+  add("default_update/M1F1/float", default_update<float, 3>, SiteSet::M1);
+  add("default_update/M1F1/double", default_update<double, 3>, SiteSet::M1);
+  add("default_update/M5F5/float", default_update<float, 15>, SiteSet::M5);
+  add("default_update/M5F5/double", default_update<double, 15>, SiteSet::M5);
+  add("default_update/M17F17/float", default_update<float, 51>, SiteSet::M17);
+  add("default_update/M17F17/double", default_update<double, 51>, SiteSet::M17);
   add("naive_refit/M1F1/float", naive_refit<float, 3>, SiteSet::M1);
   add("naive_refit/M1F1/double", naive_refit<double, 3>, SiteSet::M1);
   add("naive_refit/M5F5/float", naive_refit<float, 15>, SiteSet::M5);

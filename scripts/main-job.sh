@@ -1,8 +1,8 @@
 #!/usr/bin/env bash
 # The main job on the bundled sample: simulate five body-worn accelerometers (hands, feet, root)
 # from the bundled CMU walk, replay the log through the anticipator, and report the errors of
-# its default (robust) DMDd and of the paper's DMDd beside zero-order hold and constant
-# velocity; draw the right hand's forecasts (the robust method's).
+# default (adaptive) DMDd, of the robust DMDd and of the paper's DMDd beside zero-order hold and
+# constant velocity; draw the right hand's forecasts (the adaptive method's).
 # usage: scripts/main-job.sh [BUILD_DIR] [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -16,4 +16,4 @@ takens="$build/tools/takens"
 "$takens" simulate data/samples/cmu_02_01_walk.bvh --sites M5 --model ideal --rate 100 \
   --lowpass 10 -o "$out/walk-m5.csv"
 "$takens" replay "$out/walk-m5.csv" --config M5F5 --context 100 --delays 80 --horizons 5,10,20 \
-  --method both --plot "$out/walk-m5.png"
+  --method all --plot "$out/walk-m5.png"

@@ -2,6 +2,7 @@
 
 #include "takens/baselines.hpp"
 #include "takens/dmd_snapshots.hpp"
+#include "takens/adaptive_dmdd.hpp"
 #include "takens/robust_dmdd.hpp"
 #include "takens/sim/h36m.hpp"
 
@@ -20,8 +21,9 @@ Method parse_method(const std::string& name) {
   if (name == "dmdd" || name == "paper") return Method::dmdd;
   if (name == "zero") return Method::zero;
   if (name == "cv") return Method::cv;
-  if (name == "robust" || name == "default") return Method::robust;
-  throw Error("unknown method '" + name + "' (expected dmdd, robust, zero or cv)");
+  if (name == "robust") return Method::robust;
+  if (name == "adaptive" || name == "default") return Method::adaptive;
+  throw Error("unknown method '" + name + "' (expected dmdd, adaptive, robust, zero or cv)");
 }
 
 Metric parse_metric(const std::string& name) {
@@ -53,6 +55,8 @@ const char* to_string(Method m) {
       return "cv";
     case Method::robust:
       return "robust";
+    case Method::adaptive:
+      return "adaptive";
   }
   return "?";
 }
@@ -173,6 +177,20 @@ WindowResult run_window(const Window& w, const EvalOptions& o,
       }
       break;
     }
+    case Method::adaptive: {
+      AdaptiveDmddOptions<double> ao;
+      ao.robust.delays = o.delays;
+      // Positions are neither bounded by the range they took nor noise around a pose: smooth
+      // motion has s_J ~ J s_1 and would be shrunk by ~1/J everywhere. Both decisions are for
+      // accelerations; on positions this is the robust batch.
+      ao.range_clip = ao.still_shrink = o.signal == Signal::acceleration;
+      AdaptiveDmddInfo info;
+      if (forecast_adaptive_dmdd(input, hmax, ao, pred, &info) != Status::ok || info.robust.held) {
+        res.failed = true;
+        pred = forecast_zero_order_hold(input, hmax);
+      }
+      break;
+    }
     case Method::dmdd: {
       DmdModel<double> model;
       Status st = o.solver == Solver::svd ? fit_dmd(input, o.delays, o.dmd, model)
@@ -215,8 +233,9 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   for (int h : o.horizons)
     if (h < 1 || h > o.chunk_extra)
       throw Error("horizon " + std::to_string(h) + " outside 1.." + std::to_string(o.chunk_extra));
-  if (o.method == Method::robust && o.delays < 1) throw Error("--delays must be 1 or more");
-  if (o.method == Method::dmdd || o.method == Method::robust || o.reconstruct) {
+  const bool robust_family = o.method == Method::robust || o.method == Method::adaptive;
+  if (robust_family && o.delays < 1) throw Error("--delays must be 1 or more");
+  if (o.method == Method::dmdd || robust_family || o.reconstruct) {
     if (o.delays < 0) throw Error("--delays must be 0 or more");
     if (delay_columns(o.context, o.delays) < 3)
       throw Error(std::to_string(o.delays) + " delays do not fit a context of " +

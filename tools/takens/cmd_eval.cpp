@@ -100,7 +100,8 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--horizons", args->horizons, "forecast horizons in frames, comma-separated")
       ->capture_default_str();
   cmd->add_option("--method", args->method,
-                  "dmdd (alias paper), robust (the issue-6 method, batch), zero or cv")
+                  "dmdd (alias paper), adaptive (the default of replay, batch), robust (the issue-6 "
+                  "method, batch), zero or cv")
       ->capture_default_str();
   cmd->add_option("--sites", args->sites, "context site set: M17, M5 or M1")->capture_default_str();
   cmd->add_option(

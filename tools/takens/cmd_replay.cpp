@@ -93,7 +93,7 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
   std::cout << "mean squared error, (m/s^2)^2, over " << r.origins_scored << " forecast origins";
   if (rate_hz > 0) std::cout << " (" << rate_hz << " Hz)";
   std::cout << "\n";
-  std::cout << std::left << std::setw(8) << "method" << std::setw(12) << "site" << std::right;
+  std::cout << std::left << std::setw(10) << "method" << std::setw(12) << "site" << std::right;
   for (int h : horizons) {
     std::ostringstream c;
     c << "mean " << h;
@@ -103,7 +103,7 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
   for (int h : horizons) std::cout << std::setw(12) << ("median " + std::to_string(h));
   std::cout << "\n";
   for (const auto& row : r.rows) {
-    std::cout << std::left << std::setw(8) << row.method << std::setw(12) << row.site << std::right;
+    std::cout << std::left << std::setw(10) << row.method << std::setw(12) << row.site << std::right;
     for (double v : row.mean) std::cout << std::setw(16) << std::setprecision(4) << v;
     for (double v : row.median) std::cout << std::setw(12) << std::setprecision(4) << v;
     std::cout << "\n";

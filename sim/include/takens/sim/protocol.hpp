@@ -20,7 +20,9 @@
 namespace takens::sim {
 
 // robust: the robust DMDd of issue 6 (robust_dmdd.hpp, batch; replay and anticipate stream it).
-enum class Method { dmdd, zero, cv, robust };
+// adaptive: the default of replay and anticipate (adaptive_dmdd.hpp, batch): the robust DMDd
+// with the range clip (accelerations only) and the stillness weight, from the context alone.
+enum class Method { dmdd, zero, cv, robust, adaptive };
 enum class Metric { mse, pskl };
 enum class Signal { position, acceleration };
 // How a window's DMDd is computed: the explicit delay matrix's SVD (fit_dmd, the reference),
@@ -30,7 +32,7 @@ enum class Signal { position, acceleration };
 enum class Solver { automatic, svd, snapshots };
 inline constexpr double kSnapshotsMaxCondition = 1e6;
 
-Method parse_method(const std::string& name);  // "dmdd", "zero", "cv", "robust"; else throws
+Method parse_method(const std::string& name);  // "dmdd", "zero", "cv", "robust", "adaptive"
 Metric parse_metric(const std::string& name);  // "mse", "pskl"
 Signal parse_signal(const std::string& name);  // "position", "acceleration"
 Solver parse_solver(const std::string& name);  // "auto", "svd", "snapshots"
