@@ -17,6 +17,11 @@ set(TAKENS_DRIVERS_PURE_SOURCES
   ${CMAKE_CURRENT_SOURCE_DIR}/src/hid_sensor.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/suit.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/frame_assembler.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/spec.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/suit_sites.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/witmotion_time.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/device_clock.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/sample_source.cpp
 )
 add_library(takens_drivers STATIC
   ${TAKENS_DRIVERS_PURE_SOURCES}
@@ -25,12 +30,17 @@ add_library(takens_drivers STATIC
   src/hid_device.cpp
   src/usb.cpp
   src/pty.cpp
+  src/link.cpp
+  src/session.cpp
+  src/fake_device.cpp
 )
 add_library(takens::drivers ALIAS takens_drivers)
 target_include_directories(takens_drivers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_compile_features(takens_drivers PUBLIC cxx_std_20)
+find_package(Threads REQUIRED)
 target_link_libraries(takens_drivers
+  PUBLIC Threads::Threads
   PRIVATE takens_warnings PkgConfig::LIBSERIALPORT PkgConfig::LIBUSB ${CMAKE_DL_LIBS})
 target_include_directories(takens_drivers PRIVATE ${HIDAPI_HIDRAW_INCLUDE_DIRS})
 

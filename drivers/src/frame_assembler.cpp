@@ -13,7 +13,7 @@ std::size_t Frame::missing() const {
 }
 
 FrameAssembler::FrameAssembler(const AssemblerSettings& s) : settings_(s) {
-  settings_.sensors = std::min(settings_.sensors, AssemblerSettings::kMaxSensors);
+  settings_.sensors = std::min(settings_.sensors, kMaxSensors);
   const double rate = settings_.rate_hz > 0 ? settings_.rate_hz : 50.0;
   period_us_ = static_cast<std::uint64_t>(std::llround(1e6 / rate));
   if (period_us_ == 0) period_us_ = 1;

@@ -197,7 +197,7 @@ Result<std::string> resolve_usb_port(const Hidapi& api, const std::string& port)
 
 }  // namespace
 
-Status hid_backend_available(HidBackend backend) {
+Outcome hid_backend_available(HidBackend backend) {
   auto h = hidapi(backend);
   if (!h) return h.error();
   return Ok{};

@@ -156,7 +156,7 @@ Result<HotplugRegistration> UsbContext::on_hotplug(HotplugCallback cb, bool enum
   return HotplugRegistration(ctx_, std::move(state));
 }
 
-Status UsbContext::handle_events(std::chrono::milliseconds timeout) {
+Outcome UsbContext::handle_events(std::chrono::milliseconds timeout) {
   timeval tv{};
   tv.tv_sec = static_cast<time_t>(timeout.count() / 1000);
   tv.tv_usec = static_cast<suseconds_t>((timeout.count() % 1000) * 1000);

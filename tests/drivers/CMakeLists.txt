@@ -7,6 +7,7 @@ takens_add_test(test_drivers
     test_frame_assembler.cpp
     test_no_alloc.cpp
     test_end_to_end.cpp
+    test_live_path.cpp
   LIBS takens::drivers)
 target_compile_definitions(test_drivers PRIVATE
   TAKENS_DRIVERS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")

@@ -220,7 +220,7 @@ TEST(FrameAssembler, LateSamplesAndFasterSensorsAreCounted) {
 // one sample lost: every frame holds sample k of every sensor but the lost one; a sensor index
 // past the capacity (settings asking for more are clamped) is counted, never stored.
 TEST(FrameAssembler, SeventeenAndMaxSensorsLineUp) {
-  for (const std::size_t n : {std::size_t{17}, td::AssemblerSettings::kMaxSensors}) {
+  for (const std::size_t n : {std::size_t{17}, td::kMaxSensors}) {
     td::AssemblerSettings s;
     s.sensors = n;
     s.rate_hz = 100;
@@ -248,8 +248,8 @@ TEST(FrameAssembler, SeventeenAndMaxSensorsLineUp) {
     EXPECT_EQ(a->stats().missing, 1u) << n;
   }
   td::AssemblerSettings s;
-  s.sensors = td::AssemblerSettings::kMaxSensors + 5;
+  s.sensors = td::kMaxSensors + 5;
   auto a = std::make_unique<td::FrameAssembler>(s);
-  a->push(td::AssemblerSettings::kMaxSensors, sample(0, 0, 0, 0));
+  a->push(td::kMaxSensors, sample(0, 0, 0, 0));
   EXPECT_EQ(a->stats().bad_sensor, 1u);
 }

@@ -26,7 +26,7 @@ namespace {
 // to 1000 frames with up to 100 delay vectors (the robust core's largest model: 150), forecasts
 // up to 500 frames ahead (about 1.9 MB for the paper's core, 3 MB for the robust one, allocated
 // once).
-constexpr int kMaxSensors = static_cast<int>(drivers::AssemblerSettings::kMaxSensors);
+constexpr int kMaxSensors = static_cast<int>(drivers::kMaxSensors);
 constexpr int kMaxHorizon = 500;
 std::unique_ptr<sim::Forecaster> make_core(const sim::ForecasterSettings& s) {
   return sim::make_forecaster<3 * kMaxSensors, 1000, 100, kMaxHorizon>(s);
@@ -54,6 +54,54 @@ double percentile(std::vector<double> v, double q) {
   std::nth_element(v.begin(), v.begin() + static_cast<long>(k), v.end());
   return v[k];
 }
+
+// One forecast as it is made: what every sink of anticipate receives.
+struct LiveForecast {
+  double t_s = 0, forecast_t_s = 0;  // the frame's time, and the time forecast
+  double latency_us = 0, frame_age_us = 0;
+  bool held = false;                   // the core held the last frame (no fit yet, or guarded)
+  const double* accel_mps2 = nullptr;  // 3 per target site, at forecast_t_s
+};
+
+// The sinks of the forecasts: stdout (CSV, or a terminal line four times a second). Every
+// forecast goes through on_forecast(); false means the output was closed and anticipate ends.
+class ForecastSinks {
+ public:
+  ForecastSinks(const std::vector<std::string>& target_sites, bool csv)
+      : sites_(target_sites), csv_(csv) {}
+  bool start() {
+    if (!csv_) return true;
+    std::printf("t_s,forecast_t_s,latency_us,frame_age_us,status");
+    static const char* axes[] = {"ax", "ay", "az"};
+    for (const auto& t : sites_)
+      for (const char* ax : axes) std::printf(",%s_%s", t.c_str(), ax);
+    std::printf("\n");
+    return live::stdout_ok();
+  }
+  bool on_forecast(const LiveForecast& f, std::uint64_t now_us) {
+    const double* v = f.accel_mps2;
+    if (csv_) {
+      std::printf("%.4f,%.4f,%.0f,%.0f,%s", f.t_s, f.forecast_t_s, f.latency_us, f.frame_age_us,
+                  f.held ? "hold" : "ok");
+      for (std::size_t k = 0; k < 3 * sites_.size(); ++k) std::printf(",%.6g", v[k]);
+      std::printf("\n");
+      return live::stdout_ok();
+    }
+    if (now_us < next_line_us_) return true;
+    next_line_us_ = now_us + 250000;
+    std::printf("t %8.2f s  +%.2f s:", f.t_s, f.forecast_t_s - f.t_s);
+    for (std::size_t s = 0; s < sites_.size(); ++s)
+      std::printf("  %s (%6.2f %6.2f %6.2f)", sites_[s].c_str(), v[3 * s], v[3 * s + 1],
+                  v[3 * s + 2]);
+    std::printf("  m/s^2, latency %.2f ms%s\n", f.latency_us * 1e-3, f.held ? " (hold)" : "");
+    return live::stdout_ok();
+  }
+
+ private:
+  const std::vector<std::string>& sites_;
+  bool csv_;
+  std::uint64_t next_line_us_ = 0;
+};
 
 }  // namespace
 
@@ -97,9 +145,8 @@ void add_anticipate_command(CLI::App& app) {
     const auto context_sites = sim::site_names(sim::parse_site_set(a->config.substr(0, f)));
     const auto target_sites = sim::site_names(sim::parse_site_set("M" + a->config.substr(f + 1)));
 
-    live::Session session =
-        live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
-    const auto names = session.site_names([&](std::size_t i) {
+    const auto session = live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
+    const auto names = session->site_names([&](std::size_t i) {
       return i < context_sites.size() ? context_sites[i] : "Sensor" + std::to_string(i + 1);
     });
     // Context channel c reads sensor sensor_of[c / 3], axis c % 3.
@@ -136,16 +183,9 @@ void add_anticipate_command(CLI::App& app) {
     const int T = static_cast<int>(cc.targets.size());
     std::vector<double> frame(static_cast<std::size_t>(cc.channels));
     std::vector<double> out(static_cast<std::size_t>(T * a->horizon));
-    const double period_s = static_cast<double>(session.period_us()) * 1e-6;
-    const bool csv = a->output == "csv";
-    if (csv) {
-      std::printf("t_s,forecast_t_s,latency_us,frame_age_us,status");
-      static const char* axes[] = {"ax", "ay", "az"};
-      for (const auto& t : target_sites)
-        for (const char* ax : axes) std::printf(",%s_%s", t.c_str(), ax);
-      std::printf("\n");
-      std::fflush(stdout);
-    }
+    const double period_s = static_cast<double>(session->period_us()) * 1e-6;
+    ForecastSinks sinks(target_sites, a->output == "csv");
+    bool output_closed = !sinks.start();
     std::vector<double> latencies, ages;
     // Live score: each forecast against the frame it forecast, when that frame comes (and the
     // window did not restart in between), with zero-order hold alongside.
@@ -156,9 +196,9 @@ void add_anticipate_command(CLI::App& app) {
     std::deque<Pending> pending;
     double se_dmdd = 0, se_hold = 0;
     std::uint64_t scored = 0;
-    std::uint64_t gaps = 0, held = 0, next_line = 0, refits = 0;
-    const std::uint64_t start = live::now_us();
-    session.run(
+    std::uint64_t gaps = 0, held = 0, refits = 0;
+    const std::uint64_t start = drivers::host_now_us();
+    session->run(
         [&](const drivers::Frame& fr, std::uint64_t arrival_us) {
           for (std::size_t c = 0; c < frame.size(); ++c) {
             const std::size_t s = sensor_of[c / 3];
@@ -189,7 +229,7 @@ void add_anticipate_command(CLI::App& app) {
           }
           if (core->push(frame.data()) != Status::ok) return;
           const Status st = core->forecast(a->horizon, out.data());
-          const std::uint64_t done = live::now_us();
+          const std::uint64_t done = drivers::host_now_us();
           held += st == Status::ok ? 0 : 1;
           const double latency = static_cast<double>(done - std::min(arrival_us, done));
           const double age = static_cast<double>(static_cast<std::int64_t>(done) -
@@ -204,27 +244,19 @@ void add_anticipate_command(CLI::App& app) {
             pf.hold[static_cast<std::size_t>(k)] =
                 frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
           pending.push_back(std::move(pf));
-          if (csv) {
-            std::printf("%.4f,%.4f,%.0f,%.0f,%s", t, t + a->horizon * period_s, latency, age,
-                        st == Status::ok ? "ok" : "hold");
-            for (int k = 0; k < T; ++k) std::printf(",%.6g", last[k]);
-            std::printf("\n");
-            std::fflush(stdout);
-          } else if (done >= next_line) {
-            next_line = done + 250000;
-            std::printf("t %8.2f s  +%.2f s:", t, a->horizon * period_s);
-            for (std::size_t s = 0; s < target_sites.size(); ++s)
-              std::printf("  %s (%6.2f %6.2f %6.2f)", target_sites[s].c_str(), last[3 * s],
-                          last[3 * s + 1], last[3 * s + 2]);
-            std::printf("  m/s^2, latency %.2f ms%s\n", latency * 1e-3,
-                        st == Status::ok ? "" : " (hold)");
-            std::fflush(stdout);
-          }
+          LiveForecast lf;
+          lf.t_s = t;
+          lf.forecast_t_s = t + a->horizon * period_s;
+          lf.latency_us = latency;
+          lf.frame_age_us = age;
+          lf.held = st != Status::ok;
+          lf.accel_mps2 = last;
+          if (!sinks.on_forecast(lf, done)) output_closed = true;
         },
         [&] {
-          return live::stop_requested() ||
+          return output_closed || live::stop_requested() ||
                  (a->seconds > 0 &&
-                  static_cast<double>(live::now_us() - start) >= a->seconds * 1e6);
+                  static_cast<double>(drivers::host_now_us() - start) >= a->seconds * 1e6);
         },
         {});
     if (scored > 0) {
@@ -245,8 +277,8 @@ void add_anticipate_command(CLI::App& app) {
                  static_cast<unsigned long long>(refits + core->refits()),
                  percentile(latencies, 0.5), percentile(latencies, 0.99),
                  latencies.empty() ? 0.0 : *std::max_element(latencies.begin(), latencies.end()),
-                 percentile(ages, 0.5), static_cast<unsigned long long>(session.checksum_errors()),
-                 static_cast<unsigned long long>(session.reconnects()));
+                 percentile(ages, 0.5), static_cast<unsigned long long>(session->checksum_errors()),
+                 static_cast<unsigned long long>(session->reconnects()));
   });
 }
 

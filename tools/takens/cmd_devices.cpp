@@ -7,7 +7,7 @@
 // accelerometers come from both hidapi backends (hidraw nodes; USB HID interfaces with no hidraw
 // node through libusb), suit hubs on USB from libusb enumeration (spec suit:usb:B-P).
 #include "commands.hpp"
-#include "live.hpp"
+#include "takens/drivers/spec.hpp"
 
 #include "takens/drivers/hid_device.hpp"
 #include "takens/drivers/serial.hpp"
@@ -70,18 +70,18 @@ std::vector<Entry> collect(std::vector<std::string>& notes) {
       e.kind = "serial";
       e.path = p.path;
       e.description = p.description;
-      live::Protocol proto = live::Protocol::kWitmotion;
+      td::Protocol proto = td::Protocol::kWitmotion;
       if (p.usb_vid && p.usb_pid) {
         e.usb_id = hex4(*p.usb_vid) + ":" + hex4(*p.usb_pid);
         const td::UsbKind k = td::identify_usb(*p.usb_vid, *p.usb_pid);
-        if (k == td::UsbKind::kXsens) proto = live::Protocol::kXbus;
-        if (k == td::UsbKind::kTakensSuitHub) proto = live::Protocol::kSuit;
+        if (k == td::UsbKind::kXsens) proto = td::Protocol::kXbus;
+        if (k == td::UsbKind::kTakensSuitHub) proto = td::Protocol::kSuit;
         if (!p.usb_serial.empty() && e.description.find(p.usb_serial) == std::string::npos)
           e.description += " (serial " + p.usb_serial + ")";
       } else if (p.path.rfind("/dev/ttyS", 0) == 0) {
         continue;  // built-in UARTs: not an IMU unless the user says so
       }
-      e.spec = live::format_spec(proto, p.path, live::default_baud(proto));
+      e.spec = td::format_spec(proto, p.path, td::default_baud(proto));
       out.push_back(e);
     }
   } else {
@@ -100,7 +100,7 @@ std::vector<Entry> collect(std::vector<std::string>& notes) {
       if (!h.accelerometer) continue;
       std::string what = h.product.empty() ? "HID sensor accelerometer" : h.product;
       if (b == td::HidBackend::kLibusb) what += " (USB, no hidraw node)";
-      out.push_back({"hid", live::format_spec(live::Protocol::kHid, h.path, 0), h.path,
+      out.push_back({"hid", td::format_spec(td::Protocol::kHid, h.path, 0), h.path,
                      hex4(h.vendor_id) + ":" + hex4(h.product_id), what});
     }
   }

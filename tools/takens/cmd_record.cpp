@@ -4,6 +4,7 @@
 
 #include "takens/sim/log.hpp"
 
+#include <cerrno>
 #include <cstdio>
 #include <ctime>
 
@@ -29,6 +30,21 @@ std::string utc_now() {
   return buf;
 }
 
+// Why a device's stream carries nothing that tells it from another.
+const char* no_identity(drivers::Protocol p) {
+  switch (p) {
+    case drivers::Protocol::kWitmotion:
+      return "WitMotion sends no identity";
+    case drivers::Protocol::kXbus:
+      return "an MTi gives its DeviceID only in configuration mode, which is not asked for";
+    case drivers::Protocol::kSuit:
+      return "the hub sent no Identity message";
+    case drivers::Protocol::kHid:
+      return "hidraw gives no serial number here";
+  }
+  return "?";
+}
+
 }  // namespace
 
 void add_record_command(CLI::App& app) {
@@ -48,10 +64,9 @@ void add_record_command(CLI::App& app) {
   cmd->add_flag("-q,--quiet", a->quiet, "no live counters (the final summary is still printed)");
   cmd->callback([a] {
     live::install_stop_signals();
-    live::Session session =
-        live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
+    const auto session = live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
     sim::LogHeader h;
-    h.sites = session.site_names([](std::size_t i) { return "Sensor" + std::to_string(i + 1); });
+    h.sites = session->site_names([](std::size_t i) { return "Sensor" + std::to_string(i + 1); });
     for (std::size_t i = 0; i < h.sites.size(); ++i)
       for (std::size_t j = 0; j < i; ++j)
         if (h.sites[i] == h.sites[j])
@@ -68,16 +83,17 @@ void add_record_command(CLI::App& app) {
     wo.flush_each_row = true;
     sim::LogWriter writer(a->out, h, wo);
 
-    const std::size_t S = session.sensors();
+    const std::size_t S = session->sensors();
     Eigen::VectorXd accel(3 * static_cast<Eigen::Index>(S));
     Eigen::Array<bool, Eigen::Dynamic, 1> present(static_cast<Eigen::Index>(S));
-    const double period_s = static_cast<double>(session.period_us()) * 1e-6;
+    const double period_s = static_cast<double>(session->period_us()) * 1e-6;
     const bool live_counters = stderr_is_terminal() && !a->quiet;
-    const std::uint64_t start = live::now_us();
+    const std::uint64_t start = drivers::host_now_us();
     std::uint64_t rows = 0, missing = 0, next_status = start + 500000;
+    bool output_closed = false;
     std::uint64_t status_rows = 0, status_t = start;
     double shown_rate = 0;
-    session.run(
+    session->run(
         [&](const drivers::Frame& f, std::uint64_t) {
           for (std::size_t s = 0; s < S; ++s) {
             const auto i = static_cast<Eigen::Index>(s);
@@ -87,16 +103,25 @@ void add_record_command(CLI::App& app) {
                   f.present[s] ? f.accel_mps2[s][static_cast<std::size_t>(ax)] : 0.0;
             missing += f.present[s] ? 0 : 1;
           }
-          writer.write(static_cast<double>(f.index) * period_s, accel, present);
+          try {
+            writer.write(static_cast<double>(f.index) * period_s, accel, present);
+          } catch (const sim::Error&) {
+            // `-o -` into a pipe whose reader went away: the end, not an error.
+            if (a->out == "-" && errno == EPIPE) {
+              output_closed = true;
+              return;
+            }
+            throw;
+          }
           ++rows;
         },
         [&] {
-          return live::stop_requested() ||
+          return output_closed || live::stop_requested() ||
                  (a->seconds > 0 &&
-                  static_cast<double>(live::now_us() - start) >= a->seconds * 1e6);
+                  static_cast<double>(drivers::host_now_us() - start) >= a->seconds * 1e6);
         },
         [&] {
-          const std::uint64_t now = live::now_us();
+          const std::uint64_t now = drivers::host_now_us();
           if (!live_counters || now < next_status) return;
           shown_rate =
               static_cast<double>(rows - status_rows) * 1e6 / static_cast<double>(now - status_t);
@@ -108,28 +133,42 @@ void add_record_command(CLI::App& app) {
                        "errors, %llu reconnects",
                        a->out.c_str(), shown_rate, static_cast<unsigned long long>(rows),
                        static_cast<unsigned long long>(missing),
-                       static_cast<unsigned long long>(session.checksum_errors()),
-                       static_cast<unsigned long long>(session.reconnects()));
+                       static_cast<unsigned long long>(session->checksum_errors()),
+                       static_cast<unsigned long long>(session->reconnects()));
         });
-    writer.close();
-    const double secs = static_cast<double>(live::now_us() - start) * 1e-6;
+    if (!output_closed) writer.close();  // else nobody reads the log any more (`| head`)
+    const double secs = static_cast<double>(drivers::host_now_us() - start) * 1e-6;
+    const auto& st = session->assembler_stats();
+    // received = written + late + unused + overflowed, exactly (the assembler drains every
+    // sample it was given before run() returns).
     std::fprintf(
         stderr,
         "%stakens: wrote %s: %llu rows of %zu sites in %.1f s (%.1f rows/s), %llu samples "
-        "received, %llu written, %llu missing samples (empty cells), %llu late, %llu unused, %llu "
-        "checksum errors, "
-        "%llu samples lost by the devices, %llu disconnects, %llu reconnects\n",
+        "received, %llu written, %llu missing samples (empty cells), %llu late, %llu unused, "
+        "%llu overflowed, %llu checksum errors, %llu samples lost by the devices, %llu "
+        "disconnects, %llu reconnects, %llu reopenings refused (another device)\n",
         live_counters ? "\r\033[K" : "", a->out.c_str(), static_cast<unsigned long long>(rows), S,
         secs, secs > 0 ? static_cast<double>(rows) / secs : 0.0,
-        static_cast<unsigned long long>(session.samples()),
+        static_cast<unsigned long long>(session->samples()),
         static_cast<unsigned long long>(rows * S - missing),
-        static_cast<unsigned long long>(missing),
-        static_cast<unsigned long long>(session.assembler_stats().samples_late),
-        static_cast<unsigned long long>(session.assembler_stats().samples_unused),
-        static_cast<unsigned long long>(session.checksum_errors()),
-        static_cast<unsigned long long>(session.sequence_gaps()),
-        static_cast<unsigned long long>(session.disconnects()),
-        static_cast<unsigned long long>(session.reconnects()));
+        static_cast<unsigned long long>(missing), static_cast<unsigned long long>(st.samples_late),
+        static_cast<unsigned long long>(st.samples_unused),
+        static_cast<unsigned long long>(st.queue_overflows),
+        static_cast<unsigned long long>(session->checksum_errors()),
+        static_cast<unsigned long long>(session->sequence_gaps()),
+        static_cast<unsigned long long>(session->disconnects()),
+        static_cast<unsigned long long>(session->reconnects()),
+        static_cast<unsigned long long>(session->other_devices()));
+    for (const auto& d : session->devices()) {
+      if (const auto id = d->identity())
+        std::fprintf(stderr, "takens: %s is %s (checked at every reconnection)\n",
+                     d->spec().text.c_str(), id->c_str());
+      else
+        std::fprintf(stderr,
+                     "takens: %s: identity not checked (%s, and the port is not a USB adapter): "
+                     "a reconnection cannot tell another device at this name\n",
+                     d->spec().text.c_str(), no_identity(d->spec().protocol));
+    }
   });
 }
 

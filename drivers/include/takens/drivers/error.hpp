@@ -62,6 +62,7 @@ class Result {
 };
 
 struct Ok {};
-using Status = Result<Ok>;
+// Success or an Error (named apart from takens::Status, the core library's error code).
+using Outcome = Result<Ok>;
 
 }  // namespace takens::drivers

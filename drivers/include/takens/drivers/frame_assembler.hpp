@@ -15,6 +15,8 @@
 // pop() O(sensors x pending). Pure: the caller passes the times.
 #pragma once
 
+#include "takens/drivers/limits.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -23,8 +25,6 @@
 namespace takens::drivers {
 
 struct AssemblerSettings {
-  // The 17 joints of M17 with margin (a Frame is about 1 KB at this capacity).
-  static constexpr std::size_t kMaxSensors = 32;
   double rate_hz = 50.0;
   std::size_t sensors = 1;
   std::uint32_t tolerance_us = 0;         // 0: half the frame period
@@ -43,10 +43,10 @@ struct Frame {
   std::uint64_t index = 0;    // k
   std::uint64_t time_us = 0;  // host clock: t0 + k * period
   std::size_t sensors = 0;
-  std::array<std::array<double, 3>, AssemblerSettings::kMaxSensors> accel_mps2{};
-  std::array<bool, AssemblerSettings::kMaxSensors> present{};
+  std::array<std::array<double, 3>, kMaxSensors> accel_mps2{};
+  std::array<bool, kMaxSensors> present{};
   // Sample time minus frame time (host clock) of each present sensor.
-  std::array<std::int64_t, AssemblerSettings::kMaxSensors> skew_us{};
+  std::array<std::int64_t, kMaxSensors> skew_us{};
   std::size_t missing() const;
 };
 
@@ -104,10 +104,10 @@ class FrameAssembler {
   AssemblerSettings settings_;
   std::uint64_t period_us_ = 20000;
   std::int64_t tolerance_us_ = 10000;
-  std::array<Queue, AssemblerSettings::kMaxSensors> queues_{};
-  std::array<Clock, AssemblerSettings::kMaxSensors> clocks_{};
-  std::array<Pending, AssemblerSettings::kMaxSensors> newest_{};
-  std::array<bool, AssemblerSettings::kMaxSensors> seen_{};
+  std::array<Queue, kMaxSensors> queues_{};
+  std::array<Clock, kMaxSensors> clocks_{};
+  std::array<Pending, kMaxSensors> newest_{};
+  std::array<bool, kMaxSensors> seen_{};
   bool any_ = false;
   std::uint64_t first_arrival_us_ = 0;
   bool started_ = false;

@@ -57,7 +57,7 @@ Result<std::vector<HidDeviceInfo>> list_hid_devices();
 Result<std::vector<HidDeviceInfo>> list_hid_devices(HidBackend backend);
 
 // Whether a backend's library loads here (the reason in the error when not).
-Status hid_backend_available(HidBackend backend);
+Outcome hid_backend_available(HidBackend backend);
 
 // The report descriptor of a device by path (see above): sysfs first, then the ioctls (hidraw)
 // or a control request (libusb).

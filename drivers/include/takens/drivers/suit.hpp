@@ -11,6 +11,8 @@
 // next 0x00. Encoders write into caller-provided spans and allocate nothing.
 #pragma once
 
+#include "takens/drivers/limits.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -26,7 +28,7 @@ inline constexpr std::size_t kCrcSize = 2;
 inline constexpr std::size_t kMaxEncodedSize =
     kMaxPayload + kCrcSize + (kMaxPayload + kCrcSize) / 254 + 2;
 inline constexpr std::size_t kMaxFrameSize = kMaxEncodedSize + 1;  // with the delimiter
-inline constexpr std::size_t kMaxSensors = 32;  // M17 (17 joints) with margin; see the doc
+using drivers::kMaxSensors;  // limits.hpp: M17 (17 joints) with margin; see the doc
 inline constexpr std::size_t kMaxSamples = 32;
 inline constexpr std::size_t kMaxErrorText = 64;
 

@@ -85,7 +85,7 @@ class UsbContext {
   // enumerate_existing, once for each one already there). Errc::kNotSupported without hot-plug.
   Result<HotplugRegistration> on_hotplug(HotplugCallback cb, bool enumerate_existing = false);
   // Processes pending events (hot-plug callbacks) for up to `timeout`.
-  Status handle_events(std::chrono::milliseconds timeout);
+  Outcome handle_events(std::chrono::milliseconds timeout);
 
   libusb_context* native() const { return ctx_.get(); }
 

@@ -1,0 +1,425 @@
+// The pure pieces of the live path (issue 12): device specs, device clock re-basing (with the
+// frame assembler behind it: issue 13.8), the reconnect policy, link identity, and the protocol
+// glue (SampleSource) fed real captured bytes (Xbus MTi-300, the AMD SFH HID descriptor) and the
+// fake device's encoders (WitMotion, suit), without pseudo-terminals.
+#include <gtest/gtest.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+#include <vector>
+
+#include "takens/drivers/device_clock.hpp"
+#include "takens/drivers/fake_device.hpp"
+#include "takens/drivers/frame_assembler.hpp"
+#include "takens/drivers/hid_descriptor.hpp"
+#include "takens/drivers/link.hpp"
+#include "takens/drivers/reconnect.hpp"
+#include "takens/drivers/sample_source.hpp"
+#include "takens/drivers/spec.hpp"
+#include "takens/drivers/suit_sites.hpp"
+#include "takens/drivers/witmotion_time.hpp"
+#include "test_util.hpp"
+
+namespace td = takens::drivers;
+
+namespace {
+
+// --- specs -------------------------------------------------------------------------------
+
+TEST(Spec, ParsesEveryForm) {
+  auto w = td::parse_spec("witmotion:/dev/ttyUSB0@115200=RightHand");
+  ASSERT_TRUE(w) << w.error().message;
+  EXPECT_EQ(w->protocol, td::Protocol::kWitmotion);
+  EXPECT_EQ(w->path, "/dev/ttyUSB0");
+  EXPECT_EQ(w->baud, 115200u);
+  EXPECT_EQ(w->sites, std::vector<std::string>{"RightHand"});
+  EXPECT_FALSE(w->usb);
+  auto x = td::parse_spec("xbus:/dev/ttyUSB1");
+  ASSERT_TRUE(x);
+  EXPECT_EQ(x->baud, 921600u);  // the protocol's default
+  EXPECT_TRUE(x->sites.empty());
+  auto h = td::parse_spec("hid:usb:1-3:1.0");
+  ASSERT_TRUE(h);
+  EXPECT_EQ(h->protocol, td::Protocol::kHid);
+  EXPECT_EQ(h->path, "usb:1-3:1.0");
+  EXPECT_EQ(h->baud, 0u);
+  auto s = td::parse_spec("suit:usb:1-2=Root,Head,LeftHand");
+  ASSERT_TRUE(s);
+  EXPECT_TRUE(s->usb);
+  EXPECT_EQ(s->path, "1-2");
+  EXPECT_EQ(s->sites.size(), 3u);
+  auto p = td::parse_spec("suit:/dev/pts/4@460800");
+  ASSERT_TRUE(p);
+  EXPECT_FALSE(p->usb);
+  EXPECT_EQ(p->path, "/dev/pts/4");
+  EXPECT_EQ(p->baud, 460800u);
+  EXPECT_EQ(p->text, "suit:/dev/pts/4@460800");
+}
+
+TEST(Spec, MalformedSpecsSayWhat) {
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"/dev/ttyUSB0", "expected PROTOCOL:PATH[@BAUD][=SITE]"},
+      {"bogus:/dev/ttyUSB0", "unknown protocol 'bogus'"},
+      {"hid:/dev/hidraw0@9600", "a HID device has no baud rate"},
+      {"witmotion:/dev/ttyUSB0@fast", "bad baud rate 'fast'"},
+      {"witmotion:/dev/ttyUSB0@0", "bad baud rate '0'"},
+      {"witmotion:/dev/ttyUSB0@-5", "bad baud rate '-5'"},
+      {"witmotion:/dev/ttyUSB0@115200x", "bad baud rate '115200x'"},
+      {"witmotion:/dev/ttyUSB0@30000000", "bad baud rate '30000000'"},
+      {"witmotion:/dev/ttyUSB0=A,B", "one site for a single sensor"},
+      {"witmotion:/dev/ttyUSB0=", "empty site after '='"},
+      {"suit:/dev/ttyACM0=A,,B", "bad site name ''"},
+      {"witmotion:/dev/ttyUSB0=Right Hand", "bad site name 'Right Hand'"},
+      {"xbus:", "no path"},
+      {"xbus:@921600", "no path"},
+  };
+  for (const auto& [spec, message] : cases) {
+    auto r = td::parse_spec(spec);
+    ASSERT_FALSE(r) << spec;
+    EXPECT_EQ(r.error().code, td::Errc::kInvalidArgument);
+    EXPECT_NE(r.error().message.find(message), std::string::npos)
+        << spec << ": " << r.error().message;
+    EXPECT_NE(r.error().message.find("device '" + spec + "'"), std::string::npos);
+  }
+}
+
+TEST(Spec, FormatIsParsedBack) {
+  EXPECT_EQ(td::format_spec(td::Protocol::kWitmotion, "/dev/pts/3", 115200, "RightHand"),
+            "witmotion:/dev/pts/3@115200=RightHand");
+  EXPECT_EQ(td::format_spec(td::Protocol::kHid, "/dev/hidraw1", 9600), "hid:/dev/hidraw1");
+  for (auto p : {td::Protocol::kWitmotion, td::Protocol::kXbus, td::Protocol::kSuit}) {
+    const auto text = td::format_spec(p, "/tmp/x", td::default_baud(p), "A");
+    auto r = td::parse_spec(text);
+    ASSERT_TRUE(r) << text;
+    EXPECT_EQ(r->protocol, p);
+    EXPECT_EQ(r->path, "/tmp/x");
+    EXPECT_EQ(r->baud, td::default_baud(p));
+  }
+}
+
+TEST(SuitSites, NamesAndIdsAgree) {
+  EXPECT_EQ(td::suit::site_name(9), "RightHand");
+  EXPECT_EQ(td::suit::site_id("RightHand"), 9);
+  EXPECT_EQ(td::suit::site_name(200), "Site200");
+  EXPECT_EQ(td::suit::site_id("Elsewhere"), 0);
+  for (std::uint8_t id = 1; id <= 26; ++id)
+    EXPECT_EQ(td::suit::site_id(td::suit::site_name(id)), id);
+}
+
+// --- the device clock --------------------------------------------------------------------
+
+td::TimedSample timed(std::uint64_t arrival_us, std::uint64_t device_us, double v = 0) {
+  td::TimedSample s;
+  s.arrival_us = arrival_us;
+  s.has_device_time = true;
+  s.device_time_us = device_us;
+  s.accel_mps2 = {v, 0, 0};
+  return s;
+}
+
+TEST(DeviceClock, ANormalClockPassesThrough) {
+  td::DeviceClock c(10000, 50000);
+  std::vector<td::TimedSample> out;
+  for (std::uint64_t k = 0; k < 100; ++k)
+    c.push(timed(5000000 + k * 10000 + k % 3 * 400, 777 + k * 10000), out);
+  ASSERT_EQ(out.size(), 100u);
+  for (std::uint64_t k = 0; k < 100; ++k) EXPECT_EQ(out[k].device_time_us, 777 + k * 10000);
+  EXPECT_EQ(c.jumps(), 0u);
+  td::TimedSample no_time;
+  no_time.arrival_us = 42;
+  c.push(no_time, out);
+  EXPECT_EQ(out.back().arrival_us, 42u);
+  EXPECT_FALSE(out.back().has_device_time);
+}
+
+TEST(DeviceClock, AJumpAheadIsReBasedAndNormalGapsAreNot) {
+  td::DeviceClock c(10000, 50000);
+  std::vector<td::TimedSample> out;
+  for (std::uint64_t k = 0; k < 10; ++k) c.push(timed(k * 10000 + 500, k * 10000), out);
+  // A 0.5 s gap in the stream with the clock advancing by as much: no jump.
+  c.push(timed(10 * 10000 + 500000 + 500, 10 * 10000 + 500000), out);
+  EXPECT_EQ(c.jumps(), 0u);
+  EXPECT_EQ(out.size(), 11u);
+  // The clock leaps an hour ahead: re-based next to the host's time.
+  const std::uint64_t a = 700000;
+  for (std::uint64_t k = 0; k < 10; ++k)
+    c.push(timed(a + k * 10000 + 500, 3600000000ull + k * 10000), out);
+  EXPECT_EQ(c.jumps(), 1u);
+  ASSERT_EQ(out.size(), 21u);
+  EXPECT_EQ(out[11].device_time_us, a);  // its arrival minus the envelope (500 us)
+  EXPECT_LT(out.back().device_time_us, 1000000u);
+}
+
+TEST(DeviceClock, FinishReleasesWhatIsHeld) {
+  td::DeviceClock c(10000, 50000);
+  std::vector<td::TimedSample> out;
+  c.push(timed(1000000, 5000000), out);
+  c.push(timed(1010000, 10), out);  // back: held
+  c.push(timed(1020000, 10010), out);
+  EXPECT_EQ(out.size(), 1u);
+  EXPECT_EQ(c.held(), 2u);
+  c.finish(out);
+  ASSERT_EQ(out.size(), 3u);
+  EXPECT_GT(out[1].device_time_us, out[0].device_time_us);
+  EXPECT_EQ(out[2].device_time_us - out[1].device_time_us, 10000u);
+}
+
+// --- the reconnect policy ----------------------------------------------------------------
+
+TEST(ReconnectPolicy, DoublesToTheCapAndResetsOnConnection) {
+  td::ReconnectPolicy p(100, 2000);
+  EXPECT_EQ(p.on_disconnect(), 100u);
+  std::vector<std::uint32_t> waits;
+  std::vector<bool> reports;
+  for (int i = 0; i < 7; ++i) {
+    waits.push_back(p.on_failed_attempt());
+    reports.push_back(p.report_failure());
+  }
+  EXPECT_EQ(waits, (std::vector<std::uint32_t>{100, 200, 400, 800, 1600, 2000, 2000}));
+  EXPECT_EQ(reports, (std::vector<bool>{true, false, false, false, false, false, false}));
+  p.on_connected();
+  EXPECT_EQ(p.on_disconnect(), 100u);
+  EXPECT_EQ(p.on_failed_attempt(), 100u);
+  EXPECT_TRUE(p.report_failure());
+  td::ReconnectPolicy odd(0, 0);  // degenerate settings still wait, and never overflow
+  EXPECT_EQ(odd.on_failed_attempt(), 1u);
+  td::ReconnectPolicy big(3000000000u, 4000000000u);
+  big.on_failed_attempt();
+  EXPECT_EQ(big.on_failed_attempt(), 4000000000u);
+}
+
+// --- link identity -----------------------------------------------------------------------
+
+TEST(LinkIdentity, SameDeviceWhereTheFieldsAgree) {
+  const td::LinkIdentity a{"1-2", "A1B2"}, b{"1-2", "ZZZZ"}, c{"1-3", "A1B2"}, none{};
+  EXPECT_TRUE(td::same_device(a, a));
+  EXPECT_FALSE(td::same_device(a, b));  // another adapter in the same port
+  EXPECT_FALSE(td::same_device(a, c));  // the same adapter moved to another port
+  EXPECT_FALSE(td::same_device(a, none));
+  EXPECT_TRUE(td::same_device(none, none));
+  EXPECT_EQ(a.text(), "USB 1-2 serial A1B2");
+  EXPECT_EQ(none.text(), "unknown");
+}
+
+TEST(LinkIdentity, ATtyUsbAdapterIsFoundInSysfs) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(testing::TempDir()) / ("sysfs_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  const fs::path usb = root / "sys/devices/pci0000:00/usb1/1-2";
+  fs::create_directories(usb / "1-2:1.0/ttyUSB0");
+  std::ofstream(usb / "busnum") << "1\n";
+  std::ofstream(usb / "devpath") << "2\n";
+  std::ofstream(usb / "serial") << "A50285BI\n";
+  fs::create_directories(root / "sys/class/tty/ttyUSB0");
+  fs::create_directory_symlink(usb / "1-2:1.0", root / "sys/class/tty/ttyUSB0/device");
+  fs::create_directories(root / "dev");
+  std::ofstream(root / "dev/ttyUSB0") << "";
+  fs::create_symlink(root / "dev/ttyUSB0", root / "dev/imu");  // a udev-style alias
+  const auto id = td::tty_usb_identity((root / "dev/imu").string(), (root / "sys").string());
+  EXPECT_EQ(id.usb_port_path, "1-2");
+  EXPECT_EQ(id.usb_serial, "A50285BI");
+  // A pty (no sysfs device): nothing known.
+  std::ofstream(root / "dev/pts7") << "";
+  EXPECT_FALSE(td::tty_usb_identity((root / "dev/pts7").string(), (root / "sys").string()).known());
+  fs::remove_all(root);
+}
+
+// --- the protocol glue -------------------------------------------------------------------
+
+// Feeds `bytes` in chunks of 1..max_chunk with arrival time = byte offset (us).
+std::vector<td::SourceSample> feed_chunked(td::SampleSource& src,
+                                           const std::vector<std::uint8_t>& bytes, unsigned seed,
+                                           int max_chunk = 97) {
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> len(1, max_chunk);
+  std::vector<td::SourceSample> out;
+  for (std::size_t i = 0; i < bytes.size();) {
+    const std::size_t n = std::min(bytes.size() - i, static_cast<std::size_t>(len(rng)));
+    src.feed(std::span<const std::uint8_t>(bytes.data() + i, n), i, out);
+    i += n;
+  }
+  return out;
+}
+
+// The 16 real MTi-300 messages: every MTData2 with Acceleration (or FreeAcceleration) is one
+// sample with SampleTimeFine x 100 us as device time, equal to what the Xbus decoder gives.
+TEST(SampleSource, XbusRealMti300Capture) {
+  const auto msgs =
+      takens::test::read_hex_lines(takens::test::drivers_data() / "mti300-xbus-packets.hex");
+  ASSERT_EQ(msgs.size(), 16u);
+  std::vector<std::uint8_t> all;
+  std::vector<takens::drivers::xbus::MtData2> expected;
+  for (const auto& m : msgs) {
+    all.insert(all.end(), m.begin(), m.end());
+    if (m[2] != 0x36) continue;
+    std::span<const std::uint8_t> in(m);
+    takens::drivers::xbus::Decoder d;
+    auto msg = d.next(in);
+    ASSERT_TRUE(msg);
+    takens::drivers::xbus::MtData2 v;
+    takens::drivers::xbus::decode_mtdata2(msg->data, v);
+    if (v.acceleration_mps2 || v.free_acceleration_mps2) expected.push_back(v);
+  }
+  ASSERT_EQ(expected.size(), 2u);  // the capture's MTData2 with an acceleration
+  for (unsigned seed = 1; seed <= 20; ++seed) {
+    td::SampleSource src(td::Protocol::kXbus);
+    const auto got = feed_chunked(src, all, seed);
+    ASSERT_EQ(got.size(), expected.size()) << "seed " << seed;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      const auto& e = expected[i];
+      const auto& acc = e.acceleration_mps2 ? e.acceleration_mps2 : e.free_acceleration_mps2;
+      EXPECT_EQ(got[i].sensor, 0u);
+      for (std::size_t ax = 0; ax < 3; ++ax) EXPECT_EQ(got[i].sample.accel_mps2[ax], acc->v[ax]);
+      EXPECT_EQ(got[i].sample.has_device_time, e.sample_time_fine.has_value());
+      if (e.sample_time_fine) {
+        EXPECT_EQ(got[i].sample.device_time_us, std::uint64_t{*e.sample_time_fine} * 100);
+      }
+    }
+    EXPECT_EQ(src.checksum_errors(), 0u);
+    EXPECT_EQ(src.bytes_skipped(), 0u);
+  }
+}
+
+// The real AMD SFH accelerometer descriptor (Linux): one input report, one sample, no device time.
+TEST(SampleSource, HidRealAmdSfhDescriptor) {
+  namespace hid = takens::drivers::hid;
+  hid::ReportLayout l;
+  ASSERT_EQ(hid::parse_report_descriptor(takens::test::amd_accel_descriptor(), l).status,
+            hid::ParseStatus::kOk);
+  hid::AccelerometerLayout acc;
+  ASSERT_EQ(hid::find_accelerometer(l, acc), hid::FindStatus::kOk);
+  td::SampleSource src(td::Protocol::kHid);
+  src.set_hid_layout(acc);
+  std::vector<std::uint8_t> report = {0x01, 0x02, 0x04};
+  for (std::int32_t v : {-981, 25, 100})
+    for (int b = 0; b < 4; ++b) report.push_back(static_cast<std::uint8_t>(v >> (8 * b)));
+  report.push_back(0);
+  std::vector<td::SourceSample> out;
+  src.feed(report, 1234, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_FALSE(out[0].sample.has_device_time);
+  EXPECT_EQ(out[0].sample.arrival_us, 1234u);
+  EXPECT_NEAR(out[0].sample.accel_mps2[0], -9.81 * 9.80665, 1e-9);
+  EXPECT_NEAR(out[0].sample.accel_mps2[2], 9.80665, 1e-12);
+  report[0] = 2;  // another report id: nothing
+  src.feed(report, 1300, out);
+  EXPECT_EQ(out.size(), 1u);
+}
+
+TEST(WitmotionTime, DecodeOfEncodeIsTheClockPlusADay) {
+  for (std::uint64_t us : {0ull, 999000ull, 61234000ull, 86399999000ull, 27ull * 86400000000ull}) {
+    const auto p = td::witmotion::encode_time(us);
+    std::span<const std::uint8_t> in(p);
+    td::witmotion::Decoder d;
+    auto pk = d.next(in);
+    ASSERT_TRUE(pk) << us;
+    auto t = td::witmotion::as_time(*pk);
+    ASSERT_TRUE(t);
+    EXPECT_EQ(td::witmotion::time_us(*t), us + 86400000000ull) << us;  // day counts from 1
+  }
+  // The rows' millisecond resolution: sub-millisecond parts are cut.
+  const auto p = td::witmotion::encode_time(1500);
+  std::span<const std::uint8_t> in(p);
+  td::witmotion::Decoder d;
+  EXPECT_EQ(td::witmotion::time_us(*td::witmotion::as_time(*d.next(in))), 86400000000ull + 1000);
+}
+
+// The fake device's bytes through the glue: WitMotion (time packet then acceleration: a sample
+// with device time; an acceleration alone: none), suit (batches, site ids, identity, missing).
+TEST(SampleSource, WitmotionFromTheFakeEncoder) {
+  td::FakeDeviceSettings fs;
+  fs.protocol = td::Protocol::kWitmotion;
+  fs.sites = {"RightHand"};
+  td::FakeEncoder enc(fs);
+  std::vector<std::array<double, 3>> a(1);
+  bool present[1] = {true};
+  for (int k = 0; k < 50; ++k) {
+    a[0] = {0.1 * k, -0.2 * k, 9.8};
+    enc.row(static_cast<std::uint64_t>(k) * 10000, a, present);
+  }
+  present[0] = false;
+  enc.row(500000, a, present);  // not sent
+  auto bytes = enc.bytes(0);
+  // A lone acceleration packet (no time before it): a sample without device time.
+  const auto lone = td::witmotion::encode_acceleration({1, 2, 3}, 25);
+  bytes.insert(bytes.end(), lone.begin(), lone.end());
+  td::SampleSource src(td::Protocol::kWitmotion);
+  const auto got = feed_chunked(src, bytes, 7, 13);
+  ASSERT_EQ(got.size(), 51u);
+  const double step = 16 * td::witmotion::kStandardGravity_mps2 / 32768;
+  for (int k = 0; k < 50; ++k) {
+    EXPECT_TRUE(got[k].sample.has_device_time);
+    EXPECT_EQ(got[k].sample.device_time_us, 86400000000ull + static_cast<std::uint64_t>(k) * 10000);
+    EXPECT_NEAR(got[k].sample.accel_mps2[0], 0.1 * k, step / 2 + 1e-12);
+    EXPECT_NEAR(got[k].sample.accel_mps2[1], -0.2 * k, step / 2 + 1e-12);
+  }
+  EXPECT_FALSE(got[50].sample.has_device_time);
+  EXPECT_NEAR(got[50].sample.accel_mps2[2], 3, step);
+}
+
+TEST(SampleSource, SuitFromTheFakeEncoder) {
+  td::FakeDeviceSettings fs;
+  fs.protocol = td::Protocol::kSuit;
+  fs.sites = {"RightHand", "Root", "Elsewhere"};
+  fs.batch = 4;
+  fs.sample_period_us = 10000;
+  ASSERT_TRUE(td::FakeEncoder::check(fs));
+  td::FakeEncoder enc(fs);
+  EXPECT_EQ(enc.suit_site_ids(), (std::vector<std::uint8_t>{9, 1, 32}));
+  std::vector<std::array<double, 3>> a(3);
+  bool present[3] = {true, true, true};
+  for (int k = 0; k < 800; ++k) {  // 8 s: the identity again at 5 s
+    for (int s = 0; s < 3; ++s) a[s] = {0.01 * k + s, 1, -1};
+    present[1] = k % 10 != 3;  // Root missing in some batches (flagged for the whole batch)
+    enc.row(static_cast<std::uint64_t>(k) * 10000, a, present);
+  }
+  td::SampleSource src(td::Protocol::kSuit);
+  const auto got = feed_chunked(src, enc.bytes(0), 3, 200);
+  EXPECT_EQ(src.hub_site_ids(), (std::vector<std::uint8_t>{9, 1, 32}));
+  EXPECT_EQ(src.sensors(), 3u);
+  EXPECT_EQ(src.take_identity(), std::optional<std::string>("FAKE0001"));
+  EXPECT_EQ(src.take_identity(), std::nullopt);
+  std::vector<std::size_t> per(3);
+  for (const auto& g : got) {
+    ASSERT_LT(g.sensor, 3u);
+    ++per[g.sensor];
+    EXPECT_TRUE(g.sample.has_device_time);
+    const auto k = static_cast<int>(g.sample.device_time_us / 10000);
+    EXPECT_EQ(g.sample.device_time_us % 10000, 0u);
+    EXPECT_NEAR(g.sample.accel_mps2[0], 0.01 * k + static_cast<double>(g.sensor), 0.0025);
+  }
+  EXPECT_EQ(per[0], 800u);
+  EXPECT_EQ(per[1], 800u - 80u * 4u);  // the batches holding a missing sample are flagged whole
+  EXPECT_EQ(per[2], 800u);
+  EXPECT_EQ(src.checksum_errors(), 0u);
+  EXPECT_EQ(src.sequence_gaps(), 0u);
+  // A batch beyond the payload is refused by check().
+  fs.sites.assign(17, "X");
+  fs.batch = 10;
+  EXPECT_FALSE(td::FakeEncoder::check(fs));
+}
+
+TEST(SampleSource, RenewDropsAPartialMessageAndKeepsTheCounts) {
+  td::FakeDeviceSettings fs;
+  fs.protocol = td::Protocol::kXbus;
+  fs.sites = {"Root"};
+  td::FakeEncoder enc(fs);
+  std::vector<std::array<double, 3>> a(1, {1, 2, 3});
+  bool present[1] = {true};
+  enc.row(0, a, present);
+  enc.row(10000, a, present);
+  const auto bytes = enc.bytes(0);
+  td::SampleSource src(td::Protocol::kXbus);
+  std::vector<td::SourceSample> out;
+  src.feed(std::span<const std::uint8_t>(bytes.data(), bytes.size() - 5), 0, out);
+  EXPECT_EQ(out.size(), 1u);
+  src.renew();  // the rest of the second message never comes: the next connection starts clean
+  src.feed(std::span<const std::uint8_t>(bytes.data(), bytes.size() / 2), 1, out);
+  EXPECT_EQ(out.size(), 2u);
+  EXPECT_EQ(src.sequence_gaps(), 0u);
+}
+
+}  // namespace
