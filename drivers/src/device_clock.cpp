@@ -66,13 +66,14 @@ void DeviceClock::anchor(std::vector<TimedSample>& out) {
     if (static_cast<std::int64_t>(h.arrival_us - h.device_time_us) <
         static_cast<std::int64_t>(best->arrival_us - best->device_time_us))
       best = &h;
-  // Continued from the old clock by the host's elapsed time, in whole frame periods.
-  const std::int64_t raw = last_virtual_us_ +
-                           (static_cast<std::int64_t>(best->arrival_us) - last_arrival_us_) -
-                           static_cast<std::int64_t>(best->device_time_us);
+  // best: arrival - virtual = the envelope (its host time is its arrival, as the least-lag
+  // sample's is on the old clock).
+  adjust_us_ = static_cast<std::int64_t>(best->arrival_us) - envelope_us_ -
+               static_cast<std::int64_t>(best->device_time_us);
+  // The new clock continues after the old one (a burst that came with more lag than any sample
+  // before could otherwise put the first held sample at or before the last one).
   const auto d0 = static_cast<std::int64_t>(held_.front().device_time_us);
-  const std::int64_t step = std::max<std::int64_t>((d0 + raw - last_virtual_us_) / period_us_, 1);
-  adjust_us_ = last_virtual_us_ + step * period_us_ - d0;
+  if (d0 + adjust_us_ <= last_virtual_us_) adjust_us_ = last_virtual_us_ + period_us_ - d0;
   settling_ = false;
   for (auto h : held_) {
     const std::int64_t v = static_cast<std::int64_t>(h.device_time_us) + adjust_us_;

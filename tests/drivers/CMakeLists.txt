@@ -48,12 +48,16 @@ if(TARGET takens)
   # freed pseudo-terminal numbers to another test's fake device, and the recorder, reopening the
   # device's link, would read that device's samples (seen in CI under ctest -j2 as ~100 samples
   # "received" but "late").
-  set(kill_test LiveCli.KillingAndRestartingTheFakeDeviceLosesNothingReceived)
+  set(kill_tests LiveCli.KillingAndRestartingTheFakeDeviceLosesNothingReceived
+    LiveCli.ThreeOutagesOfASuitHubSlipNoSample)
+  list(JOIN kill_tests ":" kill_filter)
   takens_add_test(test_live_cli SOURCES test_live_cli.cpp LIBS takens::sim
-    TEST_FILTER "-${kill_test}")
-  add_test(NAME ${kill_test} COMMAND test_live_cli --gtest_filter=${kill_test})
-  set_tests_properties(${kill_test} PROPERTIES RUN_SERIAL TRUE TIMEOUT 120
-    PASS_REGULAR_EXPRESSION "\\[  PASSED  \\] 1 test")
+    TEST_FILTER "-${kill_filter}")
+  foreach(kill_test IN LISTS kill_tests)
+    add_test(NAME ${kill_test} COMMAND test_live_cli --gtest_filter=${kill_test})
+    set_tests_properties(${kill_test} PROPERTIES RUN_SERIAL TRUE TIMEOUT 120
+      PASS_REGULAR_EXPRESSION "\\[  PASSED  \\] 1 test")
+  endforeach()
   target_compile_definitions(test_live_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
   target_include_directories(test_live_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
   add_dependencies(test_live_cli takens)

@@ -578,6 +578,112 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
               r[0].second - r[0].first + 1, empty_between, r[1].second - r[1].first + 1);
 }
 
+// Issue 13.8: a suit hub killed and restarted three times on the same --link in one recording.
+// Before the fix the re-based clock sat up to a period early, the assembler's offset crept up,
+// and the samples slipped a frame (an empty row mid-stream; late or unused samples). Now every
+// stretch of connection is one run of consecutive source rows in consecutive log rows, and the
+// summary's counts add up: received = written + late, nothing late or unused.
+TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
+  const std::string link = tmp("hub");
+  const std::string rec = tmp("outage_rec.csv");
+  auto start_fake = [&](int i) {
+    return std::make_unique<Child>(std::vector<std::string>{"fake-device", "--protocol", "suit",
+                                                            "--loop", "--link", link, m5_log()},
+                                   tmp("outage_fake" + std::to_string(i) + ".err"));
+  };
+  auto fake = start_fake(0);
+  const auto lines = fake->lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("outage_fake0.err"));
+  Child record({"record", split(lines[0], '\t').at(1), "--seconds", "13", "-o", rec},
+               tmp("outage_rec.err"), tmp("outage_rec.out"));
+  for (int i = 1; i <= 3; ++i) {
+    std::this_thread::sleep_for(2500ms);
+    fake->signal(SIGKILL);
+    fake->wait(5s);
+    std::this_thread::sleep_for(700ms);
+    fake = start_fake(i);
+    ASSERT_EQ(fake->lines(1, 10s).size(), 1u)
+        << slurp(tmp("outage_fake" + std::to_string(i) + ".err"));
+  }
+  ASSERT_EQ(record.wait(30s), 0) << slurp(tmp("outage_rec.err"));
+  fake->signal(SIGTERM);
+  fake->wait(5s);
+  const std::string err = slurp(tmp("outage_rec.err"));
+  EXPECT_GE(summary_count(err, "reconnects"), 3) << err;
+  const auto src = takens::sim::read_log(m5_log());
+  const auto got = takens::sim::read_log(rec);
+  const auto ms = match(src, got);
+  // Runs of consecutive rows (the looping source wraps from its last row to its first).
+  int runs = 0, partial = 0, slipped = 0;
+  for (std::size_t i = 0; i < ms.size(); ++i) {
+    partial += ms[i].partial ? 1 : 0;
+    EXPECT_LE(ms[i].error, kInt16Step / 2 + 1e-9);
+    if (i == 0) {
+      ++runs;
+      continue;
+    }
+    const int next = (ms[i - 1].source + 1) % src.samples();
+    const bool next_row = ms[i].row == ms[i - 1].row + 1;
+    if (ms[i].source == next && next_row) continue;
+    ++runs;
+    // The next source row, but a row later: a slip (an outage is longer than a second).
+    if (ms[i].source == next || ms[i].row - ms[i - 1].row < 50) ++slipped;
+  }
+  EXPECT_EQ(runs, 4) << err;
+  EXPECT_EQ(slipped, 0) << err;
+  EXPECT_EQ(partial, 0) << err;
+  EXPECT_EQ(summary_count(err, "samples received"),
+            summary_count(err, "written") + summary_count(err, "late"))
+      << err;
+  EXPECT_EQ(summary_count(err, "late"), 0) << err;
+  EXPECT_EQ(summary_count(err, "unused"), 0) << err;
+  std::printf("[ figures  ] three outages: %d runs, %lld samples received, %lld written\n", runs,
+              summary_count(err, "samples received"), summary_count(err, "written"));
+}
+
+// Issue 13.2: a failed write to stdout is an error (exit 1, said on stderr), for anticipate and
+// for record's `-o -`.
+TEST(LiveCli, WritingToAFullDeviceIsAnError) {
+  Child fake({"fake-device", "--protocol", "suit", "--loop", m5_log()}, tmp("full_fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("full_fake.err"));
+  const std::string spec = split(lines[0], '\t').at(1);
+  Child ant({"anticipate", spec, "--seconds", "20"}, tmp("full_ant.err"), "/dev/full");
+  EXPECT_EQ(ant.wait(15s), 1);
+  EXPECT_NE(slurp(tmp("full_ant.err")).find("No space left on device"), std::string::npos)
+      << slurp(tmp("full_ant.err"));
+  Child rec({"record", spec, "--seconds", "20", "-o", "-"}, tmp("full_rec.err"), "/dev/full");
+  EXPECT_EQ(rec.wait(15s), 1);
+  EXPECT_NE(slurp(tmp("full_rec.err")).find("write failed"), std::string::npos)
+      << slurp(tmp("full_rec.err"));
+}
+
+// Issue 13.5: `| head -3` ends anticipate (and record -o -) at once, exit 0, long before
+// --seconds.
+TEST(LiveCli, AClosedPipeEndsTheLiveCommandsAtOnce) {
+  Child fake({"fake-device", "--protocol", "suit", "--loop", m5_log()}, tmp("pipe_fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("pipe_fake.err"));
+  const std::string spec = split(lines[0], '\t').at(1);
+  const std::vector<std::string> cmds = {"anticipate '" + spec + "' --seconds 60",
+                                         "record '" + spec + "' --seconds 60 -o -"};
+  for (const std::string& cmd : cmds) {
+    const std::string out = tmp("pipe.out"), err = tmp("pipe.err");
+    const std::string sh = "'" + std::string(TAKENS_BIN) + "' " + cmd + " 2> '" + err +
+                           "' | head -3 > '" + out + "'; exit \\${PIPESTATUS[0]}";
+    const auto t0 = std::chrono::steady_clock::now();
+    const int st = system(("timeout 50 bash -c \"" + sh + "\"").c_str());
+    const double secs =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_TRUE(WIFEXITED(st)) << cmd;
+    EXPECT_EQ(WEXITSTATUS(st), 0) << cmd << ": " << slurp(err);
+    EXPECT_LT(secs, 15.0) << cmd << " ran on after its output was closed";
+    EXPECT_EQ(split(slurp(out), '\n').size(), 3u) << cmd;
+    std::printf("[ figures  ] %s | head -3: ended after %.1f s\n",
+                cmd.substr(0, cmd.find(' ')).c_str(), secs);
+  }
+}
+
 TEST(LiveCli, CtrlCEndsTheRecordingWithAWholeLastRow) {
   Child fake({"fake-device", "--protocol", "xbus", "--loop", "--sites", "RightHand,Root", m5_log()},
              tmp("fake.err"));

@@ -135,6 +135,42 @@ TEST(DeviceClock, ANormalClockPassesThrough) {
   EXPECT_FALSE(out.back().has_device_time);
 }
 
+// A clock that goes back (restarted) is held for settle_us, then continues on the old clock's
+// envelope: the least-lag held sample's (arrival - device time) equals the old envelope.
+TEST(DeviceClock, AJumpBackIsReBasedOntoTheEnvelope) {
+  td::DeviceClock c(10000, 50000);
+  std::vector<td::TimedSample> out;
+  const std::uint64_t t0 = 1000000;
+  for (std::uint64_t k = 0; k < 50; ++k)
+    c.push(timed(t0 + k * 10000 + 300 + (49 - k) % 4 * 200, 2000000 + k * 10000), out);
+  const std::int64_t env = c.envelope_us();
+  EXPECT_EQ(env, static_cast<std::int64_t>(t0 + 300) - 2000000);
+  ASSERT_EQ(out.size(), 50u);
+  // An outage of 1.237 s, then the device clock starts at 0; the first samples come in a burst.
+  const std::uint64_t r = t0 + 49 * 10000 + 1237000;
+  out.clear();
+  std::size_t in = 0;
+  for (std::uint64_t k = 0; k < 20; ++k, ++in) {
+    const std::uint64_t lag = k < 3 ? 6000 - k * 2000 : 300 + k % 3 * 500;  // burst, then steady
+    c.push(timed(r + k * 10000 + lag, k * 10000), out);
+    if (k * 10000 + lag < 50000) {
+      EXPECT_TRUE(out.empty()) << "released while settling, k=" << k;
+    }
+  }
+  EXPECT_EQ(c.jumps(), 1u);
+  ASSERT_EQ(out.size(), in);
+  std::int64_t min_d = INT64_MAX;
+  for (std::size_t k = 0; k < out.size(); ++k) {
+    if (k > 0) {
+      EXPECT_EQ(out[k].device_time_us - out[k - 1].device_time_us, 10000u);
+    }
+    min_d = std::min(min_d, static_cast<std::int64_t>(out[k].arrival_us) -
+                                static_cast<std::int64_t>(out[k].device_time_us));
+  }
+  EXPECT_EQ(min_d, env) << "the re-based clock's envelope moved";
+  EXPECT_GT(out.front().device_time_us, 2000000 + 49 * 10000u);
+}
+
 TEST(DeviceClock, AJumpAheadIsReBasedAndNormalGapsAreNot) {
   td::DeviceClock c(10000, 50000);
   std::vector<td::TimedSample> out;
@@ -165,6 +201,74 @@ TEST(DeviceClock, FinishReleasesWhatIsHeld) {
   ASSERT_EQ(out.size(), 3u);
   EXPECT_GT(out[1].device_time_us, out[0].device_time_us);
   EXPECT_EQ(out[2].device_time_us - out[1].device_time_us, 10000u);
+}
+
+// Issue 13.8: a device restarted three times, at phases of the frame grid that made the old
+// re-basing (its step rounded down to whole periods) leave the clock up to a period early; the
+// assembler's offset then crept up at the drift allowance and every later sample slipped a frame.
+// Now: every sample received is used, one per frame, none late, none unused, and within each
+// stretch of connection no frame is empty.
+TEST(DeviceClock, ThreeRestartsThroughTheAssemblerLoseNoSampleAndSlipNoFrame) {
+  for (const std::uint64_t phase_us : {1000ull, 4000ull, 6000ull, 9000ull}) {
+    td::AssemblerSettings as;
+    as.rate_hz = 100;
+    as.sensors = 1;
+    as.max_latency_us = 100000;
+    auto a = std::make_unique<td::FrameAssembler>(as);
+    td::DeviceClock clock(10000, 50000);
+    std::mt19937 rng(static_cast<unsigned>(phase_us));
+    std::uniform_int_distribution<int> jitter(200, 1500);
+    std::vector<td::TimedSample> out;
+    std::vector<td::Frame> frames;
+    std::uint64_t sent = 0, device0 = 0;
+    std::uint64_t t = 3000000;  // host time of the next sample's sending
+    std::vector<std::pair<std::uint64_t, std::uint64_t>> on;  // host time of each stretch
+    double value = 0;
+    auto drain = [&](std::uint64_t now) {
+      while (auto f = a->pop(now)) frames.push_back(*f);
+    };
+    for (int stretch = 0; stretch < 4; ++stretch) {
+      const std::uint64_t begin = t;
+      // 9 s of samples: long enough for a creep of up to a period at 1000 ppm to show.
+      for (std::uint64_t k = 0; k < 900; ++k, t += 10000) {
+        const std::uint64_t arrival = t + static_cast<std::uint64_t>(jitter(rng));
+        out.clear();
+        clock.push(timed(arrival, device0 + k * 10000, ++value), out);
+        for (const auto& s : out) a->push(0, s);
+        ++sent;
+        drain(arrival);
+      }
+      on.push_back({begin, t});
+      // Away for 1.3 s plus a phase shift; the restarted device's clock starts at 0.
+      for (std::uint64_t w = t; w < t + 1300000 + phase_us; w += 10000) drain(w);
+      t += 1300000 + phase_us;
+      device0 = 0;
+    }
+    out.clear();
+    clock.finish(out);
+    for (const auto& s : out) a->push(0, s);
+    drain(t + 10000000);
+    const auto& st = a->stats();
+    EXPECT_EQ(st.samples_in, sent);
+    EXPECT_EQ(st.samples_used, sent) << "phase " << phase_us;
+    EXPECT_EQ(st.samples_late, 0u) << "phase " << phase_us;
+    EXPECT_EQ(st.samples_unused, 0u) << "phase " << phase_us;
+    // The values come out in order, and a frame is empty only in the outages.
+    double prev = 0;
+    std::size_t present = 0, empty_within = 0;
+    for (const auto& f : frames) {
+      if (f.present[0]) {
+        EXPECT_GT(f.accel_mps2[0][0], prev);
+        prev = f.accel_mps2[0][0];
+        ++present;
+        continue;
+      }
+      for (const auto& [b, e] : on)
+        if (f.time_us >= b + 60000 && f.time_us + 60000 < e) ++empty_within;
+    }
+    EXPECT_EQ(present, sent);
+    EXPECT_EQ(empty_within, 0u) << "phase " << phase_us << ": frames slipped";
+  }
 }
 
 // --- the reconnect policy ----------------------------------------------------------------

@@ -4,9 +4,14 @@
 // more than 1 s past the host's elapsed time would put its samples on frames long gone or far
 // ahead. Such a jump starts a settling phase: samples are held for `settle_us` of host time, so
 // that the new clock is anchored on the held sample that came with the least lag (a restarted
-// device's first bytes often come in a burst), then continued from the old clock by the host's
-// elapsed time. The step is rounded down to whole frame periods: the samples keep their phase on
-// the frame grid and are never put later than they arrived.
+// device's first bytes often come in a burst). The anchor puts that sample exactly on the lower
+// envelope of (arrival - device time) that the frame assembler keeps for the sensor (tracked
+// here by the same rule: the minimum, allowed to rise at max_drift_ppm), so the assembler's
+// clock offset neither steps nor creeps: the new samples land on the frames of their arrival.
+// (Rounding the step down to whole frame periods, as this did before, left the new clock up to a
+// period early; the assembler's offset then crept up by that much at the drift allowance, and
+// once it had crept past half a period every later sample slipped one frame: an empty row in the
+// middle of the stream and, where the slip met a frame already out, late samples. Issue 13.8.)
 // Samples without a device time pass through unchanged.
 //
 // Cost: pure (the caller passes arrival times); O(1) per sample, plus a scan of the held samples
