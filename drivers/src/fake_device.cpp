@@ -54,7 +54,8 @@ FakeEncoder::FakeEncoder(const FakeDeviceSettings& s) : s_(s) {
       if (id == 0 || std::find(ids_.begin(), ids_.end(), id) != ids_.end()) id = user++;
       ids_.push_back(id);
     }
-    identity(0);
+    // The Identity goes with the first batch (next_identity_us_ = 0), so that a reader that
+    // opened the port before the first sample (fake-device --delay) reads it.
   } else {
     ports_.resize(s_.sites.size());
     for (std::size_t i = 0; i < s_.sites.size(); ++i) ports_[i].sites = {i};

@@ -44,12 +44,12 @@ if(TARGET takens)
     target_compile_definitions(test_drivers_transport PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
     add_dependencies(test_drivers_transport takens)
   endif()
-  # The kill/restart test runs alone: while its fake device is away, the kernel may hand the
+  # The kill/restart tests run alone: while a fake device is away, the kernel may hand the
   # freed pseudo-terminal numbers to another test's fake device, and the recorder, reopening the
   # device's link, would read that device's samples (seen in CI under ctest -j2 as ~100 samples
   # "received" but "late").
   set(kill_tests LiveCli.KillingAndRestartingTheFakeDeviceLosesNothingReceived
-    LiveCli.ThreeOutagesOfASuitHubSlipNoSample)
+    LiveCli.ThreeOutagesOfASuitHubSlipNoSample LiveCli.AnotherSuitHubAtTheSameLinkIsRefused)
   list(JOIN kill_tests ":" kill_filter)
   takens_add_test(test_live_cli SOURCES test_live_cli.cpp LIBS takens::sim
     TEST_FILTER "-${kill_filter}")

@@ -684,6 +684,42 @@ TEST(LiveCli, AClosedPipeEndsTheLiveCommandsAtOnce) {
   }
 }
 
+// Issue 13.9: another suit hub (another serial) restarted on the same --link is not taken for
+// the first: its Identity is checked, the reopening refused and said so, and nothing it sends
+// after that Identity is written. (On a pseudo-terminal its power-up Identity is lost to the
+// reopening's flush, so up to one Identity period, 5 s, of its samples come before it is known.)
+TEST(LiveCli, AnotherSuitHubAtTheSameLinkIsRefused) {
+  const std::string link = tmp("hub_id");
+  const std::string rec = tmp("identity_rec.csv");
+  auto fake = std::make_unique<Child>(
+      std::vector<std::string>{"fake-device", "--protocol", "suit", "--loop", "--link", link,
+                               "--delay", "1", m5_log()},
+      tmp("identity_a.err"));
+  const auto lines = fake->lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("identity_a.err"));
+  // The first hub's Identity is read at the session's discovery (its --delay keeps it queued).
+  Child record({"record", split(lines[0], '\t').at(1), "--seconds", "12", "-o", rec},
+               tmp("identity_rec.err"), tmp("identity_rec.out"));
+  std::this_thread::sleep_for(2500ms);
+  fake->signal(SIGKILL);
+  fake->wait(5s);
+  fake = std::make_unique<Child>(
+      std::vector<std::string>{"fake-device", "--protocol", "suit", "--loop", "--link", link,
+                               "--hub-serial", "OTHER002", m5_log()},
+      tmp("identity_b.err"));
+  ASSERT_EQ(fake->lines(1, 10s).size(), 1u) << slurp(tmp("identity_b.err"));
+  ASSERT_EQ(record.wait(30s), 0) << slurp(tmp("identity_rec.err"));
+  fake->signal(SIGTERM);
+  fake->wait(5s);
+  const std::string err = slurp(tmp("identity_rec.err"));
+  EXPECT_NE(err.find("another suit hub (serial OTHER002, was FAKE0001)"), std::string::npos) << err;
+  EXPECT_GE(summary_count(err, "reopenings refused (another device)"), 1) << err;
+  EXPECT_NE(err.find("is suit hub serial FAKE0001 (checked at every reconnection"),
+            std::string::npos)
+      << err;
+  EXPECT_GT(summary_count(err, "samples of another device dropped)"), 0) << err;
+}
+
 TEST(LiveCli, CtrlCEndsTheRecordingWithAWholeLastRow) {
   Child fake({"fake-device", "--protocol", "xbus", "--loop", "--sites", "RightHand,Root", m5_log()},
              tmp("fake.err"));

@@ -39,6 +39,7 @@ struct FakeArgs {
   double seconds = 0;
   double linger = 0.5;
   double delay = 0;
+  std::string hub_serial = "FAKE0001";
 };
 
 // The directory where running fake devices announce themselves to `takens devices`.
@@ -67,6 +68,8 @@ void add_fake_device_command(CLI::App& app) {
                   "site when there are several), so that a restarted fake device keeps its path");
   cmd->add_option("--sites", a->sites, "the sites to stream (M1/M5/M17 or names); default all");
   cmd->add_option("--batch", a->batch, "suit: samples per batch")->capture_default_str();
+  cmd->add_option("--hub-serial", a->hub_serial, "suit: the serial number the hub's Identity gives")
+      ->capture_default_str();
   cmd->add_option("--seconds", a->seconds,
                   "stop after this long (0: at the log's end, or never "
                   "with --loop)");
@@ -99,6 +102,7 @@ void add_fake_device_command(CLI::App& app) {
                                               : td::Protocol::kSuit;
     for (std::size_t s : chosen) fs_.sites.push_back(header.sites[s]);
     fs_.batch = a->batch;
+    fs_.hub_serial = a->hub_serial;
     fs_.sample_period_us = static_cast<std::uint32_t>(period_us);
     auto dev = td::FakeDevice::open(fs_, a->link);
     if (!dev) throw sim::Error(dev.error().message);

@@ -161,8 +161,12 @@ void add_record_command(CLI::App& app) {
         static_cast<unsigned long long>(session->other_devices()));
     for (const auto& d : session->devices()) {
       if (const auto id = d->identity())
-        std::fprintf(stderr, "takens: %s is %s (checked at every reconnection)\n",
-                     d->spec().text.c_str(), id->c_str());
+        std::fprintf(stderr,
+                     "takens: %s is %s (checked at every reconnection; %llu reopenings refused, "
+                     "%llu samples of another device dropped)\n",
+                     d->spec().text.c_str(), id->c_str(),
+                     static_cast<unsigned long long>(d->counters().other_device.load()),
+                     static_cast<unsigned long long>(d->counters().foreign_samples.load()));
       else
         std::fprintf(stderr,
                      "takens: %s: identity not checked (%s, and the port is not a USB adapter): "

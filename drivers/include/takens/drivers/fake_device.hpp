@@ -6,11 +6,12 @@
 // carries them all on one. The device clock is the caller's (device_us): WitMotion sends a 0x50
 // time packet before each 0x51 acceleration packet, Xbus MTData2 with PacketCounter and
 // SampleTimeFine, the suit hub sample batches stamped with their first sample's time, and an
-// Identity on start and every 5 s of device time (docs/suit-protocol.md). A sample missing in the
-// row is not sent (WitMotion, Xbus: the packet counter still advances) or flagged missing
-// (suit). The Xbus port answers the configuration sequence (GoToConfig, SetOutputConfiguration,
-// GoToMeasurement acknowledged; anything else: Error 0x42 code 4) and sends MTData2 only in
-// measurement mode; WitMotion's configuration writes have no answer in the protocol.
+// Identity before the first batch and every 5 s of device time (docs/suit-protocol.md). A sample
+// missing in the row is not sent (WitMotion, Xbus: the packet counter still advances) or flagged
+// missing (suit). The Xbus port answers the configuration sequence (GoToConfig,
+// SetOutputConfiguration, GoToMeasurement acknowledged; anything else: Error 0x42 code 4) and sends
+// MTData2 only in measurement mode; WitMotion's configuration writes have no answer in the
+// protocol.
 //
 // Cost: one pseudo-terminal per port and a byte buffer each; encoding is pure (FakeEncoder).
 #pragma once
