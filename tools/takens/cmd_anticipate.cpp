@@ -8,6 +8,8 @@
 // does: nothing is filled in). The latency is measured from the arrival of the sample that
 // completed the frame (the last one the frame waited for) to the forecast being ready; the
 // frame age is from the frame's time (its samples' time on the host clock) to the same moment.
+// Every forecast goes to ForecastSinks::on_forecast (stdout, checked: a failed write is an
+// error, a closed pipe ends the command); another sink is one more call there.
 #include "commands.hpp"
 #include "live.hpp"
 
