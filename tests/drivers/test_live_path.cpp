@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "data_path.hpp"
 #include "takens/drivers/device_clock.hpp"
 #include "takens/drivers/fake_device.hpp"
 #include "takens/drivers/frame_assembler.hpp"
@@ -385,6 +386,62 @@ TEST(SampleSource, XbusRealMti300Capture) {
     EXPECT_EQ(src.checksum_errors(), 0u);
     EXPECT_EQ(src.bytes_skipped(), 0u);
   }
+}
+
+// Two real MTi-G-710 streams (einride/xsens-go testdata, MIT; ../shared/data/xsens/xsens-go):
+// 100 MTData2 messages each, float32 and fixed 12.20, with GNSS messages between. One sample per
+// message that carries an acceleration, equal to the decoder's; the GNSS-only messages (their
+// SampleTimeFine jumps back) give none, so the device times given out only go forward.
+TEST(SampleSource, XbusRealMtiG710Streams) {
+  TAKENS_REQUIRE_SHARED("xsens/xsens-go");
+  for (const char* set : {"1", "2"}) {
+    std::ifstream f(takens::test::shared_data() / "xsens/xsens-go" / set / "output.bin",
+                    std::ios::binary);
+    const std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(f)),
+                                          std::istreambuf_iterator<char>());
+    ASSERT_FALSE(bytes.empty()) << set;
+    std::vector<std::array<double, 3>> expected;
+    {
+      takens::drivers::xbus::Decoder d;
+      std::span<const std::uint8_t> in(bytes);
+      while (auto m = d.next(in)) {
+        if (!m->is(takens::drivers::xbus::Mid::kMtData2)) continue;
+        takens::drivers::xbus::MtData2 v;
+        takens::drivers::xbus::decode_mtdata2(m->data, v);
+        const auto& acc = v.acceleration_mps2 ? v.acceleration_mps2 : v.free_acceleration_mps2;
+        if (acc) expected.push_back(acc->v);
+      }
+    }
+    ASSERT_GE(expected.size(), 50u) << set;
+    td::SampleSource src(td::Protocol::kXbus);
+    const auto got = feed_chunked(src, bytes, 11, 301);
+    ASSERT_EQ(got.size(), expected.size()) << set;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+      EXPECT_EQ(got[i].sample.accel_mps2, expected[i]) << set << " sample " << i;
+      ASSERT_TRUE(got[i].sample.has_device_time);
+      if (i > 0) {
+        EXPECT_GT(got[i].sample.device_time_us, got[i - 1].sample.device_time_us)
+            << set << " " << i;
+      }
+    }
+    EXPECT_EQ(src.checksum_errors(), 0u) << set;
+    std::printf("[ figures  ] xsens-go %s: %zu bytes, %zu samples\n", set, bytes.size(),
+                got.size());
+  }
+}
+
+// The WitMotion test vector of the vendor's protocol document (../shared/data/README.md): an
+// acceleration packet of (0, 0, +1 g) with no time packet before it: a sample without device time.
+TEST(SampleSource, WitmotionVendorTestVector) {
+  const std::vector<std::uint8_t> v = {0x55, 0x51, 0x00, 0x00, 0x00, 0x00,
+                                       0x00, 0x08, 0xC4, 0x09, 0x7B};
+  td::SampleSource src(td::Protocol::kWitmotion);
+  std::vector<td::SourceSample> out;
+  src.feed(v, 99, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_FALSE(out[0].sample.has_device_time);
+  EXPECT_EQ(out[0].sample.arrival_us, 99u);
+  EXPECT_EQ(out[0].sample.accel_mps2, (std::array<double, 3>{0, 0, 9.80665}));
 }
 
 // The real AMD SFH accelerometer descriptor (Linux): one input report, one sample, no device time.
