@@ -29,7 +29,7 @@ Device::~Device() {
 }
 
 bool Device::cancelled() const {
-  return stop_ || (session_.options_.cancel && session_.options_.cancel->load());
+  return stop_ || (session_.settings_.cancel && session_.settings_.cancel->load());
 }
 
 std::optional<std::string> Device::identity() const {
@@ -58,7 +58,7 @@ bool Device::try_open(std::string& why) {
   }
   link_ = std::move(*l);
   if (link_.hid_layout()) source_.set_hid_layout(*link_.hid_layout());
-  if (link_.is_serial() && session_.options_.configure && !configure(why)) {
+  if (link_.is_serial() && session_.settings_.configure && !configure(why)) {
     link_.close();
     return false;
   }
@@ -68,7 +68,7 @@ bool Device::try_open(std::string& why) {
 }
 
 bool Device::configure(std::string& why) {
-  const double rate = session_.options_.rate_hz;
+  const double rate = session_.settings_.rate_hz;
   if (spec_.protocol == Protocol::kWitmotion) {
     std::vector<witmotion::Command> cmds = {
         witmotion::unlock(),
@@ -124,7 +124,8 @@ Outcome Device::open_first() {
   if (!try_open(why)) return fail(why);
   if (spec_.protocol == Protocol::kSuit) {
     // The hub names its sensors in every batch: read until the first one (its samples are kept).
-    const std::uint64_t deadline = host_now_us() + session_.options_.discovery_timeout_ms * 1000ull;
+    const std::uint64_t deadline =
+        host_now_us() + session_.settings_.discovery_timeout_ms * 1000ull;
     std::array<std::uint8_t, 4096> buf{};
     while (source_.hub_site_ids().empty() && host_now_us() < deadline && !cancelled()) {
       auto n = link_.read(buf, 50ms);
@@ -133,7 +134,7 @@ Outcome Device::open_first() {
     }
     if (source_.hub_site_ids().empty())
       return fail("no sample batch from the suit hub within " +
-                  std::to_string(session_.options_.discovery_timeout_ms) + " ms");
+                  std::to_string(session_.settings_.discovery_timeout_ms) + " ms");
     if (!spec_.sites.empty() && spec_.sites.size() != source_.hub_site_ids().size())
       return fail(std::to_string(spec_.sites.size()) + " site names for a hub with " +
                   std::to_string(source_.hub_site_ids().size()) + " accelerometers");
@@ -190,8 +191,8 @@ void Device::handle(std::span<const std::uint8_t> bytes, std::uint64_t arrival_u
 // The decoded samples through their sensor's clock, into the session's queue.
 void Device::release(bool finish) {
   if (clocks_.size() != sensors()) {
-    const auto period = static_cast<std::uint64_t>(std::llround(1e6 / session_.options_.rate_hz));
-    clocks_.assign(sensors(), DeviceClock(period, session_.options_.max_latency_us / 2));
+    const auto period = static_cast<std::uint64_t>(std::llround(1e6 / session_.settings_.rate_hz));
+    clocks_.assign(sensors(), DeviceClock(period, session_.settings_.max_latency_us / 2));
   }
   for (const auto& d : decoded_) {
     if (d.sensor >= clocks_.size()) continue;
@@ -217,7 +218,7 @@ void Device::release(bool finish) {
 
 void Device::loop() {
   std::array<std::uint8_t, 4096> buf{};
-  ReconnectPolicy policy(session_.options_.backoff_min_ms, session_.options_.backoff_max_ms);
+  ReconnectPolicy policy(session_.settings_.backoff_min_ms, session_.settings_.backoff_max_ms);
   while (!stop_) {
     if (!link_.is_open()) {
       std::string why;
@@ -254,12 +255,12 @@ void Device::loop() {
 // --- the session -------------------------------------------------------------------------
 
 Result<std::unique_ptr<Session>> Session::open(const std::vector<DeviceSpec>& specs,
-                                               const SessionOptions& options) {
+                                               const SessionSettings& settings) {
   auto bad = [](const std::string& what) { return Error{Errc::kInvalidArgument, 0, what}; };
   if (specs.empty()) return bad("no device given");
-  if (!(options.rate_hz > 0) || options.rate_hz > 10000)
+  if (!(settings.rate_hz > 0) || settings.rate_hz > 10000)
     return bad("--rate: expected a rate in Hz, 0 < rate <= 10000");
-  std::unique_ptr<Session> s(new Session(options));
+  std::unique_ptr<Session> s(new Session(settings));
   for (const auto& spec : specs) {
     s->devices_.push_back(std::make_unique<Device>(spec, *s));
     Device& d = *s->devices_.back();
@@ -271,9 +272,9 @@ Result<std::unique_ptr<Session>> Session::open(const std::vector<DeviceSpec>& sp
     return bad(std::to_string(s->sensors_) + " sensors: the frame assembler takes at most " +
                std::to_string(kMaxSensors));
   AssemblerSettings as;
-  as.rate_hz = options.rate_hz;
+  as.rate_hz = settings.rate_hz;
   as.sensors = s->sensors_;
-  as.max_latency_us = options.max_latency_us;
+  as.max_latency_us = settings.max_latency_us;
   s->assembler_.emplace(as);
   return s;
 }
@@ -318,8 +319,8 @@ void Session::deliver_events() {
     std::lock_guard<std::mutex> lk(mutex_);
     ev.swap(events_);
   }
-  if (options_.on_event)
-    for (const auto& e : ev) options_.on_event(e);
+  if (settings_.on_event)
+    for (const auto& e : ev) settings_.on_event(e);
 }
 
 void Session::run(const std::function<void(const Frame&, std::uint64_t)>& on_frame,

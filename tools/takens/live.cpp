@@ -47,7 +47,7 @@ std::unique_ptr<td::Session> open_session(const std::vector<std::string>& specs,
   }
   if (!(max_latency_s >= 0) || max_latency_s > 60)
     throw sim::Error("--max-latency: expected seconds, 0 to 60");
-  td::SessionOptions so;
+  td::SessionSettings so;
   so.rate_hz = rate_hz;
   so.max_latency_us = static_cast<std::uint32_t>(max_latency_s * 1e6);
   so.configure = configure;

@@ -52,7 +52,7 @@ struct DeviceCounters {
   std::atomic<bool> connected{false};
 };
 
-struct SessionOptions {
+struct SessionSettings {
   double rate_hz = 100.0;
   std::uint32_t max_latency_us = 100000;      // assembler: a frame waits at most this long
   std::uint32_t discovery_timeout_ms = 3000;  // a suit hub must send a batch within this
@@ -72,9 +72,9 @@ class Device;
 class Session {
  public:
   // Opens every device (a suit hub is read until its first batch names its sensors). An Error
-  // names the device that could not be opened, or says what is wrong with the options.
+  // names the device that could not be opened, or says what is wrong with the settings.
   static Result<std::unique_ptr<Session>> open(const std::vector<DeviceSpec>& specs,
-                                               const SessionOptions& options);
+                                               const SessionSettings& settings);
   ~Session();
   Session(const Session&) = delete;
   Session& operator=(const Session&) = delete;
@@ -106,7 +106,7 @@ class Session {
 
  private:
   friend class Device;
-  explicit Session(const SessionOptions& options) : options_(options) {}
+  explicit Session(const SessionSettings& settings) : settings_(settings) {}
   struct Queued {
     std::size_t sensor;
     TimedSample sample;
@@ -115,7 +115,7 @@ class Session {
   void post_event(std::string text);
   void deliver_events();
 
-  SessionOptions options_;
+  SessionSettings settings_;
   std::vector<std::unique_ptr<Device>> devices_;
   std::size_t sensors_ = 0;
   std::optional<FrameAssembler> assembler_;
