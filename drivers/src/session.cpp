@@ -247,6 +247,7 @@ void Device::loop() {
       continue;
     }
     if (*n > 0) handle(std::span<const std::uint8_t>(buf.data(), *n), arrival);
+    if (!link_.is_open()) wait_ms(policy.on_failed_attempt());  // another hub: let go, back off
   }
   link_.close();
   release(true);
