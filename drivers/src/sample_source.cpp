@@ -30,6 +30,12 @@ std::optional<std::string> SampleSource::take_identity() {
   return id;
 }
 
+std::optional<std::string> SampleSource::take_refusal() {
+  auto r = std::move(refusal_);
+  refusal_.reset();
+  return r;
+}
+
 void SampleSource::renew() {
   old_bad_ = checksum_errors();
   old_skipped_ = bytes_skipped();
@@ -39,6 +45,7 @@ void SampleSource::renew() {
   wit_has_time_ = false;
   xb_ = {};
   xb_counter_.reset();
+  xb_pick_.reset();
   su_ = {};
 }
 
@@ -71,7 +78,6 @@ void SampleSource::feed(std::span<const std::uint8_t> in, std::uint64_t arrival_
         if (!m->is(xbus::Mid::kMtData2)) continue;
         xbus::MtData2 v;
         xbus::decode_mtdata2(m->data, v);
-        const auto& acc = v.acceleration_mps2 ? v.acceleration_mps2 : v.free_acceleration_mps2;
         if (v.packet_counter) {
           if (xb_counter_) {
             const auto gap = static_cast<std::uint16_t>(*v.packet_counter - *xb_counter_ - 1);
@@ -79,9 +85,13 @@ void SampleSource::feed(std::span<const std::uint8_t> in, std::uint64_t arrival_
           }
           xb_counter_ = v.packet_counter;
         }
-        if (!acc) continue;
-        const bool has_time = v.sample_time_fine.has_value();
-        emit(0, has_time, has_time ? std::uint64_t{*v.sample_time_fine} * 100 : 0, acc->v);
+        // Only sensor-frame Acceleration is recorded: FreeAcceleration (gravity removed, earth
+        // frame) and AccelerationHR are other quantities (xbus.hpp, AccelerationPicker).
+        const auto p = xb_pick_.pick(v);
+        if (p.action == xbus::AccelerationPicker::Action::kRecord)
+          emit(0, p.has_time, p.device_time_us, p.accel_mps2);
+        else if (p.action == xbus::AccelerationPicker::Action::kRefuse && !refusal_)
+          refusal_ = p.message;
       }
       break;
     case Protocol::kSuit:

@@ -158,6 +158,12 @@ void Device::wait_ms(std::uint32_t ms) {
 void Device::handle(std::span<const std::uint8_t> bytes, std::uint64_t arrival_us) {
   counters_.bytes += bytes.size();
   source_.feed(bytes, arrival_us, decoded_);
+  if (const auto why = source_.take_refusal()) {
+    session_.post_event(spec_.text + ": " + *why + "; device given up");
+    link_.close();
+    counters_.connected = false;
+    stop_ = true;  // a configuration error, not an outage: no reconnection
+  }
   if (const auto serial = source_.take_identity()) {
     if (hub_serial_.empty()) {
       hub_serial_ = *serial;

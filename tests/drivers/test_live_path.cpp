@@ -3,6 +3,8 @@
 // glue (SampleSource) fed real captured bytes (Xbus MTi-300, the AMD SFH HID descriptor) and the
 // fake device's encoders (WitMotion, suit), without pseudo-terminals.
 #include <gtest/gtest.h>
+
+#include <cstring>
 #include <unistd.h>
 
 #include <filesystem>
@@ -408,8 +410,8 @@ TEST(SampleSource, XbusRealMtiG710Streams) {
         if (!m->is(takens::drivers::xbus::Mid::kMtData2)) continue;
         takens::drivers::xbus::MtData2 v;
         takens::drivers::xbus::decode_mtdata2(m->data, v);
-        const auto& acc = v.acceleration_mps2 ? v.acceleration_mps2 : v.free_acceleration_mps2;
-        if (acc) expected.push_back(acc->v);
+        // Only sensor-frame Acceleration is recorded (issue 13.11), never FreeAcceleration.
+        if (v.acceleration_mps2 && !v.gnss_only) expected.push_back(v.acceleration_mps2->v);
       }
     }
     ASSERT_GE(expected.size(), 50u) << set;
@@ -581,6 +583,39 @@ TEST(SampleSource, RenewDropsAPartialMessageAndKeepsTheCounts) {
   src.feed(std::span<const std::uint8_t>(bytes.data(), bytes.size() / 2), 1, out);
   EXPECT_EQ(out.size(), 2u);
   EXPECT_EQ(src.sequence_gaps(), 0u);
+}
+
+// An MTi configured for FreeAcceleration only (gravity removed, earth frame): nothing is recorded
+// as sensor-frame acceleration, and after a second of its clock the glue says what to configure.
+TEST(SampleSource, XbusFreeAccelerationOnlyIsRefusedNotRecorded) {
+  std::vector<std::uint8_t> bytes;
+  for (std::uint32_t k = 0; k < 150; ++k) {
+    std::vector<std::uint8_t> data;
+    auto put = [&](std::uint32_t v, int n) {
+      for (int b = n - 1; b >= 0; --b) data.push_back(static_cast<std::uint8_t>(v >> (8 * b)));
+    };
+    put(0x1060, 2);  // SampleTimeFine, 10 kHz ticks
+    put(4, 1);
+    put(1000 + 100 * k, 4);
+    put(0x4030, 2);  // FreeAcceleration, float32
+    put(12, 1);
+    for (float f : {0.1f, -0.2f, 0.3f}) {
+      std::uint32_t u;
+      std::memcpy(&u, &f, 4);
+      put(u, 4);
+    }
+    std::array<std::uint8_t, 64> msg{};
+    const std::size_t n = takens::drivers::xbus::encode_message(0x36, data, msg);
+    ASSERT_GT(n, 0u);
+    bytes.insert(bytes.end(), msg.begin(), msg.begin() + static_cast<long>(n));
+  }
+  td::SampleSource src(td::Protocol::kXbus);
+  const auto got = feed_chunked(src, bytes, 5, 301);
+  EXPECT_TRUE(got.empty());
+  const auto why = src.take_refusal();
+  ASSERT_TRUE(why.has_value());
+  EXPECT_NE(why->find("Acceleration"), std::string::npos) << *why;
+  EXPECT_FALSE(src.take_refusal().has_value());  // said once
 }
 
 }  // namespace

@@ -184,10 +184,8 @@ void add_anticipate_command(CLI::App& app) {
     if (a->horizon < 1 || a->horizon > kMaxHorizon)
       throw sim::Error("--horizon: 1 to " + std::to_string(kMaxHorizon));
     const std::unique_ptr<sim::Forecaster> core = make_core(cc);
-    const sim::StreamMethod method = sim::parse_stream_method(a->method);
     const std::string label =
-        method == sim::StreamMethod::paper ? "DMDd" : sim::method_title(method);
-
+        cc.method == sim::StreamMethod::paper ? "DMDd" : sim::method_title(cc.method);
     sinks::LiveOutputs outputs(a->serve, a->osc, target_sites, label, [&session] {
       sinks::DevicesEvent e;
       for (const auto& d : session->devices())

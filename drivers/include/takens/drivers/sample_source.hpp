@@ -53,6 +53,10 @@ class SampleSource {
   // Suit: the serial of an Identity message that came since the last call (trailing zeros cut);
   // nullopt when none did.
   std::optional<std::string> take_identity();
+  // Set once an Xbus device proves to send no sensor-frame Acceleration (only FreeAcceleration
+  // or AccelerationHR: xbus::AccelerationPicker): why, and what to configure. The device must
+  // be given up, not reconnected.
+  std::optional<std::string> take_refusal();
 
   // Totals over every connection.
   std::uint64_t checksum_errors() const;  // bad checksums / CRCs / COBS errors / too long
@@ -72,6 +76,8 @@ class SampleSource {
   std::optional<hid::AccelerometerDecoder> hid_;
   std::vector<std::uint8_t> site_ids_;
   std::optional<std::string> identity_;
+  xbus::AccelerationPicker xb_pick_;
+  std::optional<std::string> refusal_;
   // Totals of decoders replaced at reconnection.
   std::uint64_t old_bad_ = 0, old_skipped_ = 0, old_gaps_ = 0, xb_gaps_ = 0;
   std::uint64_t unknown_sites_ = 0;
