@@ -2,6 +2,7 @@
 // tests/CMakeLists.txt), no iostream, no heap in the loop. Compiling this file is most of the
 // check; running it (CTest core.nostd_check) forecasts a two-tone signal and exits non-zero
 // when the forecast is wrong, so a broken core cannot pass by merely compiling.
+#include "takens/adaptive_anticipator.hpp"
 #include "takens/anticipator.hpp"
 
 #if defined(__cpp_exceptions) || defined(__EXCEPTIONS)
@@ -21,6 +22,9 @@ namespace {
 // M5F1-sized, float, as on the Cortex-M4F: 15 channels, the first site (3 channels) forecast.
 using Core = takens::Anticipator<float, 15, 100, 20, 20, 3>;
 Core core;  // static storage: nothing on the heap, nothing large on the stack
+// The default method's core, M5F5 float.
+using Adaptive = takens::AdaptiveAnticipator<float, 15, 100, 30, 20>;
+Adaptive adaptive;
 }  // namespace
 
 int main() {
@@ -47,5 +51,21 @@ int main() {
   if (!(worst < 1e-3f)) return 3;
   frame[4] = NAN;
   if (core.push(frame) != takens::Status::non_finite_input || core.stats().rejected_frames != 1) return 4;
+  // The adaptive core on the same motion: a smooth two-tone keeps most of the model (phi near
+  // 1), forecasts are finite and inside the context's range.
+  Adaptive::Config acfg;
+  acfg.channels = 15;
+  acfg.context = 100;
+  acfg.delays = 80;
+  if (adaptive.configure(acfg) != takens::Status::ok) return 5;
+  for (int k = 0; k < 300; ++k) {
+    for (int ch = 0; ch < 15; ++ch) frame[ch] = value(ch, k);
+    adaptive.push(frame);
+  }
+  float aout[15 * 20];
+  if (adaptive.forecast(20, aout) != takens::Status::ok) return 6;
+  if (!(adaptive.stillness_weight() > 0.5)) return 7;
+  for (float v : aout)
+    if (!std::isfinite(v) || std::fabs(v) > 1.5f) return 8;
   return 0;
 }

@@ -21,7 +21,7 @@
 // Nothing is allocated after construction, no exceptions, no RTTI, no iostream.
 #pragma once
 
-#include "takens/adaptive_dmdd.hpp"
+#include "takens/adaptive_rules.hpp"
 #include "takens/robust_anticipator.hpp"
 #include "takens/status.hpp"
 

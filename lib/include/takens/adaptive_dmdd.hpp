@@ -26,6 +26,7 @@
 // This function allocates (Eigen dynamic matrices, and a copy of each channel for its range).
 #pragma once
 
+#include "takens/adaptive_rules.hpp"
 #include "takens/robust_dmdd.hpp"
 
 #include <Eigen/Core>
@@ -48,39 +49,6 @@ struct AdaptiveDmddInfo {
   double stillness_weight = 1.0;  // phi: 1 the model's displacement as it is, 0 hold
   int clipped_values = 0;         // forecast values clipped to their channel's range
 };
-
-// Frames left out at each end of a channel's range over n frames: ceil(n / 10).
-constexpr int range_trim(int frames) {
-  return (frames + 9) / 10;
-}
-
-// The trimmed range of `values[0..n)` (reordered in place), widened to take in `last`.
-template <typename Scalar>
-void trimmed_range(Scalar* values, int n, Scalar last, Scalar& lo, Scalar& hi) {
-  int k = range_trim(n);
-  if (2 * k >= n) k = (n - 1) / 2;
-  std::nth_element(values, values + k, values + n);
-  lo = values[k];
-  std::nth_element(values + k, values + (n - 1 - k), values + n);
-  hi = values[n - 1 - k];
-  lo = last < lo ? last : lo;
-  hi = last > hi ? last : hi;
-}
-
-// The stillness lengths for a window of n frames and d delays: J = round(c / 2) >= 1,
-// L = min(2c, n - J) >= 1 (c = n - d >= 3, checked by the callers).
-struct StillnessSpan {
-  int lag = 1;     // J
-  int frames = 1;  // L
-};
-constexpr StillnessSpan stillness_span(int context, int delays) {
-  const int c = context - delays;
-  StillnessSpan s;
-  s.lag = (c + 1) / 2 < 1 ? 1 : (c + 1) / 2;
-  s.frames = 2 * c < context - s.lag ? 2 * c : context - s.lag;
-  if (s.frames < 1) s.frames = 1;
-  return s;
-}
 
 // Forecast of frames n+1 .. n+horizon of `window` (m x n, one frame per column) into `out`
 // (m x horizon). Returns as forecast_robust_dmdd().
