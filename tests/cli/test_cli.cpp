@@ -59,30 +59,35 @@ TEST(Cli, SimulateAndReplayTheBundledWalk) {
   CliRun s = takens("simulate '" + sample() +
                     "' --sites M5 --model ideal --rate 100 --lowpass 10 -o '" + log + "'");
   ASSERT_EQ(s.status, 0) << s.err;
-  CliRun r = takens("replay '" + log + "' --config M5F5 --method both --format csv");
+  CliRun r = takens("replay '" + log + "' --config M5F5 --method all --format csv");
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(first_line(r.out),
             "method,site,origins,mean_h5,mean_h10,mean_h20,median_h5,median_h10,median_h20,"
             "worst_vs_zero_h5,worst_vs_zero_h10,worst_vs_zero_h20");
-  // 4 methods x (5 sites + all) rows and the header, nothing else on stdout.
-  EXPECT_EQ(count_lines(r.out), 1 + 4 * 6);
-  // Both DMDds beat zero-order hold on every channel pooled ("all"), at every horizon.
+  // 5 methods x (5 sites + all) rows and the header, nothing else on stdout.
+  EXPECT_EQ(count_lines(r.out), 1 + 5 * 6);
+  // The three DMDds beat zero-order hold on every channel pooled ("all"), at every horizon.
   std::istringstream in(r.out);
   std::string line;
-  std::vector<double> robust, dmdd, zero;
+  std::vector<double> adaptive, robust, dmdd, zero;
   while (std::getline(in, line)) {
     std::vector<std::string> c;
     std::stringstream ls(line);
     for (std::string cell; std::getline(ls, cell, ',');) c.push_back(cell);
     if (c.size() > 1 && c[1] == "all") {
-      auto& v = c[0] == "robust" ? robust : c[0] == "dmdd" ? dmdd : zero;
-      if (c[0] == "robust" || c[0] == "dmdd" || c[0] == "zero")
+      auto& v = c[0] == "adaptive" ? adaptive
+                : c[0] == "robust"   ? robust
+                : c[0] == "dmdd"     ? dmdd
+                                     : zero;
+      if (c[0] == "adaptive" || c[0] == "robust" || c[0] == "dmdd" || c[0] == "zero")
         v = {std::stod(c[3]), std::stod(c[4]), std::stod(c[5])};
     }
   }
   ASSERT_EQ(dmdd.size(), 3u);
   ASSERT_EQ(robust.size(), 3u);
+  ASSERT_EQ(adaptive.size(), 3u);
   for (int k = 0; k < 3; ++k) {
+    EXPECT_LT(adaptive[k], zero[k]) << "horizon " << k;
     EXPECT_LT(dmdd[k], zero[k]) << "horizon " << k;
     EXPECT_LT(robust[k], zero[k]) << "horizon " << k;
   }

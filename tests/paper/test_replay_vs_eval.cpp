@@ -1,7 +1,8 @@
 // Replaying a simulated log and `takens eval` on the same motion give the same DMDd errors where
 // the settings match (issue 4): Human3.6M Walking, ideal accelerometers at the take's own 50 Hz,
 // M5 seen, the right hand scored, origins every 150 frames as eval's chunks; for the paper's
-// DMDd and for the robust one (issue 6), whose streaming form replay runs.
+// DMDd, for the robust one (issue 6) and for the adaptive default (issue 11), whose streaming
+// forms replay runs.
 #include "data_path.hpp"
 #include "takens/sim/accelerometer.hpp"
 #include "takens/sim/h36m.hpp"
@@ -66,5 +67,11 @@ TEST(ReplayVsEval, SameDmddErrorsOnTheSameMotion) {
 // The robust method: the streaming core in replay against the batch function in eval.
 TEST(ReplayVsEval, SameRobustErrorsOnTheSameMotion) {
   compare(takens::sim::Method::robust, takens::sim::StreamMethod::robust, "robust");
+}
+
+// The default, adaptive method (issue 11): its decisions need only the window, so the stream in
+// replay and the batch in eval (on accelerations) agree too.
+TEST(ReplayVsEval, SameAdaptiveErrorsOnTheSameMotion) {
+  compare(takens::sim::Method::adaptive, takens::sim::StreamMethod::adaptive, "adaptive");
 }
 }  // namespace
