@@ -8,7 +8,7 @@ cd "$(dirname "$0")/.."
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DTAKENS_SANITIZE=ON \
   -DTAKENS_BUILD_BENCH=OFF -DTAKENS_BUILD_DRIVERS=OFF
 cmake --build build-asan -j2 --target test_core test_anticipator test_robust_dmdd \
-  test_robust_anticipator test_sim test_sinks
+  test_robust_anticipator test_adaptive_anticipator test_sim test_sinks
 ctest --test-dir build-asan -j2 --output-on-failure \
   -R '^(Dmd|DelayEmbedding|Baselines|H36m|H36mRealData|Replay|.*AnticipatorTest|RobustDmdd|EventJson|EventServer)'
 
