@@ -10,7 +10,7 @@
 #   the CTest test firmware.qemu that runs the ELF under QEMU and compares the forecasts.
 cmake_minimum_required(VERSION 3.25)
 
-option(TAKENS_FW_ACCUM_FLOAT "Firmware and reference with Accum = float (default: double)" OFF)
+option(TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE "The adaptive core with Accum = double (default: float)" OFF)
 set(TAKENS_FW_LOG "${CMAKE_CURRENT_LIST_DIR}/data/cmu_02_01_walk_m5.csv" CACHE FILEPATH
     "Accelerometer log (M5 sites, no dropped samples) compiled into the firmware")
 set(fw_table "${CMAKE_CURRENT_BINARY_DIR}/generated/walk_m5_table.hpp")
@@ -39,7 +39,7 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   set_target_properties(fw PROPERTIES SUFFIX ".elf")
   target_include_directories(fw PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated
                                         ${CMAKE_CURRENT_SOURCE_DIR}/../lib/include)
-  target_compile_definitions(fw PRIVATE $<$<BOOL:${TAKENS_FW_ACCUM_FLOAT}>:TAKENS_FW_ACCUM_FLOAT>)
+  target_compile_definitions(fw PRIVATE $<$<BOOL:${TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE}>:TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE>)
   separate_arguments(m4f_flags UNIX_COMMAND "${TAKENS_M4F_FLAGS}")
   # -ffp-contract=off: GCC fuses float a*b+c into vfma on the FPU by default in C++; the host
   # does not, and the AR forecast amplifies that one rounding to ~7e-3 m/s^2. Without fusion
@@ -77,7 +77,7 @@ add_executable(fw_reference src/reference.cpp ${fw_table})
 target_include_directories(fw_reference PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
 target_link_libraries(fw_reference PRIVATE takens::core takens_warnings)
 target_compile_definitions(fw_reference PRIVATE
-  $<$<BOOL:${TAKENS_FW_ACCUM_FLOAT}>:TAKENS_FW_ACCUM_FLOAT>)
+  $<$<BOOL:${TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE}>:TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE>)
 target_compile_options(fw_reference PRIVATE -ffp-contract=off)  # as the firmware (-march=native would fuse)
 
 include(ExternalProject)
@@ -87,7 +87,7 @@ ExternalProject_Add(firmware_m4f
   BINARY_DIR ${fw_dir}
   CMAKE_ARGS --toolchain ${CMAKE_CURRENT_SOURCE_DIR}/cmake/arm-none-eabi.cmake
              -DCMAKE_BUILD_TYPE=Release
-             -DTAKENS_FW_ACCUM_FLOAT=${TAKENS_FW_ACCUM_FLOAT}
+             -DTAKENS_FW_ADAPTIVE_ACCUM_DOUBLE=${TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE}
              -DTAKENS_FW_LOG=${TAKENS_FW_LOG}
   BUILD_ALWAYS ON
   INSTALL_COMMAND ""

@@ -1,9 +1,9 @@
 // The firmware program: streams the compiled-in M5 walk (walk_m5_table.hpp) through the
 // anticipator frame by frame, as a wearable would at 100 Hz, and writes every forecast through
-// semihosting (protocol in walk_run.hpp). Each frame's push + refit + forecast is timed with
-// SysTick on the processor clock; under `qemu-system-arm -icount shift=0` the virtual clock
-// advances 1 ns per instruction, so ticks convert to instructions (calibrated at start-up on a
-// loop of known length).
+// semihosting (protocol in walk_run.hpp), once per run of kRuns (method, refit period). Each
+// frame's push + refit + forecast is timed with SysTick on the processor clock; under
+// `qemu-system-arm -icount shift=0` the virtual clock advances 1 ns per instruction, so ticks
+// convert to instructions (calibrated at start-up on a loop of known length).
 #include "semihost.hpp"
 #include "walk_run.hpp"
 
@@ -13,10 +13,13 @@
 
 std::uint32_t takens_fw_stack_unused();
 std::uint32_t takens_fw_stack_size();
+std::uint32_t takens_fw_ram_bytes();
+std::uint32_t takens_fw_flash_bytes();
 
 namespace {
 
-using takens::fw::Core;
+using takens::fw::AdaptiveCore;
+using takens::fw::PaperCore;
 
 // SysTick (ARMv7-M system timer): 24-bit down counter on the processor clock.
 volatile std::uint32_t& syst_csr = *reinterpret_cast<volatile std::uint32_t*>(0xE000E010u);
@@ -34,8 +37,14 @@ std::uint32_t ticks_between(std::uint32_t earlier, std::uint32_t later) {
 }
 
 // The anticipator lives in .bss (placement new): a static object would be constant-initialised
-// into .data and cost its 41 KiB twice, in RAM and as initial values in flash.
-alignas(Core) unsigned char core_storage[sizeof(Core)];
+// into .data and cost its 41 KiB twice, in RAM and as initial values in flash. One run at a
+// time, so both methods share the storage.
+constexpr std::size_t kStorage = sizeof(PaperCore) > sizeof(AdaptiveCore) ? sizeof(PaperCore)
+                                                                          : sizeof(AdaptiveCore);
+constexpr std::size_t kStorageAlign = alignof(PaperCore) > alignof(AdaptiveCore)
+                                          ? alignof(PaperCore)
+                                          : alignof(AdaptiveCore);
+alignas(kStorageAlign) unsigned char core_storage[kStorage];
 
 // Output line buffer: 300 values of 9 characters plus the prefix.
 char line[64 + takens::fw::kOutputs * 9];
@@ -90,14 +99,22 @@ std::uint32_t calibration_ticks(std::uint32_t n) {
   return ticks_between(t0, syst_cvr);
 }
 
-// Streams the table through `core` with the given refit period, printing the run's lines.
-bool run(Core& core, int refit_period) {
+// Streams the table through a fresh core of type Core with the given refit period, printing
+// the run's lines.
+template <typename Core>
+bool run(const takens::fw::RunSpec& spec) {
   using namespace takens::fw;
-  if (core.configure(walk_config(refit_period)) != takens::Status::ok) {
+  Core& core = *new (core_storage) Core;
+  if (core.configure(walk_config<Core>(spec.refit_period)) != takens::Status::ok) {
     write0("configure failed\n");
     return false;
   }
-  Line().str("run").kv("refit", static_cast<std::uint64_t>(refit_period)).emit();
+  Line()
+      .str("run")
+      .kv("method", static_cast<std::uint64_t>(spec.method))
+      .kv("refit", static_cast<std::uint64_t>(spec.refit_period))
+      .kv("core_bytes", sizeof(Core))
+      .emit();
   static float out[kOutputs];
   std::uint64_t ticks = 0, push_ticks = 0, forecast_frames = 0;
   std::uint32_t max_ticks = 0;
@@ -119,13 +136,20 @@ bool run(Core& core, int refit_period) {
     for (float v : out) l.hex(v);
     l.emit();
   }
-  const Core::Stats& st = core.stats();
-  Line().str("stats").kv("refits", st.refits).kv("truncated", st.truncated_refits)
-      .kv("clamped", st.clamped_refits).kv("root_sweeps", st.root_sweeps)
-      .kv("root_failures", st.root_failures).kv("guarded", st.guarded_forecasts)
-      .kv("fallback", st.fallback_forecasts).emit();
-  Line().str("perf").kv("frames", forecast_frames).kv("ticks", ticks).kv("max_ticks", max_ticks)
-      .kv("push_ticks", push_ticks).emit();
+  std::uint64_t st[kMaxStats];
+  const int n = stats_values(core.stats(), st);
+  Line l;
+  l.str("stats");
+  for (int i = 0; i < n; ++i) l.str(" ").num(st[i]);
+  l.emit();
+  Line()
+      .str("perf")
+      .kv("frames", forecast_frames)
+      .kv("ticks", ticks)
+      .kv("max_ticks", max_ticks)
+      .kv("push_ticks", push_ticks)
+      .emit();
+  core.~Core();
   return true;
 }
 
@@ -133,19 +157,31 @@ bool run(Core& core, int refit_period) {
 
 extern "C" int takens_fw_main() {
   using namespace takens::fw;
-  Core& core = *new (core_storage) Core;
   start_systick();
-  Line().str("takens-fw 2").kv("frames", kWalkFrames).kv("channels", kChannels)
-      .kv("context", kContext).kv("delays", kDelays).kv("horizon", kHorizon)
-      .str(" accum=" TAKENS_FW_ACCUM_NAME).emit();
+  Line()
+      .str("takens-fw 3")
+      .kv("frames", kWalkFrames)
+      .kv("channels", kChannels)
+      .kv("context", kContext)
+      .kv("delays", kDelays)
+      .kv("horizon", kHorizon)
+      .str(" adaptive_accum=" TAKENS_FW_ADAPTIVE_ACCUM_NAME)
+      .emit();
   constexpr std::uint32_t kCalibLoops = 1000000;
   const std::uint32_t calib = calibration_ticks(kCalibLoops);
   Line().str("calib").kv("ticks", calib).kv("insns", 2ull * kCalibLoops).emit();
-  for (int refit : kRefitPeriods)
-    if (!run(core, refit)) return 1;
-  Line().str("mem").kv("core_bytes", sizeof(Core))
+  for (const RunSpec& spec : kRuns) {
+    const bool ok = spec.method == Method::paper ? run<PaperCore>(spec) : run<AdaptiveCore>(spec);
+    if (!ok) return 1;
+  }
+  Line()
+      .str("mem")
+      .kv("ram_bytes", takens_fw_ram_bytes())
+      .kv("flash_bytes", takens_fw_flash_bytes())
+      .kv("storage_bytes", kStorage)
       .kv("stack_used", takens_fw_stack_size() - takens_fw_stack_unused())
-      .kv("stack_size", takens_fw_stack_size()).emit();
+      .kv("stack_size", takens_fw_stack_size())
+      .emit();
   write0("end\n");
   return 0;
 }

@@ -1,13 +1,18 @@
 // fw_reference: the host side of firmware.qemu. Runs the firmware's workload (walk_run.hpp:
-// the same anticipator type, configs and frames) with the host compiler and compares it with
+// the same anticipator types, configs and frames) with the host compiler and compares it with
 // the firmware's output (what QEMU's semihosting console wrote):
 //   fw_reference fw-output.txt
-// For every run (refit period) it checks that each forecast frame is there with the same
-// statuses and that each value agrees within kTolerance relative, relative to
-// max(|host value|, 1 m/s^2) (a value crossing zero has no meaningful relative error; 1 m/s^2
-// is a tenth of g). It also checks the instruction bar: the run with refit period
-// kBarRefitPeriod must average under kInstructionBar instructions per frame (QEMU -icount
-// counts are exact, so this cannot flake). Prints the figures; exits 0 when all holds.
+// For every run (method, refit period) it checks that each forecast frame is there with the
+// same statuses and counters and that each value agrees within kTolerance relative, relative
+// to max(|host value|, 1 m/s^2) (a value crossing zero has no meaningful relative error;
+// 1 m/s^2 is a tenth of g). It also checks the instruction bars of kRuns (QEMU -icount counts
+// are exact, so this cannot flake). Prints, per run, one line
+//   firmware: method=.. default=0|1 config=M5F5 scalar=float accum=.. refit=N
+//             instructions_per_frame=N max_instructions_per_frame=N ram_bytes=N flash_bytes=N
+//             max_rel_diff=X
+// (ram_bytes: the image's RAM with this method's core in the shared storage, i.e. what an image
+// holding this method alone reserves; flash_bytes: the whole image, both methods), then the
+// details; exits 0 when all holds.
 #include "walk_run.hpp"
 
 #include <bit>
@@ -20,7 +25,6 @@
 
 namespace {
 
-using takens::fw::Core;
 constexpr double kTolerance = 1e-4;
 constexpr double kFloor = 1.0;  // m/s^2
 
@@ -31,9 +35,14 @@ struct Forecast {
 };
 
 struct Run {
-  int refit = 0;
+  int method = -1, refit = 0;
+  double core_bytes = 0;
   std::vector<Forecast> forecasts;
   std::string stats, perf;
+};
+
+struct Memory {
+  double ram = 0, flash = 0, storage = 0;
 };
 
 // Value of `key=` in a line, or -1.
@@ -61,22 +70,25 @@ Forecast parse_forecast(std::string& line) {
 }
 
 // Compares one run with the reference; prints its figures. False on any disagreement.
-bool check_run(const Run& fw, double insns_per_tick) {
+template <typename Core>
+bool check_run(const Run& fw, const takens::fw::RunSpec& spec, double insns_per_tick,
+               const Memory& mem) {
   using namespace takens::fw;
   bool ok = true;
   static Core core;
-  if (core.configure(walk_config(fw.refit)) != takens::Status::ok) return false;
+  if (core.configure(walk_config<Core>(fw.refit)) != takens::Status::ok) return false;
   float out[kOutputs];
   std::size_t next = 0;
   double worst_rel = 0, worst_abs = 0;
   long differing = 0, status_mismatch = 0, short_lines = 0;
   int worst_frame = -1;
+  const char* name = method_name(spec.method);
   for (int k = 0; k < kWalkFrames; ++k) {
     const takens::Status push = core.push(kWalk[k]);
     if (!core.ready()) continue;
     const takens::Status fc = core.forecast(kHorizon, out);
     if (next >= fw.forecasts.size() || fw.forecasts[next].frame != k) {
-      std::printf("FAIL: refit %d: no firmware forecast for frame %d\n", fw.refit, k);
+      std::printf("FAIL: %s refit %d: no firmware forecast for frame %d\n", name, fw.refit, k);
       return false;
     }
     const Forecast& f = fw.forecasts[next++];
@@ -95,42 +107,64 @@ bool check_run(const Run& fw, double insns_per_tick) {
     }
   }
   if (next != fw.forecasts.size()) {
-    std::printf("FAIL: refit %d: %zu firmware forecasts, %zu in the reference\n", fw.refit,
+    std::printf("FAIL: %s refit %d: %zu firmware forecasts, %zu in the reference\n", name, fw.refit,
                 fw.forecasts.size(), next);
     ok = false;
   }
   if (status_mismatch > 0 || short_lines > 0) {
-    std::printf("FAIL: refit %d: %ld frames with other statuses, %ld lines without %d values\n",
-                fw.refit, status_mismatch, short_lines, kOutputs);
+    std::printf("FAIL: %s refit %d: %ld frames with other statuses, %ld lines without %d values\n",
+                name, fw.refit, status_mismatch, short_lines, kOutputs);
     ok = false;
   }
   if (!(worst_rel <= kTolerance)) {
-    std::printf("FAIL: refit %d: max relative difference %.3g (frame %d) > %.1g\n", fw.refit,
-                worst_rel, worst_frame, kTolerance);
+    std::printf("FAIL: %s refit %d: max relative difference %.3g (frame %d) > %.1g\n", name,
+                fw.refit, worst_rel, worst_frame, kTolerance);
     ok = false;
   }
-  const Core::Stats& st = core.stats();
-  std::printf("refit %d: %zu forecasts x %d values, %ld differ from the host's; max relative "
-              "difference %.3g, max absolute %.3g m/s^2 (tolerance %.1g)\n",
-              fw.refit, next, kOutputs, differing, worst_rel, worst_abs, kTolerance);
-  std::printf("  host stats refits=%" PRIu64 " truncated=%" PRIu64 " clamped=%" PRIu64
-              " root_sweeps=%" PRIu64 " root_failures=%" PRIu64 " guarded=%" PRIu64
-              " fallback=%" PRIu64 "\n  fw   %s\n",
-              st.refits, st.truncated_refits, st.clamped_refits, st.root_sweeps, st.root_failures,
-              st.guarded_forecasts, st.fallback_forecasts, fw.stats.c_str());
+  std::uint64_t st[kMaxStats];
+  const int n = stats_values(core.stats(), st);
+  char buf[32];
+  std::string host_stats = "stats";
+  for (int i = 0; i < n; ++i) {
+    std::snprintf(buf, sizeof(buf), " %" PRIu64, st[i]);
+    host_stats.append(buf);
+  }
+  if (host_stats != fw.stats) {
+    std::printf("FAIL: %s refit %d: counters differ: host '%s', firmware '%s'\n", name, fw.refit,
+                host_stats.c_str(), fw.stats.c_str());
+    ok = false;
+  }
   const double frames = field(fw.perf, "frames"), ticks = field(fw.perf, "ticks");
-  if (!(frames > 0 && ticks > 0 && insns_per_tick > 0)) {
-    std::printf("FAIL: refit %d: no timing in the firmware output\n", fw.refit);
+  if (!(frames > 0 && ticks > 0 && insns_per_tick > 0 && mem.ram > 0)) {
+    std::printf("FAIL: %s refit %d: no timing or memory in the firmware output\n", name, fw.refit);
     return false;
   }
   const double avg = ticks * insns_per_tick / frames;
   const double push = field(fw.perf, "push_ticks") * insns_per_tick / frames;
-  std::printf("  instructions per frame (push + refit + forecast %d): %.0f on average "
-              "(push + refit %.0f, forecast %.0f), max %.0f\n",
-              kHorizon, avg, push, avg - push, field(fw.perf, "max_ticks") * insns_per_tick);
-  if (fw.refit == kBarRefitPeriod && !(avg < kInstructionBar)) {
-    std::printf("FAIL: refit %d: %.0f instructions per frame, bar %.0f\n", fw.refit, avg,
+  const double max = field(fw.perf, "max_ticks") * insns_per_tick;
+  const double ram = mem.ram - mem.storage + static_cast<double>(sizeof(Core));
+  std::printf(
+      "firmware: method=%s default=%d config=M5F5 scalar=float accum=%s refit=%d "
+      "instructions_per_frame=%.0f max_instructions_per_frame=%.0f ram_bytes=%.0f "
+      "flash_bytes=%.0f max_rel_diff=%.3g\n",
+      name, spec.method == Method::adaptive ? 1 : 0, accum_name(spec.method), fw.refit, avg, max,
+      ram, mem.flash, worst_rel);
+  std::printf(
+      "  %zu forecasts x %d values, %ld differ from the host's; max absolute difference "
+      "%.3g m/s^2 (tolerance %.1g relative)\n  host %s\n  fw   %s\n",
+      next, kOutputs, differing, worst_abs, kTolerance, host_stats.c_str(), fw.stats.c_str());
+  std::printf(
+      "  instructions per frame (push + refit + forecast %d): push + refit %.0f, "
+      "forecast %.0f; core %zu B\n",
+      kHorizon, push, avg - push, sizeof(Core));
+  if (spec.average_bar && !(avg < kInstructionBar)) {
+    std::printf("FAIL: %s refit %d: %.0f instructions per frame, bar %.0f\n", name, fw.refit, avg,
                 kInstructionBar);
+    ok = false;
+  }
+  if (spec.max_bar && !(max < kMaxInstructionBar)) {
+    std::printf("FAIL: %s refit %d: a frame of %.0f instructions, bar %.0f\n", name, fw.refit, max,
+                kMaxInstructionBar);
     ok = false;
   }
   return ok;
@@ -160,7 +194,12 @@ int main(int argc, char** argv) {
     if (line.rfind("f ", 0) == 0 && in_run) {
       runs.back().forecasts.push_back(parse_forecast(line));
     } else if (line.rfind("run ", 0) == 0) {
-      runs.push_back(Run{static_cast<int>(field(line, "refit")), {}, {}, {}});
+      runs.push_back(Run{static_cast<int>(field(line, "method")),
+                         static_cast<int>(field(line, "refit")),
+                         field(line, "core_bytes"),
+                         {},
+                         {},
+                         {}});
     } else if (line.rfind("stats ", 0) == 0 && in_run) {
       runs.back().stats = line;
     } else if (line.rfind("perf ", 0) == 0 && in_run) {
@@ -179,28 +218,34 @@ int main(int argc, char** argv) {
   }
   std::fclose(in);
   bool ok = true;
-  const std::string want_accum = std::string("accum=") + TAKENS_FW_ACCUM_NAME;
+  const std::string want_accum = std::string("adaptive_accum=") + TAKENS_FW_ADAPTIVE_ACCUM_NAME;
   if (!ended || header.find(want_accum) == std::string::npos ||
       static_cast<int>(field(header, "frames")) != kWalkFrames) {
     std::printf("FAIL: firmware output incomplete or for another build: '%s' (%s)\n",
                 header.c_str(), ended ? "ended" : "no 'end'");
     ok = false;
   }
-  if (static_cast<int>(runs.size()) != kRuns) {
-    std::printf("FAIL: %zu runs in the firmware output, %d expected\n", runs.size(), kRuns);
+  if (static_cast<int>(runs.size()) != kRunCount) {
+    std::printf("FAIL: %zu runs in the firmware output, %d expected\n", runs.size(), kRunCount);
     ok = false;
   }
+  const Memory memory{field(mem, "ram_bytes"), field(mem, "flash_bytes"),
+                      field(mem, "storage_bytes")};
   const double calib_ticks = field(calib, "ticks"), calib_insns = field(calib, "insns");
   const double per_tick = calib_ticks > 0 ? calib_insns / calib_ticks : 0;
   std::printf("%s; %.2f instructions per SysTick tick\n", header.c_str(), per_tick);
-  for (int r = 0; r < kRuns && r < static_cast<int>(runs.size()); ++r) {
-    if (runs[static_cast<std::size_t>(r)].refit != kRefitPeriods[r]) {
-      std::printf("FAIL: run %d has refit period %d, %d expected\n", r,
-                  runs[static_cast<std::size_t>(r)].refit, kRefitPeriods[r]);
+  for (int r = 0; r < kRunCount && r < static_cast<int>(runs.size()); ++r) {
+    const Run& run = runs[static_cast<std::size_t>(r)];
+    const RunSpec& spec = kRuns[r];
+    if (run.refit != spec.refit_period || run.method != static_cast<int>(spec.method)) {
+      std::printf("FAIL: run %d is method %d refit %d, %s refit %d expected\n", r, run.method,
+                  run.refit, method_name(spec.method), spec.refit_period);
       ok = false;
       continue;
     }
-    ok = check_run(runs[static_cast<std::size_t>(r)], per_tick) && ok;
+    ok = (spec.method == Method::paper ? check_run<PaperCore>(run, spec, per_tick, memory)
+                                       : check_run<AdaptiveCore>(run, spec, per_tick, memory)) &&
+         ok;
   }
   std::printf("%s\n%s\n", mem.c_str(), ok ? "PASS" : "FAIL");
   return ok ? 0 : 1;

@@ -2,9 +2,9 @@
 //
 // Reset_Handler enables the FPU (CPACR: full access to CP10/CP11) before any floating-point
 // instruction, copies .data from flash, zeroes .bss, paints the stack with a pattern (so that
-// the program can report how much stack it used), runs the static constructors and takens_fw_main(), and ends
-// through semihosting with its result. Every fault and unexpected interrupt prints its
-// name and fails the run, so a crash ends the QEMU test instead of hanging it.
+// the program can report how much stack it used), runs the static constructors and
+// takens_fw_main(), and ends through semihosting with its result. Every fault and unexpected
+// interrupt prints its name and fails the run, so a crash ends the QEMU test instead of hanging it.
 #include "semihost.hpp"
 
 #include <cstdint>
@@ -29,11 +29,21 @@ constexpr std::uint32_t kStackPaint = 0x5AC3A55Cu;
   takens::fw::exit(false);
 }
 
-void hard_fault() { fault("HardFault"); }
-void mem_manage() { fault("MemManage"); }
-void bus_fault() { fault("BusFault"); }
-void usage_fault() { fault("UsageFault"); }
-void unexpected() { fault("unexpected exception"); }
+void hard_fault() {
+  fault("HardFault");
+}
+void mem_manage() {
+  fault("MemManage");
+}
+void bus_fault() {
+  fault("BusFault");
+}
+void usage_fault() {
+  fault("UsageFault");
+}
+void unexpected() {
+  fault("unexpected exception");
+}
 
 using Handler = void (*)();
 
@@ -49,6 +59,17 @@ std::uint32_t takens_fw_stack_unused() {
 std::uint32_t takens_fw_stack_size() {
   return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) -
                                     reinterpret_cast<std::uintptr_t>(__stack_bottom));
+}
+// RAM in use (.data + .bss + the stack reserved: the linker script puts them in that order from
+// RAM's origin) and flash (everything up to .data's initial values, which end the image).
+std::uint32_t takens_fw_ram_bytes() {
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__stack_top) -
+                                    reinterpret_cast<std::uintptr_t>(__data_start));
+}
+std::uint32_t takens_fw_flash_bytes() {
+  return static_cast<std::uint32_t>(reinterpret_cast<std::uintptr_t>(__data_load) +
+                                    (reinterpret_cast<std::uintptr_t>(__data_end) -
+                                     reinterpret_cast<std::uintptr_t>(__data_start)));
 }
 
 void Reset_Handler() {
@@ -80,14 +101,45 @@ __attribute__((section(".isr_vector"), used)) const Handler vector_table[16 + 32
     mem_manage,
     bus_fault,
     usage_fault,
-    nullptr, nullptr, nullptr, nullptr,  // reserved
-    unexpected,                          // SVCall
-    unexpected,                          // DebugMonitor
-    nullptr,                             // reserved
-    unexpected,                          // PendSV
-    unexpected,                          // SysTick (the firmware polls it, no interrupt)
-    unexpected, unexpected, unexpected, unexpected, unexpected, unexpected, unexpected, unexpected,
-    unexpected, unexpected, unexpected, unexpected, unexpected, unexpected, unexpected, unexpected,
-    unexpected, unexpected, unexpected, unexpected, unexpected, unexpected, unexpected, unexpected,
-    unexpected, unexpected, unexpected, unexpected, unexpected, unexpected, unexpected, unexpected,
+    nullptr,
+    nullptr,
+    nullptr,
+    nullptr,     // reserved
+    unexpected,  // SVCall
+    unexpected,  // DebugMonitor
+    nullptr,     // reserved
+    unexpected,  // PendSV
+    unexpected,  // SysTick (the firmware polls it, no interrupt)
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
+    unexpected,
 };

@@ -1,35 +1,42 @@
 // The firmware's workload, shared by the Cortex-M4F program (main.cpp) and the host reference
-// (reference.cpp) so that both run the same anticipator on the same frames: M5F5 (five sites,
+// (reference.cpp) so that both run the same anticipators on the same frames: M5F5 (five sites,
 // 15 channels, all forecast), float frames, context 100, 80 delays, horizon 20, the library's
-// default Config otherwise (unstable modes clamped, runaway guard 1000 spans).
-//
-// The stream is run once per refit period of kRefitPeriods (every frame, and the period that
-// meets the instruction bar), reconfiguring the same object.
+// default Config otherwise. Two methods:
+//  - adaptive: AdaptiveAnticipator (adaptive_anticipator.hpp), the method `takens replay` and
+//    `takens anticipate` run by default, with Accum = float (the M4F's FPU; the robust family's
+//    Gram of differences with a ridge is well conditioned: README, Firmware) unless
+//    -DTAKENS_FW_ADAPTIVE_ACCUM_DOUBLE;
+//  - paper: the paper's core Anticipator (anticipator.hpp), Accum = double (its uncentred Gram
+//    needs it), software-emulated on the M4F.
+// The stream is run once per entry of kRuns (method, refit period), reconfiguring one object
+// of that method (both share one storage: only one is alive at a time).
 //
 // The output protocol (text lines through semihosting; the reference parses them):
-//   takens-fw 2 frames=N channels=15 context=100 delays=80 horizon=20 accum=double|float
+//   takens-fw 3 frames=N channels=15 context=100 delays=80 horizon=20 adaptive_accum=float|double
 //   calib ticks=T insns=I            SysTick ticks of a loop of I instructions
-//   run refit=R                      then, for that run:
+//   run method=M refit=R core_bytes=B   then, for that run (M: 0 paper, 1 adaptive):
 //   f K PUSH FORECAST v0 .. v299     frame K's forecast, the float bit patterns in hex
-//   stats refits=.. truncated=.. clamped=.. root_sweeps=.. root_failures=.. guarded=.. fallback=..
+//   stats v0 v1 ..                   the core's counters (stats_values())
 //   perf frames=F ticks=T max_ticks=M push_ticks=P   push + refit + forecast of the F frames
 //                                    that forecast (P: push + refit alone)
-//   mem core_bytes=.. stack_used=.. stack_size=..   after all runs
+//   mem ram_bytes=.. flash_bytes=.. storage_bytes=.. stack_used=.. stack_size=..   after all runs
 //   end
 #pragma once
 
+#include "takens/adaptive_anticipator.hpp"
 #include "takens/anticipator.hpp"
+
+#include <cstddef>
+#include <cstdint>
 
 #include "walk_m5_table.hpp"  // generated from data/cmu_02_01_walk_m5.csv: kWalkFrames, kWalk
 
-// Accum (the Gram and the solve): double (the library default, soft-float on the M4F) or
-// float (the FPU; see anticipator.hpp on precision). -DTAKENS_FW_ACCUM_FLOAT selects float.
-#ifdef TAKENS_FW_ACCUM_FLOAT
-#define TAKENS_FW_ACCUM float
-#define TAKENS_FW_ACCUM_NAME "float"
+#ifdef TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE
+#define TAKENS_FW_ADAPTIVE_ACCUM double
+#define TAKENS_FW_ADAPTIVE_ACCUM_NAME "double"
 #else
-#define TAKENS_FW_ACCUM double
-#define TAKENS_FW_ACCUM_NAME "double"
+#define TAKENS_FW_ADAPTIVE_ACCUM float
+#define TAKENS_FW_ADAPTIVE_ACCUM_NAME "float"
 #endif
 
 namespace takens::fw {
@@ -38,25 +45,68 @@ inline constexpr int kChannels = 15;  // M5: RightHand, LeftHand, RightFoot, Lef
 inline constexpr int kContext = 100;
 inline constexpr int kDelays = 80;
 inline constexpr int kHorizon = 20;
-// Refit every frame, and every 4th: the smallest period under the bar of 320,000 instructions
-// per frame on average (half of a 10 ms frame at 64 MHz) with Accum = double.
-inline constexpr int kRefitPeriods[] = {1, 4};
-inline constexpr int kRuns = sizeof(kRefitPeriods) / sizeof(kRefitPeriods[0]);
-inline constexpr double kInstructionBar = 320000;  // per frame, average, refit period 4
-inline constexpr int kBarRefitPeriod = 4;
+inline constexpr int kColumns = kContext - kDelays;            // the paper's c
+inline constexpr int kRobustColumns = (3 * kColumns + 1) / 2;  // the largest robust model's
 static_assert(kWalkChannels == kChannels, "the table must hold the five M5 sites");
 
-using Core = Anticipator<float, kChannels, kContext, kContext - kDelays, kHorizon, kChannels,
-                         TAKENS_FW_ACCUM>;
+using PaperCore = Anticipator<float, kChannels, kContext, kColumns, kHorizon, kChannels, double>;
+using AdaptiveCore = AdaptiveAnticipator<float, kChannels, kContext, kRobustColumns, kHorizon,
+                                         kChannels, TAKENS_FW_ADAPTIVE_ACCUM>;
 inline constexpr int kOutputs = kChannels * kHorizon;
 
-inline Core::Config walk_config(int refit_period) {
-  Core::Config c;
+enum class Method : int { paper = 0, adaptive = 1 };
+inline const char* method_name(Method m) {
+  return m == Method::paper ? "paper" : "adaptive";
+}
+inline const char* accum_name(Method m) {
+  return m == Method::paper ? "double" : TAKENS_FW_ADAPTIVE_ACCUM_NAME;
+}
+
+// The bars of issue 15, per frame that forecasts (half and all of a 10 ms frame at 64 MHz).
+inline constexpr double kInstructionBar = 320000;     // average
+inline constexpr double kMaxInstructionBar = 640000;  // any single frame
+
+struct RunSpec {
+  Method method;
+  int refit_period;
+  bool average_bar;  // the run must average under kInstructionBar
+  bool max_bar;      // and no frame of it may exceed kMaxInstructionBar
+};
+// The default method refitting every frame (both bars); the paper's core every frame (no bar:
+// 645k, double emulated) and every 4th frame (the smallest period under the average bar).
+inline constexpr RunSpec kRuns[] = {
+    {Method::adaptive, 1, true, true},
+    {Method::paper, 1, false, false},
+    {Method::paper, 4, true, false},
+};
+inline constexpr int kRunCount = sizeof(kRuns) / sizeof(kRuns[0]);
+
+template <typename Core>
+typename Core::Config walk_config(int refit_period) {
+  typename Core::Config c;
   c.channels = kChannels;
   c.context = kContext;
   c.delays = kDelays;
   c.refit_period = refit_period;
   return c;
+}
+
+// The counters printed on the `stats` line, in a fixed order (compared with the host's).
+inline constexpr int kMaxStats = 12;
+inline int stats_values(const PaperCore::Stats& s, std::uint64_t* v) {
+  const std::uint64_t a[] = {
+      s.refits,        s.truncated_refits,  s.clamped_refits,    s.root_sweeps,
+      s.root_failures, s.guarded_forecasts, s.fallback_forecasts};
+  for (std::size_t i = 0; i < sizeof(a) / sizeof(a[0]); ++i) v[i] = a[i];
+  return static_cast<int>(sizeof(a) / sizeof(a[0]));
+}
+inline int stats_values(const AdaptiveCore::Stats& s, std::uint64_t* v) {
+  const std::uint64_t a[] = {
+      s.refits,          s.still_models,     s.failed_models,     s.clamped_models,
+      s.root_failures,   s.root_sweeps,      s.guarded_forecasts, s.fallback_forecasts,
+      s.still_forecasts, s.shrunk_forecasts, s.clipped_values};
+  for (std::size_t i = 0; i < sizeof(a) / sizeof(a[0]); ++i) v[i] = a[i];
+  return static_cast<int>(sizeof(a) / sizeof(a[0]));
 }
 
 }  // namespace takens::fw
