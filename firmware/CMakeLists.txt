@@ -80,6 +80,11 @@ target_compile_definitions(fw_reference PRIVATE
   $<$<BOOL:${TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE}>:TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE>)
 target_compile_options(fw_reference PRIVATE -ffp-contract=off)  # as the firmware (-march=native would fuse)
 
+# fw_quality: the device configuration of the default method against the host's on logs
+# (README, Firmware; not a test: the logs come from ../shared/data through `takens`).
+add_executable(fw_quality src/quality.cpp)
+target_link_libraries(fw_quality PRIVATE takens::core takens_warnings)
+
 include(ExternalProject)
 set(fw_dir ${CMAKE_CURRENT_BINARY_DIR}/m4f)
 ExternalProject_Add(firmware_m4f
@@ -93,7 +98,7 @@ ExternalProject_Add(firmware_m4f
   INSTALL_COMMAND ""
   BUILD_BYPRODUCTS ${fw_dir}/fw.elf)
 # Built with the host build's default target, so `ctest` finds both programs.
-add_custom_target(firmware ALL DEPENDS firmware_m4f fw_reference)
+add_custom_target(firmware ALL DEPENDS firmware_m4f fw_reference fw_quality)
 
 add_test(NAME firmware.qemu
   COMMAND ${CMAKE_COMMAND} -DQEMU=${TAKENS_QEMU_ARM} -DELF=${fw_dir}/fw.elf

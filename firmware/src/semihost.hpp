@@ -16,9 +16,8 @@ inline void write0(const char* s) {
 
 // Ends the program: QEMU exits with 0 when ok, else 1.
 [[noreturn]] inline void exit(bool ok) {
-  register int r0 asm("r0") = 0x18;  // SYS_EXIT
-  register int r1 asm("r1") =
-      ok ? 0x20026 : 0x20023;  // ADP_Stopped_ApplicationExit / RunTimeErrorUnknown
+  register int r0 asm("r0") = 0x18;                    // SYS_EXIT
+  register int r1 asm("r1") = ok ? 0x20026 : 0x20023;  // ADP_Stopped_ApplicationExit / RunTimeErrorUnknown
   asm volatile("bkpt 0xab" : "+r"(r0) : "r"(r1) : "memory");
   for (;;) {
   }
