@@ -43,7 +43,7 @@ target_link_libraries(nostd_check PRIVATE takens::core takens_warnings)
 target_compile_options(nostd_check PRIVATE -fno-exceptions -fno-rtti)
 add_test(NAME core.nostd_check COMMAND nostd_check)
 takens_add_test(test_sim_io SOURCES sim/test_bvh.cpp sim/test_accelerometer.cpp
-  sim/test_log.cpp sim/test_xsens_text.cpp LIBS takens::sim)
+  sim/test_log.cpp sim/test_xsens_text.cpp sim/test_float_accum.cpp LIBS takens::sim)
 
 # The command-line program end to end.
 takens_add_test(test_cli SOURCES cli/test_cli.cpp)

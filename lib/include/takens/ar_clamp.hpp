@@ -64,6 +64,15 @@ class ArClamp {
   // warm-started from the previous roots when there are any (the model moves little between
   // frames). Adds the sweeps made to `sweeps`; false when it did not converge in 200 sweeps.
   bool find_roots(int p, std::uint64_t& sweeps) {
+    // A warm start that fails (in float a root thrown far out overflows the degree-p Horner
+    // evaluation) gets one cold start.
+    if (roots_valid_ && aberth(p, sweeps)) return true;
+    roots_valid_ = false;
+    return aberth(p, sweeps);
+  }
+
+ private:
+  bool aberth(int p, std::uint64_t& sweeps) {
     if (!roots_valid_) {
       // Cold start: a circle of radius 1 (AR roots of smooth motion lie near it), turned off
       // the real axis so that the iteration can leave it.
@@ -119,6 +128,7 @@ class ArClamp {
     return false;
   }
 
+ public:
   // Roots with |lambda| > 1: their amplitude-scaled eigenvectors, for correct().
   void collect_unstable(const Accum* coef, int p) {
     unstable_count_ = 0;
