@@ -3,7 +3,7 @@
 set -euo pipefail
 packages=(
   build-essential cmake ninja-build pkg-config git
-  libeigen3-dev libhdf5-dev libcli11-dev
+  libeigen3-dev libhdf5-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libserialport-dev libhidapi-dev libusb-1.0-0-dev umockdev libumockdev-dev
   libhidapi-hidraw0 libhidapi-libusb0  # both dlopened at run time (drivers/src/hid_device.cpp)

@@ -45,6 +45,8 @@ takens_add_test(test_sim_io SOURCES sim/test_bvh.cpp sim/test_accelerometer.cpp
 # The command-line program end to end.
 takens_add_test(test_cli SOURCES cli/test_cli.cpp)
 target_compile_definitions(test_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
+find_package(nlohmann_json 3 REQUIRED)
+target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli takens)
 add_test(NAME cli.main_job COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/main-job.sh
   ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/main-job)

@@ -1,9 +1,17 @@
 // Accelerometer log writer and streaming reader: see log.hpp and docs/log-format.md.
 #include "takens/sim/log.hpp"
 
+#include "takens/sim/output_file.hpp"
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <algorithm>
+#include <cerrno>
 #include <charconv>
 #include <cmath>
+#include <cstring>
 #include <fstream>
 #include <iostream>
 #include <limits>
@@ -178,6 +186,10 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
       if (!std::isfinite(v))
         throw Error(w.name + ": non-finite value for present site " + w.header.sites[s] +
                     " at t = " + std::to_string(t_s) + " s");
+      if (!(std::abs(v) <= kLogMaxAbsAccel))
+        throw Error(w.name + ": acceleration " + std::to_string(v) + " m/s^2 of site " +
+                    w.header.sites[s] + " at t = " + std::to_string(t_s) + " s is beyond +-" +
+                    std::to_string(static_cast<long long>(kLogMaxAbsAccel)));
       w.line += ',';
       append_number(w.line, v, w.options.precision);
     }
@@ -214,14 +226,35 @@ void LogWriter::close() {
 }
 
 // ---------------------------------------------------------------------------------------------
-// Reader
+// Reader: one pass over a buffer refilled with read(2) (or istream::read), lines and cells as
+// views into it, numbers by std::from_chars: no per-row string and no allocation once the row's
+// vectors have their size.
+
+namespace {
+constexpr std::size_t kReadChunk = 1 << 20;     // bytes per read
+constexpr std::size_t kMaxLineBytes = 1 << 20;  // a longer line is not a log row
+constexpr std::size_t kQuoteChars = 40;         // of a bad cell, in an error message
+
+// A cell quoted in an error message: one line, at most kQuoteChars characters.
+std::string quote(std::string_view s) {
+  std::string out;
+  for (char c : s.substr(0, kQuoteChars))
+    out += (static_cast<unsigned char>(c) < 0x20 || c == 0x7f) ? '?' : c;
+  if (s.size() > kQuoteChars) out += "...";
+  return out;
+}
+}  // namespace
 
 struct LogReader::Impl {
-  std::unique_ptr<std::ifstream> owned;
-  std::istream* in = nullptr;
+  std::istream* in = nullptr;  // the stream constructor's
+  int fd = -1;
+  bool own_fd = false;
   std::string name;
   LogHeader header;
-  std::string line;
+  std::vector<char> buf;
+  std::size_t begin = 0, end = 0;  // unread bytes: buf[begin, end)
+  bool eof = false;
+  std::string_view line;
   int line_no = 0;
   std::int64_t rows = 0;
   bool truncated = false;
@@ -230,21 +263,79 @@ struct LogReader::Impl {
   double last_t = -std::numeric_limits<double>::infinity();
   std::vector<std::string_view> cells;
 
+  ~Impl() {
+    if (own_fd && fd >= 0) ::close(fd);
+  }
+
   [[noreturn]] void fail(const std::string& what) const {
-    throw Error(name + ":" + std::to_string(line_no) + ": " + what);
+    throw Error(name + ":" + std::to_string(std::max(line_no, 1)) + ": " + what);
   }
   [[noreturn]] void fail(std::size_t column, const std::string& what) const {
     throw Error(name + ":" + std::to_string(line_no) + ":" + std::to_string(column) + ": " + what);
   }
-  // Reads a line; false at the end of input. `terminated` tells whether it ended with '\n'.
-  bool get(bool& terminated) {
-    if (!std::getline(*in, line)) {
+  // Moves the unread bytes to the front and reads more after them; false at the end of input.
+  bool fill() {
+    if (eof) return false;
+    if (begin > 0) {
+      std::memmove(buf.data(), buf.data() + begin, end - begin);
+      end -= begin;
+      begin = 0;
+    }
+    if (buf.size() - end < kReadChunk / 2) buf.resize(end + kReadChunk);
+    std::size_t got = 0;
+    if (in) {
+      in->read(buf.data() + end, static_cast<std::streamsize>(buf.size() - end));
+      got = static_cast<std::size_t>(in->gcount());
       if (in->bad()) throw Error(name + ": read error");
-      return false;
+    } else {
+      for (;;) {
+        const ssize_t n = ::read(fd, buf.data() + end, buf.size() - end);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) throw Error(name + ": read error: " + std::strerror(errno));
+        got = static_cast<std::size_t>(n);
+        break;
+      }
+    }
+    if (got == 0) eof = true;
+    end += got;
+    return got > 0;
+  }
+  // True when no byte follows the line just read.
+  bool at_end() {
+    if (begin < end) return false;
+    return !fill();
+  }
+  // Reads a line into `line`; false at the end of input. `terminated` tells whether it ended
+  // with '\n'. The view lives until the next get() or at_end().
+  bool get(bool& terminated) {
+    for (;;) {
+      const char* from = buf.data() + begin;
+      const auto* nl = static_cast<const char*>(std::memchr(from, '\n', end - begin));
+      if (nl) {
+        line = std::string_view(from, static_cast<std::size_t>(nl - from));
+        begin += line.size() + 1;
+        terminated = true;
+        break;
+      }
+      if (end - begin > kMaxLineBytes) {
+        ++line_no;
+        fail("line longer than " + std::to_string(kMaxLineBytes) + " bytes: not a log row");
+      }
+      if (!fill()) {
+        if (begin == end) return false;
+        line = std::string_view(buf.data() + begin, end - begin);
+        begin = end;
+        terminated = false;
+        break;
+      }
     }
     ++line_no;
-    terminated = !in->eof();
-    if (!line.empty() && line.back() == '\r') line.pop_back();
+    if (line_no == 1 && line.substr(0, 3) == "\xEF\xBB\xBF") line.remove_prefix(3);  // UTF-8 BOM
+    if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+    if (line.find('\r') != std::string_view::npos)
+      fail(
+          "carriage return inside a line: lines must end with LF or CRLF (a file with CR-only "
+          "line ends, as old Mac OS wrote, needs converting)");
     return true;
   }
   void split() {
@@ -264,12 +355,9 @@ void LogReader::Impl::read_header() {
   bool have_format = false, have_sites = false, have_rate = false, have_units = false;
   bool terminated = true;
   for (;;) {
-    if (!get(terminated)) {
-      line_no = std::max(line_no, 1);
-      fail("no column header line: not a takens accelerometer log");
-    }
+    if (!get(terminated)) fail("no column header line: not a takens accelerometer log");
     if (line.empty() || line[0] != '#') break;
-    std::string_view body = trim(std::string_view(line).substr(1));
+    std::string_view body = trim(line.substr(1));
     const auto colon = body.find(':');
     if (colon == std::string_view::npos) continue;  // a free comment
     const std::string key(trim(body.substr(0, colon)));
@@ -281,10 +369,10 @@ void LogReader::Impl::read_header() {
           trim(std::string_view(value).substr(0, space)) != kFormatName ||
           !parse_double(std::string_view(value).substr(space + 1), v) || v != std::floor(v) ||
           v < 1)
-        fail("not a takens accelerometer log: format '" + value + "'");
+        fail("not a takens accelerometer log: format '" + quote(value) + "'");
       if (v > kLogFormatVersion)
-        fail("log format version " + value.substr(space + 1) + " is newer than this reader's " +
-             std::to_string(kLogFormatVersion));
+        fail("log format version " + quote(value.substr(space + 1)) +
+             " is newer than this reader's " + std::to_string(kLogFormatVersion));
       header.version = static_cast<int>(v);
       have_format = true;
     } else if (key == "sites") {
@@ -301,11 +389,11 @@ void LogReader::Impl::read_header() {
     } else if (key == "rate_hz") {
       if (!parse_double(value, header.rate_hz) || !(header.rate_hz > 0.0) ||
           !std::isfinite(header.rate_hz))
-        fail("bad rate_hz '" + value + "'");
+        fail("bad rate_hz '" + quote(value) + "'");
       have_rate = true;
     } else if (key == "units") {
       if (no_spaces(value) != no_spaces(kUnits))
-        fail("unsupported units '" + value + "' (expected '" + std::string(kUnits) + "')");
+        fail("unsupported units '" + quote(value) + "' (expected '" + std::string(kUnits) + "')");
       have_units = true;
     } else if (key == "model") {
       header.model = value;
@@ -314,7 +402,7 @@ void LogReader::Impl::read_header() {
     } else if (key == "source") {
       header.source = value;
     } else {
-      header.extra.emplace_back(key, value);
+      header.extra.emplace_back(key, value);  // any other key is kept, in file order
     }
   }
   if (!have_format) fail("not a takens accelerometer log: no '# format:' line before the columns");
@@ -329,20 +417,23 @@ void LogReader::Impl::read_header() {
     if (c >= cells.size())
       fail(cells.size() + 1, "column header ends early: expected '" + expected[c] + "'");
     if (c >= expected.size())
-      fail(c + 1, "column '" + std::string(cells[c]) + "' is not one of the sites' columns");
+      fail(c + 1, "column '" + quote(cells[c]) + "' is not one of the sites' columns");
     if (cells[c] != expected[c])
-      fail(c + 1, "expected column '" + expected[c] + "', found '" + std::string(cells[c]) + "'");
+      fail(c + 1, "expected column '" + expected[c] + "', found '" + quote(cells[c]) + "'");
   }
 }
 
 LogReader::LogReader(const std::string& path) : impl_(std::make_unique<Impl>()) {
   impl_->name = path;
   if (path == "-") {
-    impl_->in = &std::cin;
+    impl_->fd = STDIN_FILENO;
   } else {
-    impl_->owned = std::make_unique<std::ifstream>(path, std::ios::binary);
-    if (!*impl_->owned) throw Error(path + ": cannot open log file");
-    impl_->in = impl_->owned.get();
+    impl_->fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (impl_->fd < 0) throw Error(path + ": cannot open log file: " + std::strerror(errno));
+    impl_->own_fd = true;
+    struct stat st {};
+    if (::fstat(impl_->fd, &st) == 0 && S_ISDIR(st.st_mode))
+      throw Error(path + ": is a folder, not a log file");
   }
   impl_->read_header();
 }
@@ -390,17 +481,16 @@ bool LogReader::next(LogRow& row) {
     return false;
   };
   if (!terminated) return cut_off();  // a recorder killed mid-line: never trust its last cell
-  const bool last = r.in->peek() == std::char_traits<char>::eof();
   if (trim(r.line).empty()) {
-    if (!last) r.fail(1, "empty line");
+    if (!r.at_end()) r.fail(1, "empty line");
     r.done = true;  // a blank last line ends the log
     return false;
   }
   r.split();
   if (r.cells.size() < n_cells) {
-    if (last) return cut_off();
-    r.fail(r.cells.size(), "expected " + std::to_string(n_cells) + " cells, found " +
-                               std::to_string(r.cells.size()));
+    const std::size_t found = r.cells.size();
+    if (r.at_end()) return cut_off();
+    r.fail(found, "expected " + std::to_string(n_cells) + " cells, found " + std::to_string(found));
   }
   if (r.cells.size() > n_cells)
     r.fail(n_cells + 1, "expected " + std::to_string(n_cells) + " cells, found " +
@@ -408,17 +498,11 @@ bool LogReader::next(LogRow& row) {
 
   row.accel.resize(static_cast<Eigen::Index>(3 * S));
   row.present.resize(static_cast<Eigen::Index>(S));
-  auto number = [&](std::size_t c) {
-    double v = 0.0;
-    const std::string_view cell = r.cells[c];
-    if (!parse_double(cell, v)) r.fail(c + 1, "not a number '" + std::string(cell) + "'");
-    if (!std::isfinite(v)) r.fail(c + 1, "not a finite number '" + std::string(cell) + "'");
-    return v;
-  };
   if (r.cells[0].empty()) r.fail(1, "empty timestamp");
-  row.t_s = number(0);
+  if (!parse_double(r.cells[0], row.t_s)) r.fail(1, "not a number '" + quote(r.cells[0]) + "'");
+  if (!std::isfinite(row.t_s)) r.fail(1, "not a finite number '" + quote(r.cells[0]) + "'");
   if (!(row.t_s > r.last_t))
-    r.fail(1, "timestamp " + std::string(r.cells[0]) + " is not after the previous row's");
+    r.fail(1, "timestamp " + quote(r.cells[0]) + " is not after the previous row's");
   for (std::size_t s = 0; s < S; ++s) {
     const std::size_t c0 = 1 + 3 * s;
     const int empty =
@@ -436,7 +520,17 @@ bool LogReader::next(LogRow& row) {
                         ": empty cell beside numbers (a dropped sample leaves all three empty)");
     }
     row.present(i) = true;
-    for (std::size_t k = 0; k < 3; ++k) row.accel(3 * i + k) = number(c0 + k);
+    for (std::size_t k = 0; k < 3; ++k) {
+      const std::string_view cell = r.cells[c0 + k];
+      double v = 0.0;
+      if (!parse_double(cell, v)) r.fail(c0 + k + 1, "not a number '" + quote(cell) + "'");
+      if (!std::isfinite(v)) r.fail(c0 + k + 1, "not a finite number '" + quote(cell) + "'");
+      if (!(std::abs(v) <= kLogMaxAbsAccel))
+        r.fail(c0 + k + 1, "acceleration '" + quote(cell) + "' m/s^2 is beyond +-" +
+                               std::to_string(static_cast<long long>(kLogMaxAbsAccel)) +
+                               " (no accelerometer reads it; its squared error would overflow)");
+      row.accel(3 * i + static_cast<Eigen::Index>(k)) = v;
+    }
   }
   r.last_t = row.t_s;
   ++r.rows;
@@ -476,13 +570,18 @@ void write_log(const std::string& path, const AccelerometerLog& log,
     throw Error(path + ": log of inconsistent shape (" + std::to_string(log.accel.rows()) + "x" +
                 std::to_string(log.accel.cols()) + " values, " + std::to_string(S) + " sites, " +
                 std::to_string(log.t_s.size()) + " timestamps)");
-  LogWriter writer(path, log.header, options);
-  Eigen::Array<bool, Eigen::Dynamic, 1> present(S);
-  for (Eigen::Index n = 0; n < log.t_s.size(); ++n) {
-    present = log.present.col(n);
-    writer.write(log.t_s(n), log.accel.col(n), present);
+  // Into a temporary file renamed into place when whole: a failure leaves the old file as it was.
+  OutputFile file(path);
+  {
+    LogWriter writer(file.stream(), path == "-" ? "standard output" : path, log.header, options);
+    Eigen::Array<bool, Eigen::Dynamic, 1> present(S);
+    for (Eigen::Index n = 0; n < log.t_s.size(); ++n) {
+      present = log.present.col(n);
+      writer.write(log.t_s(n), log.accel.col(n), present);
+    }
+    writer.close();
   }
-  writer.close();
+  file.commit();
 }
 
 }  // namespace takens::sim

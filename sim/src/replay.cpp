@@ -1,39 +1,39 @@
+// Replay: logs streamed through the anticipators and scored (see replay.hpp).
 #include "takens/sim/replay.hpp"
 
-#include "takens/baselines.hpp"
 #include "takens/delay_embedding.hpp"
+#include "takens/sim/median_histogram.hpp"
 
 #include <algorithm>
 #include <chrono>
-#include <deque>
+#include <cmath>
 #include <memory>
 #include <thread>
 
 namespace takens::sim {
 namespace {
 
-// The host's anticipators: capacities large enough for every setting the tools accept (M17
-// plus spare channels, 8 s of context at 50 Hz, 4 s at 100 Hz); their loops run over the
+// The host's anticipators: capacities large enough for every setting the tools accept (32
+// sensors, as record writes; 8 s of context at 50 Hz, 4 s at 100 Hz); their loops run over the
 // runtime sizes.
 std::unique_ptr<Forecaster> make_replay_forecaster(const ForecasterSettings& s) {
   return make_forecaster<kReplayMaxChannels, kReplayMaxContext, kReplayMaxColumns,
                          kReplayMaxHorizon>(s);
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return std::numeric_limits<double>::quiet_NaN();
-  const std::size_t mid = v.size() / 2;
-  std::nth_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid), v.end());
-  double m = v[mid];
-  if (v.size() % 2 == 0)
-    m = 0.5 * (m + *std::max_element(v.begin(), v.begin() + static_cast<std::ptrdiff_t>(mid)));
-  return m;
-}
-
+// One origin waiting for its future: every method's forecast of the targets, and the truth as
+// it arrives. Slots are made once and reused (no allocation per origin).
 struct Pending {
   OriginForecast f;
   int filled = 0;  // future frames received
   bool dropped = false;
+};
+
+// The running statistics of one method, site (or "all") and horizon over the scored origins.
+struct Score {
+  double sum = 0.0;
+  double worst_vs_zero = 0.0;
+  MedianHistogram median;
 };
 
 }  // namespace
@@ -41,13 +41,14 @@ struct Pending {
 ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o,
                     const std::function<void(const OriginForecast&)>& sink) {
   if (logs.empty()) throw Error("no log given");
+  if (std::count(logs.begin(), logs.end(), std::string("-")) > 1)
+    throw Error("standard input ('-') can be read once only");
   if (o.horizons.empty()) throw Error("no horizons given");
   for (int h : o.horizons)
     if (h < 1) throw Error("horizons must be 1 frame or more");
   if (o.stride < 1) throw Error("--stride must be 1 or more");
   if (o.context < 3) throw Error("--context must be at least 3 frames");
-  if (o.horizons.size() &&
-      *std::max_element(o.horizons.begin(), o.horizons.end()) > kReplayMaxHorizon)
+  if (*std::max_element(o.horizons.begin(), o.horizons.end()) > kReplayMaxHorizon)
     throw Error("horizons longer than " + std::to_string(kReplayMaxHorizon) + " frames");
   if (o.delays < 0 || delay_columns(o.context, o.delays) < 3)
     throw Error(std::to_string(o.delays) + " delays do not fit a context of " +
@@ -57,14 +58,24 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
   if (o.methods.empty()) throw Error("no method given");
   const std::size_t n_stream = o.methods.size();
   const std::size_t n_methods = n_stream + 2;
+  const std::size_t n_h = o.horizons.size();
+  auto warn = [&](const std::string& what, ReplayResult& r) {
+    if (o.warn)
+      o.warn(what);
+    else
+      r.notes.push_back(what);
+  };
 
   ReplayResult result;
   for (StreamMethod m : o.methods) result.methods.push_back(method_label(m));
   result.methods.push_back("zero");
   result.methods.push_back("cv");
   std::vector<std::string> sites, targets;
-  // errors[method][target][horizon] -> one value per scored origin
-  std::vector<std::vector<std::vector<std::vector<double>>>> errors;
+  std::vector<Score> scores;  // [method][target or all][horizon]
+  auto score = [&](std::size_t k, std::size_t t, std::size_t hi) -> Score& {
+    return scores[(k * (targets.size() + 1) + t) * n_h + hi];
+  };
+  std::vector<double> origin_error;  // one origin's errors, same indexing
 
   for (std::size_t li = 0; li < logs.size(); ++li) {
     LogReader reader(logs[li]);
@@ -76,10 +87,15 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
       for (const auto& t : targets)
         if (std::find(sites.begin(), sites.end(), t) == sites.end())
           throw Error("target site '" + t + "' is not one of the context sites");
-      errors.assign(n_methods,
-                    std::vector<std::vector<std::vector<double>>>(
-                        targets.size() + 1, std::vector<std::vector<double>>(o.horizons.size())));
+      if (3 * static_cast<int>(sites.size()) > kReplayMaxChannels)
+        throw Error(std::to_string(sites.size()) + " context sites: replay takes up to " +
+                    std::to_string(kReplayMaxChannels / 3) + " (" +
+                    std::to_string(kReplayMaxChannels) + " channels)");
+      scores = std::vector<Score>(n_methods * (targets.size() + 1) * n_h);
+      origin_error.assign(scores.size(), 0.0);
       result.targets = targets;
+      result.rate_hz = header.rate_hz;
+      if (o.on_start) o.on_start(result);
     }
     for (const auto& s : sites) {
       auto it = std::find(header.sites.begin(), header.sites.end(), s);
@@ -95,6 +111,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
       target_of.push_back(
           static_cast<int>(std::find(sites.begin(), sites.end(), t) - sites.begin()));
     const int m = 3 * static_cast<int>(sites.size());
+    const auto rows_t = 3 * static_cast<Eigen::Index>(targets.size());
 
     // The streaming anticipators, fed frame by frame as live sensors would feed them; the
     // baselines need only the last two frames.
@@ -109,21 +126,39 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
       fs.runaway_factor = o.runaway_factor;
       streams.push_back(make_replay_forecaster(fs));
     }
-    std::deque<Eigen::VectorXd> window;  // the last two whole frames (no gap between)
-    std::deque<Pending> pending;
+    // At most hmax / stride + 1 origins wait at once: a ring of slots made here, reused.
+    std::vector<Pending> ring(static_cast<std::size_t>(hmax / o.stride + 2));
+    for (auto& p : ring) {
+      p.f.log = static_cast<int>(li);
+      p.f.forecasts.assign(n_methods, Eigen::MatrixXd(rows_t, hmax));
+      p.f.truth.resize(rows_t, hmax);
+    }
+    std::size_t ring_first = 0, ring_size = 0;
+    Eigen::MatrixXd full(m, hmax);                // one streaming method's forecast, all sites
+    Eigen::VectorXd x(m), prev(m);                // this frame and the previous whole one
+    Eigen::Array<double, Eigen::Dynamic, 1> cum;  // per target, squared error summed over h
+    cum.resize(static_cast<Eigen::Index>(targets.size()));
     LogRow row;
     std::int64_t frame = -1;
     std::int64_t run = 0;  // whole frames since the last gap
     const auto wall_start = std::chrono::steady_clock::now();
-    double t0 = 0;
-    Eigen::VectorXd x(m);
-    Eigen::MatrixXd win(m, 2);
+    double t0 = 0, t_prev = 0, skipped_s = 0;
     while (reader.next(row)) {
       ++frame;
       ++result.frames;
       if (frame == 0) t0 = row.t_s;
-      if (o.realtime)
-        std::this_thread::sleep_until(wall_start + std::chrono::duration<double>(row.t_s - t0));
+      if (o.realtime) {
+        // A jump of more than kRealtimeMaxJump is not slept through: said and skipped.
+        if (frame > 0 && row.t_s - t_prev > kRealtimeMaxJumpS) {
+          skipped_s += row.t_s - t_prev;
+          warn(logs[li] + ":" + std::to_string(reader.line()) + ": time jumps by " +
+                   std::to_string(row.t_s - t_prev) + " s; --realtime does not wait for it",
+               result);
+        }
+        std::this_thread::sleep_until(wall_start +
+                                      std::chrono::duration<double>(row.t_s - t0 - skipped_s));
+      }
+      t_prev = row.t_s;
       bool whole = true;
       for (std::size_t s = 0; s < sites.size(); ++s) {
         const int c = site_cols[s];
@@ -131,7 +166,8 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
         x.segment(3 * static_cast<Eigen::Index>(s), 3) = row.accel.segment(3 * c, 3);
       }
       // Feed the pending forecasts' truth.
-      for (auto& p : pending) {
+      for (std::size_t i = 0; i < ring_size; ++i) {
+        Pending& p = ring[(ring_first + i) % ring.size()];
         if (!whole) {
           p.dropped = true;
         } else {
@@ -141,63 +177,87 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
         }
         ++p.filled;
       }
-      while (!pending.empty() && pending.front().filled == hmax) {
-        Pending& p = pending.front();
+      while (ring_size > 0 && ring[ring_first].filled == hmax) {
+        Pending& p = ring[ring_first];
         if (p.dropped) {
           ++result.origins_dropped_future;
         } else {
           ++result.origins_scored;
+          const auto T = targets.size();
           for (std::size_t k = 0; k < n_methods; ++k) {
-            const Eigen::MatrixXd diff = p.f.forecasts[k] - p.f.truth;
-            for (std::size_t hi = 0; hi < o.horizons.size(); ++hi) {
-              const int h = o.horizons[hi];
-              for (std::size_t t = 0; t < targets.size(); ++t)
-                errors[k][t][hi].push_back(
-                    diff.block(3 * static_cast<Eigen::Index>(t), 0, 3, h).squaredNorm() /
-                    (3.0 * h));
-              errors[k][targets.size()][hi].push_back(diff.leftCols(h).squaredNorm() /
-                                                      double(diff.rows() * h));
+            const Eigen::MatrixXd& f = p.f.forecasts[k];
+            cum.setZero();
+            for (int h = 1; h <= hmax; ++h) {
+              for (std::size_t t = 0; t < T; ++t)
+                cum(static_cast<Eigen::Index>(t)) +=
+                    (f.block(3 * static_cast<Eigen::Index>(t), h - 1, 3, 1) -
+                     p.f.truth.block(3 * static_cast<Eigen::Index>(t), h - 1, 3, 1))
+                        .squaredNorm();
+              for (std::size_t j = 0; j < n_h; ++j) {
+                if (o.horizons[j] != h) continue;
+                for (std::size_t t = 0; t < T; ++t)
+                  origin_error[(k * (T + 1) + t) * n_h + j] =
+                      cum(static_cast<Eigen::Index>(t)) / (3.0 * h);
+                origin_error[(k * (T + 1) + T) * n_h + j] = cum.sum() / (3.0 * double(T) * h);
+              }
             }
           }
+          for (std::size_t k = 0; k < n_methods; ++k)
+            for (std::size_t t = 0; t <= T; ++t)
+              for (std::size_t j = 0; j < n_h; ++j) {
+                const double e = origin_error[(k * (T + 1) + t) * n_h + j];
+                const double z = origin_error[(n_stream * (T + 1) + t) * n_h + j];
+                Score& s = score(k, t, j);
+                s.sum += e;
+                s.median.add(e);
+                if (z > 0) s.worst_vs_zero = std::max(s.worst_vs_zero, e / z);
+              }
           if (sink) sink(p.f);
         }
-        pending.pop_front();
+        p.filled = 0;
+        p.dropped = false;
+        ring_first = (ring_first + 1) % ring.size();
+        --ring_size;
       }
       if (!whole) {
         ++result.gaps;
-        window.clear();
         for (auto& f : streams) f->reset();
         run = 0;
         continue;
       }
-      window.push_back(x);
-      if (window.size() > 2) window.pop_front();
       for (auto& f : streams) f->push(x.data());
       ++run;
-      if (run < o.context || (run - o.context) % o.stride != 0) continue;
-
-      for (std::size_t k = 0; k < window.size(); ++k)
-        win.col(static_cast<Eigen::Index>(k)) = window[k];
-      Pending p;
-      p.f.log = static_cast<int>(li);
-      p.f.t_s = row.t_s;
-      p.f.frame = frame;
-      p.f.truth = Eigen::MatrixXd::Zero(3 * static_cast<Eigen::Index>(targets.size()), hmax);
-      std::vector<Eigen::MatrixXd> all;  // every method's forecast, m x hmax
-      for (auto& f : streams) {
-        all.emplace_back(m, hmax);
-        if (f->forecast(hmax, all.back().data()) != Status::ok) ++result.failed_fits;
+      const bool origin = run >= o.context && (run - o.context) % o.stride == 0;
+      if (origin) {
+        Pending& p = ring[(ring_first + ring_size) % ring.size()];
+        ++ring_size;
+        p.f.t_s = row.t_s;
+        p.f.frame = frame;
+        auto select = [&](const Eigen::MatrixXd& all, Eigen::MatrixXd& out) {
+          for (std::size_t t = 0; t < targets.size(); ++t)
+            out.middleRows(3 * static_cast<Eigen::Index>(t), 3) =
+                all.middleRows(3 * target_of[t], 3);
+        };
+        for (std::size_t k = 0; k < n_stream; ++k) {
+          if (streams[k]->forecast(hmax, full.data()) != Status::ok) ++result.failed_fits;
+          select(full, p.f.forecasts[k]);
+        }
+        // Zero-order hold and constant velocity from the last two whole frames (one: it holds).
+        Eigen::MatrixXd& zero = p.f.forecasts[n_stream];
+        Eigen::MatrixXd& cv = p.f.forecasts[n_stream + 1];
+        for (std::size_t t = 0; t < targets.size(); ++t) {
+          const auto r0 = 3 * static_cast<Eigen::Index>(t);
+          const auto last = x.segment(3 * target_of[t], 3);
+          const Eigen::Vector3d step =
+              run >= 2 ? Eigen::Vector3d(last - prev.segment(3 * target_of[t], 3))
+                       : Eigen::Vector3d::Zero();
+          for (int h = 1; h <= hmax; ++h) {
+            zero.block(r0, h - 1, 3, 1) = last;
+            cv.block(r0, h - 1, 3, 1) = last + double(h) * step;
+          }
+        }
       }
-      const auto last_two = win.leftCols(static_cast<Eigen::Index>(window.size()));
-      all.push_back(forecast_zero_order_hold(last_two, hmax));
-      all.push_back(forecast_constant_velocity(last_two, hmax));
-      for (const Eigen::MatrixXd& f : all) {
-        Eigen::MatrixXd sel(3 * static_cast<Eigen::Index>(targets.size()), hmax);
-        for (std::size_t t = 0; t < targets.size(); ++t)
-          sel.middleRows(3 * static_cast<Eigen::Index>(t), 3) = f.middleRows(3 * target_of[t], 3);
-        p.f.forecasts.push_back(std::move(sel));
-      }
-      pending.push_back(std::move(p));
+      prev = x;
     }
     if (reader.truncated()) {
       ++result.truncated_logs;
@@ -207,24 +267,19 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
     // Origins whose future runs past the end of the log are not scored (nothing to score them on).
   }
 
+  const double nan = std::numeric_limits<double>::quiet_NaN();
   for (std::size_t k = 0; k < n_methods; ++k) {
     for (std::size_t t = 0; t <= targets.size(); ++t) {
       ReplayRow r;
       r.method = result.methods[k];
       r.site = t < targets.size() ? targets[t] : "all";
-      r.origins = errors[k][t].empty() ? 0 : errors[k][t][0].size();
-      for (std::size_t hi = 0; hi < o.horizons.size(); ++hi) {
-        const auto& v = errors[k][t][hi];
-        double sum = 0;
-        for (double e : v) sum += e;
-        r.mean.push_back(v.empty() ? std::numeric_limits<double>::quiet_NaN()
-                                   : sum / double(v.size()));
-        r.median.push_back(median(v));
-        const auto& z = errors[n_stream][t][hi];  // zero-order hold, the same origins
-        double worst = 0;
-        for (std::size_t i = 0; i < v.size() && i < z.size(); ++i)
-          if (z[i] > 0) worst = std::max(worst, v[i] / z[i]);
-        r.worst_vs_zero.push_back(v.empty() ? std::numeric_limits<double>::quiet_NaN() : worst);
+      r.origins = static_cast<std::size_t>(result.origins_scored);
+      for (std::size_t j = 0; j < n_h; ++j) {
+        const Score& s = score(k, t, j);
+        const bool any = s.median.count() > 0;
+        r.mean.push_back(any ? s.sum / double(s.median.count()) : nan);
+        r.median.push_back(s.median.median());
+        r.worst_vs_zero.push_back(any ? s.worst_vs_zero : nan);
       }
       result.rows.push_back(std::move(r));
     }

@@ -18,14 +18,14 @@ struct CliRun {
   std::string err;
 };
 
-// Runs `takens ARGS` with the shell, capturing stdout and stderr.
-CliRun takens(const std::string& args) {
+// Runs `ENV takens ARGS` with the shell, capturing stdout and stderr.
+CliRun takens_env(const std::string& env, const std::string& args) {
   // One file per call and per test: CTest runs the tests of this binary in parallel processes.
   static int calls = 0;
   const auto* info = testing::UnitTest::GetInstance()->current_test_info();
   const std::string err_file =
       testing::TempDir() + "takens_cli_" + info->name() + "_" + std::to_string(++calls) + ".stderr";
-  const std::string cmd = std::string("'") + TAKENS_BIN + "' " + args + " 2>'" + err_file + "'";
+  const std::string cmd = env + " '" + TAKENS_BIN + "' " + args + " 2>'" + err_file + "'";
   CliRun r;
   FILE* p = popen(cmd.c_str(), "r");
   if (!p) return r;
@@ -39,6 +39,10 @@ CliRun takens(const std::string& args) {
   ss << e.rdbuf();
   r.err = ss.str();
   return r;
+}
+
+CliRun takens(const std::string& args) {
+  return takens_env("", args);
 }
 
 std::string first_line(const std::string& s) {
@@ -145,7 +149,8 @@ TEST(Cli, DelaysThatDoNotFitTheContext) {
     EXPECT_NE(r.status, 0);
     EXPECT_NE(r.err.find("do not fit"), std::string::npos) << r.err;
     r = takens("eval '" + (takens::test::shared_data() / "h36m/S5").string() + "' --method nope");
-    EXPECT_NE(r.err.find("unknown method"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find("--method"), std::string::npos) << r.err;
+    EXPECT_EQ(r.status, 2);
   }
 }
 
@@ -188,6 +193,239 @@ TEST(Cli, EvalReportsTheWorstWindowAgainstHolding) {
   rin >> a;
   EXPECT_GT(a, 1.0);  // no extrapolator beats holding on every window
   EXPECT_LT(a, 1e3);
+}
+
+}  // namespace
+
+// ---------------------------------------------------------------------------------------------
+// Issue 13: outputs, write errors, nothing scored, JSON, pipes, limits and conventions.
+
+#include <nlohmann/json.hpp>
+
+#include <regex>
+
+namespace {
+
+std::string slurp(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+// A small simulated walk log in its own folder (tests run in parallel processes).
+std::string walk_log(const std::string& dir_name) {
+  const std::string dir = testing::TempDir() + dir_name;
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const std::string log = dir + "/w.csv";
+  EXPECT_EQ(takens("simulate '" + sample() + "' --sites RightHand,Root --rate 100 -o '" + log + "'")
+                .status,
+            0);
+  return log;
+}
+
+// (1) An output that is one of the inputs is refused, whatever path names it.
+TEST(CliIssue13, AnOutputThatIsAnInputIsRefused) {
+  const std::string log = walk_log("cli13_same");
+  const std::string before = slurp(log);
+  const std::string dir = std::filesystem::path(log).parent_path().string();
+  std::filesystem::create_symlink(log, dir + "/link.csv");
+  for (const std::string& out : {log, dir + "/link.csv", dir + "/../cli13_same/w.csv"}) {
+    for (const char* opt : {"--predictions", "--plot"}) {
+      CliRun r = takens("replay '" + log + "' --horizons 10 " + opt + " '" + out + "'");
+      EXPECT_EQ(r.status, 1) << opt << " " << out;
+      EXPECT_NE(r.err.find("is also an input"), std::string::npos) << r.err;
+      EXPECT_EQ(slurp(log), before) << opt << " " << out;
+    }
+  }
+  const std::string bvh = dir + "/walk.bvh";
+  std::filesystem::copy_file(sample(), bvh);
+  CliRun r = takens("simulate '" + bvh + "' -o '" + bvh + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(slurp(bvh), slurp(sample()));
+  r = takens("convert xsens-mtw '" + log + "' '" + bvh + "' '" + bvh + "' -o '" + bvh + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("is also an input"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(bvh), slurp(sample()));
+}
+
+// (1) --plot leaves nothing but the picture, and paths with spaces and quotes work.
+TEST(CliIssue13, PlotKeepsScratchFilesOutOfTheUsersFolders) {
+  const std::string log = walk_log("cli13_plot");
+  const std::string dir = std::filesystem::path(log).parent_path().string() + "/q dir";
+  std::filesystem::create_directories(dir);
+  std::ofstream(dir + "/mylog.csv") << "mine\n";
+  const std::string scratch = testing::TempDir() + "cli13_plot/tmp";
+  std::filesystem::create_directories(scratch);
+  CliRun r;
+  r = takens_env("TMPDIR='" + scratch + "'",
+                 "replay '" + log + "' --horizons 10 --plot '" + dir + "/it'\\''s \"x\".png'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(slurp(dir + "/it's \"x\".png").substr(1, 3), "PNG");
+  r = takens("replay '" + log + "' --horizons 10 --plot '" + dir + "/mylog'");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(slurp(dir + "/mylog.csv"), "mine\n");
+  std::vector<std::string> names;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    names.push_back(e.path().filename().string());
+  std::sort(names.begin(), names.end());
+  EXPECT_EQ(names, (std::vector<std::string>{"it's \"x\".png", "mylog", "mylog.csv"}));
+  // the private scratch directory (under TMPDIR) is removed on exit
+  EXPECT_TRUE(std::filesystem::is_empty(scratch));
+}
+
+// (2) A failed write is an error, exit 1.
+TEST(CliIssue13, FailedWritesAreErrors) {
+  const std::string log = walk_log("cli13_full");
+  CliRun r = takens("replay '" + log + "' > /dev/full");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("takens: error: standard output: write failed"), std::string::npos) << r.err;
+  r = takens("replay '" + log + "' --format json > /dev/full");
+  EXPECT_EQ(r.status, 1);
+  r = takens("replay '" + log + "' --predictions /dev/full");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("/dev/full: write failed"), std::string::npos) << r.err;
+  r = takens("replay '" + log + "' --plot /dev/full");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err.find("wrote"), std::string::npos) << r.err;
+  r = takens("simulate '" + sample() + "' -o - > /dev/full");
+  EXPECT_EQ(r.status, 1);
+  r = takens("simulate '" + sample() + "' -o /dev/full");
+  EXPECT_EQ(r.status, 1);
+}
+
+// (3) Nothing scored is not success.
+TEST(CliIssue13, NothingScoredIsAnError) {
+  const std::string log = walk_log("cli13_empty");
+  std::string text = slurp(log);
+  const std::string header_only = log + ".header.csv";
+  std::ofstream(header_only) << text.substr(0, text.find("\n0") + 1);
+  CliRun r = takens("replay '" + header_only + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("no forecast origin scored: 0 frames read"), std::string::npos) << r.err;
+  EXPECT_TRUE(r.out.empty()) << r.out;
+  // 110 rows: context 100 and horizon 20 need 120
+  std::istringstream in(text);
+  std::string line, shorter;
+  int rows = -1;  // the column header line comes first
+  while (rows < 110 && std::getline(in, line)) {
+    shorter += line + "\n";
+    if (line[0] != '#') ++rows;
+  }
+  std::ofstream(log + ".short.csv") << shorter;
+  r = takens("replay '" + log + ".short.csv'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("no forecast origin scored: 110 frames read"), std::string::npos) << r.err;
+}
+
+// (4) JSON through a JSON library: valid, names escaped; CSV names quoted.
+TEST(CliIssue13, JsonIsValidAndNamesAreEscaped) {
+  const std::string dir = testing::TempDir() + "cli13_json";
+  std::filesystem::create_directories(dir);
+  const std::string log = dir + "/q.csv";
+  {
+    std::ofstream out(log);
+    out << "# format: takens-accel-log 1\n# sites: R\"H\n# rate_hz: 100\n"
+           "# units: t_s=s, accel=m/s^2\nt_s,R\"H_ax,R\"H_ay,R\"H_az\n";
+    for (int n = 0; n < 200; ++n)
+      out << n * 0.01 << "," << std::sin(0.1 * n) << "," << std::cos(0.13 * n) << ","
+          << std::sin(0.05 * n + 1) << "\n";
+  }
+  CliRun r = takens("replay '" + log + "' --context 60 --delays 20 --format json");
+  ASSERT_EQ(r.status, 0) << r.err;
+  const auto j = nlohmann::json::parse(r.out);  // throws on invalid JSON
+  EXPECT_EQ(j["rows"][0]["site"], "R\"H");
+  EXPECT_TRUE(j["rows"][0]["mean"][0].is_number());
+  r = takens("replay '" + log + "' --context 60 --delays 20 --format csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_NE(r.out.find("\nrobust,\"R\"\"H\",121,"), std::string::npos) << r.out;
+  if (!takens::test::shared_data().empty() &&
+      std::filesystem::exists(takens::test::shared_data() / "h36m/S5/Walking 1.h5")) {
+    const std::string h5 = dir + "/h5";
+    std::filesystem::create_directories(h5);
+    std::filesystem::remove(h5 + "/Wa\"lk,1.h5");
+    std::filesystem::create_symlink(takens::test::shared_data() / "h36m/S5/Walking 1.h5",
+                                    h5 + "/Wa\"lk,1.h5");
+    r = takens("eval '" + h5 + "' --format json");
+    ASSERT_EQ(r.status, 0) << r.err;
+    EXPECT_EQ(nlohmann::json::parse(r.out)[0]["action"], "Wa\"lk,1");
+    r = takens("eval '" + h5 + "' --format csv");
+    EXPECT_NE(r.out.find("\n\"Wa\"\"lk,1\","), std::string::npos) << r.out;
+  }
+}
+
+// (5) A log is read once: from a pipe too.
+TEST(CliIssue13, ReplayReadsAPipe) {
+  CliRun r = takens("simulate '" + sample() + "' --sites M5 --rate 100 -o - | '" +
+                    std::string(TAKENS_BIN) + "' replay - --format csv");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(count_lines(r.out), 1 + 3 * 6);  // robust, zero, cv x (5 sites + all)
+  r = takens("replay - - < /dev/null");
+  EXPECT_EQ(r.status, 1);
+}
+
+// (7) Usage errors exit 2, runtime errors 1, both prefixed "takens:", no binary path.
+TEST(CliIssue13, UsageErrorsExitTwoAndRuntimeErrorsOne) {
+  const std::string log = walk_log("cli13_usage");
+  struct Case {
+    std::string args;
+    std::string says;
+  };
+  const std::vector<Case> usage = {
+      {"frobnicate", "unknown subcommand 'frobnicate'"},
+      {"replay '" + log + "' --bogus", "--bogus"},
+      {"replay '" + log + "' --context -5", "--context"},
+      {"replay '" + log + "' --method nope", "--method"},
+      {"replay '" + log + "' --horizons 5,5", "--horizons: 5 is given twice"},
+      {"replay '" + log + "' --stride 0", "--stride"},
+      {"eval /nowhere --threads -3", "--threads"},
+      {"eval /nowhere --delays 0", "--delays 0"},
+      {"eval /nowhere --method nope", "--method"},
+      {"eval /nowhere --horizons 0", "--horizons"},
+      {"simulate '" + sample() + "' --rate 1e9 -o /dev/null", "--rate"},
+  };
+  for (const auto& c : usage) {
+    CliRun r = takens(c.args);
+    EXPECT_EQ(r.status, 2) << c.args << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("takens: ", 0), 0u) << r.err;
+    EXPECT_NE(r.err.find(c.says), std::string::npos) << r.err;
+    EXPECT_EQ(r.err.find(TAKENS_BIN), std::string::npos) << r.err;
+  }
+  CliRun r = takens("replay /nonexistent.csv");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.err.rfind("takens: error: /nonexistent.csv", 0), 0u) << r.err;
+  r = takens("--help");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.out.find(TAKENS_BIN), std::string::npos);
+}
+
+// (7) The version printed is project(VERSION) of CMakeLists.txt.
+TEST(CliIssue13, VersionComesFromTheProject) {
+  const std::string cmake = slurp((takens::test::source_dir() / "CMakeLists.txt").string());
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(cmake, m, std::regex(R"(project\(takens VERSION ([0-9.]+))")));
+  CliRun r = takens("--version");
+  EXPECT_EQ(r.status, 0);
+  EXPECT_EQ(r.out, "takens " + m[1].str() + "\n");
+}
+
+// (7) A log with a UTF-8 byte-order mark replays; a CR-only one gives a one-line error.
+TEST(CliIssue13, ByteOrderMarkAndCarriageReturns) {
+  const std::string log = walk_log("cli13_bom");
+  const std::string text = slurp(log);
+  std::ofstream(log + ".bom.csv", std::ios::binary) << "\xEF\xBB\xBF" << text;
+  CliRun r = takens("replay '" + log + ".bom.csv' --horizons 10 --format csv");
+  EXPECT_EQ(r.status, 0) << r.err;
+  std::string cr = text;
+  for (char& c : cr)
+    if (c == '\n') c = '\r';
+  std::ofstream(log + ".cr.csv", std::ios::binary) << cr;
+  r = takens("replay '" + log + ".cr.csv'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(count_lines(r.err), 1) << r.err;
+  EXPECT_LT(r.err.size(), 400u) << r.err;
+  EXPECT_NE(r.err.find("carriage return"), std::string::npos) << r.err;
 }
 
 }  // namespace

@@ -14,6 +14,8 @@
 #include <sstream>
 #include <string>
 
+#include <unistd.h>
+
 namespace {
 
 using takens::sim::AccelerometerLog;
@@ -349,6 +351,123 @@ TEST(Log, DocumentedExampleReads) {
   EXPECT_GE(n, 3);
   EXPECT_GE(dropped, 1);
   EXPECT_FALSE(r.truncated());
+}
+
+}  // namespace
+
+namespace {
+
+// Issue 13 (7): a UTF-8 byte-order mark (as Windows editors write) is not part of the log.
+TEST(LogIssue13, AByteOrderMarkIsSkipped) {
+  std::istringstream in("\xEF\xBB\xBF" + kHeaderText + "0.01,1,2,3,4,5,6\n");
+  LogReader r(in, "bom.csv");
+  EXPECT_EQ(r.header().sites, (std::vector<std::string>{"RightHand", "Root"}));
+  LogRow row;
+  ASSERT_TRUE(r.next(row));
+  EXPECT_EQ(row.accel(5), 6.0);
+}
+
+// A file with CR-only line ends is one long line: the error says so, on one short line.
+TEST(LogIssue13, CarriageReturnOnlyLineEndsGiveAOneLineError) {
+  std::string text = kHeaderText + "0.01,1,2,3,4,5,6\n0.02,1,2,3,4,5,6\n";
+  for (char& c : text)
+    if (c == '\n') c = '\r';
+  const auto path = temp_file("cr_only.csv");
+  std::ofstream(path, std::ios::binary) << text;
+  try {
+    LogReader r(path.string());
+    FAIL() << "a CR-only file was read";
+  } catch (const Error& e) {
+    const std::string what = e.what();
+    EXPECT_EQ(what.find('\r'), std::string::npos);
+    EXPECT_EQ(what.find('\n'), std::string::npos);
+    EXPECT_LT(what.size(), 300u) << what;
+    EXPECT_NE(what.find(":1: carriage return"), std::string::npos) << what;
+  }
+  std::filesystem::remove(path);
+}
+
+// A value whose square overflows (or any beyond the documented bound) is refused where it is.
+TEST(LogIssue13, AnAccelerationBeyondTheBoundIsRefusedWithLineAndColumn) {
+  std::istringstream in(kHeaderText + "0.01,1,2,3,4,5,6\n0.02,1,2,3,4,1e300,6\n");
+  LogReader r(in, "big.csv");
+  LogRow row;
+  ASSERT_TRUE(r.next(row));
+  try {
+    r.next(row);
+    FAIL() << "1e300 was accepted";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("big.csv:10:6: acceleration '1e300'"), std::string::npos)
+        << e.what();
+  }
+  std::istringstream ok(kHeaderText + "0.01,1,2,3,4,-1e6,6\n");
+  LogReader r2(ok, "edge.csv");
+  EXPECT_TRUE(r2.next(row));  // the bound itself is a value
+  // and the writer will not write what the reader refuses
+  std::ostringstream out;
+  LogWriter w(out, "mem", two_sites());
+  Eigen::VectorXd a = Eigen::VectorXd::Constant(6, 1.0);
+  a(2) = 2e6;
+  EXPECT_THROW(w.write(0.01, a), Error);
+}
+
+// The reader reads a file of many buffers, and a pipe, once, in one pass.
+TEST(LogIssue13, ReadsLargeFilesAndPipesInOnePass) {
+  const auto path = temp_file("big_rows.csv");
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << kHeaderText;
+    for (int n = 0; n < 200000; ++n) out << (n + 1) * 0.01 << "," << n % 7 << ",2.5,-3.25,,,\n";
+  }
+  const std::string cmd = "cat '" + path.string() + "'";
+  for (const bool pipe : {false, true}) {
+    FILE* p = pipe ? popen(cmd.c_str(), "r") : nullptr;
+    const int saved = pipe ? dup(0) : -1;
+    if (pipe) dup2(fileno(p), 0);
+    LogReader r(pipe ? std::string("-") : path.string());
+    LogRow row;
+    std::int64_t n = 0;
+    double sum = 0;
+    while (r.next(row)) {
+      sum += row.accel(0);
+      EXPECT_FALSE(row.present(1));
+      ++n;
+    }
+    if (pipe) {
+      dup2(saved, 0);
+      close(saved);
+      pclose(p);
+    }
+    EXPECT_EQ(n, 200000) << (pipe ? "pipe" : "file");
+    EXPECT_FALSE(r.truncated());
+    double expect = 0;
+    for (int k = 0; k < 200000; ++k) expect += k % 7;
+    EXPECT_EQ(sum, expect);
+  }
+  std::filesystem::remove(path);
+}
+
+// write_log replaces a file whole: a failed write leaves the old one as it was.
+TEST(LogIssue13, WriteLogLeavesTheOldFileWhenItFails) {
+  const auto path = temp_file("keep.csv");
+  std::ofstream(path) << "precious\n";
+  AccelerometerLog log;
+  log.header = two_sites();
+  log.t_s = Eigen::VectorXd::LinSpaced(3, 0.01, 0.03);
+  log.accel = Eigen::MatrixXd::Ones(6, 3);
+  log.accel(0, 2) = 5e6;  // beyond the bound: the writer stops at row 3
+  log.present.setConstant(2, 3, true);
+  EXPECT_THROW(takens::sim::write_log(path.string(), log), Error);
+  std::ifstream in(path);
+  std::string line;
+  std::getline(in, line);
+  EXPECT_EQ(line, "precious");
+  // and no temporary file is left beside it
+  for (const auto& e : std::filesystem::directory_iterator(path.parent_path()))
+    EXPECT_EQ(e.path().filename().string().find("." + path.filename().string() + ".takens-"),
+              std::string::npos)
+        << e.path();
+  std::filesystem::remove(path);
 }
 
 }  // namespace

@@ -143,3 +143,148 @@ TEST(Replay, RealtimePacesTheRowsByTheirTimestamps) {
 }
 
 }  // namespace
+
+#include "takens/sim/median_histogram.hpp"
+
+#include <algorithm>
+#include <random>
+
+namespace {
+
+double exact_median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  const std::size_t n = v.size();
+  return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+// Issue 13 (6): the fixed-memory median is within its stated bound of the exact one.
+TEST(MedianHistogram, IsWithinItsBoundOfTheExactMedian) {
+  std::mt19937_64 rng(7);
+  std::lognormal_distribution<double> spread(0.0, 4.0);  // squared errors span decades
+  for (const std::size_t n : {1u, 2u, 3u, 10u, 101u, 1000u, 100000u}) {
+    takens::sim::MedianHistogram h;
+    std::vector<double> v;
+    for (std::size_t i = 0; i < n; ++i) {
+      const double x = i % 17 == 0 ? 0.0 : spread(rng);
+      v.push_back(x);
+      ASSERT_TRUE(h.add(x));
+    }
+    const double exact = exact_median(v);
+    const double got = h.median();
+    if (exact == 0.0) {
+      EXPECT_EQ(got, 0.0);
+    } else {
+      EXPECT_LE(std::abs(got - exact) / exact, takens::sim::MedianHistogram::kRelativeError)
+          << n << " values: " << got << " against " << exact;
+    }
+  }
+  EXPECT_LE(takens::sim::MedianHistogram::kRelativeError, 1e-3);  // the issue's bar
+  takens::sim::MedianHistogram empty;
+  EXPECT_TRUE(std::isnan(empty.median()));
+  EXPECT_FALSE(empty.add(std::nan("")));
+  EXPECT_FALSE(empty.add(-1.0));
+}
+
+// Its memory does not grow with the count: it holds one block per binary exponent met, so a
+// million values of one range take what ten thousand took.
+TEST(MedianHistogram, MemoryDoesNotGrowWithTheCount) {
+  std::mt19937_64 rng(3);
+  std::uniform_real_distribution<double> range(0.5, 2000.0);  // 12 binary exponents
+  takens::sim::MedianHistogram h;
+  for (int i = 0; i < 10000; ++i) h.add(range(rng));
+  const std::size_t small = h.bytes();
+  for (int i = 0; i < 1000000; ++i) h.add(range(rng));
+  EXPECT_EQ(h.bytes(), small);
+  EXPECT_LE(small, 2048 * sizeof(void*) + 12 * 4096);
+  EXPECT_EQ(h.count(), 1010000u);
+}
+
+// The replay's medians against the exact medians of the same origins (from the sink).
+TEST(Replay, MediansMatchTheExactOnesWithinTheBound) {
+  const auto path = write_sine_log("replay_median.csv", 900);
+  takens::sim::ReplayOptions o;
+  o.context = 60;
+  o.delays = 20;
+  o.horizons = {5, 10};
+  o.methods = {takens::sim::StreamMethod::robust};
+  std::vector<std::vector<double>> errors(2);  // zero-order hold, "all", per horizon
+  const auto r = takens::sim::replay({path}, o, [&](const takens::sim::OriginForecast& f) {
+    const Eigen::MatrixXd diff = f.forecasts[1] - f.truth;  // zero-order hold
+    for (int i = 0; i < 2; ++i) {
+      const int h = o.horizons[static_cast<std::size_t>(i)];
+      errors[static_cast<std::size_t>(i)].push_back(diff.leftCols(h).squaredNorm() /
+                                                    double(diff.rows() * h));
+    }
+  });
+  ASSERT_GT(r.origins_scored, 800);
+  for (std::size_t i = 0; i < 2; ++i) {
+    const double exact = exact_median(errors[i]);
+    const double got = row(r, "zero", "all").median[i];
+    EXPECT_LE(std::abs(got - exact) / exact, takens::sim::MedianHistogram::kRelativeError);
+    double sum = 0;
+    for (double e : errors[i]) sum += e;
+    EXPECT_NEAR(row(r, "zero", "all").mean[i], sum / double(errors[i].size()), 1e-12 * sum);
+  }
+}
+
+// Issue 13 (7): --realtime does not sleep through a jump in the timestamps; it says so.
+TEST(Replay, RealtimeDoesNotSleepThroughAHugeTimeJump) {
+  AccelerometerLog log;
+  log.header.sites = {"Root"};
+  log.header.rate_hz = 100;
+  const int n = 80;
+  log.t_s.resize(n);
+  log.accel.resize(3, n);
+  log.present.setConstant(1, n, true);
+  for (int k = 0; k < n; ++k) {
+    log.t_s(k) = k / 100.0 + (k >= 40 ? 1e6 : 0.0);
+    for (int c = 0; c < 3; ++c) log.accel(c, k) = std::sin(0.1 * k + c);
+  }
+  const std::string path = testing::TempDir() + "replay_jump.csv";
+  takens::sim::write_log(path, log);
+  takens::sim::ReplayOptions o;
+  o.context = 20;
+  o.delays = 5;
+  o.horizons = {5};
+  o.realtime = true;
+  std::vector<std::string> warnings;
+  o.warn = [&](const std::string& w) { warnings.push_back(w); };
+  const auto start = std::chrono::steady_clock::now();
+  const auto r = takens::sim::replay({path}, o);
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  EXPECT_LT(s, 5.0);
+  EXPECT_GE(s, 0.75);  // the 0.79 s either side of the jump are paced
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_NE(warnings[0].find("time jumps by 1000000"), std::string::npos) << warnings[0];
+  EXPECT_EQ(r.frames, n);
+}
+
+// Issue 13 (7): replay takes as many sensors as record writes (32 = 96 channels).
+TEST(Replay, TakesThirtyTwoSensors) {
+  AccelerometerLog log;
+  const int sensors = 32, n = 140;
+  for (int s = 0; s < sensors; ++s) log.header.sites.push_back("S" + std::to_string(s));
+  log.header.rate_hz = 100;
+  log.t_s.resize(n);
+  log.accel.resize(3 * sensors, n);
+  log.present.setConstant(sensors, n, true);
+  for (int k = 0; k < n; ++k) {
+    log.t_s(k) = k / 100.0;
+    for (int c = 0; c < 3 * sensors; ++c) log.accel(c, k) = std::sin(0.05 * k * (1 + c % 5) + c);
+  }
+  const std::string path = testing::TempDir() + "replay_32.csv";
+  takens::sim::write_log(path, log);
+  takens::sim::ReplayOptions o;
+  o.context = 100;
+  o.delays = 60;
+  o.horizons = {10};
+  o.stride = 10;
+  o.methods = {takens::sim::StreamMethod::robust, takens::sim::StreamMethod::paper};
+  const auto r = takens::sim::replay({path}, o);
+  EXPECT_EQ(r.targets.size(), 32u);
+  EXPECT_EQ(r.origins_scored, 4);  // origins 99, 109, 119, 129
+  EXPECT_TRUE(std::isfinite(row(r, "robust", "all").mean[0]));
+  EXPECT_TRUE(std::isfinite(row(r, "dmdd", "all").mean[0]));
+}
+
+}  // namespace

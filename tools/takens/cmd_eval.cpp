@@ -1,7 +1,10 @@
 // takens eval: PROTOCOL.md's evaluation over every Human3.6M take in a folder.
 #include "commands.hpp"
+#include "output.hpp"
 
 #include "takens/sim/protocol.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cstdio>
@@ -35,27 +38,20 @@ void print_results(const std::vector<sim::ActionResult>& results,
     for (const auto& c : cols) std::cout << "," << c;
     std::cout << "\n";
     for (const auto& r : results) {
-      std::cout << r.action << "," << r.windows;
+      std::cout << csv_field(r.action) << "," << r.windows;
       for (double e : r.errors) std::cout << "," << std::setprecision(6) << e;
       std::cout << "\n";
     }
   } else if (format == "json") {
-    std::cout << "[\n";
-    for (std::size_t i = 0; i < results.size(); ++i) {
-      const auto& r = results[i];
-      std::cout << "  {\"action\": \"" << r.action << "\", \"windows\": " << r.windows;
-      for (std::size_t k = 0; k < cols.size(); ++k)
-        std::cout << ", \"" << cols[k] << "\": " << std::setprecision(8) << r.errors[k];
-      std::cout << ", \"failed_fits\": " << r.failed_fits;
-      if (!r.worst_vs_zero.empty()) {
-        std::cout << ", \"worst_vs_zero\": [";
-        for (std::size_t k = 0; k < r.worst_vs_zero.size(); ++k)
-          std::cout << (k ? ", " : "") << std::setprecision(6) << r.worst_vs_zero[k];
-        std::cout << "]";
-      }
-      std::cout << "}" << (i + 1 < results.size() ? "," : "") << "\n";
+    nlohmann::json out = nlohmann::json::array();
+    for (const auto& r : results) {
+      nlohmann::json row = {{"action", r.action}, {"windows", r.windows}};
+      for (std::size_t k = 0; k < cols.size(); ++k) row[cols[k]] = r.errors[k];
+      row["failed_fits"] = r.failed_fits;
+      if (!r.worst_vs_zero.empty()) row["worst_vs_zero"] = r.worst_vs_zero;
+      out.push_back(std::move(row));
     }
-    std::cout << "]\n";
+    print_json(std::cout, out);
   } else {
     std::cout << std::left << std::setw(14) << "action" << std::right << std::setw(8) << "windows";
     for (const auto& c : cols) std::cout << std::setw(14) << c;
@@ -95,19 +91,30 @@ void add_eval_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand(
       "eval", "Run the paper's protocol (PROTOCOL.md) over every *.h5 take in DIR");
   cmd->add_option("DIR", args->dir, "folder of Human3.6M 3D_positions takes")->required();
-  cmd->add_option("--context", args->context, "frames the model sees")->capture_default_str();
-  cmd->add_option("--delays", args->delays, "delays d of the embedding")->capture_default_str();
+  cmd->add_option("--context", args->context, "frames the model sees")
+      ->check(CLI::Range(3, 1000000))
+      ->capture_default_str();
+  cmd->add_option("--delays", args->delays,
+                  "delays d of the embedding (0, plain DMD, with --reconstruct only)")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--horizons", args->horizons, "forecast horizons in frames, comma-separated")
       ->capture_default_str();
   cmd->add_option("--method", args->method,
                   "dmdd (alias paper), robust (the issue-6 method, batch), zero or cv")
+      ->check(CLI::IsMember({"dmdd", "paper", "robust", "default", "zero", "cv"}))
       ->capture_default_str();
-  cmd->add_option("--sites", args->sites, "context site set: M17, M5 or M1")->capture_default_str();
+  cmd->add_option("--sites", args->sites, "context site set: M17, M5 or M1")
+      ->check(CLI::IsMember({"M17", "M5", "M1"}, CLI::ignore_case))
+      ->capture_default_str();
   cmd->add_option(
       "--targets", args->targets,
       "sites scored (comma-separated names, e.g. RightHand); default: all context sites");
-  cmd->add_option("--metric", args->metric, "mse (mm^2) or pskl")->capture_default_str();
+  cmd->add_option("--metric", args->metric, "mse (mm^2) or pskl")
+      ->check(CLI::IsMember({"mse", "pskl"}))
+      ->capture_default_str();
   cmd->add_option("--signal", args->signal, "position, or acceleration (second difference)")
+      ->check(CLI::IsMember({"position", "acceleration"}))
       ->capture_default_str();
   cmd->add_flag("--reconstruct", args->reconstruct,
                 "Table 3: reconstruction error of the context window instead of forecasts");
@@ -117,18 +124,25 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--solver", args->solver,
                   "auto (snapshots unless ill-conditioned), snapshots (Gram form, fast) or svd "
                   "(explicit delay matrix, the reference)")
+      ->check(CLI::IsMember({"auto", "snapshots", "svd"}))
       ->capture_default_str();
   cmd->add_flag("--timing", args->timing,
                 "print the time of the evaluation loop (files already read) to stderr");
   cmd->add_option("--threads", args->threads, "worker threads (0: all cores)")
+      ->check(CLI::Range(0, 1024))
       ->capture_default_str();
 
   cmd->callback([args] {
     sim::EvalOptions o;
     o.context = args->context;
     o.delays = args->delays;
-    o.horizons = parse_int_list(args->horizons, "--horizons");
+    o.horizons = parse_horizons(args->horizons, o.chunk_extra);
     o.method = sim::parse_method(args->method);
+    if (o.delays == 0 && !args->reconstruct &&
+        (o.method == sim::Method::dmdd || o.method == sim::Method::robust))
+      throw UsageError(
+          "--delays 0: DMD with delays forecasts with 1 delay or more (0, plain "
+          "DMD, is for --reconstruct)");
     o.metric = sim::parse_metric(args->metric);
     o.signal = sim::parse_signal(args->signal);
     o.sites = sim::site_names(sim::parse_site_set(args->sites));

@@ -2,13 +2,19 @@
 #include "commands.hpp"
 #include "sites.hpp"
 
+#include "output.hpp"
+
+#include "takens/sim/output_file.hpp"
 #include "takens/sim/replay.hpp"
+
+#include <nlohmann/json.hpp>
 
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
-#include <map>
+#include <optional>
+#include <sstream>
 
 namespace takens::cli {
 namespace {
@@ -35,12 +41,12 @@ void apply_config(const std::string& config, std::vector<std::string>& sites,
                   std::vector<std::string>& targets) {
   const auto f = config.find_first_of("Ff");
   if (config.size() < 4 || (config[0] != 'M' && config[0] != 'm') || f == std::string::npos)
-    throw sim::Error("--config '" + config + "': expected M<n>F<k>, e.g. M5F5 or M17F1");
+    throw UsageError("--config '" + config + "': expected M<n>F<k>, e.g. M5F5 or M17F1");
   sites = sim::site_names(sim::parse_site_set(config.substr(0, f)));
   targets = sim::site_names(sim::parse_site_set("M" + config.substr(f + 1)));
   for (const auto& t : targets)
     if (std::find(sites.begin(), sites.end(), t) == sites.end())
-      throw sim::Error("--config '" + config + "': forecast sites must be among the context sites");
+      throw UsageError("--config '" + config + "': forecast sites must be among the context sites");
 }
 
 std::string fmt(double v) {
@@ -58,7 +64,7 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
     for (int h : horizons) std::cout << ",worst_vs_zero_h" << h;
     std::cout << "\n";
     for (const auto& row : r.rows) {
-      std::cout << row.method << "," << row.site << "," << row.origins;
+      std::cout << csv_field(row.method) << "," << csv_field(row.site) << "," << row.origins;
       for (double v : row.mean) std::cout << "," << fmt(v);
       for (double v : row.median) std::cout << "," << fmt(v);
       for (double v : row.worst_vs_zero) std::cout << "," << fmt(v);
@@ -67,27 +73,21 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
     return;
   }
   if (format == "json") {
-    std::cout << "{\n  \"frames\": " << r.frames << ", \"origins_scored\": " << r.origins_scored
-              << ", \"origins_dropped_future\": " << r.origins_dropped_future
-              << ", \"gaps\": " << r.gaps << ", \"failed_fits\": " << r.failed_fits
-              << ",\n  \"horizons\": [";
-    for (std::size_t i = 0; i < horizons.size(); ++i) std::cout << (i ? ", " : "") << horizons[i];
-    std::cout << "],\n  \"rows\": [\n";
-    for (std::size_t i = 0; i < r.rows.size(); ++i) {
-      const auto& row = r.rows[i];
-      std::cout << "    {\"method\": \"" << row.method << "\", \"site\": \"" << row.site
-                << "\", \"origins\": " << row.origins << ", \"mean\": [";
-      for (std::size_t k = 0; k < row.mean.size(); ++k)
-        std::cout << (k ? ", " : "") << fmt(row.mean[k]);
-      std::cout << "], \"median\": [";
-      for (std::size_t k = 0; k < row.median.size(); ++k)
-        std::cout << (k ? ", " : "") << fmt(row.median[k]);
-      std::cout << "], \"worst_vs_zero\": [";
-      for (std::size_t k = 0; k < row.worst_vs_zero.size(); ++k)
-        std::cout << (k ? ", " : "") << fmt(row.worst_vs_zero[k]);
-      std::cout << "]}" << (i + 1 < r.rows.size() ? "," : "") << "\n";
-    }
-    std::cout << "  ]\n}\n";
+    nlohmann::json rows = nlohmann::json::array();
+    for (const auto& row : r.rows)
+      rows.push_back({{"method", row.method},
+                      {"site", row.site},
+                      {"origins", row.origins},
+                      {"mean", row.mean},
+                      {"median", row.median},
+                      {"worst_vs_zero", row.worst_vs_zero}});
+    print_json(std::cout, {{"frames", r.frames},
+                           {"origins_scored", r.origins_scored},
+                           {"origins_dropped_future", r.origins_dropped_future},
+                           {"gaps", r.gaps},
+                           {"failed_fits", r.failed_fits},
+                           {"horizons", horizons},
+                           {"rows", std::move(rows)}});
     return;
   }
   std::cout << "mean squared error, (m/s^2)^2, over " << r.origins_scored << " forecast origins";
@@ -121,43 +121,16 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
             << ", forecasts that held the last frame " << r.failed_fits << "\n";
 }
 
-// Forecasts at one horizon against the truth, for one site's three axes, drawn with gnuplot.
-void plot(const std::string& png, const std::string& data, const std::string& site, int horizon,
-          double rate_hz, const Eigen::Array3d& lo, const Eigen::Array3d& hi,
-          const std::string& method) {
-  const std::string script = png + ".gp";
-  {
-    std::ofstream gp(script);
-    gp << "set terminal pngcairo size 1200,900 font 'sans,10'\n"
-       << "set output '" << png << "'\n"
-       << "set datafile separator ','\n"
-       << "set multiplot layout 3,1 title 'Forecasts " << horizon << " frames ("
-       << std::setprecision(3) << (rate_hz > 0 ? horizon / rate_hz : 0.0) << " s) ahead, site "
-       << site << "'\n"
-       << "set grid\nset key outside right\n";
-    const char* axes[] = {"ax", "ay", "az"};
-    for (int a = 0; a < 3; ++a) {
-      // Scaled to the log's range: a diverging forecast (constant velocity on accelerations)
-      // would otherwise flatten the truth into a line.
-      const double pad = 0.25 * (hi(a) - lo(a)) + 1e-9;
-      gp << "set yrange [" << lo(a) - pad << ":" << hi(a) + pad << "]\n";
-      gp << "set ylabel '" << axes[a] << " (m/s^2)'\n";
-      if (a == 2) gp << "set xlabel 'time (s)'\n";
-      gp << "plot '" << data << "' using 1:" << 2 + a
-         << " with lines lw 2 lc rgb 'black' title 'log', "
-         << "'' using 1:" << 5 + a << " with lines lw 1.5 lc rgb '#d62728' title '"
-         << (method == "robust" ? "robust DMDd" : "DMDd (paper)") << "', "
-         << "'' using 1:" << 8 + a
-         << " with lines lw 1 dt 2 lc rgb '#1f77b4' title 'zero-order hold', "
-         << "'' using 1:" << 11 + a
-         << " with lines lw 1 dt 3 lc rgb '#2ca02c' title 'constant velocity'\n";
-    }
-    gp << "unset multiplot\n";
-  }
-  const std::string cmd = "gnuplot '" + script + "'";
-  if (std::system(cmd.c_str()) != 0)
-    throw sim::Error("--plot: gnuplot failed (is gnuplot installed? the script is " + script + ")");
-  std::remove(script.c_str());
+// Why nothing was scored, for the error message.
+std::string why_nothing_scored(const sim::ReplayResult& r, const sim::ReplayOptions& o, int hmax) {
+  std::ostringstream s;
+  s << "no forecast origin scored: " << r.frames << " frames read";
+  if (r.gaps > 0) s << ", " << r.gaps << " with a dropped context sample";
+  if (r.origins_dropped_future > 0)
+    s << ", " << r.origins_dropped_future << " origins with a dropped sample ahead";
+  s << "; an origin needs " << o.context << " whole frames of context (--context) and " << hmax
+    << " more to score it (the longest horizon)";
+  return s.str();
 }
 
 }  // namespace
@@ -170,15 +143,21 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("--config", a->config, "M<n>F<k>: context and forecast site sets, e.g. M5F5");
   cmd->add_option("--sites", a->sites, "context sites (M1/M5/M17 or names); default: the log's");
   cmd->add_option("--targets", a->targets, "forecast sites; default: the context sites");
-  cmd->add_option("--context", a->context, "frames the model sees")->capture_default_str();
-  cmd->add_option("--delays", a->delays, "delays d")->capture_default_str();
+  cmd->add_option("--context", a->context, "frames the model sees")
+      ->check(CLI::Range(3, sim::kReplayMaxContext))
+      ->capture_default_str();
+  cmd->add_option("--delays", a->delays, "delays d")
+      ->check(CLI::NonNegativeNumber)
+      ->capture_default_str();
   cmd->add_option("--method", a->method,
                   "robust (the default: differences, forward-backward ridge, clamp, bag of three "
                   "embeddings), paper (DMDd as published) or both")
       ->check(CLI::IsMember({"robust", "default", "paper", "dmdd", "both"}))
       ->capture_default_str();
   cmd->add_option("--horizons", a->horizons, "horizons in frames")->capture_default_str();
-  cmd->add_option("--stride", a->stride, "frames between forecast origins")->capture_default_str();
+  cmd->add_option("--stride", a->stride, "frames between forecast origins")
+      ->check(CLI::PositiveNumber)
+      ->capture_default_str();
   cmd->add_flag("--realtime", a->realtime, "pace the log at its timestamps, as a live stream");
   cmd->add_option("--predictions", a->predictions, "write every scored forecast to this CSV");
   cmd->add_option("--plot", a->plot, "draw forecasts against the log for one site (PNG)");
@@ -193,9 +172,10 @@ void add_replay_command(CLI::App& app) {
     if (!a->targets.empty()) o.targets = parse_sites(a->targets);
     o.context = a->context;
     o.delays = a->delays;
-    o.horizons = parse_int_list(a->horizons, "--horizons");
+    o.horizons = parse_horizons(a->horizons, sim::kReplayMaxHorizon);
     o.stride = a->stride;
     o.realtime = a->realtime;
+    o.warn = [](const std::string& w) { std::cerr << "takens: warning: " << w << "\n"; };
     if (a->method == "both")
       o.methods = {sim::StreamMethod::robust, sim::StreamMethod::paper};
     else
@@ -205,33 +185,55 @@ void add_replay_command(CLI::App& app) {
     methods.push_back("zero");
     methods.push_back("cv");
     const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
-    const double rate_hz = sim::LogReader(a->logs.front()).header().rate_hz;
 
-    std::ofstream predictions;
-    if (!a->predictions.empty()) {
-      predictions.open(a->predictions);
-      if (!predictions) throw sim::Error(a->predictions + ": cannot write");
-      predictions << "log,origin_frame,origin_t_s,method,site,axis,h,forecast,truth\n";
+    // Outputs: never one of the logs, never each other; written whole or not at all.
+    for (const std::string* out : {&a->predictions, &a->plot})
+      if (!out->empty()) sim::refuse_inputs(*out, a->logs);
+    if (!a->predictions.empty() && !a->plot.empty()) {
+      if (a->predictions == a->plot) throw UsageError("--predictions and --plot name one file");
+      sim::refuse_inputs(a->plot, {a->predictions});
     }
-    // Forecast rows are the target sites, resolved the way replay() resolves them.
-    std::vector<std::string> targets = o.targets;
-    if (targets.empty())
-      targets = o.sites.empty() ? sim::LogReader(a->logs.front()).header().sites : o.sites;
-    std::string plot_data;
+    std::optional<sim::OutputFile> predictions, png;
+    if (!a->predictions.empty()) {
+      predictions.emplace(a->predictions);
+      predictions->stream() << "log,origin_frame,origin_t_s,method,site,axis,h,forecast,truth\n";
+    }
+    std::optional<sim::ScratchDir> scratch;  // gnuplot's data, removed on the way out
     std::ofstream plot_out;
+    if (!a->plot.empty()) {
+      png.emplace(a->plot);
+      scratch.emplace();
+      plot_out.open(scratch->path() / "forecasts.csv");
+      if (!plot_out) throw sim::Error("--plot: cannot write in " + scratch->path().string());
+    }
+    std::vector<std::string> targets;  // forecast rows: 3 per target site
+    double rate_hz = 0;
     int plot_target = -1;
-    Eigen::Array3d plot_lo = Eigen::Array3d::Constant(1e300), plot_hi = -plot_lo;
     std::string plot_site;
+    o.on_start = [&](const sim::ReplayResult& r) {
+      targets = r.targets;
+      rate_hz = r.rate_hz;
+      if (!png) return;
+      plot_site = a->plot_site.empty() ? targets.front() : a->plot_site;
+      auto it = std::find(targets.begin(), targets.end(), plot_site);
+      if (it == targets.end())
+        throw UsageError("--plot-site '" + plot_site + "' is not a forecast site");
+      plot_target = static_cast<int>(it - targets.begin());
+    };
+    Eigen::Array3d plot_lo = Eigen::Array3d::Constant(1e300), plot_hi = -plot_lo;
+    std::vector<std::string> site_fields;  // csv_field of each target, made once
     auto sink = [&](const sim::OriginForecast& f) {
       static const char* axes[] = {"ax", "ay", "az"};
-      if (predictions.is_open()) {
+      if (predictions) {
+        if (site_fields.empty())
+          for (const auto& t : targets) site_fields.push_back(csv_field(t));
+        std::ostream& p = predictions->stream();
         for (std::size_t k = 0; k < f.forecasts.size(); ++k)
           for (Eigen::Index r = 0; r < f.truth.rows(); ++r)
             for (Eigen::Index h = 0; h < f.truth.cols(); ++h)
-              predictions << f.log << "," << f.frame << "," << fmt(f.t_s) << "," << methods[k]
-                          << "," << targets[static_cast<std::size_t>(r / 3)] << "," << axes[r % 3]
-                          << "," << h + 1 << "," << fmt(f.forecasts[k](r, h)) << ","
-                          << fmt(f.truth(r, h)) << "\n";
+              p << f.log << "," << f.frame << "," << fmt(f.t_s) << "," << methods[k] << ","
+                << site_fields[static_cast<std::size_t>(r / 3)] << "," << axes[r % 3] << ","
+                << h + 1 << "," << fmt(f.forecasts[k](r, h)) << "," << fmt(f.truth(r, h)) << "\n";
       }
       if (plot_out.is_open() && f.log == 0) {
         const Eigen::Index h = hmax - 1;
@@ -250,24 +252,22 @@ void add_replay_command(CLI::App& app) {
         plot_out << "\n";
       }
     };
-    if (!a->plot.empty()) {
-      plot_site = a->plot_site.empty() ? targets.front() : a->plot_site;
-      auto it = std::find(targets.begin(), targets.end(), plot_site);
-      if (it == targets.end())
-        throw sim::Error("--plot-site '" + plot_site + "' is not a forecast site");
-      plot_target = static_cast<int>(it - targets.begin());
-      plot_data = a->plot + ".csv";
-      plot_out.open(plot_data);
-      if (!plot_out) throw sim::Error(a->plot + ": cannot write beside it");
-    }
     const sim::ReplayResult r = sim::replay(a->logs, o, sink);
     for (const auto& note : r.notes) std::cerr << "takens: " << note << "\n";
+    if (r.origins_scored == 0) throw sim::Error(why_nothing_scored(r, o, hmax));
     print(r, o.horizons, a->format, rate_hz);
-    if (plot_out.is_open()) {
+    if (predictions) predictions->commit();
+    if (png) {
       plot_out.close();
+      if (!plot_out) throw sim::Error("--plot: cannot write in " + scratch->path().string());
       if (plot_lo(0) > plot_hi(0)) throw sim::Error("--plot: no scored forecast to draw");
-      plot(a->plot, plot_data, plot_site, hmax, rate_hz, plot_lo, plot_hi, methods.front());
-      std::remove(plot_data.c_str());
+      const std::string drawn = (scratch->path() / "plot.png").string();
+      run_gnuplot(replay_plot_script(drawn, (scratch->path() / "forecasts.csv").string(), plot_site,
+                                     hmax, rate_hz, plot_lo, plot_hi, methods.front()));
+      std::ifstream in(drawn, std::ios::binary);
+      if (!in) throw sim::Error("--plot: gnuplot wrote no image");
+      png->stream() << in.rdbuf();
+      png->commit();
       std::cerr << "takens: wrote " << a->plot << "\n";
     }
   });

@@ -5,6 +5,7 @@
 #include "takens/sim/accelerometer.hpp"
 #include "takens/sim/bvh.hpp"
 #include "takens/sim/h36m.hpp"
+#include "takens/sim/output_file.hpp"
 #include "takens/sim/xsens_text.hpp"
 
 #include <cstdio>
@@ -36,17 +37,25 @@ void add_simulate_command(CLI::App& app) {
   cmd->add_option("--sites", a->sites, "M1, M5, M17 or comma-separated joint names")
       ->capture_default_str();
   cmd->add_option("--model", a->model, "ideal (the paper: second difference, world frame) or imu")
+      ->check(CLI::IsMember({"ideal", "imu"}))
       ->capture_default_str();
-  cmd->add_option("--rate", a->rate_hz, "sensor rate in Hz (0: the motion's own rate)")
+  // Bounded as record's --rate is: a log of 10 kHz is already 100 times a body's bandwidth.
+  cmd->add_option("--rate", a->rate_hz, "sensor rate in Hz, up to 10000 (0: the motion's own)")
+      ->check(CLI::Range(0.0, 10000.0))
       ->capture_default_str();
   cmd->add_option("--seed", a->seed, "seed of noise, bias and drops")->capture_default_str();
-  cmd->add_option("--drop", a->drop, "probability that a sample is dropped")->capture_default_str();
+  cmd->add_option("--drop", a->drop, "probability that a sample is dropped")
+      ->check(CLI::Range(0.0, 1.0))
+      ->capture_default_str();
   cmd->add_option("--lowpass", a->lowpass_hz,
                   "zero-phase low-pass of the positions first, Hz (0: none, the paper's model)")
+      ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
-  cmd->add_option("--scale", a->scale, "BVH: metres per file unit (0: inferred)");
+  cmd->add_option("--scale", a->scale, "BVH: metres per file unit (0: inferred)")
+      ->check(CLI::NonNegativeNumber);
   cmd->add_option("-o,--output", a->out, "the log to write (- for standard output)")->required();
   cmd->callback([a] {
+    sim::refuse_inputs(a->out, {a->motion});
     const sim::SensorModel model = sim::parse_sensor_model(a->model);
     sim::SimulateOptions so;
     so.rate_hz = a->rate_hz;
@@ -83,6 +92,7 @@ void add_convert_command(CLI::App& app) {
   mtw->add_option("FILES", *files, "LB LF RF: the three exports")->required()->expected(3);
   mtw->add_option("-o,--output", *out, "the log to write")->required();
   mtw->callback([files, out] {
+    sim::refuse_inputs(*out, *files);
     const auto stats = sim::convert_xsens_mtw((*files)[0], (*files)[1], (*files)[2], *out);
     std::fprintf(
         stderr,

@@ -3,6 +3,7 @@
 
 #include <CLI/CLI.hpp>
 
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -21,7 +22,18 @@ void add_fake_device_command(CLI::App& app);
 #endif
 
 // Shared helpers for the subcommands.
+
+// A usage error found after parsing (a value out of its range, a bad list): main() prints it
+// with a pointer to --help and exits 2 (runtime errors, takens::sim::Error, exit 1).
+class UsageError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// "5,10,20" -> {5, 10, 20}; throws UsageError naming `option`.
 std::vector<int> parse_int_list(const std::string& text, const std::string& option);
+// --horizons: each within 1..max_frames, none twice (a repeated horizon is refused).
+std::vector<int> parse_horizons(const std::string& text, int max_frames);
 bool stderr_is_terminal();
 
 }  // namespace takens::cli

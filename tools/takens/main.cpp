@@ -1,13 +1,20 @@
 // takens: anticipate human body motion from body-worn accelerometers (DMD with delays).
+//
+// Exit status: 0 success; 1 a runtime error (a bad file, a failed write, nothing to score);
+// 2 a usage error (an unknown subcommand or option, a value out of its range). Every message
+// starts with "takens:".
 #include "commands.hpp"
 
 #include "takens/sim/motion.hpp"
 
+#include <unistd.h>
+#include <cerrno>
 #include <cstdio>
+#include <cstring>
 #include <exception>
+#include <functional>
 #include <iostream>
 #include <sstream>
-#include <unistd.h>
 
 namespace takens::cli {
 
@@ -24,21 +31,54 @@ std::vector<int> parse_int_list(const std::string& text, const std::string& opti
       used = 0;
     }
     if (used == 0 || used != item.size())
-      throw sim::Error(option + ": '" + item + "' is not a whole number");
+      throw UsageError(option + ": '" + item + "' is not a whole number");
     out.push_back(v);
   }
-  if (out.empty()) throw sim::Error(option + ": empty list");
+  if (out.empty()) throw UsageError(option + ": empty list");
   return out;
 }
 
-bool stderr_is_terminal() { return isatty(fileno(stderr)) != 0; }
+std::vector<int> parse_horizons(const std::string& text, int max_frames) {
+  std::vector<int> out = parse_int_list(text, "--horizons");
+  for (std::size_t i = 0; i < out.size(); ++i) {
+    if (out[i] < 1 || out[i] > max_frames)
+      throw UsageError("--horizons: " + std::to_string(out[i]) + " is outside 1.." +
+                       std::to_string(max_frames) + " frames");
+    for (std::size_t k = 0; k < i; ++k)
+      if (out[k] == out[i])
+        throw UsageError("--horizons: " + std::to_string(out[i]) + " is given twice");
+  }
+  return out;
+}
+
+bool stderr_is_terminal() {
+  return isatty(fileno(stderr)) != 0;
+}
 
 }  // namespace takens::cli
 
+namespace {
+
+int usage_error(const std::string& what, const std::string& sub) {
+  std::cerr << "takens: " << what << "\n"
+            << "takens: run 'takens " << (sub.empty() ? "" : sub + " ") << "--help' for usage\n";
+  return 2;
+}
+
+// What CLI11 reports, in our words and on one line.
+std::string one_line(std::string s) {
+  for (char& c : s)
+    if (c == '\n') c = ' ';
+  while (!s.empty() && s.back() == ' ') s.pop_back();
+  return s;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
-  CLI::App app{"takens: short-term anticipation of human body motion by DMD with delays"};
+  CLI::App app{"takens: short-term anticipation of human body motion by DMD with delays", "takens"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "takens 0.1.0");
+  app.set_version_flag("--version", "takens " TAKENS_VERSION);
   takens::cli::add_eval_command(app);
   takens::cli::add_simulate_command(app);
   takens::cli::add_convert_command(app);
@@ -49,13 +89,33 @@ int main(int argc, char** argv) {
   takens::cli::add_anticipate_command(app);
   takens::cli::add_fake_device_command(app);
 #endif
+  // An unknown first word is an unknown subcommand (CLI11 would call it an extra argument).
+  std::string sub;
+  if (argc > 1 && argv[1][0] != '-') {
+    sub = argv[1];
+    const CLI::App& top = app;
+    std::string names;
+    bool known = false;
+    for (const CLI::App* s : top.get_subcommands(
+             std::function<bool(const CLI::App*)>([](const CLI::App*) { return true; }))) {
+      names += (names.empty() ? "" : ", ") + s->get_name();
+      known = known || s->get_name() == sub;
+    }
+    if (!known)
+      return usage_error("unknown subcommand '" + sub + "' (the subcommands: " + names + ")", "");
+  }
   try {
     app.parse(argc, argv);
+    // Everything printed reached its destination, or the run failed.
+    std::cout.flush();
+    if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
+      throw takens::sim::Error(std::string("standard output: write failed: ") +
+                               std::strerror(errno ? errno : EIO));
   } catch (const CLI::ParseError& e) {
-    return app.exit(e);
-  } catch (const takens::sim::Error& e) {
-    std::cerr << "takens: error: " << e.what() << "\n";
-    return 1;
+    if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
+    return usage_error(one_line(e.what()), sub);
+  } catch (const takens::cli::UsageError& e) {
+    return usage_error(e.what(), sub);
   } catch (const std::exception& e) {
     std::cerr << "takens: error: " << e.what() << "\n";
     return 1;

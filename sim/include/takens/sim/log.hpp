@@ -8,10 +8,14 @@
 //
 // LogWriter writes row by row (optionally flushing each row, for a recorder that may be killed);
 // LogReader streams row by row and never holds more than one line, so a log of hours costs the
-// memory of one row. Malformed input throws takens::sim::Error "file:line:column: problem" (the
-// column is the 1-based cell number). A last line cut off mid-row (no final newline, or fewer
-// cells than the header) is not an error: the reader stops before it and truncated() says so.
-// read_log()/write_log() are whole-log conveniences built on them.
+// memory of one row; it reads a file, "-" (standard input) or a pipe once, front to back, in one
+// pass (read(2) into a buffer, std::from_chars). Malformed input throws takens::sim::Error
+// "file:line:column: problem" (the column is the 1-based cell number; a bad cell is quoted, cut to
+// 40 characters). A UTF-8 byte-order mark before the first line is skipped; CRLF line ends are
+// read, a CR inside a line (CR-only line ends) is an error. A last line cut off mid-row (no final
+// newline, or fewer cells than the header) is not an error: the reader stops before it and
+// truncated() says so. read_log()/write_log() are whole-log conveniences built on them; write_log()
+// writes a temporary file and renames it into place when whole (output_file.hpp).
 #pragma once
 
 #include "takens/sim/motion.hpp"
@@ -28,6 +32,10 @@
 namespace takens::sim {
 
 inline constexpr int kLogFormatVersion = 1;
+// The largest acceleration a log holds, m/s^2 (about 100,000 g, the top of shock accelerometers):
+// the writer refuses a larger value and the reader reports it as file:line:column, so that no
+// squared error or mean overflows to inf.
+inline constexpr double kLogMaxAbsAccel = 1e6;
 
 struct LogHeader {
   std::vector<std::string> sites;  // site names, in column order

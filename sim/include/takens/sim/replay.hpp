@@ -10,8 +10,11 @@
 //
 // Dropped samples (empty cells) are never filled in: a frame with any context site missing
 // restarts the stream (the next origin needs `context` whole frames again; counted as a gap),
-// and an origin whose future holds a dropped sample is not scored (counted). Memory: the window
-// and the pending forecasts, O((context + horizon) channels); the per-origin errors for medians.
+// and an origin whose future holds a dropped sample is not scored (counted). Memory is fixed,
+// whatever the length of the logs: the anticipators, the pending forecasts (O(horizon / stride
+// x horizon x channels), made once), and per method, site and horizon a running sum, a running
+// worst ratio to zero-order hold (exact) and a MedianHistogram: the medians are within
+// MedianHistogram::kRelativeError (0.049 %) of the exact ones (median_histogram.hpp).
 #pragma once
 
 #include "takens/sim/forecaster.hpp"
@@ -25,10 +28,14 @@
 namespace takens::sim {
 
 // Capacities of the anticipator replay runs (lib/anticipator.hpp is fixed-capacity).
-inline constexpr int kReplayMaxChannels = 64;
+inline constexpr int kReplayMaxChannels = 96;  // 32 sensors, as many as record writes
 inline constexpr int kReplayMaxContext = 400;
 inline constexpr int kReplayMaxColumns = 160;  // context - delays (the robust core: 3/2 of it)
 inline constexpr int kReplayMaxHorizon = 200;
+// --realtime: a step between rows longer than this is said (ReplayOptions::warn) and not slept.
+inline constexpr double kRealtimeMaxJumpS = 10.0;
+
+struct ReplayResult;
 
 struct ReplayOptions {
   std::vector<std::string> sites;    // context sites (M); empty: every site of the log
@@ -44,6 +51,10 @@ struct ReplayOptions {
   // clamping, no runaway guard), as the paper's reproduction needs.
   bool clamp_unstable = false;
   double runaway_factor = 0.0;
+  // Called once the first log's header is read: result.targets and result.rate_hz are set.
+  std::function<void(const ReplayResult&)> on_start;
+  // Warnings while replaying (a time jump under --realtime); unset: they go to ReplayResult::notes.
+  std::function<void(const std::string&)> warn;
 };
 
 // One forecast origin's forecasts, handed to a sink (for --predictions and --plot).
@@ -69,6 +80,7 @@ struct ReplayRow {
 struct ReplayResult {
   std::vector<std::string> methods;  // the streaming methods' labels, then "zero", "cv"
   std::vector<std::string> targets;
+  double rate_hz = 0.0;         // the first log's
   std::vector<ReplayRow> rows;  // method-major, sites in target order, then "all"
   std::int64_t frames = 0;      // rows read over all logs
   std::int64_t origins_scored = 0;
@@ -79,7 +91,8 @@ struct ReplayResult {
   std::vector<std::string> notes;   // one line per truncated log, ...
 };
 
-// Replays `logs` (all with the same sites). `sink`, when set, receives each scored origin.
+// Replays `logs` (all with the same sites), each read once, front to back ("-": standard input,
+// once at most). `sink`, when set, receives each scored origin.
 // Throws Error for unreadable or malformed logs, sites absent from a log, bad options.
 ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& options,
                     const std::function<void(const OriginForecast&)>& sink = {});
