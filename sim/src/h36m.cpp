@@ -1,7 +1,8 @@
 #include "takens/sim/h36m.hpp"
 
-#include <hdf5.h>
+#include "hdf5_lazy.hpp"
 
+#include <algorithm>
 #include <memory>
 
 namespace takens::sim {
@@ -22,13 +23,14 @@ struct H5Handle {
 
 // Silences HDF5's own stack dump on stderr: errors are reported once, as our own message.
 struct QuietHdf5 {
+  const hdf5::Api& h5 = hdf5::api();
   H5E_auto2_t func = nullptr;
   void* data = nullptr;
   QuietHdf5() {
-    H5Eget_auto2(H5E_DEFAULT, &func, &data);
-    H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
+    h5.H5Eget_auto2(H5E_DEFAULT, &func, &data);
+    h5.H5Eset_auto2(H5E_DEFAULT, nullptr, nullptr);
   }
-  ~QuietHdf5() { H5Eset_auto2(H5E_DEFAULT, func, data); }
+  ~QuietHdf5() { h5.H5Eset_auto2(H5E_DEFAULT, func, data); }
 };
 
 }  // namespace
@@ -47,37 +49,55 @@ Motion read_h36m(const std::filesystem::path& file) {
   const std::string where = file.string() + ": ";
   if (!std::filesystem::exists(file)) throw Error(where + "no such file");
   QuietHdf5 quiet;
-  if (H5Fis_hdf5(file.c_str()) <= 0) throw Error(where + "not an HDF5 file");
-  H5Handle f{H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT), H5Fclose};
+  const hdf5::Api& h5 = quiet.h5;
+  if (h5.H5Fis_hdf5(file.c_str()) <= 0) throw Error(where + "not an HDF5 file");
+  H5Handle f{h5.H5Fopen(file.c_str(), 0x0000u /* H5F_ACC_RDONLY, whose macro calls H5check() */,
+                        H5P_DEFAULT),
+             h5.H5Fclose};
   if (f.id < 0) throw Error(where + "cannot open as HDF5 (corrupt?)");
-  if (H5Lexists(f.id, kDataset, H5P_DEFAULT) <= 0)
+  if (h5.H5Lexists(f.id, kDataset, H5P_DEFAULT) <= 0)
     throw Error(where + "no dataset '" + kDataset + "'");
-  H5Handle ds{H5Dopen2(f.id, kDataset, H5P_DEFAULT), H5Dclose};
+  H5Handle ds{h5.H5Dopen2(f.id, kDataset, H5P_DEFAULT), h5.H5Dclose};
   if (ds.id < 0) throw Error(where + "cannot open dataset '" + kDataset + "'");
-  H5Handle space{H5Dget_space(ds.id), H5Sclose};
-  if (H5Sget_simple_extent_ndims(space.id) != 2)
+  H5Handle space{h5.H5Dget_space(ds.id), h5.H5Sclose};
+  if (h5.H5Sget_simple_extent_ndims(space.id) != 2)
     throw Error(where + "dataset '" + kDataset + "' is not 2-D");
   hsize_t dims[2] = {0, 0};
-  H5Sget_simple_extent_dims(space.id, dims, nullptr);
+  h5.H5Sget_simple_extent_dims(space.id, dims, nullptr);
   if (dims[0] != 3 * kAllJoints)
     throw Error(where + "dataset '" + kDataset + "' has shape (" + std::to_string(dims[0]) + ", " +
                 std::to_string(dims[1]) + "), expected (96, frames)");
   const auto frames = static_cast<Eigen::Index>(dims[1]);
-  // HDF5 is row-major: a (96, N) dataset is, in memory, N-major rows of 96 -> an Eigen
-  // column-major 96 x N matrix with the rows as-is would need a transpose; read into N x 96
-  // column-major, i.e. row-major (96, N).
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> all(3 * kAllJoints,
-                                                                             frames);
-  if (frames > 0 &&
-      H5Dread(ds.id, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, all.data()) < 0)
-    throw Error(where + "cannot read dataset '" + kDataset + "' (corrupt?)");
+  const auto kept = static_cast<Eigen::Index>(3 * h36m_joint_ids().size());
+  // One read of the rows of the 17 joints kept (their runs of consecutive joints as one
+  // hyperslab selection), into a row-major (51, N) buffer: the file's layout. HDF5 cannot
+  // transpose, so one copy makes the column-major 51 x N of Motion (one frame per column).
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows(kept, frames);
+  if (frames > 0) {
+    H5Handle file_space{h5.H5Dget_space(ds.id), h5.H5Sclose};
+    const auto& ids = h36m_joint_ids();
+    bool first = true;
+    for (std::size_t j = 0; j < ids.size();) {
+      std::size_t run = 1;
+      while (j + run < ids.size() && ids[j + run] == ids[j] + static_cast<int>(run)) ++run;
+      const hsize_t start[2] = {3 * static_cast<hsize_t>(ids[j]), 0};
+      const hsize_t count[2] = {3 * static_cast<hsize_t>(run), dims[1]};
+      if (h5.H5Sselect_hyperslab(file_space.id, first ? H5S_SELECT_SET : H5S_SELECT_OR, start,
+                                 nullptr, count, nullptr) < 0)
+        throw Error(where + "cannot select the joints of dataset '" + kDataset + "'");
+      first = false;
+      j += run;
+    }
+    const hsize_t mem_dims[2] = {static_cast<hsize_t>(kept), dims[1]};
+    H5Handle mem_space{h5.H5Screate_simple(2, mem_dims, nullptr), h5.H5Sclose};
+    if (h5.H5Dread(ds.id, h5.native_double(), mem_space.id, file_space.id, H5P_DEFAULT,
+                   rows.data()) < 0)
+      throw Error(where + "cannot read dataset '" + kDataset + "' (corrupt?)");
+  }
 
   Motion m;
   m.joint_names = h36m_joint_names();
-  m.positions.resize(3 * static_cast<Eigen::Index>(h36m_joint_ids().size()), frames);
-  for (std::size_t j = 0; j < h36m_joint_ids().size(); ++j)
-    m.positions.middleRows(3 * static_cast<Eigen::Index>(j), 3) =
-        all.middleRows(3 * h36m_joint_ids()[j], 3);
+  m.positions = rows;  // the one transposing copy
   if (!m.positions.allFinite()) throw Error(where + "dataset holds NaN or infinite values");
   m.rate_hz = kRateHz;
   m.unit = std::string("mm");

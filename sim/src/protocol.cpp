@@ -9,6 +9,8 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <condition_variable>
+#include <deque>
 #include <map>
 #include <mutex>
 #include <numbers>
@@ -233,47 +235,82 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
     for (int k = 0; k < 3; ++k) target_rows.push_back(3 * j + k);
   }
 
-  std::vector<std::string> actions;
-  std::vector<Eigen::MatrixXd> takes;
-  std::vector<int> take_action;
-  for (const auto& f : files) {
-    const Motion m = read_h36m(f);
-    Eigen::MatrixXd sig = select(m, o.sites).positions;
-    if (o.signal == Signal::acceleration) sig = second_difference(sig);
-    const std::string a = h36m_action(f);
-    auto it = std::find(actions.begin(), actions.end(), a);
-    take_action.push_back(static_cast<int>(it - actions.begin()));
-    if (it == actions.end()) actions.push_back(a);
-    takes.push_back(std::move(sig));
-  }
-
+  // Workers start at once and take windows as the takes are read (one take at a time, on this
+  // thread): reading overlaps the fits. Deques keep the takes and results where they are while
+  // more are appended.
   const int chunk = o.reconstruct ? o.context : o.context + o.chunk_extra;
-  std::vector<Window> windows;
-  for (std::size_t t = 0; t < takes.size(); ++t)
-    for (Eigen::Index s = 0; s + chunk <= takes[t].cols(); s += chunk)
-      windows.push_back({take_action[t], &takes[t], s});
-  if (windows.empty())
-    throw Error("no take is long enough for one chunk of " + std::to_string(chunk) + " frames");
-
-  const auto loop_start = std::chrono::steady_clock::now();
-  std::vector<WindowResult> results(windows.size());
-  std::atomic<std::size_t> next{0}, done{0};
+  std::vector<std::string> actions;
+  std::deque<Eigen::MatrixXd> takes;
+  std::deque<Window> windows;
+  std::deque<WindowResult> results;
+  std::mutex mutex;  // guards windows, results, next, reading_done (elements stay in place)
+  std::condition_variable more;
+  std::size_t next = 0;
+  bool reading_done = false;
+  std::atomic<std::size_t> done{0};
   std::mutex progress_mutex;
+  const auto loop_start = std::chrono::steady_clock::now();
   auto worker = [&] {
-    for (std::size_t i; (i = next.fetch_add(1)) < windows.size();) {
-      results[i] = run_window(windows[i], o, target_rows);
+    for (;;) {
+      const Window* w = nullptr;
+      WindowResult* res = nullptr;
+      std::size_t total = 0;
+      {
+        std::unique_lock lock(mutex);
+        more.wait(lock, [&] { return next < windows.size() || reading_done; });
+        if (next >= windows.size()) return;
+        w = &windows[next];
+        res = &results[next];
+        ++next;
+        total = reading_done ? windows.size() : 0;
+      }
+      *res = run_window(*w, o, target_rows);
       const std::size_t d = done.fetch_add(1) + 1;
-      if (o.progress && (d % 16 == 0 || d == windows.size())) {
+      if (o.progress && total > 0 && (d % 16 == 0 || d == total)) {
         std::lock_guard lock(progress_mutex);
-        o.progress(d, windows.size());
+        o.progress(d, total);
       }
     }
   };
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
-  const unsigned n_threads =
-      std::min<unsigned>(o.threads > 0 ? unsigned(o.threads) : hw, unsigned(windows.size()));
+  const unsigned n_threads = o.threads > 0 ? unsigned(o.threads) : hw;
   std::vector<std::thread> pool;
-  for (unsigned t = 1; t < n_threads; ++t) pool.emplace_back(worker);
+  auto finish = [&] {
+    {
+      std::lock_guard lock(mutex);
+      reading_done = true;
+    }
+    more.notify_all();
+  };
+  try {
+    for (unsigned t = 1; t < n_threads; ++t) pool.emplace_back(worker);
+    for (const auto& f : files) {
+      const Motion m = read_h36m(f);
+      Eigen::MatrixXd sig =
+          o.sites == h36m_joint_names() ? m.positions : select(m, o.sites).positions;
+      if (o.signal == Signal::acceleration) sig = second_difference(sig);
+      const std::string a = h36m_action(f);
+      auto it = std::find(actions.begin(), actions.end(), a);
+      const int action = static_cast<int>(it - actions.begin());
+      if (it == actions.end()) actions.push_back(a);
+      std::lock_guard lock(mutex);
+      takes.push_back(std::move(sig));
+      for (Eigen::Index s0 = 0; s0 + chunk <= takes.back().cols(); s0 += chunk) {
+        windows.push_back({action, &takes.back(), s0});
+        results.emplace_back();
+      }
+      more.notify_all();
+    }
+  } catch (...) {
+    finish();
+    for (auto& t : pool) t.join();
+    throw;
+  }
+  finish();
+  if (windows.empty()) {
+    for (auto& t : pool) t.join();
+    throw Error("no take is long enough for one chunk of " + std::to_string(chunk) + " frames");
+  }
   worker();
   for (auto& t : pool) t.join();
   if (o.loop_seconds)

@@ -429,3 +429,29 @@ TEST(CliIssue13, ByteOrderMarkAndCarriageReturns) {
 }
 
 }  // namespace
+
+namespace {
+
+// Issue 17: HDF5 (and the ~35 libraries it pulls in: libcurl, TLS, Kerberos) is loaded when a
+// Human3.6M take is read, not at every start of the program.
+TEST(CliIssue17, HdfFiveIsNotLoadedAtStart) {
+  FILE* p = popen((std::string("ldd '") + TAKENS_BIN + "'").c_str(), "r");
+  ASSERT_NE(p, nullptr);
+  std::string out;
+  std::array<char, 4096> buf{};
+  for (std::size_t n; (n = fread(buf.data(), 1, buf.size(), p)) > 0;) out.append(buf.data(), n);
+  pclose(p);
+  EXPECT_EQ(out.find("hdf5"), std::string::npos) << out;
+  EXPECT_EQ(out.find("libcurl"), std::string::npos) << out;
+  EXPECT_LT(count_lines(out), 16) << out;
+  // and it still reads takes when asked to
+  if (!takens::test::shared_data().empty() &&
+      std::filesystem::exists(takens::test::shared_data() / "h36m/S5/Walking 1.h5")) {
+    CliRun r =
+        takens("simulate '" + (takens::test::shared_data() / "h36m/S5/Walking 1.h5").string() +
+               "' --sites M5 -o /dev/null");
+    EXPECT_EQ(r.status, 0) << r.err;
+  }
+}
+
+}  // namespace

@@ -3,7 +3,8 @@
 // A take is an HDF5 file with one dataset `3D_positions`, shape (96, N) float64: 32 joints x
 // (x, y, z) in millimetres, world frame, z up, 50 Hz, one frame per column. read_h36m() keeps the
 // 17 joints of PROTOCOL.md in its order (m = 51 rows) and names them with h36m_joint_names().
-// Cost: one read of the dataset (96 N doubles); the file is closed before it returns.
+// Cost: one HDF5 read of the 51 rows kept (51 N doubles, the other 45 rows are not read) and one
+// transposing copy into the column-major positions; the file is closed before it returns.
 #pragma once
 
 #include "takens/sim/motion.hpp"

@@ -5,7 +5,8 @@
 // next h frames are the truth for horizon h. The error of a chunk at horizon h is the mean of
 // squared differences over all target observables and all h predicted frames (eq. 7), and an
 // action's error the mean over its chunks, every take of the action pooled. Windows are
-// independent and run on `threads` threads. Cost: one DMDd fit per chunk (see dmd.hpp).
+// independent and run on `threads` threads, which start on the first take's windows while the
+// next takes are read. Cost: one DMDd fit per chunk (see dmd.hpp).
 #pragma once
 
 #include "takens/dmd.hpp"
@@ -52,7 +53,9 @@ struct EvalOptions {
   int threads = 0;                    // 0: every hardware thread
   // Called now and then from a worker thread (serialised) with windows done and total.
   std::function<void(std::size_t done, std::size_t total)> progress;
-  double* loop_seconds = nullptr;  // when set: wall time of the window loop (files read)
+  // When set: wall time from the workers' start to the last window done (the files are read
+  // while the first windows run).
+  double* loop_seconds = nullptr;
 };
 
 struct ActionResult {

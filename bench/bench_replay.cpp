@@ -1,0 +1,88 @@
+// takens_bench, replay: the parts of `takens replay` timed alone, for bench/replay_speed.sh.
+//
+//   replay_model/<method>: push one frame and forecast 20 frames ahead, every frame, through the
+//     Forecaster replay builds (its capacities, sim/replay.hpp), context 100, 80 delays, on the
+//     frames of the log in $TAKENS_BENCH_LOG (the bundled walk simulated, M5, without it): the
+//     model's share of a replay, per frame.
+//   log_parse: LogReader over the whole of that log, bytes per second (the parse rate).
+#include <benchmark/benchmark.h>
+
+#include "takens/sim/accelerometer.hpp"
+#include "takens/sim/bvh.hpp"
+#include "takens/sim/log.hpp"
+#include "takens/sim/replay.hpp"
+
+#include <cstdlib>
+#include <filesystem>
+
+namespace {
+
+constexpr int kContext = 100;
+constexpr int kDelays = 80;
+constexpr int kHorizon = 20;
+
+// The log benchmarked: $TAKENS_BENCH_LOG, or the bundled walk simulated into a temporary file.
+const std::string& bench_log() {
+  static const std::string path = [] {
+    if (const char* p = std::getenv("TAKENS_BENCH_LOG"); p && *p) return std::string(p);
+    const auto bvh = std::filesystem::path(TAKENS_SOURCE_DIR) / "data/samples/cmu_02_01_walk.bvh";
+    takens::sim::SimulateOptions so;
+    so.rate_hz = 100;
+    so.lowpass_hz = 10;
+    const auto log = takens::sim::simulate(takens::sim::read_bvh(bvh.string(), {}),
+                                           takens::sim::site_names(takens::sim::SiteSet::M5),
+                                           takens::sim::SensorModel{}, so);
+    const std::string out = (std::filesystem::temp_directory_path() / "takens_bench_walk.csv");
+    takens::sim::write_log(out, log);
+    return out;
+  }();
+  return path;
+}
+
+const takens::sim::AccelerometerLog& bench_frames() {
+  static const auto log = takens::sim::read_log(bench_log());
+  return log;
+}
+
+void replay_model(benchmark::State& state, takens::sim::StreamMethod method) {
+  const auto& log = bench_frames();
+  takens::sim::ForecasterSettings fs;
+  fs.method = method;
+  fs.channels = static_cast<int>(log.accel.rows());
+  fs.context = kContext;
+  fs.delays = kDelays;
+  auto f =
+      takens::sim::make_forecaster<takens::sim::kReplayMaxChannels, takens::sim::kReplayMaxContext,
+                                   takens::sim::kReplayMaxColumns, takens::sim::kReplayMaxHorizon>(
+          fs);
+  Eigen::MatrixXd out(fs.channels, kHorizon);
+  Eigen::Index k = 0;
+  for (; k < kContext; ++k) f->push(log.accel.col(k).data());
+  for (auto _ : state) {
+    f->push(log.accel.col(k).data());
+    benchmark::DoNotOptimize(f->forecast(kHorizon, out.data()));
+    benchmark::DoNotOptimize(out.data());
+    if (++k == log.accel.cols()) k = 0;  // (a refit over the seam: as the repeated log has)
+  }
+  state.SetLabel(std::to_string(fs.channels) + " channels");
+}
+BENCHMARK_CAPTURE(replay_model, robust, takens::sim::StreamMethod::robust)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(replay_model, paper, takens::sim::StreamMethod::paper)
+    ->Unit(benchmark::kMicrosecond);
+
+void log_parse(benchmark::State& state) {
+  const auto bytes = static_cast<std::int64_t>(std::filesystem::file_size(bench_log()));
+  std::int64_t rows = 0;
+  for (auto _ : state) {
+    takens::sim::LogReader reader(bench_log());
+    takens::sim::LogRow row;
+    while (reader.next(row)) benchmark::DoNotOptimize(row.accel.data());
+    rows = reader.rows();
+  }
+  state.SetBytesProcessed(state.iterations() * bytes);
+  state.counters["rows"] = static_cast<double>(rows);
+}
+BENCHMARK(log_parse)->Unit(benchmark::kMillisecond);
+
+}  // namespace
