@@ -12,7 +12,6 @@
 #include <cstdio>
 #include <cstring>
 #include <exception>
-#include <functional>
 #include <iostream>
 #include <sstream>
 
@@ -76,33 +75,48 @@ std::string one_line(std::string s) {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Start-up costs: a command builds the parser of its own subcommand only (all of them for
+  // --help or an unknown word), and --version prints before any parser is built.
+  if (argc == 2 && std::strcmp(argv[1], "--version") == 0) {
+    std::cout << "takens " TAKENS_VERSION "\n";
+    return std::cout.flush() ? 0 : 1;
+  }
+  struct Subcommand {
+    const char* name;
+    void (*add)(CLI::App&);
+  };
+  static constexpr Subcommand kSubcommands[] = {
+    {"eval", takens::cli::add_eval_command},
+    {"simulate", takens::cli::add_simulate_command},
+    {"convert", takens::cli::add_convert_command},
+    {"replay", takens::cli::add_replay_command},
+#if defined(TAKENS_HAVE_DRIVERS)
+    {"devices", takens::cli::add_devices_command},
+    {"record", takens::cli::add_record_command},
+    {"anticipate", takens::cli::add_anticipate_command},
+    {"fake-device", takens::cli::add_fake_device_command},
+#endif
+  };
   CLI::App app{"takens: short-term anticipation of human body motion by DMD with delays", "takens"};
   app.require_subcommand(1);
   app.set_version_flag("--version", "takens " TAKENS_VERSION);
-  takens::cli::add_eval_command(app);
-  takens::cli::add_simulate_command(app);
-  takens::cli::add_convert_command(app);
-  takens::cli::add_replay_command(app);
-#if defined(TAKENS_HAVE_DRIVERS)
-  takens::cli::add_devices_command(app);
-  takens::cli::add_record_command(app);
-  takens::cli::add_anticipate_command(app);
-  takens::cli::add_fake_device_command(app);
-#endif
   // An unknown first word is an unknown subcommand (CLI11 would call it an extra argument).
   std::string sub;
+  const Subcommand* chosen = nullptr;
   if (argc > 1 && argv[1][0] != '-') {
     sub = argv[1];
-    const CLI::App& top = app;
     std::string names;
-    bool known = false;
-    for (const CLI::App* s : top.get_subcommands(
-             std::function<bool(const CLI::App*)>([](const CLI::App*) { return true; }))) {
-      names += (names.empty() ? "" : ", ") + s->get_name();
-      known = known || s->get_name() == sub;
+    for (const Subcommand& s : kSubcommands) {
+      names += (names.empty() ? "" : ", ") + std::string(s.name);
+      if (sub == s.name) chosen = &s;
     }
-    if (!known)
+    if (!chosen)
       return usage_error("unknown subcommand '" + sub + "' (the subcommands: " + names + ")", "");
+  }
+  if (chosen) {
+    chosen->add(app);
+  } else {
+    for (const Subcommand& s : kSubcommands) s.add(app);
   }
   try {
     app.parse(argc, argv);
