@@ -72,7 +72,9 @@ Motion read_h36m(const std::filesystem::path& file) {
   // One read of the rows of the 17 joints kept (their runs of consecutive joints as one
   // hyperslab selection), into a row-major (51, N) buffer: the file's layout. HDF5 cannot
   // transpose, so one copy makes the column-major 51 x N of Motion (one frame per column).
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows(kept, frames);
+  // (The buffer is kept from one take to the next: fresh pages cost a fault each.)
+  thread_local Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows;
+  rows.resize(kept, frames);
   if (frames > 0) {
     H5Handle file_space{h5.H5Dget_space(ds.id), h5.H5Sclose};
     const auto& ids = h36m_joint_ids();

@@ -285,9 +285,9 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   try {
     for (unsigned t = 1; t < n_threads; ++t) pool.emplace_back(worker);
     for (const auto& f : files) {
-      const Motion m = read_h36m(f);
+      Motion m = read_h36m(f);
       Eigen::MatrixXd sig =
-          o.sites == h36m_joint_names() ? m.positions : select(m, o.sites).positions;
+          o.sites == h36m_joint_names() ? std::move(m.positions) : select(m, o.sites).positions;
       if (o.signal == Signal::acceleration) sig = second_difference(sig);
       const std::string a = h36m_action(f);
       auto it = std::find(actions.begin(), actions.end(), a);
