@@ -38,6 +38,7 @@ add_subdirectory(sim)
 if(TAKENS_BUILD_DRIVERS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/drivers/CMakeLists.txt)
   add_subdirectory(drivers)
 endif()
+add_subdirectory(sinks)  # the live view and OSC of `takens anticipate` (issue 16)
 add_subdirectory(tools)
 
 if(TAKENS_BUILD_TESTS)

@@ -14,7 +14,7 @@ target_link_libraries(takens PRIVATE takens::core takens::sim CLI11::CLI11 Threa
 # `takens --version` prints project(VERSION) of the top CMakeLists.txt.
 target_compile_definitions(takens PRIVATE TAKENS_VERSION="${PROJECT_VERSION}")
 if(TARGET takens::drivers)
-  target_link_libraries(takens PRIVATE takens::drivers)
+  target_link_libraries(takens PRIVATE takens::drivers takens::sinks)
   target_compile_definitions(takens PRIVATE TAKENS_HAVE_DRIVERS=1)
   # The live-device subcommands (issue 5): devices, record, anticipate, fake-device.
   target_sources(takens PRIVATE

@@ -263,7 +263,8 @@ TEST(Replay, RealtimeDoesNotSleepThroughAHugeTimeJump) {
 TEST(Replay, TakesThirtyTwoSensors) {
   AccelerometerLog log;
   const int sensors = 32, n = 140;
-  for (int s = 0; s < sensors; ++s) log.header.sites.push_back("S" + std::to_string(s));
+  for (int s = 0; s < sensors; ++s)
+    log.header.sites.push_back(std::string("S").append(std::to_string(s)));
   log.header.rate_hz = 100;
   log.t_s.resize(n);
   log.accel.resize(3 * sensors, n);

@@ -100,9 +100,11 @@ void add_eval_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--horizons", args->horizons, "forecast horizons in frames, comma-separated")
       ->capture_default_str();
-  cmd->add_option("--method", args->method,
-                  "dmdd (alias paper), robust (the issue-6 method, batch), zero or cv")
-      ->check(CLI::IsMember({"dmdd", "paper", "robust", "default", "zero", "cv"}))
+  cmd->add_option(
+         "--method", args->method,
+         "dmdd (alias paper), adaptive (the default of replay, batch), robust (the issue-6 "
+         "method, batch), zero or cv")
+      ->check(CLI::IsMember({"dmdd", "paper", "adaptive", "robust", "default", "zero", "cv"}))
       ->capture_default_str();
   cmd->add_option("--sites", args->sites, "context site set: M17, M5 or M1")
       ->check(CLI::IsMember({"M17", "M5", "M1"}, CLI::ignore_case))
@@ -139,7 +141,8 @@ void add_eval_command(CLI::App& app) {
     o.horizons = parse_horizons(args->horizons, o.chunk_extra);
     o.method = sim::parse_method(args->method);
     if (o.delays == 0 && !args->reconstruct &&
-        (o.method == sim::Method::dmdd || o.method == sim::Method::robust))
+        (o.method == sim::Method::dmdd || o.method == sim::Method::robust ||
+         o.method == sim::Method::adaptive))
       throw UsageError(
           "--delays 0: DMD with delays forecasts with 1 delay or more (0, plain "
           "DMD, is for --reconstruct)");

@@ -33,7 +33,7 @@ struct ReplayArgs {
   std::string plot;
   std::string plot_site;
   std::string format = "table";
-  std::string method = "robust";
+  std::string method = "adaptive";
 };
 
 // "M5F1" -> context M5, targets RightHand (F1 = the right hand, F5 = the M5 sites, F17 = M17).
@@ -93,7 +93,7 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
   std::cout << "mean squared error, (m/s^2)^2, over " << r.origins_scored << " forecast origins";
   if (rate_hz > 0) std::cout << " (" << rate_hz << " Hz)";
   std::cout << "\n";
-  std::cout << std::left << std::setw(8) << "method" << std::setw(12) << "site" << std::right;
+  std::cout << std::left << std::setw(10) << "method" << std::setw(12) << "site" << std::right;
   for (int h : horizons) {
     std::ostringstream c;
     c << "mean " << h;
@@ -103,7 +103,8 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
   for (int h : horizons) std::cout << std::setw(12) << ("median " + std::to_string(h));
   std::cout << "\n";
   for (const auto& row : r.rows) {
-    std::cout << std::left << std::setw(8) << row.method << std::setw(12) << row.site << std::right;
+    std::cout << std::left << std::setw(10) << row.method << std::setw(12) << row.site
+              << std::right;
     for (double v : row.mean) std::cout << std::setw(16) << std::setprecision(4) << v;
     for (double v : row.median) std::cout << std::setw(12) << std::setprecision(4) << v;
     std::cout << "\n";
@@ -150,9 +151,11 @@ void add_replay_command(CLI::App& app) {
       ->check(CLI::NonNegativeNumber)
       ->capture_default_str();
   cmd->add_option("--method", a->method,
-                  "robust (the default: differences, forward-backward ridge, clamp, bag of three "
-                  "embeddings), paper (DMDd as published) or both")
-      ->check(CLI::IsMember({"robust", "default", "paper", "dmdd", "both"}))
+                  "adaptive (the default: the robust DMDd clipped to the context's range and "
+                  "held in proportion to stillness), robust (differences, forward-backward ridge, "
+                  "clamp, bag of three embeddings), paper (DMDd as published), both (robust and "
+                  "paper) or all (the three)")
+      ->check(CLI::IsMember({"adaptive", "default", "robust", "paper", "dmdd", "both", "all"}))
       ->capture_default_str();
   cmd->add_option("--horizons", a->horizons, "horizons in frames")->capture_default_str();
   cmd->add_option("--stride", a->stride, "frames between forecast origins")
@@ -178,6 +181,9 @@ void add_replay_command(CLI::App& app) {
     o.warn = [](const std::string& w) { std::cerr << "takens: warning: " << w << "\n"; };
     if (a->method == "both")
       o.methods = {sim::StreamMethod::robust, sim::StreamMethod::paper};
+    else if (a->method == "all")
+      o.methods = {sim::StreamMethod::adaptive, sim::StreamMethod::robust,
+                   sim::StreamMethod::paper};
     else
       o.methods = {sim::parse_stream_method(a->method)};
     std::vector<std::string> methods;  // the labels of ReplayResult::methods, for the sink

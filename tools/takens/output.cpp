@@ -1,6 +1,7 @@
 // CSV fields, JSON, gnuplot: see output.hpp.
 #include "output.hpp"
 
+#include "takens/sim/forecaster.hpp"
 #include "takens/sim/motion.hpp"
 
 #include <nlohmann/json.hpp>
@@ -112,7 +113,7 @@ std::string replay_plot_script(const std::string& png, const std::string& data,
     gp << "plot " << gnuplot_quote(data) << " using 1:" << 2 + a
        << " with lines lw 2 lc rgb 'black' title 'log', "
        << "'' using 1:" << 5 + a << " with lines lw 1.5 lc rgb '#d62728' title '"
-       << (method == "robust" ? "robust DMDd" : "DMDd (paper)") << "', "
+       << sim::method_title(sim::parse_stream_method(method)) << "', "
        << "'' using 1:" << 8 + a
        << " with lines lw 1 dt 2 lc rgb '#1f77b4' title 'zero-order hold', "
        << "'' using 1:" << 11 + a
