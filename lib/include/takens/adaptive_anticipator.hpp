@@ -9,15 +9,17 @@
 // newest L frames (all channels), so a still pose holds and predictable motion keeps the
 // model. Equal to forecast_adaptive_dmdd() on the same window to rounding (tests/core).
 //
-// How. Besides the robust core it keeps a ring of the newest `context` frames and, per frame,
-// the two norms |x_t - x_{t-1}| and |x_t - x_{t-J}| (computed once, when the frame arrives);
-// a forecast sums the L newest of each afresh (nothing accumulates by add/subtract, so nothing
-// drifts) and scans the ring for the targets' ranges.
+// How. Besides the robust core it keeps a ring of the newest `context` frames, each target
+// channel's values over them in sorted order (the frame that leaves is taken out and the new
+// one put in by a binary search and one move), and per frame the two norms |x_t - x_{t-1}| and
+// |x_t - x_{t-J}| (computed once, when the frame arrives); a forecast reads each range off its
+// sorted values and sums the L newest norms afresh (nothing accumulates by add/subtract, so
+// nothing drifts).
 //
-// What it costs. On top of the robust core: per frame 2 m subtractions and squares into Accum;
-// per forecast 2 L adds, two selections (nth_element) over `context` values per target and
-// h x targets multiply-adds. Memory: the
-// robust core plus context x channels Scalars and 2 context Accums (sizeof; README, Speed).
+// What it costs. On top of the robust core: per frame 2 m subtractions and squares into Accum
+// and, per target, a binary search and a move of up to `context` values; per forecast 2 L adds
+// and h x targets clips and multiply-adds. Memory: the robust core plus context x (channels +
+// targets) Scalars and 2 context Accums (sizeof; README, Speed).
 // Nothing is allocated after construction, no exceptions, no RTTI, no iostream.
 #pragma once
 
@@ -61,7 +63,7 @@ class AdaptiveAnticipator {
   };
 
   AdaptiveAnticipator() = default;
-  explicit AdaptiveAnticipator(const Config& config) { configure(config); }
+  explicit AdaptiveAnticipator(const Config& config) { (void)configure(config); }
 
   // As RobustAnticipator::configure().
   Status configure(const Config& config) {
@@ -103,7 +105,24 @@ class AdaptiveAnticipator {
     const Status st = robust_.push(frame);
     if (st != Status::ok && st != Status::not_ready) return st;
     head_ = head_ + 1 == cfg_.context ? 0 : head_ + 1;
-    Scalar* dst = frame_back(0);
+    Scalar* dst = frame_back(0);  // the oldest frame, once the ring is full
+    if (cfg_.range_clip) {
+      const bool full = held_ >= static_cast<std::uint64_t>(cfg_.context);
+      const int count = full ? cfg_.context : static_cast<int>(held_);
+      for (int t = 0; t < cfg_.target_count; ++t) {
+        const int ch = cfg_.targets[idx(t)];
+        Scalar* v = sorted(t);
+        int n = count;
+        if (full) {  // the leaving value out
+          Scalar* at = std::lower_bound(v, v + n, dst[ch]);
+          std::copy(at + 1, v + n, at);
+          --n;
+        }
+        Scalar* at = std::upper_bound(v, v + n, frame[ch]);
+        std::copy_backward(at, v + n, v + n + 1);
+        *at = frame[ch];
+      }
+    }
     for (int i = 0; i < cfg_.channels; ++i) dst[i] = frame[i];
     ++held_;
     Accum n1 = 0, nj = 0;
@@ -127,9 +146,8 @@ class AdaptiveAnticipator {
     if (cfg_.range_clip) {
       for (int t = 0; t < mt; ++t) {
         const int ch = cfg_.targets[idx(t)];
-        for (int k = 0; k < cfg_.context; ++k) scratch_[idx(k)] = frame_back(k)[ch];
         Scalar lo, hi;
-        trimmed_range(scratch_.data(), cfg_.context, frame_back(0)[ch], lo, hi);
+        sorted_range(sorted(t), cfg_.context, frame_back(0)[ch], lo, hi);
         for (int j = 0; j < h; ++j) {
           Scalar& v = out[j * mt + t];
           const Scalar c = v < lo ? lo : (v > hi ? hi : v);
@@ -157,6 +175,8 @@ class AdaptiveAnticipator {
 
  private:
   static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
+  // Target t's values over the frames held (at most `context`), ascending.
+  Scalar* sorted(int t) { return &sorted_[idx(t) * MaxContext]; }
   Scalar* frame_back(int k) {
     const int slot = head_ - k < 0 ? head_ - k + cfg_.context : head_ - k;
     return &frames_[idx(slot) * MaxChannels];
@@ -199,7 +219,7 @@ class AdaptiveAnticipator {
   mutable Stats stats_{};   // the robust core's counters are copied in by stats()
   std::array<Scalar, static_cast<std::size_t>(MaxContext) * MaxChannels> frames_{};
   std::array<Accum, MaxContext> norm1_{}, normj_{};
-  std::array<Scalar, MaxContext> scratch_{};  // one channel's context, for its range
+  std::array<Scalar, static_cast<std::size_t>(MaxContext) * MaxTargets> sorted_{};
 };
 
 }  // namespace takens

@@ -3,7 +3,8 @@
 // (adaptive_dmdd.hpp) and the streaming core (adaptive_anticipator.hpp); no Eigen, no
 // allocation, no exceptions, so the firmware builds it.
 //
-// What it costs: trimmed_range() is two selections (std::nth_element) over n values.
+// What it costs: trimmed_range() is two selections (std::nth_element) over n values;
+// sorted_range() two reads.
 #pragma once
 
 #include <algorithm>
@@ -15,17 +16,30 @@ constexpr int range_trim(int frames) {
   return (frames + 9) / 10;
 }
 
+// The order statistics the range keeps of n values: the (k+1)-th smallest and largest.
+constexpr int range_keep(int n) {
+  const int k = range_trim(n);
+  return 2 * k >= n ? (n - 1) / 2 : k;
+}
+
 // The trimmed range of `values[0..n)` (reordered in place), widened to take in `last`.
 template <typename Scalar>
 void trimmed_range(Scalar* values, int n, Scalar last, Scalar& lo, Scalar& hi) {
-  int k = range_trim(n);
-  if (2 * k >= n) k = (n - 1) / 2;
+  const int k = range_keep(n);
   std::nth_element(values, values + k, values + n);
   lo = values[k];
   std::nth_element(values + k, values + (n - 1 - k), values + n);
   hi = values[n - 1 - k];
   lo = last < lo ? last : lo;
   hi = last > hi ? last : hi;
+}
+
+// The same from values already sorted ascending (the streaming core keeps them so).
+template <typename Scalar>
+void sorted_range(const Scalar* sorted, int n, Scalar last, Scalar& lo, Scalar& hi) {
+  const int k = range_keep(n);
+  lo = sorted[k] < last ? sorted[k] : last;
+  hi = sorted[n - 1 - k] > last ? sorted[n - 1 - k] : last;
 }
 
 // The stillness lengths for a window of n frames and d delays: J = round(c / 2) >= 1,
