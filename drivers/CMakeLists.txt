@@ -1,4 +1,4 @@
-# takens::drivers: pure protocol decoders/encoders (WitMotion, Xsens Xbus, HID sensors, the Takens
+# Takens::drivers: pure protocol decoders/encoders (WitMotion, Xsens Xbus, HID sensors, the Takens
 # suit protocol), a frame assembler, and the transports (libserialport, hidapi, libusb-1.0).
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBSERIALPORT REQUIRED IMPORTED_TARGET libserialport)
@@ -27,11 +27,13 @@ add_library(takens_drivers STATIC
   src/pty.cpp
 )
 add_library(takens::drivers ALIAS takens_drivers)
+add_library(Takens::drivers ALIAS takens_drivers)
+set_target_properties(takens_drivers PROPERTIES EXPORT_NAME drivers)
 target_include_directories(takens_drivers PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_compile_features(takens_drivers PUBLIC cxx_std_20)
 target_link_libraries(takens_drivers
-  PRIVATE takens_warnings PkgConfig::LIBSERIALPORT PkgConfig::LIBUSB ${CMAKE_DL_LIBS})
+  PRIVATE $<BUILD_INTERFACE:takens_warnings> PkgConfig::LIBSERIALPORT PkgConfig::LIBUSB ${CMAKE_DL_LIBS})
 target_include_directories(takens_drivers PRIVATE ${HIDAPI_HIDRAW_INCLUDE_DIRS})
 
 option(TAKENS_BUILD_FUZZERS "Build the libFuzzer targets of the decoders (clang only)" OFF)

@@ -1,9 +1,24 @@
 #!/usr/bin/env bash
 # What CI checks beyond the README's tests: the core and its tests under AddressSanitizer and
 # UndefinedBehaviorSanitizer; the core cross-built for a Cortex-M4F and run under QEMU; the
-# decoders' libFuzzer targets for a few seconds each.
+# decoders' libFuzzer targets for a few seconds each; the core installed on its own (Eigen alone)
+# and a separate project built against that install.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+# Packaging (issue 14; the full install is the CTest test package.install_downstream): the core
+# alone, configured with every other dependency hidden, installed into a fresh prefix, and
+# examples/downstream built against it with find_package(Takens CONFIG REQUIRED) and run. ~15 s.
+rm -rf build-pkg-ci
+cmake -S . -B build-pkg-ci/takens -G Ninja --no-warn-unused-cli -DTAKENS_BUILD_SIM=OFF -DTAKENS_BUILD_DRIVERS=OFF \
+  -DTAKENS_BUILD_TOOLS=OFF -DTAKENS_BUILD_TESTS=OFF -DTAKENS_BUILD_BENCH=OFF \
+  -DCMAKE_DISABLE_FIND_PACKAGE_HDF5=ON -DCMAKE_DISABLE_FIND_PACKAGE_CLI11=ON \
+  -DCMAKE_DISABLE_FIND_PACKAGE_GTest=ON -DCMAKE_DISABLE_FIND_PACKAGE_benchmark=ON >/dev/null
+cmake --install build-pkg-ci/takens --prefix "$PWD/build-pkg-ci/prefix" >/dev/null
+cmake -S examples/downstream -B build-pkg-ci/downstream -G Ninja \
+  -DCMAKE_PREFIX_PATH="$PWD/build-pkg-ci/prefix" >/dev/null
+cmake --build build-pkg-ci/downstream
+echo "downstream against the core-only install: $(build-pkg-ci/downstream/forecast)"
+
 # Debug (-O0): the sanitizers need no optimiser, and it compiles in half the time.
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DTAKENS_SANITIZE=ON \
   -DTAKENS_BUILD_BENCH=OFF -DTAKENS_BUILD_DRIVERS=OFF

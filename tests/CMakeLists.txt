@@ -44,11 +44,14 @@ takens_add_test(test_sim_io SOURCES sim/test_bvh.cpp sim/test_accelerometer.cpp
 
 # The command-line program end to end.
 takens_add_test(test_cli SOURCES cli/test_cli.cpp)
-target_compile_definitions(test_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
-add_dependencies(test_cli takens)
+target_compile_definitions(test_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
+add_dependencies(test_cli takens_cli)
 add_test(NAME cli.main_job COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/main-job.sh
   ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/main-job)
 
 if(TARGET takens_drivers AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/drivers/CMakeLists.txt)
   add_subdirectory(drivers)
 endif()
+
+# Packaging (issue 14): install + find_package + pkg-config, and Takens as a subproject.
+add_subdirectory(package)

@@ -1,19 +1,21 @@
-# The `takens` command-line program: one binary, one source file per subcommand.
+# The `takens` command-line program: one binary, one source file per subcommand. The target is
+# takens_cli (a parent project may have its own `takens`); the file it builds is `takens`.
 find_package(CLI11 REQUIRED)
 find_package(Threads REQUIRED)
-add_executable(takens
+add_executable(takens_cli
   takens/main.cpp
   takens/cmd_eval.cpp
   takens/cmd_simulate.cpp
   takens/cmd_replay.cpp
 )
-target_link_libraries(takens PRIVATE takens::core takens::sim CLI11::CLI11 Threads::Threads
+set_target_properties(takens_cli PROPERTIES OUTPUT_NAME takens)
+target_link_libraries(takens_cli PRIVATE takens::core takens::sim CLI11::CLI11 Threads::Threads
   takens_warnings)
 if(TARGET takens::drivers)
-  target_link_libraries(takens PRIVATE takens::drivers)
-  target_compile_definitions(takens PRIVATE TAKENS_HAVE_DRIVERS=1)
+  target_link_libraries(takens_cli PRIVATE takens::drivers)
+  target_compile_definitions(takens_cli PRIVATE TAKENS_HAVE_DRIVERS=1)
   # The live-device subcommands (issue 5): devices, record, anticipate, fake-device.
-  target_sources(takens PRIVATE
+  target_sources(takens_cli PRIVATE
     takens/live.cpp
     takens/cmd_devices.cpp
     takens/cmd_record.cpp

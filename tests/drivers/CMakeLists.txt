@@ -38,10 +38,10 @@ if(UMOCKDEV_FOUND)
 endif()
 
 # The live subcommands end to end (fake-device, record, anticipate, devices) through ptys.
-if(TARGET takens)
+if(TARGET takens_cli)
   if(TARGET test_drivers_transport)  # `takens record` of a mocked suit hub on USB
-    target_compile_definitions(test_drivers_transport PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
-    add_dependencies(test_drivers_transport takens)
+    target_compile_definitions(test_drivers_transport PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
+    add_dependencies(test_drivers_transport takens_cli)
   endif()
   # The kill/restart test runs alone: while its fake device is away, the kernel may hand the
   # freed pseudo-terminal numbers to another test's fake device, and the recorder, reopening the
@@ -53,16 +53,16 @@ if(TARGET takens)
   add_test(NAME ${kill_test} COMMAND test_live_cli --gtest_filter=${kill_test})
   set_tests_properties(${kill_test} PROPERTIES RUN_SERIAL TRUE TIMEOUT 120
     PASS_REGULAR_EXPRESSION "\\[  PASSED  \\] 1 test")
-  target_compile_definitions(test_live_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
+  target_compile_definitions(test_live_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
   target_include_directories(test_live_cli PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
-  add_dependencies(test_live_cli takens)
+  add_dependencies(test_live_cli takens_cli)
   find_program(UMOCKDEV_RUN umockdev-run)
   if(UMOCKDEV_RUN)
     # `takens devices --format json` on the machine DEVICE_FILE describes; passes on REGEX.
     function(takens_add_devices_test name device_file regex)
       add_test(NAME ${name}
         COMMAND ${UMOCKDEV_RUN} --device ${CMAKE_CURRENT_SOURCE_DIR}/data/${device_file}
-          -- $<TARGET_FILE:takens> devices --format json)
+          -- $<TARGET_FILE:takens_cli> devices --format json)
       set_tests_properties(${name} PROPERTIES TIMEOUT 30 PASS_REGULAR_EXPRESSION "${regex}")
       if(TAKENS_SANITIZE)  # the preload library comes before the ASan runtime
         set_tests_properties(${name} PROPERTIES ENVIRONMENT "ASAN_OPTIONS=verify_asan_link_order=0")

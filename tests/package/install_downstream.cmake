@@ -1,0 +1,62 @@
+# See CMakeLists.txt. Arguments: BUILD (a Takens build tree, built), WORK, SOURCE, HERE,
+# CMAKE_GENERATOR, CXX.
+include(${HERE}/common.cmake)
+set(prefix ${WORK}/prefix)
+file(REMOVE_RECURSE ${WORK})
+run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD} --prefix ${prefix})
+foreach(f bin/takens include/takens/anticipator.hpp include/takens/sim/log.hpp
+          include/takens/drivers/frame_assembler.hpp)
+  if(NOT EXISTS ${prefix}/${f})
+    message(FATAL_ERROR "not installed: ${f}")
+  endif()
+endforeach()
+file(GLOB_RECURSE config ${prefix}/*/TakensConfig.cmake)
+file(GLOB_RECURSE pcs ${prefix}/*/takens.pc)
+if(NOT config OR NOT pcs)
+  message(FATAL_ERROR "no TakensConfig.cmake or takens.pc under ${prefix}")
+endif()
+
+# examples/downstream against the prefix: builds, runs, prints one finite number.
+run("downstream configure" ${CMAKE_COMMAND} -S ${SOURCE}/examples/downstream -B ${WORK}/downstream
+    -G ${CMAKE_GENERATOR} -DCMAKE_CXX_COMPILER=${CXX} -DCMAKE_PREFIX_PATH=${prefix})
+run("downstream build" ${CMAKE_COMMAND} --build ${WORK}/downstream)
+run("downstream run" ${WORK}/downstream/forecast)
+if(NOT run_out MATCHES "^[0-9.e+-]+\n$")
+  message(FATAL_ERROR "downstream printed '${run_out}', not a number")
+endif()
+set(cmake_number "${run_out}")
+
+# The same file through pkg-config (takens.pc).
+get_filename_component(pcdir ${pcs} DIRECTORY)
+find_program(PKG_CONFIG pkg-config REQUIRED)
+set(ENV{PKG_CONFIG_PATH} ${pcdir})
+run("pkg-config takens" ${PKG_CONFIG} --cflags takens)
+separate_arguments(cflags UNIX_COMMAND "${run_out}")
+run("compile with pkg-config" ${CXX} -std=c++20 -O2 ${cflags}
+    ${SOURCE}/examples/downstream/forecast.cpp -o ${WORK}/forecast-pc)
+run("pkg-config build run" ${WORK}/forecast-pc)
+if(NOT run_out STREQUAL cmake_number)
+  message(FATAL_ERROR "pkg-config build printed '${run_out}', the CMake one '${cmake_number}'")
+endif()
+run("pkg-config takens-sim takens-drivers" ${PKG_CONFIG} --libs takens-sim takens-drivers)
+if(NOT run_out MATCHES "-ltakens_sim" OR NOT run_out MATCHES "-ltakens_drivers")
+  message(FATAL_ERROR "pkg-config --libs takens-sim takens-drivers: ${run_out}")
+endif()
+
+# Components sim and drivers: a program linking both builds and runs.
+run("components configure" ${CMAKE_COMMAND} -S ${HERE}/components -B ${WORK}/components
+    -G ${CMAKE_GENERATOR} -DCMAKE_CXX_COMPILER=${CXX} -DCMAKE_PREFIX_PATH=${prefix})
+run("components build" ${CMAKE_COMMAND} --build ${WORK}/components)
+run("components run" ${WORK}/components/components)
+
+# What must fail: a newer minor version (SameMinorVersion), an unknown component.
+foreach(case "VERSION=0.2" "COMPONENTS=nonsense")
+  execute_process(COMMAND ${CMAKE_COMMAND} -S ${HERE}/components -B ${WORK}/fail -D${case}
+                  -G ${CMAKE_GENERATOR} -DCMAKE_PREFIX_PATH=${prefix}
+                  RESULT_VARIABLE rc OUTPUT_QUIET ERROR_VARIABLE err)
+  if(rc EQUAL 0 OR NOT err MATCHES "Takens")
+    message(FATAL_ERROR "find_package(Takens ${case}) did not fail with a message:\n${err}")
+  endif()
+  file(REMOVE_RECURSE ${WORK}/fail)
+endforeach()
+message(STATUS "install + downstream ok: ${cmake_number}")
