@@ -76,10 +76,11 @@ void run_core(benchmark::State& state, takens::sim::SiteSet set) {
   auto core = std::make_unique<Core>();
   if (core->configure(cfg) != takens::Status::ok) state.SkipWithError("configure");
   Eigen::Index k = 0;
-  for (; k < kContext; ++k) core->push(x.col(k).data());
+  for (; k < kContext; ++k)
+    if (core->push(x.col(k).data()) == takens::Status::non_finite_input) state.SkipWithError("NaN");
   std::array<Scalar, M * kHorizon> out{};
   for (auto _ : state) {
-    core->push(x.col(k).data());
+    benchmark::DoNotOptimize(core->push(x.col(k).data()));
     benchmark::DoNotOptimize(core->forecast(kHorizon, out.data()));
     benchmark::DoNotOptimize(out.data());
     if (++k == x.cols()) k = 0;

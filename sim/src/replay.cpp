@@ -172,7 +172,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
       }
       window.push_back(x);
       if (window.size() > 2) window.pop_front();
-      for (auto& f : streams) f->push(x.data());
+      for (auto& f : streams) (void)f->push(x.data());  // whole frames: ok or not_ready
       ++run;
       if (run < o.context || (run - o.context) % o.stride != 0) continue;
 

@@ -37,7 +37,8 @@ int main() {
   float frame[15];
   for (int k = 0; k < 300; ++k) {
     for (int ch = 0; ch < 15; ++ch) frame[ch] = value(ch, k);
-    core.push(frame);
+    const takens::Status st = core.push(frame);
+    if (st != (k + 1 < 100 ? takens::Status::not_ready : takens::Status::ok)) return 4;
   }
   float out[3 * 20];
   if (core.forecast(20, out) != takens::Status::ok) return 2;

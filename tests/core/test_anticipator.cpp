@@ -63,8 +63,10 @@ std::unique_ptr<Core<T>> stream(const Signal& f, int frames,
   EXPECT_EQ(a->configure(cfg), Status::ok);
   std::array<T, kM> x{};
   for (int k = 0; k < frames; ++k) {
-    for (int ch = 0; ch < cfg.channels; ++ch) x[static_cast<std::size_t>(ch)] = static_cast<T>(f(ch, k));
-    a->push(x.data());
+    for (int ch = 0; ch < cfg.channels; ++ch)
+      x[static_cast<std::size_t>(ch)] = static_cast<T>(f(ch, k));
+    const Status st = a->push(x.data());
+    EXPECT_EQ(st, k + 1 < cfg.context ? Status::not_ready : Status::ok) << "frame " << k;
   }
   return a;
 }
@@ -225,7 +227,7 @@ TYPED_TEST(AnticipatorTest, AllZeroWindowHoldsThenRecovers) {
   using T = TypeParam;
   auto a = std::make_unique<Core<T>>(config<T>());
   T frame[kM] = {};
-  for (int k = 0; k < 100; ++k) a->push(frame);
+  for (int k = 0; k < 100; ++k) ASSERT_NE(a->push(frame), Status::non_finite_input);
   EXPECT_EQ(a->refit(), Status::rank_zero);
   T out[kM * 5];
   EXPECT_EQ(a->forecast(5, out), Status::fallback_hold);
@@ -234,7 +236,7 @@ TYPED_TEST(AnticipatorTest, AllZeroWindowHoldsThenRecovers) {
   // A window with signal again gives a model again.
   for (int k = 0; k < kN; ++k) {
     for (int ch = 0; ch < kM; ++ch) frame[ch] = T(std::sin(0.3 * k + ch));
-    a->push(frame);
+    ASSERT_EQ(a->push(frame), Status::ok);
   }
   EXPECT_EQ(a->forecast(5, out), Status::ok);
 }

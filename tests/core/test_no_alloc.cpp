@@ -193,12 +193,15 @@ void run_10000_frames_with(int m, int targets, int refit_period, Paths paths) {
   std::array<Scalar, Core::max_channels> frame{};
   std::array<Scalar, Core::max_targets * 20> out{};
   int bad = 0;
+  std::uint64_t refused = 0, bad_calls = 0;  // pushes refused (NaN/inf), calls with bad arguments
   {
     Armed armed;
     for (int k = 0; k < 10000; ++k) {
       make_frame<Scalar>(k, m, rng, frame.data());
-      core->push(frame.data());
-      core->forecast(20, out.data());
+      const takens::Status ps = core->push(frame.data());
+      refused += ps == takens::Status::non_finite_input ? 1 : 0;
+      bad_calls += ps == takens::Status::bad_argument ? 1 : 0;
+      bad_calls += core->forecast(20, out.data()) == takens::Status::bad_argument ? 1 : 0;
       for (int j = 0; j < 20 * targets; ++j)
         bad += std::isfinite(out[static_cast<std::size_t>(j)]) ? 0 : 1;
     }
@@ -208,6 +211,8 @@ void run_10000_frames_with(int m, int targets, int refit_period, Paths paths) {
   const auto& s = core->stats();
   EXPECT_EQ(s.frames + s.rejected_frames, 10000u);
   EXPECT_GT(s.rejected_frames, 0u);
+  EXPECT_EQ(refused, s.rejected_frames);
+  EXPECT_EQ(bad_calls, 0u);
   paths(s);
 }
 

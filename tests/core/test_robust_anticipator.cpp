@@ -142,8 +142,8 @@ TEST(RobustAnticipatorTest, TargetsAreTheChosenChannelsOfTheFullForecast) {
   some.targets[1] = 1;
   Stream<double> a(all), b(some);
   for (Eigen::Index t = 0; t < w.cols(); ++t) {
-    a.push(w.col(t).data());
-    b.push(w.col(t).data());
+    ASSERT_NE(a.push(w.col(t).data()), Status::non_finite_input);
+    ASSERT_NE(b.push(w.col(t).data()), Status::non_finite_input);
   }
   Matrix fa(6, 15), fb(2, 15);
   ASSERT_EQ(a.forecast(15, fa.data()), Status::ok);
@@ -161,13 +161,13 @@ TEST(RobustAnticipatorTest, NonFiniteFramesAreRefusedAndChangeNothing) {
   Stream<double> clean(cfg), dirty(cfg);
   Eigen::Vector3d bad(1.0, std::numeric_limits<double>::quiet_NaN(), 2.0);
   for (Eigen::Index t = 0; t < w.cols(); ++t) {
-    clean.push(w.col(t).data());
+    ASSERT_NE(clean.push(w.col(t).data()), Status::non_finite_input);
     if (t == 70) {
       EXPECT_EQ(dirty.push(bad.data()), Status::non_finite_input);
       bad(1) = std::numeric_limits<double>::infinity();
       EXPECT_EQ(dirty.push(bad.data()), Status::non_finite_input);
     }
-    dirty.push(w.col(t).data());
+    ASSERT_NE(dirty.push(w.col(t).data()), Status::non_finite_input);
   }
   EXPECT_EQ(dirty.stats().rejected_frames, 2u);
   EXPECT_EQ(dirty.stats().frames, clean.stats().frames);
@@ -205,7 +205,7 @@ TEST(RobustAnticipatorTest, AStillWindowForecastsItsLastFrameExactly) {
   cfg.delays = 20;
   Stream<double> s(cfg);
   const double frame[3] = {0.25, 9.81, -3.0};
-  for (int k = 0; k < 50; ++k) s.push(frame);
+  for (int k = 0; k < 50; ++k) ASSERT_NE(s.push(frame), Status::non_finite_input);
   Matrix out(3, 10);
   ASSERT_EQ(s.forecast(10, out.data()), Status::ok);
   for (int j = 0; j < 10; ++j)
@@ -222,11 +222,13 @@ TEST(RobustAnticipatorTest, ResetStartsOverAndGivesTheSameForecasts) {
   cfg.delays = 40;
   Stream<double> s(cfg);
   Matrix a(3, 20), b(3, 20);
-  for (Eigen::Index t = 0; t < w.cols(); ++t) s.push(w.col(t).data());
+  for (Eigen::Index t = 0; t < w.cols(); ++t)
+    ASSERT_NE(s.push(w.col(t).data()), Status::non_finite_input);
   ASSERT_EQ(s.forecast(20, a.data()), Status::ok);
   s.reset();
   EXPECT_FALSE(s.ready());
-  for (Eigen::Index t = 30; t < w.cols(); ++t) s.push(w.col(t).data());  // the same last window
+  for (Eigen::Index t = 30; t < w.cols(); ++t)  // the same last window
+    ASSERT_NE(s.push(w.col(t).data()), Status::non_finite_input);
   ASSERT_EQ(s.forecast(20, b.data()), Status::ok);
   EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-9 * w.cwiseAbs().maxCoeff());
 }
@@ -239,7 +241,8 @@ TEST(RobustAnticipatorTest, RefitPeriodKeepsTheModelBetweenRefits) {
   cfg.delays = 40;
   cfg.refit_period = 4;
   Stream<double> s(cfg);
-  for (Eigen::Index t = 0; t < w.cols(); ++t) s.push(w.col(t).data());
+  for (Eigen::Index t = 0; t < w.cols(); ++t)
+    ASSERT_NE(s.push(w.col(t).data()), Status::non_finite_input);
   // Frames 60..120: the first full window refits, then every fourth frame.
   EXPECT_EQ(s.stats().refits, 1u + (120u - 60u) / 4u);
 }
@@ -286,7 +289,7 @@ TEST(RobustAnticipatorTest, ARunawayForecastIsReplacedByHolding) {
   cfg.clamp_unstable = false;
   cfg.runaway_factor = 2;
   ASSERT_EQ(s.configure(cfg), Status::ok);
-  for (int k = 0; k < 80; ++k) s.push(&w(0, k));
+  for (int k = 0; k < 80; ++k) ASSERT_NE(s.push(&w(0, k)), Status::non_finite_input);
   std::array<double, 200> out{};
   EXPECT_EQ(s.forecast(200, out.data()), Status::fallback_hold);
   for (double v : out) EXPECT_EQ(v, w(0, 79));

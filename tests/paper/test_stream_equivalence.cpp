@@ -60,7 +60,8 @@ void stream_windows(const std::vector<Take>& takes, bool clamp, F&& on_window) {
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> xs = t.x.cast<Scalar>();
     Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> f(m, kHorizon);
     for (Eigen::Index k = 0; k < xs.cols(); ++k) {
-      s->push(xs.col(k).data());
+      ASSERT_NE(s->push(xs.col(k).data()), takens::Status::non_finite_input)
+          << t.action << " " << k;
       const Eigen::Index start = k + 1 - kContext;
       if (start >= 0 && start % kChunk == 0 && start + kChunk <= xs.cols()) {
         ASSERT_EQ(s->forecast(kHorizon, f.data()), takens::Status::ok) << t.action << " " << start;
@@ -189,7 +190,8 @@ std::array<double, 3> robust_means(const std::vector<Take>& takes, double tol, d
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> xs = t.x.cast<Scalar>();
     Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> f(m, kHorizon);
     for (Eigen::Index k = 0; k < xs.cols(); ++k) {
-      s->push(xs.col(k).data());
+      EXPECT_NE(s->push(xs.col(k).data()), takens::Status::non_finite_input)
+          << t.action << " " << k;
       const Eigen::Index start = k + 1 - kContext;
       if (start < 0 || start % kChunk != 0 || start + kChunk > xs.cols()) continue;
       EXPECT_EQ(s->forecast(kHorizon, f.data()), takens::Status::ok) << t.action << " " << start;

@@ -69,6 +69,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <span>
 
 namespace takens {
 
@@ -122,7 +123,7 @@ class Anticipator {
   };
 
   Anticipator() = default;
-  explicit Anticipator(const Config& config) { configure(config); }
+  explicit Anticipator(const Config& config) { (void)configure(config); }  // see config_status()
 
   // Checks `config` against the capacities and resets the state. On failure the object stays
   // unconfigured (push/forecast return bad_argument) and the reason is returned.
@@ -176,6 +177,21 @@ class Anticipator {
   // Eigenvalues clamped by the last refit.
   int clamped_modes() const { return clamp_.unstable_count(); }
 
+  // The same with sizes checked: `frame` must hold exactly `channels` values, `out` at least
+  // h x target_count (else bad_argument, nothing changed). The raw-pointer forms stay for the
+  // firmware's tables.
+  Status push(std::span<const Scalar> frame) {
+    if (!configured_ || frame.size() != static_cast<std::size_t>(cfg_.channels))
+      return Status::bad_argument;
+    return push(frame.data());
+  }
+  Status forecast(int h, std::span<Scalar> out) {
+    if (!configured_ || h < 1 ||
+        out.size() < static_cast<std::size_t>(h) * static_cast<std::size_t>(cfg_.target_count))
+      return Status::bad_argument;
+    return forecast(h, out.data());
+  }
+
   // Takes the newest frame (`channels` values). NaN/inf anywhere: non_finite_input, the
   // frame is dropped and the state left as it was (only the counter moves). Refits when one is
   // due (every refit_period frames; every frame while there is no valid model); returns ok, or
@@ -217,7 +233,8 @@ class Anticipator {
     ++held_;
     ++stats_.frames;
     if (!ready()) return Status::not_ready;
-    if (model_ == Model::none || ++since_refit_ >= cfg_.refit_period) refit();
+    // The refit's outcome shows in stats() and in forecast()'s status.
+    if (model_ == Model::none || ++since_refit_ >= cfg_.refit_period) (void)refit();
     return Status::ok;
   }
 

@@ -47,6 +47,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <limits>
+#include <span>
 
 namespace takens {
 
@@ -101,7 +102,9 @@ class RobustAnticipator {
   };
 
   RobustAnticipator() = default;
-  explicit RobustAnticipator(const Config& config) { configure(config); }
+  explicit RobustAnticipator(const Config& config) {
+    (void)configure(config);
+  }  // see config_status()
 
   // Checks `config` against the capacities and resets the state. On failure the object stays
   // unconfigured (push/forecast return bad_argument) and the reason is returned.
@@ -166,6 +169,21 @@ class RobustAnticipator {
   // The AR coefficients of model j (p_j of them, oldest lag first), for inspection.
   const Accum* coefficients(int j) const { return model_[idx(j)].coef.data(); }
 
+  // The same with sizes checked: `frame` must hold exactly `channels` values, `out` at least
+  // h x target_count (else bad_argument, nothing changed). The raw-pointer forms stay for the
+  // firmware's tables.
+  Status push(std::span<const Scalar> frame) {
+    if (!configured_ || frame.size() != static_cast<std::size_t>(cfg_.channels))
+      return Status::bad_argument;
+    return push(frame.data());
+  }
+  Status forecast(int h, std::span<Scalar> out) {
+    if (!configured_ || h < 1 ||
+        out.size() < static_cast<std::size_t>(h) * static_cast<std::size_t>(cfg_.target_count))
+      return Status::bad_argument;
+    return forecast(h, out.data());
+  }
+
   // Takes the newest frame (`channels` values). NaN/inf anywhere: non_finite_input, the frame
   // is dropped and the state left as it was (only the counter moves). Refits when one is due;
   // ok, or not_ready while fewer than `context` frames are held.
@@ -220,7 +238,8 @@ class RobustAnticipator {
     }
     ++held_;
     if (!ready()) return Status::not_ready;
-    if (!fitted_ || ++since_refit_ >= cfg_.refit_period) refit();
+    // The refit's outcome shows in stats() and in forecast()'s status.
+    if (!fitted_ || ++since_refit_ >= cfg_.refit_period) (void)refit();
     return Status::ok;
   }
 

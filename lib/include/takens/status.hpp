@@ -2,11 +2,15 @@
 //
 // The core (lib/) is built without exceptions for firmware, so each call that can fail returns
 // a Status. Anything but Status::ok says why; to_string() gives a short English phrase.
+// [[nodiscard]]: a call whose Status is dropped (an ignored failed push) is a compiler warning;
+// where a status really does not matter, say so with a (void) cast.
 #pragma once
 
 namespace takens {
 
-enum class Status {
+// clang-format 14 mangles an enum with an attribute: left as written.
+// clang-format off
+enum class [[nodiscard]] Status {
   ok = 0,
   bad_argument,       // a size or option outside what the call accepts (caller's bug)
   window_too_short,   // fewer frames than the delays asked for need
@@ -16,6 +20,7 @@ enum class Status {
   not_ready,          // streaming: fewer frames held than the context
   fallback_hold,      // forecast made by holding the last frame, the model being unusable
 };
+// clang-format on
 
 constexpr const char* to_string(Status s) {
   switch (s) {
