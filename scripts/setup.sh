@@ -8,6 +8,8 @@ packages=(
   libserialport-dev libhidapi-dev libusb-1.0-0-dev umockdev libumockdev-dev
   libhidapi-hidraw0 libhidapi-libusb0  # both dlopened at run time (drivers/src/hid_device.cpp)
   gnuplot-nox python3 python3-numpy python3-h5py
+  # the Python module (python/): built offline with Debian's pybind11 and setuptools, tested with pytest
+  python3-dev python3-venv python3-setuptools python3-pybind11 pybind11-dev python3-pytest python3-matplotlib
   clang clang-format
 )
 if [ "${TAKENS_FIRMWARE:-0}" = 1 ]; then

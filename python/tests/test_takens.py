@@ -1,0 +1,159 @@
+"""The Python package against the C++ CLI and an independent numpy Algorithm 1."""
+import csv
+import importlib.util
+import io
+import subprocess
+
+import numpy as np
+import pytest
+
+import takens
+from conftest import SHARED, SOURCE
+
+WALK = SOURCE / "data" / "samples" / "cmu_02_01_walk.bvh"
+
+
+def numpy_reference():
+    """bench/numpy_dmdd.py: the plain-numpy Algorithm 1 (SVD of the explicit delay matrix)."""
+    spec = importlib.util.spec_from_file_location("numpy_dmdd", SOURCE / "bench" / "numpy_dmdd.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+def motion(frames, channels, seed=1):
+    """Smooth multichannel motion: a few damped and undamped sinusoids per channel, plus noise."""
+    rng = np.random.default_rng(seed)
+    t = np.arange(frames) / 50.0
+    x = np.zeros((frames, channels))
+    for c in range(channels):
+        for f in rng.uniform(0.3, 2.5, size=3):
+            x[:, c] += rng.uniform(0.5, 2.0) * np.sin(2 * np.pi * f * t + rng.uniform(0, 6))
+        x[:, c] += rng.uniform(-5, 5) + 0.01 * rng.standard_normal(frames)
+    return x
+
+
+def test_paper_batch_equals_numpy_algorithm_1():
+    ref = numpy_reference()
+    for channels, context, delays in [(6, 100, 30), (15, 100, 80), (3, 60, 20)]:
+        window = motion(context, channels, seed=channels)
+        ours = takens.forecast(window, 20, delays=delays, method="paper")
+        theirs = ref.dmdd_forecast(window.T, delays, 20).T  # numpy_dmdd: (channels, frames)
+        assert ours.shape == (20, channels)
+        scale = np.abs(window).max()
+        np.testing.assert_allclose(ours, theirs, rtol=0, atol=1e-6 * scale)
+
+
+def test_batch_robust_holds_a_constant_and_rejects_nan():
+    window = np.full((50, 4), 3.5)
+    np.testing.assert_allclose(takens.forecast(window, 5, delays=20, method="robust"), 3.5)
+    window[10, 2] = np.nan
+    with pytest.raises(ValueError, match="NaN or infinity"):
+        takens.forecast(window, 5, delays=20, method="robust")
+    with pytest.raises(ValueError, match="window too short"):
+        takens.forecast(np.ones((10, 2)), 5, delays=8, method="paper")
+    with pytest.raises(ValueError, match="unknown batch method"):
+        takens.forecast(np.ones((50, 2)), 5, delays=8, method="nonsense")
+
+
+def test_anticipator_errors_are_value_errors_with_the_core_message():
+    a = takens.Anticipator(3, 40, 20, dtype="float64")
+    assert a.method == takens.DEFAULT_METHOD
+    with pytest.raises(ValueError, match="expected 3"):
+        a.push(np.zeros(4))
+    with pytest.raises(ValueError, match="NaN or infinity in the input"):
+        a.push(np.array([0.0, np.inf, 1.0]))
+    assert a.stats["rejected_frames"] == 1 and a.stats["frames"] == 0
+    with pytest.raises(ValueError, match="window too short"):
+        takens.Anticipator(3, 40, 38)
+    with pytest.raises(ValueError, match="size exceeds the compile-time capacity"):
+        takens.Anticipator(3, 10000, 80)
+    with pytest.raises(ValueError, match="unknown method"):
+        takens.Anticipator(3, 40, 20, method="nonsense")
+    with pytest.raises(ValueError, match="dtype"):
+        takens.Anticipator(3, 40, 20, dtype="int8")
+
+
+def test_streaming_equals_batch_and_targets():
+    x = motion(130, 6)
+    for method, batch in [("paper", "paper"), ("robust", "robust")]:
+        a = takens.Anticipator(6, 100, 80, method=method, dtype="float64", targets=[4, 1])
+        for frame in x[:100]:
+            a.push(frame)
+        assert a.ready
+        f = a.forecast(10)
+        assert f.shape == (10, 2) and f.dtype == np.float64
+        if method == "robust":  # the robust stream equals its batch form (robust_dmdd.hpp)
+            b = takens.forecast(x[:100], 10, delays=80, method=batch)
+            np.testing.assert_allclose(f, b[:, [4, 1]], rtol=0, atol=1e-8 * np.abs(x).max())
+    a32 = takens.Anticipator(6, 100, 80, dtype="float32")
+    for frame in x[:100]:
+        a32.push(frame)
+    assert a32.forecast(5).dtype == np.float32
+
+
+def test_log_round_trip(tmp_path):
+    accel = np.arange(12, dtype=float).reshape(2, 6) / 7.0
+    accel[1, 3:6] = np.nan  # the second site dropped in the second frame
+    path = tmp_path / "log.csv"
+    takens.write_log(path, t_s=[0.0, 0.01], accel=accel, sites=["Root", "RightHand"],
+                     rate_hz=100, model="ideal", frame="world")
+    log = takens.read_log(path)
+    assert log.sites == ["Root", "RightHand"] and log.header["rate_hz"] == 100
+    np.testing.assert_array_equal(log.accel, accel)  # exact, NaN where dropped
+    takens.write_log(tmp_path / "again.csv", log)
+    assert (tmp_path / "again.csv").read_text() == path.read_text()
+    (tmp_path / "bad.csv").write_text("not a log\n")
+    with pytest.raises(ValueError, match="bad.csv"):
+        takens.read_log(tmp_path / "bad.csv")
+
+
+def test_streaming_equals_takens_replay(takens_bin, tmp_path):
+    """takens replay --predictions on the simulated walk; the same log streamed here."""
+    log_path, pred_path = tmp_path / "walk.csv", tmp_path / "pred.csv"
+    subprocess.run([takens_bin, "simulate", str(WALK), "--sites", "M5", "--model", "ideal",
+                    "--rate", "100", "-o", str(log_path)], check=True, capture_output=True)
+    subprocess.run([takens_bin, "replay", str(log_path), "--config", "M5F5", "--context", "100",
+                    "--delays", "80", "--horizons", "5,10,20", "--method", "both", "--stride",
+                    "40", "--predictions", str(pred_path)], check=True, capture_output=True)
+    cli = {}
+    with open(pred_path) as f:
+        for r in csv.DictReader(f):
+            cli[(r["method"], int(r["origin_frame"]), r["site"], r["axis"], int(r["h"]))] = \
+                float(r["forecast"])
+    log = takens.read_log(log_path)
+    sites = log.sites
+    assert not np.isnan(log.accel).any()
+    compared = 0
+    for method, label in [("robust", "robust"), ("paper", "dmdd")]:
+        a = takens.Anticipator(log.accel.shape[1], 100, 80, method=method, dtype="float64")
+        for k, frame in enumerate(log.accel):
+            a.push(frame)
+            if not a.ready or (k - 99) % 40 or k + 20 >= len(log.accel):
+                continue
+            f = a.forecast(20)
+            for s, site in enumerate(sites):
+                for ax, axis in enumerate(("ax", "ay", "az")):
+                    for h in (1, 10, 20):
+                        want = cli[(label, k, site, axis, h)]  # printed to 6 digits
+                        assert f[h - 1, 3 * s + ax] == pytest.approx(want, rel=1e-5, abs=1e-9)
+                        compared += 1
+    assert compared > 100
+
+
+@pytest.mark.skipif(not (SHARED / "h36m" / "S5").is_dir(),
+                    reason=f"Human3.6M not found at {SHARED / 'h36m' / 'S5'} (shared data absent)")
+def test_eval_h36m_equals_takens_eval(takens_bin):
+    folder = SHARED / "h36m" / "S5"
+    for method in ("paper", "robust"):
+        out = subprocess.run([takens_bin, "eval", str(folder), "--sites", "M5", "--method",
+                              "dmdd" if method == "paper" else method, "--format", "csv"],
+                             check=True, capture_output=True, text=True).stdout
+        cli = list(csv.DictReader(io.StringIO(out)))
+        ours = takens.eval_h36m(folder, context=100, delays=80, horizons=(5, 10, 20),
+                                method=method, sites="M5", signal="position")
+        assert [r["action"] for r in ours] == [r["action"] for r in cli]
+        for o, c in zip(ours, cli):
+            assert o["windows"] == int(c["windows"])
+            for h in ("h5", "h10", "h20"):
+                assert o[h] == pytest.approx(float(c[h]), rel=1e-5)
