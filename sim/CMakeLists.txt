@@ -1,5 +1,6 @@
-# takens::sim: motion capture in (Human3.6M, BVH), simulated accelerometers out, logs.
+# Takens::sim: motion capture in (Human3.6M, BVH), simulated accelerometers out, logs.
 find_package(HDF5 REQUIRED COMPONENTS C)
+find_package(Threads REQUIRED)
 add_library(takens_sim STATIC
   src/h36m.cpp
   src/hdf5_lazy.cpp
@@ -13,6 +14,9 @@ add_library(takens_sim STATIC
   src/xsens_text.cpp
 )
 add_library(takens::sim ALIAS takens_sim)
+add_library(Takens::sim ALIAS takens_sim)
+# PIC: a static library a shared object (the Python module, a consumer's plug-in) can link.
+set_target_properties(takens_sim PROPERTIES EXPORT_NAME sim POSITION_INDEPENDENT_CODE ON)
 target_include_directories(takens_sim PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_include_directories(takens_sim PRIVATE ${HDF5_INCLUDE_DIRS})
@@ -26,4 +30,5 @@ if(NOT CMAKE_MATCH_1)
   message(FATAL_ERROR "no SONAME found in ${takens_hdf5_real}")
 endif()
 target_compile_definitions(takens_sim PRIVATE TAKENS_HDF5_SONAME="${CMAKE_MATCH_1}")
-target_link_libraries(takens_sim PUBLIC takens::core PRIVATE ${CMAKE_DL_LIBS} takens_warnings)
+target_link_libraries(takens_sim PUBLIC takens::core
+  PRIVATE ${CMAKE_DL_LIBS} Threads::Threads $<BUILD_INTERFACE:takens_warnings>)

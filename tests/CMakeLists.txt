@@ -35,6 +35,8 @@ takens_add_test(test_adaptive_anticipator SOURCES core/test_adaptive_anticipator
 # The streaming anticipator (issue 3): unit tests, the no-allocation proof, batch equivalence.
 takens_add_test(test_anticipator SOURCES core/test_anticipator.cpp LIBS takens::core)
 takens_add_test(test_no_alloc SOURCES core/test_no_alloc.cpp LIBS takens::core)
+# The sized cores and the span overloads (issue 14).
+takens_add_test(test_sized SOURCES core/test_sized.cpp LIBS takens::core)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 takens_add_test(test_stream_equivalence SOURCES paper/test_stream_equivalence.cpp LIBS takens::sim)
 # The core without exceptions, RTTI or iostream, as the firmware builds it.
@@ -47,10 +49,10 @@ takens_add_test(test_sim_io SOURCES sim/test_bvh.cpp sim/test_accelerometer.cpp
 
 # The command-line program end to end.
 takens_add_test(test_cli SOURCES cli/test_cli.cpp)
-target_compile_definitions(test_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
+target_compile_definitions(test_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
-add_dependencies(test_cli takens)
+add_dependencies(test_cli takens_cli)
 add_test(NAME cli.main_job COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/main-job.sh
   ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/main-job)
 
@@ -60,3 +62,6 @@ endif()
 if(TARGET takens_sinks)
   add_subdirectory(sinks)
 endif()
+
+# Packaging (issue 14): install + find_package + pkg-config, and Takens as a subproject.
+add_subdirectory(package)

@@ -225,7 +225,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
         run = 0;
         continue;
       }
-      for (auto& f : streams) f->push(x.data());
+      for (auto& f : streams) (void)f->push(x.data());  // whole frames: ok or not_ready
       ++run;
       const bool origin = run >= o.context && (run - o.context) % o.stride == 0;
       if (origin) {

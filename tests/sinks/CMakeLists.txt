@@ -8,7 +8,7 @@ if(TARGET takens AND TARGET takens_drivers)  # `takens anticipate` and `fake-dev
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
   takens_add_test(test_osc_live SOURCES test_osc_live.cpp LIBS PkgConfig::LIBLO)
-  target_compile_definitions(test_osc_live PRIVATE TAKENS_BIN="$<TARGET_FILE:takens>")
+  target_compile_definitions(test_osc_live PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
   target_include_directories(test_osc_live PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
   add_dependencies(test_osc_live takens)
 
@@ -17,7 +17,7 @@ if(TARGET takens AND TARGET takens_drivers)  # `takens anticipate` and `fake-dev
   find_package(Python3 REQUIRED COMPONENTS Interpreter)
   add_test(NAME sinks.browser_live_view
     COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/browser_test.py
-      $<TARGET_FILE:takens> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser
+      $<TARGET_FILE:takens_cli> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/browser
       --screenshot ${CMAKE_CURRENT_BINARY_DIR}/live-view.png)
   set_tests_properties(sinks.browser_live_view PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
     TIMEOUT 90)
