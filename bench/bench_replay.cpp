@@ -57,15 +57,17 @@ void replay_model(benchmark::State& state, takens::sim::StreamMethod method) {
           fs);
   Eigen::MatrixXd out(fs.channels, kHorizon);
   Eigen::Index k = 0;
-  for (; k < kContext; ++k) f->push(log.accel.col(k).data());
+  for (; k < kContext; ++k) (void)f->push(log.accel.col(k).data());
   for (auto _ : state) {
-    f->push(log.accel.col(k).data());
+    (void)f->push(log.accel.col(k).data());
     benchmark::DoNotOptimize(f->forecast(kHorizon, out.data()));
     benchmark::DoNotOptimize(out.data());
     if (++k == log.accel.cols()) k = 0;  // (a refit over the seam: as the repeated log has)
   }
   state.SetLabel(std::to_string(fs.channels) + " channels");
 }
+BENCHMARK_CAPTURE(replay_model, adaptive, takens::sim::StreamMethod::adaptive)
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(replay_model, robust, takens::sim::StreamMethod::robust)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(replay_model, paper, takens::sim::StreamMethod::paper)

@@ -1,5 +1,6 @@
-// Forecasts 0.2 s of a wrist accelerometer's three axes with the streaming core and prints the
-// largest error of the forecast, in m/s^2. The README's quick start is this file.
+// Forecasts 0.2 s of a wrist accelerometer's three axes with the default streaming core (the
+// adaptive DMDd) and prints the largest error of the forecast, in m/s^2. The README's quick
+// start is this file.
 #include <takens/sized.hpp>
 
 #include <array>
@@ -21,7 +22,7 @@ std::array<float, 3> accel_mps2(int frame) {
 int main() {
   // 3 channels, 1 s of context (100 frames), 80 delays, forecasts up to 20 frames ahead; the
   // capacities follow from these. The state is ~100 KB here (MBs for host-sized cores): heap.
-  using Core = takens::SizedRobustAnticipator<float, 3, 100, 80, 20>;
+  using Core = takens::SizedAdaptiveAnticipator<float, 3, 100, 80, 20>;
   auto core = std::make_unique<Core>();
   for (int i = 0; i < 150; ++i) {
     const std::array<float, 3> frame = accel_mps2(i);

@@ -5,6 +5,7 @@
 // cross without reordering (one copy into the dtype asked for). Errors: bad sizes, non-finite
 // input and bad options raise ValueError with the core's message; I/O and format errors of the
 // sim library (takens::sim::Error) raise ValueError too, with its "file:line:column: problem".
+#include "takens/adaptive_dmdd.hpp"
 #include "takens/dmd.hpp"
 #include "takens/dmd_snapshots.hpp"
 #include "takens/robust_dmdd.hpp"
@@ -47,7 +48,14 @@ py::tuple forecast_batch(const Array<double>& window, int horizon, int delays,
   const Eigen::Map<const Eigen::MatrixXd> x(window.data(), channels, frames);
   Eigen::MatrixXd out;
   bool held = false;
-  if (method == "robust") {
+  if (method == "adaptive" || method == "default") {
+    takens::AdaptiveDmddOptions<double> o;
+    o.robust.delays = delays;
+    takens::AdaptiveDmddInfo info;
+    const takens::Status st = takens::forecast_adaptive_dmdd(x, horizon, o, out, &info);
+    if (st != takens::Status::ok) fail("adaptive forecast", st);
+    held = info.robust.held;
+  } else if (method == "robust") {
     takens::RobustDmddOptions<double> o;
     o.delays = delays;
     takens::RobustDmddInfo info;
@@ -73,7 +81,8 @@ py::tuple forecast_batch(const Array<double>& window, int horizon, int delays,
       out = x.col(frames - 1).replicate(1, horizon);
     }
   } else {
-    throw py::value_error("unknown batch method '" + method + "' (expected robust or paper)");
+    throw py::value_error("unknown batch method '" + method +
+                          "' (expected adaptive, robust or paper)");
   }
   Array<double> result({static_cast<py::ssize_t>(horizon), static_cast<py::ssize_t>(channels)});
   std::copy(out.data(), out.data() + out.size(), result.mutable_data());
@@ -121,6 +130,12 @@ py::dict stats_dict(const auto& s) {
     d["still_models"] = s.still_models;
     d["failed_models"] = s.failed_models;
     d["clamped_models"] = s.clamped_models;
+  }
+  if constexpr (requires { s.still_forecasts; }) {  // adaptive_anticipator.hpp
+    d["adapted_forecasts"] = s.adapted_forecasts;
+    d["still_forecasts"] = s.still_forecasts;
+    d["shrunk_forecasts"] = s.shrunk_forecasts;
+    d["clipped_values"] = s.clipped_values;
   }
   return d;
 }
@@ -204,6 +219,13 @@ std::unique_ptr<Stream> make_stream(ts::StreamMethod method, int channels, int c
       using Core = takens::RobustAnticipator<Scalar, kChannels, kRobustContext, kRobustColumns,
                                              kHorizon, kChannels>;
       return fill(typename Core::Config{}, std::type_identity<Core>{});
+    }
+    case ts::StreamMethod::adaptive: {
+      using Core = takens::AdaptiveAnticipator<Scalar, kChannels, kRobustContext, kRobustColumns,
+                                               kHorizon, kChannels>;
+      typename Core::Config cfg;
+      cfg.range_clip = defaults.range_clip;
+      return fill(cfg, std::type_identity<Core>{});
     }
   }
   throw py::value_error("unknown streaming method");

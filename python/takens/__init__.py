@@ -22,8 +22,10 @@ __all__ = ["Anticipator", "DEFAULT_METHOD", "Log", "eval_h36m", "forecast", "rea
            "write_log"]
 
 
-def forecast(window, horizon, *, delays, method="robust"):
+def forecast(window, horizon, *, delays, method="adaptive"):
     """Forecast the ``horizon`` frames after ``window`` (frames, channels) by a batch method:
+    ``"adaptive"`` (the default of replay and anticipate: the robust DMDd clipped to each
+    channel's range and held in proportion to stillness, adaptive_dmdd.hpp; for accelerations),
     ``"robust"`` (the robust DMDd, robust_dmdd.hpp) or ``"paper"`` (Algorithm 1 as
     ``takens eval`` runs it). Returns float64 (horizon, channels). Warns (RuntimeWarning) when
     the model was unusable and the forecast holds the last frame."""

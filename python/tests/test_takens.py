@@ -76,14 +76,14 @@ def test_anticipator_errors_are_value_errors_with_the_core_message():
 
 def test_streaming_equals_batch_and_targets():
     x = motion(130, 6)
-    for method, batch in [("paper", "paper"), ("robust", "robust")]:
+    for method, batch in [("paper", "paper"), ("robust", "robust"), ("adaptive", "adaptive")]:
         a = takens.Anticipator(6, 100, 80, method=method, dtype="float64", targets=[4, 1])
         for frame in x[:100]:
             a.push(frame)
         assert a.ready
         f = a.forecast(10)
         assert f.shape == (10, 2) and f.dtype == np.float64
-        if method == "robust":  # the robust stream equals its batch form (robust_dmdd.hpp)
+        if method != "paper":  # the robust family's streams equal their batch forms
             b = takens.forecast(x[:100], 10, delays=80, method=batch)
             np.testing.assert_allclose(f, b[:, [4, 1]], rtol=0, atol=1e-8 * np.abs(x).max())
     a32 = takens.Anticipator(6, 100, 80, dtype="float32")
@@ -114,7 +114,7 @@ def test_streaming_equals_takens_replay(takens_bin, tmp_path):
     subprocess.run([takens_bin, "simulate", str(WALK), "--sites", "M5", "--model", "ideal",
                     "--rate", "100", "-o", str(log_path)], check=True, capture_output=True)
     subprocess.run([takens_bin, "replay", str(log_path), "--config", "M5F5", "--context", "100",
-                    "--delays", "80", "--horizons", "5,10,20", "--method", "both", "--stride",
+                    "--delays", "80", "--horizons", "5,10,20", "--method", "all", "--stride",
                     "40", "--predictions", str(pred_path)], check=True, capture_output=True)
     cli = {}
     with open(pred_path) as f:
@@ -125,7 +125,7 @@ def test_streaming_equals_takens_replay(takens_bin, tmp_path):
     sites = log.sites
     assert not np.isnan(log.accel).any()
     compared = 0
-    for method, label in [("robust", "robust"), ("paper", "dmdd")]:
+    for method, label in [("adaptive", "adaptive"), ("robust", "robust"), ("paper", "dmdd")]:
         a = takens.Anticipator(log.accel.shape[1], 100, 80, method=method, dtype="float64")
         for k, frame in enumerate(log.accel):
             a.push(frame)
@@ -145,7 +145,7 @@ def test_streaming_equals_takens_replay(takens_bin, tmp_path):
                     reason=f"Human3.6M not found at {SHARED / 'h36m' / 'S5'} (shared data absent)")
 def test_eval_h36m_equals_takens_eval(takens_bin):
     folder = SHARED / "h36m" / "S5"
-    for method in ("paper", "robust"):
+    for method in ("paper", "robust", "adaptive"):
         out = subprocess.run([takens_bin, "eval", str(folder), "--sites", "M5", "--method",
                               "dmdd" if method == "paper" else method, "--format", "csv"],
                              check=True, capture_output=True, text=True).stdout

@@ -61,7 +61,7 @@ int main() {
   if (adaptive.configure(acfg) != takens::Status::ok) return 5;
   for (int k = 0; k < 300; ++k) {
     for (int ch = 0; ch < 15; ++ch) frame[ch] = value(ch, k);
-    adaptive.push(frame);
+    (void)adaptive.push(frame);
   }
   float aout[15 * 20];
   if (adaptive.forecast(20, aout) != takens::Status::ok) return 6;

@@ -169,7 +169,7 @@ TEST(AdaptiveAnticipatorTest, AStillPoseHoldsTheLastFrame) {
     Matrix r(5, 20);
     auto copy = std::make_unique<Stream<double>::Robust>();
     EXPECT_EQ(copy->configure(cfg), Status::ok);
-    for (Eigen::Index t = 0; t < w.cols(); ++t) copy->push(w.col(t).data());
+    for (Eigen::Index t = 0; t < w.cols(); ++t) (void)copy->push(w.col(t).data());
     EXPECT_EQ(copy->forecast(20, r.data()), Status::ok);
     return r;
   }();
@@ -186,7 +186,7 @@ TEST(AdaptiveAnticipatorTest, SmoothMotionKeepsTheModel) {
   Stream<double> s(cfg);
   for (int k = 0; k < 100; ++k) {
     const double f[3] = {std::sin(0.05 * k), std::cos(0.05 * k), 0.01 * k};
-    s.push(f);
+    (void)s.push(f);
   }
   EXPECT_GT(s.stillness_weight(), 0.85);
 }
@@ -224,8 +224,8 @@ TEST(AdaptiveAnticipatorTest, NonFiniteFramesAreRejectedAndLeaveTheStateAsItWas)
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const double inf = std::numeric_limits<double>::infinity();
   for (Eigen::Index t = 0; t < w.cols(); ++t) {
-    a->push(w.col(t).data());
-    b->push(w.col(t).data());
+    (void)a->push(w.col(t).data());
+    (void)b->push(w.col(t).data());
     if (t % 17 == 3) {
       Eigen::VectorXd bad = w.col(t);
       bad(t % 4) = t % 2 ? nan : inf;
@@ -250,13 +250,13 @@ TEST(AdaptiveAnticipatorTest, ResetForgetsEverything) {
   cfg.delays = 40;
   auto a = std::make_unique<Stream<double>>(cfg);
   auto b = std::make_unique<Stream<double>>(cfg);
-  for (Eigen::Index t = 0; t < 130; ++t) a->push(w.col(t).data());
+  for (Eigen::Index t = 0; t < 130; ++t) (void)a->push(w.col(t).data());
   a->reset();
   EXPECT_FALSE(a->ready());
   EXPECT_EQ(a->stats().frames, 0u);
   for (Eigen::Index t = 130; t < 200; ++t) {
-    a->push(w.col(t).data());
-    b->push(w.col(t).data());
+    (void)a->push(w.col(t).data());
+    (void)b->push(w.col(t).data());
   }
   Matrix fa(4, 10), fb(4, 10);
   ASSERT_EQ(a->forecast(10, fa.data()), Status::ok);
@@ -312,8 +312,8 @@ TEST(AdaptiveAnticipatorTest, HostileFramesNeverGiveANonFiniteForecast) {
       else if (k % 300 < 200)
         v = (k % 2 ? 1e20f : -1e20f);
     }
-    s.push(f);
-    s.forecast(30, out);
+    (void)s.push(f);
+    (void)s.forecast(30, out);
     for (float v : out) ASSERT_TRUE(std::isfinite(v)) << "frame " << k;
   }
 }

@@ -18,6 +18,7 @@ using takens::Status;
 static_assert(takens::SizedAnticipator<float, 3, 100, 80, 20>::max_columns == 20);
 static_assert(takens::SizedRobustAnticipator<float, 3, 100, 80, 20>::max_columns == 30);
 static_assert(takens::SizedRobustAnticipator<float, 3, 100, 79, 20>::max_columns == 32);
+static_assert(takens::SizedAdaptiveAnticipator<float, 3, 100, 80, 20>::max_columns == 30);
 static_assert(takens::robust_columns(10, 1) == 9);
 static_assert(takens::SizedRobustAnticipator<double, 5, 60, 40, 7, 2>::max_targets == 2);
 

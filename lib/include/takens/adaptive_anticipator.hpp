@@ -32,6 +32,7 @@
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
+#include <span>
 
 namespace takens {
 
@@ -99,6 +100,19 @@ class AdaptiveAnticipator {
   // The stillness weight phi the next forecast applies (1 before L + J frames have arrived, and
   // with still_shrink off).
   double stillness_weight() const { return configured_ && cfg_.still_shrink ? phi() : 1.0; }
+
+  // The same with sizes checked (as RobustAnticipator's span forms).
+  Status push(std::span<const Scalar> frame) {
+    if (!configured_ || frame.size() != static_cast<std::size_t>(cfg_.channels))
+      return Status::bad_argument;
+    return push(frame.data());
+  }
+  Status forecast(int h, std::span<Scalar> out) {
+    if (!configured_ || h < 1 ||
+        out.size() < static_cast<std::size_t>(h) * static_cast<std::size_t>(cfg_.target_count))
+      return Status::bad_argument;
+    return forecast(h, out.data());
+  }
 
   // As RobustAnticipator::push(): a rejected frame (NaN/inf) leaves every state as it was.
   Status push(const Scalar* frame) {

@@ -2,7 +2,7 @@
 // the sizes a user knows: channels per frame, context (frames in the window), delays, the
 // longest horizon to forecast, and how many channels to forecast.
 //
-//   using Core = takens::SizedRobustAnticipator<float, 3, 100, 80, 20>;  // channels, context,
+//   using Core = takens::SizedAdaptiveAnticipator<float, 3, 100, 80, 20>;  // channels, context,
 //   auto core = std::make_unique<Core>();  // delays, horizon; configured for exactly those
 //   core->push(std::span<const float>(frame));  // ... then core->forecast(20, std::span(out))
 //
@@ -19,6 +19,7 @@
 // host, so allocate it once (std::make_unique), not on the stack.
 #pragma once
 
+#include "takens/adaptive_anticipator.hpp"
 #include "takens/anticipator.hpp"
 #include "takens/robust_anticipator.hpp"
 #include "takens/status.hpp"
@@ -80,12 +81,21 @@ using SizedAnticipator = detail::Sized<
     Anticipator<Scalar, Channels, Context, paper_columns(Context, Delays), Horizon, Targets, Accum>,
     Channels, Context, Delays, Horizon, Targets>;
 
-// The robust DMDd (robust_anticipator.hpp, the default of replay and anticipate), sized.
+// The robust DMDd (robust_anticipator.hpp), sized.
 template <typename Scalar, int Channels, int Context, int Delays, int Horizon,
           int Targets = Channels, typename Accum = double>
 using SizedRobustAnticipator =
     detail::Sized<RobustAnticipator<Scalar, Channels, Context, robust_columns(Context, Delays),
                                     Horizon, Targets, Accum>,
+                  Channels, Context, Delays, Horizon, Targets>;
+
+// The adaptive DMDd (adaptive_anticipator.hpp, the default of replay and anticipate), sized:
+// the robust core's capacities.
+template <typename Scalar, int Channels, int Context, int Delays, int Horizon,
+          int Targets = Channels, typename Accum = double>
+using SizedAdaptiveAnticipator =
+    detail::Sized<AdaptiveAnticipator<Scalar, Channels, Context, robust_columns(Context, Delays),
+                                      Horizon, Targets, Accum>,
                   Channels, Context, Delays, Horizon, Targets>;
 
 }  // namespace takens
