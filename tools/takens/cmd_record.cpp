@@ -1,6 +1,7 @@
 // takens record: live devices into a Takens log, one synchronous row per frame, each row flushed.
 #include "commands.hpp"
 #include "live.hpp"
+#include "output.hpp"
 
 #include "takens/sim/log.hpp"
 
@@ -108,7 +109,7 @@ void add_record_command(CLI::App& app) {
           } catch (const sim::Error&) {
             // `-o -` into a pipe whose reader went away: the end, not an error.
             if (a->out == "-" && errno == EPIPE) {
-              output_closed = true;
+              output_closed = stdout_closed() = true;
               return;
             }
             throw;

@@ -1,5 +1,6 @@
 // The live commands' command-line glue: stop signals, the session opened from specs, stdout.
 #include "live.hpp"
+#include "output.hpp"
 
 #include "takens/sim/motion.hpp"
 
@@ -64,7 +65,10 @@ std::unique_ptr<td::Session> open_session(const std::vector<std::string>& specs,
 bool stdout_ok() {
   errno = 0;
   if (std::fflush(stdout) == 0 && !std::ferror(stdout)) return true;
-  if (errno == EPIPE) return false;
+  if (errno == EPIPE) {
+    stdout_closed() = true;
+    return false;
+  }
   throw sim::Error(std::string("stdout: ") + (errno ? std::strerror(errno) : "write failed"));
 }
 

@@ -4,6 +4,7 @@
 // 2 a usage error (an unknown subcommand or option, a value out of its range). Every message
 // starts with "takens:".
 #include "commands.hpp"
+#include "output.hpp"
 
 #include "takens/sim/motion.hpp"
 
@@ -120,11 +121,15 @@ int main(int argc, char** argv) {
   }
   try {
     app.parse(argc, argv);
-    // Everything printed reached its destination, or the run failed.
+    // Everything printed reached its destination, or the run failed; a reader that closed its
+    // end (`| head`) ends the program, which is not a failure (issue 13.5).
+    errno = 0;
     std::cout.flush();
-    if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout))
+    if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {
+      if (errno == EPIPE || takens::cli::stdout_closed()) return 0;
       throw takens::sim::Error(std::string("standard output: write failed: ") +
                                std::strerror(errno ? errno : EIO));
+    }
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version
     return usage_error(one_line(e.what()), sub);

@@ -10,6 +10,13 @@
 
 namespace takens::cli {
 
+// Standard output's reader closed its end (EPIPE, `| head`): the command that saw it ends, and
+// main() then exits 0 instead of reporting the failed write (issue 13.5).
+inline bool& stdout_closed() {
+  static bool closed = false;
+  return closed;
+}
+
 // A CSV field per RFC 4180: as is, or in double quotes (inner quotes doubled) when it holds a
 // comma, a quote, CR or LF.
 std::string csv_field(const std::string& s);
