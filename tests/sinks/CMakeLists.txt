@@ -4,13 +4,13 @@ find_package(nlohmann_json 3 REQUIRED)
 takens_add_test(test_sinks SOURCES test_event_json.cpp test_event_server.cpp
   LIBS takens::sinks nlohmann_json::nlohmann_json)
 
-if(TARGET takens AND TARGET takens_drivers)  # `takens anticipate` and `fake-device`
+if(TARGET takens_cli AND TARGET takens_drivers)  # `takens anticipate` and `fake-device`
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
   takens_add_test(test_osc_live SOURCES test_osc_live.cpp LIBS PkgConfig::LIBLO)
   target_compile_definitions(test_osc_live PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
   target_include_directories(test_osc_live PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
-  add_dependencies(test_osc_live takens)
+  add_dependencies(test_osc_live takens_cli)
 
   # The page in headless Chromium (tests/sinks/browser_test.py; skipped when chromium is absent).
   # Alone: it kills and restarts a fake device on a pty, as the live kill/restart test does.

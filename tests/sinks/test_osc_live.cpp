@@ -235,13 +235,13 @@ TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
   std::printf("[ figures  ] %zu CSV rows, %zu OSC messages; worst relative difference %.2g\n",
               rows.size() - 1, got.size(), worst);
   // The score: once a forecast is scored (20 frames after the first), each row; the last equals
-  // the live score printed at the end ("robust DMDd X, zero-order hold Y", %.4g).
+  // the live score printed at the end ("adaptive DMDd X, zero-order hold Y", %.4g: the default).
   ASSERT_GE(scores.size(), rows.size() - 1 - 25);
   EXPECT_LE(scores.size(), rows.size() - 1);
   const std::string e = slurp(err);
-  const auto p = e.find("robust DMDd "), q = e.find("zero-order hold ", p);
+  const auto p = e.find("adaptive DMDd "), q = e.find("zero-order hold ", p);
   ASSERT_NE(q, std::string::npos) << e;
-  const double model = std::stod(e.substr(p + 12)), hold = std::stod(e.substr(q + 16));
+  const double model = std::stod(e.substr(p + 14)), hold = std::stod(e.substr(q + 16));
   EXPECT_NEAR(scores.back()->f[1], model, 1e-3 * model);
   EXPECT_NEAR(scores.back()->f[2], hold, 1e-3 * hold);
   EXPECT_NE(e.find("OSC: " + std::to_string(got.size()) + " messages sent, 0 failed"),
