@@ -310,7 +310,9 @@ struct LogReader::Impl {
   bool get(bool& terminated) {
     for (;;) {
       const char* from = buf.data() + begin;
-      const auto* nl = static_cast<const char*>(std::memchr(from, '\n', end - begin));
+      // (memchr of nothing: buf may not be allocated yet, and a null pointer is UB even then)
+      const auto* nl =
+          end > begin ? static_cast<const char*>(std::memchr(from, '\n', end - begin)) : nullptr;
       if (nl) {
         line = std::string_view(from, static_cast<std::size_t>(nl - from));
         begin += line.size() + 1;

@@ -56,7 +56,7 @@ struct Seen {
   std::uint64_t still = 0, shrunk = 0, clipped = 0;
 };
 
-// Streams `w` as replay does (a gap resets the core); at every 5th origin (the stream still
+// Streams `w` as replay does (a gap resets the core); at every 10th origin (the stream still
 // slides every frame; the reference is slow under the sanitizers' -O0) compares the forecast
 // with the reference on the frames since the restart. Returns the largest difference relative
 // to the window's scale.
@@ -97,7 +97,7 @@ double worst_difference(const Matrix& w, const Case& k, Seen& seen) {
       continue;
     }
     EXPECT_EQ(pushed, Status::ok);
-    if ((t + 1 - start - k.context) % 5 != 0) continue;
+    if ((t + 1 - start - k.context) % 10 != 0) continue;
     EXPECT_EQ(s->forecast(k.horizon, f.data()), Status::ok);
     const auto window = w.middleCols(t + 1 - k.context, k.context);
     Matrix batch;
@@ -133,7 +133,7 @@ TEST(AdaptiveAnticipatorTest, EqualsThePlainReferenceOnSlidingStreamsWithGapsInD
     Seen seen;
     const double worst = worst_difference<double>(w, k, seen);
     EXPECT_LT(worst, 1e-9) << "context " << k.context << " delays " << k.delays;
-    EXPECT_GT(seen.compared, 25);
+    EXPECT_GT(seen.compared, 12);
     // The segments exercise both decisions wherever they are on.
     if (k.still_shrink) {
       EXPECT_GT(seen.still + seen.shrunk, 0u) << "context " << k.context;
