@@ -5,8 +5,8 @@
 //     (synthetic multi-sine motion otherwise; the label says which).
 #include <benchmark/benchmark.h>
 
-#include "takens/dmd.hpp"
-#include "takens/dmd_snapshots.hpp"
+#include "takens/batch/dmd.hpp"
+#include "takens/batch/dmd_snapshots.hpp"
 #include "takens/sim/h36m.hpp"
 
 #include <cmath>
@@ -45,12 +45,12 @@ template <typename Scalar, bool Snapshots>
 void batch_fit_forecast(benchmark::State& state) {
   const BenchWindow& w = window_m17();
   const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> frames = w.frames.cast<Scalar>();
-  takens::DmdOptions<Scalar> options;
+  takens::DmdSettings<Scalar> options;
   takens::DmdModel<Scalar> model;
   for (auto _ : state) {
     const takens::Status st = Snapshots ? takens::fit_dmd_snapshots(frames, kDelays, options, model)
                                         : takens::fit_dmd(frames, kDelays, options, model);
-    if (st != takens::Status::ok) state.SkipWithError(takens::to_string(st));
+    if (st != takens::Status::kOk) state.SkipWithError(takens::to_string(st));
     auto f = takens::forecast(model, kHorizon);
     benchmark::DoNotOptimize(f.data());
   }

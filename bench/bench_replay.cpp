@@ -26,11 +26,11 @@ const std::string& bench_log() {
   static const std::string path = [] {
     if (const char* p = std::getenv("TAKENS_BENCH_LOG"); p && *p) return std::string(p);
     const auto bvh = std::filesystem::path(TAKENS_SOURCE_DIR) / "data/samples/cmu_02_01_walk.bvh";
-    takens::sim::SimulateOptions so;
+    takens::sim::SimulateSettings so;
     so.rate_hz = 100;
     so.lowpass_hz = 10;
     const auto log = takens::sim::simulate(takens::sim::read_bvh(bvh.string(), {}),
-                                           takens::sim::site_names(takens::sim::SiteSet::M5),
+                                           takens::sim::site_names(takens::sim::SiteSet::kM5),
                                            takens::sim::SensorModel{}, so);
     const std::string out = (std::filesystem::temp_directory_path() / "takens_bench_walk.csv");
     takens::sim::write_log(out, log);
@@ -66,11 +66,11 @@ void replay_model(benchmark::State& state, takens::sim::StreamMethod method) {
   }
   state.SetLabel(std::to_string(fs.channels) + " channels");
 }
-BENCHMARK_CAPTURE(replay_model, adaptive, takens::sim::StreamMethod::adaptive)
+BENCHMARK_CAPTURE(replay_model, adaptive, takens::sim::StreamMethod::kAdaptive)
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(replay_model, robust, takens::sim::StreamMethod::robust)
+BENCHMARK_CAPTURE(replay_model, robust, takens::sim::StreamMethod::kRobust)
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(replay_model, paper, takens::sim::StreamMethod::paper)
+BENCHMARK_CAPTURE(replay_model, paper, takens::sim::StreamMethod::kPaper)
     ->Unit(benchmark::kMicrosecond);
 
 void log_parse(benchmark::State& state) {

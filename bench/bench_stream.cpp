@@ -20,10 +20,10 @@
 // M17F17 = all 17 joints (51); F = M: every channel forecast.
 #include <benchmark/benchmark.h>
 
-#include "takens/adaptive_anticipator.hpp"
-#include "takens/anticipator.hpp"
-#include "takens/delay_embedding.hpp"
-#include "takens/robust_anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
+#include "takens/stream/anticipator.hpp"
+#include "takens/batch/delay_embedding.hpp"
+#include "takens/stream/robust_anticipator.hpp"
 #include "takens/sim/h36m.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -74,15 +74,15 @@ void run_core(benchmark::State& state, takens::sim::SiteSet set) {
   constexpr int M = Core::max_channels;
   const Frames& fr = frames_of(set);
   const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x = fr.x.template cast<Scalar>();
-  typename Core::Config cfg;
+  typename Core::Settings cfg;
   cfg.channels = M;
   cfg.context = kContext;
   cfg.delays = kDelays;
   auto core = std::make_unique<Core>();
-  if (core->configure(cfg) != takens::Status::ok) state.SkipWithError("configure");
+  if (core->configure(cfg) != takens::Status::kOk) state.SkipWithError("configure");
   Eigen::Index k = 0;
   for (; k < kContext; ++k)
-    if (core->push(x.col(k).data()) == takens::Status::non_finite_input) state.SkipWithError("NaN");
+    if (core->push(x.col(k).data()) == takens::Status::kNonFiniteInput) state.SkipWithError("NaN");
   std::array<Scalar, M * kHorizon> out{};
   for (auto _ : state) {
     benchmark::DoNotOptimize(core->push(x.col(k).data()));
@@ -173,30 +173,30 @@ void add(const char* name, F fn, SiteSet set) {
   benchmark::RegisterBenchmark(name, fn, set)->Unit(benchmark::kMicrosecond);
 }
 const bool registered = [] {
-  add("stream_update/M1F1/float", stream_update<float, 3>, SiteSet::M1);
-  add("stream_update/M1F1/double", stream_update<double, 3>, SiteSet::M1);
-  add("stream_update/M5F5/float", stream_update<float, 15>, SiteSet::M5);
-  add("stream_update/M5F5/double", stream_update<double, 15>, SiteSet::M5);
-  add("stream_update/M17F17/float", stream_update<float, 51>, SiteSet::M17);
-  add("stream_update/M17F17/double", stream_update<double, 51>, SiteSet::M17);
-  add("robust_update/M1F1/float", robust_update<float, 3>, SiteSet::M1);
-  add("robust_update/M1F1/double", robust_update<double, 3>, SiteSet::M1);
-  add("robust_update/M5F5/float", robust_update<float, 15>, SiteSet::M5);
-  add("robust_update/M5F5/double", robust_update<double, 15>, SiteSet::M5);
-  add("robust_update/M17F17/float", robust_update<float, 51>, SiteSet::M17);
-  add("robust_update/M17F17/double", robust_update<double, 51>, SiteSet::M17);
-  add("default_update/M1F1/float", default_update<float, 3>, SiteSet::M1);
-  add("default_update/M1F1/double", default_update<double, 3>, SiteSet::M1);
-  add("default_update/M5F5/float", default_update<float, 15>, SiteSet::M5);
-  add("default_update/M5F5/double", default_update<double, 15>, SiteSet::M5);
-  add("default_update/M17F17/float", default_update<float, 51>, SiteSet::M17);
-  add("default_update/M17F17/double", default_update<double, 51>, SiteSet::M17);
-  add("naive_refit/M1F1/float", naive_refit<float, 3>, SiteSet::M1);
-  add("naive_refit/M1F1/double", naive_refit<double, 3>, SiteSet::M1);
-  add("naive_refit/M5F5/float", naive_refit<float, 15>, SiteSet::M5);
-  add("naive_refit/M5F5/double", naive_refit<double, 15>, SiteSet::M5);
-  add("naive_refit/M17F17/float", naive_refit<float, 51>, SiteSet::M17);
-  add("naive_refit/M17F17/double", naive_refit<double, 51>, SiteSet::M17);
+  add("stream_update/M1F1/float", stream_update<float, 3>, SiteSet::kM1);
+  add("stream_update/M1F1/double", stream_update<double, 3>, SiteSet::kM1);
+  add("stream_update/M5F5/float", stream_update<float, 15>, SiteSet::kM5);
+  add("stream_update/M5F5/double", stream_update<double, 15>, SiteSet::kM5);
+  add("stream_update/M17F17/float", stream_update<float, 51>, SiteSet::kM17);
+  add("stream_update/M17F17/double", stream_update<double, 51>, SiteSet::kM17);
+  add("robust_update/M1F1/float", robust_update<float, 3>, SiteSet::kM1);
+  add("robust_update/M1F1/double", robust_update<double, 3>, SiteSet::kM1);
+  add("robust_update/M5F5/float", robust_update<float, 15>, SiteSet::kM5);
+  add("robust_update/M5F5/double", robust_update<double, 15>, SiteSet::kM5);
+  add("robust_update/M17F17/float", robust_update<float, 51>, SiteSet::kM17);
+  add("robust_update/M17F17/double", robust_update<double, 51>, SiteSet::kM17);
+  add("default_update/M1F1/float", default_update<float, 3>, SiteSet::kM1);
+  add("default_update/M1F1/double", default_update<double, 3>, SiteSet::kM1);
+  add("default_update/M5F5/float", default_update<float, 15>, SiteSet::kM5);
+  add("default_update/M5F5/double", default_update<double, 15>, SiteSet::kM5);
+  add("default_update/M17F17/float", default_update<float, 51>, SiteSet::kM17);
+  add("default_update/M17F17/double", default_update<double, 51>, SiteSet::kM17);
+  add("naive_refit/M1F1/float", naive_refit<float, 3>, SiteSet::kM1);
+  add("naive_refit/M1F1/double", naive_refit<double, 3>, SiteSet::kM1);
+  add("naive_refit/M5F5/float", naive_refit<float, 15>, SiteSet::kM5);
+  add("naive_refit/M5F5/double", naive_refit<double, 15>, SiteSet::kM5);
+  add("naive_refit/M17F17/float", naive_refit<float, 51>, SiteSet::kM17);
+  add("naive_refit/M17F17/double", naive_refit<double, 51>, SiteSet::kM17);
   return true;
 }();
 

@@ -6,7 +6,7 @@
 // and the time per window. Build and run (not part of the CMake build):
 //   g++ -std=c++20 -O3 -DNDEBUG -Ilib/include -isystem /usr/include/eigen3
 //       bench/explore/check_robust_dmdd.cpp -o /tmp/check && /tmp/check /tmp/h36m.bin
-#include "takens/robust_dmdd.hpp"
+#include "takens/batch/robust_dmdd.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
   int hdr[5];
   if (std::fread(hdr, sizeof(int), 5, f) != 5) return 1;
   const int windows = hdr[0], m = hdr[1], n = hdr[2], H = hdr[3], d = hdr[4];
-  takens::RobustDmddOptions<double> o;
+  takens::RobustDmddSettings<double> o;
   o.delays = d;
   double maxrel = 0, worst = 0, secs = 0;
   for (int i = 0; i < windows; ++i) {
@@ -29,7 +29,7 @@ int main(int argc, char** argv) {
         std::fread(ref.data(), 8, mh, f) != mh)
       return 1;
     const auto t0 = std::chrono::steady_clock::now();
-    if (takens::forecast_robust_dmdd(w, H, o, out) != takens::Status::ok) return 2;
+    if (takens::forecast_robust_dmdd(w, H, o, out) != takens::Status::kOk) return 2;
     secs += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     const Eigen::MatrixXd zoh = w.col(n - 1).replicate(1, H);
     maxrel = std::max(maxrel, (out - ref).norm() / std::max(1e-12, (ref - zoh).norm()));

@@ -4,7 +4,7 @@
 DMDd with the amplitudes fitted on the newest delay vector, when X has full column rank, is a
 scalar AR(p) recurrence on the frames (p = n - d - 1 regressors, coefficients k shared by all
 channels, fitted by least squares over the d+1 block rows of the delay matrix; see
-lib/include/takens/anticipator.hpp). Every variant below changes one thing in that fit or in
+lib/include/takens/stream/anticipator.hpp). Every variant below changes one thing in that fit or in
 how the recurrence is run:
 
   ref      (with diff=1: mean removes the window's mean velocity) frame subtracted from the window before the fit and added back: none | mean | last

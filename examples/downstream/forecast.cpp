@@ -27,14 +27,14 @@ int main() {
   for (int i = 0; i < 150; ++i) {
     const std::array<float, 3> frame = accel_mps2(i);
     const takens::Status st = core->push(std::span<const float>(frame));
-    if (st != takens::Status::ok && st != takens::Status::not_ready) {
+    if (st != takens::Status::kOk && st != takens::Status::kNotReady) {
       std::fprintf(stderr, "push: %s\n", takens::to_string(st));
       return 1;
     }
   }
   std::array<float, 3 * 20> out{};  // out[j * 3 + c]: channel c, j + 1 frames ahead
   if (const takens::Status st = core->forecast(20, std::span<float>(out));
-      st != takens::Status::ok) {
+      st != takens::Status::kOk) {
     std::fprintf(stderr, "forecast: %s\n", takens::to_string(st));
     return 1;
   }

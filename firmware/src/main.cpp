@@ -105,7 +105,7 @@ template <typename Core>
 bool run(const takens::fw::RunSpec& spec) {
   using namespace takens::fw;
   Core& core = *new (core_storage) Core;
-  if (core.configure(walk_config<Core>(spec.refit_period)) != takens::Status::ok) {
+  if (core.configure(walk_config<Core>(spec.refit_period)) != takens::Status::kOk) {
     write0("configure failed\n");
     return false;
   }
@@ -123,7 +123,7 @@ bool run(const takens::fw::RunSpec& spec) {
     const takens::Status push = core.push(kWalk[k]);  // refits when one is due
     const std::uint32_t t1 = syst_cvr;
     const bool ready = core.ready();
-    const takens::Status fc = ready ? core.forecast(kHorizon, out) : takens::Status::not_ready;
+    const takens::Status fc = ready ? core.forecast(kHorizon, out) : takens::Status::kNotReady;
     const std::uint32_t dt = ticks_between(t0, syst_cvr);
     if (!ready) continue;
     ticks += dt;

@@ -10,7 +10,7 @@
 // each at 0.2 s (step 20) against the frames that came.
 //   fw_quality [--bar REL] LOG.csv...      exits 1 when a device/host difference exceeds REL
 // Frames with a missing value (NaN) are pushed all the same: every core rejects them alike.
-#include "takens/adaptive_anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
 
 #include <cmath>
 #include <cstdio>
@@ -92,8 +92,8 @@ struct Figures {
 };
 
 template <typename C>
-typename C::Config config(int channels) {
-  typename C::Config c;
+typename C::Settings config(int channels) {
+  typename C::Settings c;
   c.channels = channels;
   c.context = kContext;
   c.delays = kDelays;
@@ -111,9 +111,9 @@ bool run(const Log& log, Figures& f) {
   static Core<float, double> fl;
   static Core<double, double> host;
   const int m = log.channels;
-  if (device.configure(config<Core<float, float>>(m)) != takens::Status::ok ||
-      fl.configure(config<Core<float, double>>(m)) != takens::Status::ok ||
-      host.configure(config<Core<double, double>>(m)) != takens::Status::ok)
+  if (device.configure(config<Core<float, float>>(m)) != takens::Status::kOk ||
+      fl.configure(config<Core<float, double>>(m)) != takens::Status::kOk ||
+      host.configure(config<Core<double, double>>(m)) != takens::Status::kOk)
     return false;
   std::vector<float> xf(static_cast<std::size_t>(m)), od(kHorizon * m), of(kHorizon * m);
   std::vector<double> oh(static_cast<std::size_t>(kHorizon * m));

@@ -76,7 +76,7 @@ bool check_run(const Run& fw, const takens::fw::RunSpec& spec, double insns_per_
   using namespace takens::fw;
   bool ok = true;
   static Core core;
-  if (core.configure(walk_config<Core>(fw.refit)) != takens::Status::ok) return false;
+  if (core.configure(walk_config<Core>(fw.refit)) != takens::Status::kOk) return false;
   float out[kOutputs];
   std::size_t next = 0;
   double worst_rel = 0, worst_abs = 0;
@@ -147,7 +147,7 @@ bool check_run(const Run& fw, const takens::fw::RunSpec& spec, double insns_per_
       "firmware: method=%s default=%d config=M5F5 scalar=float accum=%s refit=%d "
       "instructions_per_frame=%.0f max_instructions_per_frame=%.0f ram_bytes=%.0f "
       "flash_bytes=%.0f max_rel_diff=%.3g\n",
-      name, spec.method == Method::adaptive ? 1 : 0, accum_name(spec.method), fw.refit, avg, max,
+      name, spec.method == Method::kAdaptive ? 1 : 0, accum_name(spec.method), fw.refit, avg, max,
       ram, mem.flash, worst_rel);
   std::printf(
       "  %zu forecasts x %d values, %ld differ from the host's; max absolute difference "

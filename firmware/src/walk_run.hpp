@@ -1,7 +1,7 @@
 // The firmware's workload, shared by the Cortex-M4F program (main.cpp) and the host reference
 // (reference.cpp) so that both run the same anticipators on the same frames: M5F5 (five sites,
 // 15 channels, all forecast), float frames, context 100, 80 delays, horizon 20, the library's
-// default Config otherwise. Two methods:
+// default Settings otherwise. Two methods:
 //  - adaptive: AdaptiveAnticipator (adaptive_anticipator.hpp), the method `takens replay` and
 //    `takens anticipate` run by default, with Accum = float (the M4F's FPU; the robust family's
 //    Gram of differences with a ridge is well conditioned: README, Firmware) unless
@@ -23,8 +23,8 @@
 //   end
 #pragma once
 
-#include "takens/adaptive_anticipator.hpp"
-#include "takens/anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
+#include "takens/stream/anticipator.hpp"
 
 #include <cstddef>
 #include <cstdint>
@@ -75,15 +75,15 @@ struct RunSpec {
 // The default method refitting every frame (both bars); the paper's core every frame (no bar:
 // 645k, double emulated) and every 4th frame (the smallest period under the average bar).
 inline constexpr RunSpec kRuns[] = {
-    {Method::adaptive, 1, true, true},
+    {Method::kAdaptive, 1, true, true},
     {Method::paper, 1, false, false},
     {Method::paper, 4, true, false},
 };
 inline constexpr int kRunCount = sizeof(kRuns) / sizeof(kRuns[0]);
 
 template <typename Core>
-typename Core::Config walk_config(int refit_period) {
-  typename Core::Config c;
+typename Core::Settings walk_config(int refit_period) {
+  typename Core::Settings c;
   c.channels = kChannels;
   c.context = kContext;
   c.delays = kDelays;

@@ -5,10 +5,10 @@
 // cross without reordering (one copy into the dtype asked for). Errors: bad sizes, non-finite
 // input and bad options raise ValueError with the core's message; I/O and format errors of the
 // sim library (takens::sim::Error) raise ValueError too, with its "file:line:column: problem".
-#include "takens/adaptive_dmdd.hpp"
-#include "takens/dmd.hpp"
-#include "takens/dmd_snapshots.hpp"
-#include "takens/robust_dmdd.hpp"
+#include "takens/batch/adaptive_dmdd.hpp"
+#include "takens/batch/dmd.hpp"
+#include "takens/batch/dmd_snapshots.hpp"
+#include "takens/batch/robust_dmdd.hpp"
 #include "takens/sim/forecaster.hpp"
 #include "takens/sim/log.hpp"
 #include "takens/sim/protocol.hpp"
@@ -49,32 +49,32 @@ py::tuple forecast_batch(const Array<double>& window, int horizon, int delays,
   Eigen::MatrixXd out;
   bool held = false;
   if (method == "adaptive" || method == "default") {
-    takens::AdaptiveDmddOptions<double> o;
+    takens::AdaptiveDmddSettings<double> o;
     o.robust.delays = delays;
     takens::AdaptiveDmddInfo info;
     const takens::Status st = takens::forecast_adaptive_dmdd(x, horizon, o, out, &info);
-    if (st != takens::Status::ok) fail("adaptive forecast", st);
+    if (st != takens::Status::kOk) fail("adaptive forecast", st);
     held = info.robust.held;
   } else if (method == "robust") {
-    takens::RobustDmddOptions<double> o;
+    takens::RobustDmddSettings<double> o;
     o.delays = delays;
     takens::RobustDmddInfo info;
     const takens::Status st = takens::forecast_robust_dmdd(x, horizon, o, out, &info);
-    if (st != takens::Status::ok) fail("robust forecast", st);
+    if (st != takens::Status::kOk) fail("robust forecast", st);
     held = info.held;
   } else if (method == "paper" || method == "dmdd") {
     // As `takens eval --method dmdd --solver auto`: snapshots, redone with the SVD of the delay
     // matrix when the kept singular values span more than kSnapshotsMaxCondition.
-    if (!x.allFinite()) fail("paper forecast", takens::Status::non_finite_input);
-    takens::DmdOptions<double> o;
+    if (!x.allFinite()) fail("paper forecast", takens::Status::kNonFiniteInput);
+    takens::DmdSettings<double> o;
     takens::DmdModel<double> model;
     takens::Status st = takens::fit_dmd_snapshots(x, delays, o, model);
-    if (st == takens::Status::bad_argument || st == takens::Status::window_too_short)
+    if (st == takens::Status::kBadArgument || st == takens::Status::kWindowTooShort)
       fail("paper forecast", st);
-    if (st != takens::Status::ok ||
+    if (st != takens::Status::kOk ||
         model.singular(model.rank - 1) * ts::kSnapshotsMaxCondition < model.singular(0))
       st = takens::fit_dmd(x, delays, o, model);
-    if (st == takens::Status::ok) {
+    if (st == takens::Status::kOk) {
       out = takens::forecast(model, horizon);
     } else {
       held = true;
@@ -145,8 +145,8 @@ class CoreStream final : public Stream {
   using Scalar = typename Core::scalar_type;
 
  public:
-  CoreStream(typename Core::Config cfg, const std::string& name) : core_(new Core), name_(name) {
-    if (const takens::Status st = core_->configure(cfg); st != takens::Status::ok)
+  CoreStream(typename Core::Settings cfg, const std::string& name) : core_(new Core), name_(name) {
+    if (const takens::Status st = core_->configure(cfg); st != takens::Status::kOk)
       throw py::value_error(
           "the " + name + " anticipator cannot take context " + std::to_string(cfg.context) +
           ", delays " + std::to_string(cfg.delays) + ", " + std::to_string(cfg.channels) +
@@ -159,10 +159,10 @@ class CoreStream final : public Stream {
     const Array<Scalar> f = Array<Scalar>::ensure(frame);
     if (!f || f.ndim() != 1) throw py::value_error("frame must be 1-D: (channels,)");
     const takens::Status st = core_->push(std::span<const Scalar>(f.data(), f.size()));
-    if (st == takens::Status::bad_argument)
+    if (st == takens::Status::kBadArgument)
       throw py::value_error("frame has " + std::to_string(f.size()) + " values, expected " +
                             std::to_string(channels()) + ": " + takens::to_string(st));
-    if (st != takens::Status::ok && st != takens::Status::not_ready) fail("push", st);
+    if (st != takens::Status::kOk && st != takens::Status::kNotReady) fail("push", st);
   }
   bool ready() const override { return core_->ready(); }
   py::array forecast(int h) override {
@@ -174,8 +174,8 @@ class CoreStream final : public Stream {
         h, std::span<Scalar>(out.mutable_data(), static_cast<std::size_t>(out.size())));
     // fallback_hold (no usable model, or the forecast ran away) is counted in stats; not_ready:
     // nothing was pushed yet.
-    if (st == takens::Status::not_ready) fail("forecast", st);
-    if (st != takens::Status::ok && st != takens::Status::fallback_hold) fail("forecast", st);
+    if (st == takens::Status::kNotReady) fail("forecast", st);
+    if (st != takens::Status::kOk && st != takens::Status::kFallbackHold) fail("forecast", st);
     return out;
   }
   py::dict stats() const override { return stats_dict(core_->stats()); }
@@ -208,22 +208,22 @@ std::unique_ptr<Stream> make_stream(ts::StreamMethod method, int channels, int c
     return std::unique_ptr<Stream>(new CoreStream<Core>(cfg, ts::method_label(method)));
   };
   switch (method) {
-    case ts::StreamMethod::paper: {
+    case ts::StreamMethod::kPaper: {
       using Core = takens::Anticipator<Scalar, kChannels, kContext, kColumns, kHorizon, kChannels>;
-      typename Core::Config cfg;
+      typename Core::Settings cfg;
       cfg.clamp_unstable = defaults.clamp_unstable;  // the published method: no clamp, no guard
       cfg.runaway_factor = static_cast<Scalar>(defaults.runaway_factor);
       return fill(cfg, std::type_identity<Core>{});
     }
-    case ts::StreamMethod::robust: {
+    case ts::StreamMethod::kRobust: {
       using Core = takens::RobustAnticipator<Scalar, kChannels, kRobustContext, kRobustColumns,
                                              kHorizon, kChannels>;
-      return fill(typename Core::Config{}, std::type_identity<Core>{});
+      return fill(typename Core::Settings{}, std::type_identity<Core>{});
     }
-    case ts::StreamMethod::adaptive: {
+    case ts::StreamMethod::kAdaptive: {
       using Core = takens::AdaptiveAnticipator<Scalar, kChannels, kRobustContext, kRobustColumns,
                                                kHorizon, kChannels>;
-      typename Core::Config cfg;
+      typename Core::Settings cfg;
       cfg.range_clip = defaults.range_clip;
       return fill(cfg, std::type_identity<Core>{});
     }
@@ -304,7 +304,7 @@ void write_log(const std::string& path, const Array<double>& t_s, const Array<do
       if (!log.present(i, k) && !log.accel.block(3 * i, k, 3, 1).array().isNaN().all())
         throw py::value_error("frame " + std::to_string(k) + ", site " + sites[i] +
                               ": a dropped sample is three NaN, not inf or a partial NaN");
-  ts::LogWriterOptions o;
+  ts::LogWriterSettings o;
   o.precision = precision;
   ts::write_log(path, log, o);
 }
@@ -315,7 +315,7 @@ py::list eval_h36m(const std::string& folder, int context, int delays,
                    const std::vector<int>& horizons, const std::string& method,
                    const std::string& sites, const std::string& signal,
                    const std::vector<std::string>& targets, int threads) {
-  ts::EvalOptions o;
+  ts::EvalSettings o;
   o.context = context;
   o.delays = delays;
   o.horizons = horizons;

@@ -14,7 +14,7 @@
 
 namespace takens::sim {
 
-double ImuParams::noise_stddev(double rate_hz) const {
+double ImuSettings::noise_stddev(double rate_hz) const {
   const double bandwidth = bandwidth_hz > 0.0 ? bandwidth_hz : rate_hz / 2.0;
   return noise_density_ug * 1e-6 * gravity * std::sqrt(bandwidth);
 }
@@ -24,9 +24,9 @@ SensorModel parse_sensor_model(const std::string& name) {
   for (char c : name) lower += static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
   SensorModel model;
   if (lower == "ideal") {
-    model.kind = SensorModelKind::Ideal;
+    model.kind = SensorModelKind::kIdeal;
   } else if (lower == "imu") {
-    model.kind = SensorModelKind::Imu;
+    model.kind = SensorModelKind::kImu;
   } else {
     throw Error("unknown sensor model '" + name + "' (expected ideal or imu)");
   }
@@ -34,7 +34,7 @@ SensorModel parse_sensor_model(const std::string& name) {
 }
 
 const char* to_string(SensorModelKind kind) {
-  return kind == SensorModelKind::Ideal ? "ideal" : "imu";
+  return kind == SensorModelKind::kIdeal ? "ideal" : "imu";
 }
 
 Eigen::VectorXd cubic_resample(const Eigen::Ref<const Eigen::VectorXd>& y,
@@ -184,7 +184,7 @@ using SiteRotations = std::vector<std::vector<Eigen::Quaterniond>>;
 // The common pipeline. `joints` are the motion's joint indices of the sites.
 AccelerometerLog run(const Motion& motion, const std::vector<int>& joints,
                      const std::vector<std::string>& sites, const SiteRotations& rotations,
-                     const SensorModel& model, const SimulateOptions& options) {
+                     const SensorModel& model, const SimulateSettings& options) {
   const double unit = metres_per_unit(motion);
   const int up = up_index(motion);
   const int N = motion.frames();
@@ -200,8 +200,8 @@ AccelerometerLog run(const Motion& motion, const std::vector<int>& joints,
   if (!(options.lowpass_hz >= 0.0 && options.lowpass_hz < rate_m / 2.0))
     throw Error("bad low-pass cut-off " + std::to_string(options.lowpass_hz) +
                 " Hz (0, or below half the motion's " + std::to_string(rate_m) + " Hz)");
-  const bool imu = model.kind == SensorModelKind::Imu;
-  const ImuParams& p = model.imu;
+  const bool imu = model.kind == SensorModelKind::kImu;
+  const ImuSettings& p = model.imu;
   if (imu && (!(p.range_g > 0.0) || !(p.noise_density_ug >= 0.0) || !(p.bias_mg >= 0.0) ||
               !(p.bandwidth_hz >= 0.0) || !(p.gravity >= 0.0)))
     throw Error("bad IMU parameters (range, noise, bias, bandwidth and gravity must be >= 0)");
@@ -383,11 +383,11 @@ std::vector<Eigen::Quaterniond> segment_frames(const Motion& motion, int o, int 
 }  // namespace
 
 AccelerometerLog simulate(const Motion& motion, const std::vector<std::string>& sites,
-                          const SensorModel& model, const SimulateOptions& options) {
+                          const SensorModel& model, const SimulateSettings& options) {
   std::vector<int> joints;
   for (const auto& s : sites) joints.push_back(motion.joint_index(s));
   SiteRotations rotations;
-  if (model.kind == SensorModelKind::Imu) {
+  if (model.kind == SensorModelKind::kImu) {
     const auto& names = h36m_joint_names();
     for (const auto& s : sites) {
       const auto it = std::find(names.begin(), names.end(), s);
@@ -413,11 +413,11 @@ AccelerometerLog simulate(const Motion& motion, const std::vector<std::string>& 
 }
 
 AccelerometerLog simulate(const BvhMotion& motion, const std::vector<std::string>& sites,
-                          const SensorModel& model, const SimulateOptions& options) {
+                          const SensorModel& model, const SimulateSettings& options) {
   std::vector<int> joints;
   for (const auto& s : sites) joints.push_back(motion.site_index(s));
   SiteRotations rotations;
-  if (model.kind == SensorModelKind::Imu) {
+  if (model.kind == SensorModelKind::kImu) {
     if (motion.rotations.rows() != 4 * motion.motion.joints() ||
         motion.rotations.cols() != motion.motion.frames())
       throw Error(motion.motion.source + ": BVH rotations do not match its motion");

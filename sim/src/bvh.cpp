@@ -17,17 +17,17 @@ namespace takens::sim {
 
 const char* to_string(BvhChannel channel) {
   switch (channel) {
-    case BvhChannel::Xposition:
+    case BvhChannel::kXposition:
       return "Xposition";
-    case BvhChannel::Yposition:
+    case BvhChannel::kYposition:
       return "Yposition";
-    case BvhChannel::Zposition:
+    case BvhChannel::kZposition:
       return "Zposition";
-    case BvhChannel::Xrotation:
+    case BvhChannel::kXrotation:
       return "Xrotation";
-    case BvhChannel::Yrotation:
+    case BvhChannel::kYrotation:
       return "Yrotation";
-    case BvhChannel::Zrotation:
+    case BvhChannel::kZrotation:
       return "Zrotation";
   }
   return "?";
@@ -204,12 +204,12 @@ void Parser::parse_joint(BvhSkeleton& skeleton, int parent, int keyword_line, bo
     for (int k = 0; k < static_cast<int>(n); ++k) {
       const Token c = next("a channel name");
       static constexpr std::array<std::pair<const char*, BvhChannel>, 6> kNames{{
-          {"Xposition", BvhChannel::Xposition},
-          {"Yposition", BvhChannel::Yposition},
-          {"Zposition", BvhChannel::Zposition},
-          {"Xrotation", BvhChannel::Xrotation},
-          {"Yrotation", BvhChannel::Yrotation},
-          {"Zrotation", BvhChannel::Zrotation},
+          {"Xposition", BvhChannel::kXposition},
+          {"Yposition", BvhChannel::kYposition},
+          {"Zposition", BvhChannel::kZposition},
+          {"Xrotation", BvhChannel::kXrotation},
+          {"Yrotation", BvhChannel::kYrotation},
+          {"Zrotation", BvhChannel::kZrotation},
       }};
       bool found = false;
       for (const auto& [text, channel] : kNames) {
@@ -406,7 +406,7 @@ Motion select_sites(const BvhMotion& bvh, const std::vector<std::string>& sites)
   return out;
 }
 
-BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhOptions& options) {
+BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhSettings& options) {
   Parser parser(text, name);
   BvhMotion out;
   out.skeleton = parser.parse_hierarchy();
@@ -457,22 +457,22 @@ BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhOpt
       for (std::size_t c = 0; c < joint.channels.size(); ++c) {
         const double x = v[joint.first_channel + static_cast<int>(c)];
         switch (joint.channels[c]) {
-          case BvhChannel::Xposition:
+          case BvhChannel::kXposition:
             t.x() += x;
             break;
-          case BvhChannel::Yposition:
+          case BvhChannel::kYposition:
             t.y() += x;
             break;
-          case BvhChannel::Zposition:
+          case BvhChannel::kZposition:
             t.z() += x;
             break;
-          case BvhChannel::Xrotation:
+          case BvhChannel::kXrotation:
             local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitX());
             break;
-          case BvhChannel::Yrotation:
+          case BvhChannel::kYrotation:
             local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitY());
             break;
-          case BvhChannel::Zrotation:
+          case BvhChannel::kZrotation:
             local = local * Eigen::AngleAxisd(x * kDeg, Eigen::Vector3d::UnitZ());
             break;
         }
@@ -494,7 +494,7 @@ BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhOpt
   return out;
 }
 
-BvhMotion read_bvh(const std::string& path, const BvhOptions& options) {
+BvhMotion read_bvh(const std::string& path, const BvhSettings& options) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw Error(path + ": cannot open BVH file");
   std::ostringstream buffer;

@@ -98,7 +98,7 @@ struct LogWriter::Impl {
   std::ostream* out = nullptr;
   std::string name;
   LogHeader header;
-  LogWriterOptions options;
+  LogWriterSettings options;
   std::int64_t rows = 0;
   double last_t = -std::numeric_limits<double>::infinity();
   std::string line;
@@ -127,7 +127,7 @@ struct LogWriter::Impl {
 };
 
 LogWriter::LogWriter(const std::string& path, const LogHeader& header,
-                     const LogWriterOptions& options)
+                     const LogWriterSettings& options)
     : impl_(std::make_unique<Impl>()) {
   impl_->name = path;
   impl_->header = header;
@@ -144,7 +144,7 @@ LogWriter::LogWriter(const std::string& path, const LogHeader& header,
 }
 
 LogWriter::LogWriter(std::ostream& out, const std::string& name, const LogHeader& header,
-                     const LogWriterOptions& options)
+                     const LogWriterSettings& options)
     : impl_(std::make_unique<Impl>()) {
   impl_->name = name;
   impl_->header = header;
@@ -565,7 +565,7 @@ AccelerometerLog read_log(const std::string& path) {
 }
 
 void write_log(const std::string& path, const AccelerometerLog& log,
-               const LogWriterOptions& options) {
+               const LogWriterSettings& options) {
   const Eigen::Index S = log.sites();
   if (log.accel.rows() != 3 * S || log.accel.cols() != log.t_s.size() || log.present.rows() != S ||
       log.present.cols() != log.t_s.size())

@@ -18,19 +18,19 @@ SiteSet parse_site_set(const std::string& name) {
   std::string upper = name;
   std::transform(upper.begin(), upper.end(), upper.begin(),
                  [](unsigned char c) { return static_cast<char>(std::toupper(c)); });
-  if (upper == "M1") return SiteSet::M1;
-  if (upper == "M5") return SiteSet::M5;
-  if (upper == "M17") return SiteSet::M17;
+  if (upper == "M1") return SiteSet::kM1;
+  if (upper == "M5") return SiteSet::kM5;
+  if (upper == "M17") return SiteSet::kM17;
   throw Error("unknown site set '" + name + "' (expected M1, M5 or M17)");
 }
 
 const char* to_string(SiteSet set) {
   switch (set) {
-    case SiteSet::M1:
+    case SiteSet::kM1:
       return "M1";
-    case SiteSet::M5:
+    case SiteSet::kM5:
       return "M5";
-    case SiteSet::M17:
+    case SiteSet::kM17:
       return "M17";
   }
   return "?";
@@ -49,11 +49,11 @@ const std::vector<std::string>& site_names(SiteSet set) {
   static const std::vector<std::string> m5 = {"RightHand", "LeftHand", "RightFoot", "LeftFoot",
                                               "Root"};
   switch (set) {
-    case SiteSet::M1:
+    case SiteSet::kM1:
       return m1;
-    case SiteSet::M5:
+    case SiteSet::kM5:
       return m5;
-    case SiteSet::M17:
+    case SiteSet::kM17:
       return h36m_joint_names();
   }
   return m1;

@@ -1,9 +1,9 @@
 #include "takens/sim/protocol.hpp"
 
-#include "takens/baselines.hpp"
-#include "takens/dmd_snapshots.hpp"
-#include "takens/adaptive_dmdd.hpp"
-#include "takens/robust_dmdd.hpp"
+#include "takens/batch/baselines.hpp"
+#include "takens/batch/dmd_snapshots.hpp"
+#include "takens/batch/adaptive_dmdd.hpp"
+#include "takens/batch/robust_dmdd.hpp"
 #include "takens/sim/h36m.hpp"
 
 #include <algorithm>
@@ -20,44 +20,44 @@
 namespace takens::sim {
 
 Method parse_method(const std::string& name) {
-  if (name == "dmdd" || name == "paper") return Method::dmdd;
-  if (name == "zero") return Method::zero;
-  if (name == "cv") return Method::cv;
-  if (name == "robust") return Method::robust;
-  if (name == "adaptive" || name == "default") return Method::adaptive;
+  if (name == "dmdd" || name == "paper") return Method::kDmdd;
+  if (name == "zero") return Method::kZero;
+  if (name == "cv") return Method::kCv;
+  if (name == "robust") return Method::kRobust;
+  if (name == "adaptive" || name == "default") return Method::kAdaptive;
   throw Error("unknown method '" + name + "' (expected dmdd, adaptive, robust, zero or cv)");
 }
 
 Metric parse_metric(const std::string& name) {
-  if (name == "mse") return Metric::mse;
-  if (name == "pskl") return Metric::pskl;
+  if (name == "mse") return Metric::kMse;
+  if (name == "pskl") return Metric::kPskl;
   throw Error("unknown metric '" + name + "' (expected mse or pskl)");
 }
 
 Signal parse_signal(const std::string& name) {
-  if (name == "position") return Signal::position;
-  if (name == "acceleration") return Signal::acceleration;
+  if (name == "position") return Signal::kPosition;
+  if (name == "acceleration") return Signal::kAcceleration;
   throw Error("unknown signal '" + name + "' (expected position or acceleration)");
 }
 
 Solver parse_solver(const std::string& name) {
-  if (name == "auto") return Solver::automatic;
-  if (name == "svd") return Solver::svd;
-  if (name == "snapshots") return Solver::snapshots;
+  if (name == "auto") return Solver::kAutomatic;
+  if (name == "svd") return Solver::kSvd;
+  if (name == "snapshots") return Solver::kSnapshots;
   throw Error("unknown solver '" + name + "' (expected auto, svd or snapshots)");
 }
 
 const char* to_string(Method m) {
   switch (m) {
-    case Method::dmdd:
+    case Method::kDmdd:
       return "dmdd";
-    case Method::zero:
+    case Method::kZero:
       return "zero";
-    case Method::cv:
+    case Method::kCv:
       return "cv";
-    case Method::robust:
+    case Method::kRobust:
       return "robust";
-    case Method::adaptive:
+    case Method::kAdaptive:
       return "adaptive";
   }
   return "?";
@@ -141,7 +141,7 @@ Eigen::MatrixXd second_difference(const Eigen::MatrixXd& x) {
   return x.rightCols(n - 2) - 2.0 * x.middleCols(1, n - 2) + x.leftCols(n - 2);
 }
 
-WindowResult run_window(const Window& w, const EvalOptions& o,
+WindowResult run_window(const Window& w, const EvalSettings& o,
                         const std::vector<int>& target_rows) {
   WindowResult res;
   const Eigen::MatrixXd& x = *w.take;
@@ -149,7 +149,7 @@ WindowResult run_window(const Window& w, const EvalOptions& o,
   if (o.reconstruct) {
     DmdModel<double> model;
     const Status st = fit_dmd(input, o.delays, o.dmd, model);
-    if (st != Status::ok) {
+    if (st != Status::kOk) {
       res.failed = true;
       res.errors = {std::numeric_limits<double>::quiet_NaN()};
       return res;
@@ -163,45 +163,45 @@ WindowResult run_window(const Window& w, const EvalOptions& o,
   const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
   Eigen::MatrixXd pred;
   switch (o.method) {
-    case Method::zero:
+    case Method::kZero:
       pred = forecast_zero_order_hold(input, hmax);
       break;
-    case Method::cv:
+    case Method::kCv:
       pred = forecast_constant_velocity(input, hmax);
       break;
-    case Method::robust: {
-      RobustDmddOptions<double> ro;
+    case Method::kRobust: {
+      RobustDmddSettings<double> ro;
       ro.delays = o.delays;
       RobustDmddInfo info;
-      if (forecast_robust_dmdd(input, hmax, ro, pred, &info) != Status::ok || info.held) {
+      if (forecast_robust_dmdd(input, hmax, ro, pred, &info) != Status::kOk || info.held) {
         res.failed = true;
         pred = forecast_zero_order_hold(input, hmax);
       }
       break;
     }
-    case Method::adaptive: {
-      AdaptiveDmddOptions<double> ao;
+    case Method::kAdaptive: {
+      AdaptiveDmddSettings<double> ao;
       ao.robust.delays = o.delays;
       // Positions are neither bounded by the range they took nor noise around a pose: smooth
       // motion has s_J ~ J s_1 and would be shrunk by ~1/J everywhere. Both decisions are for
       // accelerations; on positions this is the robust batch.
-      ao.range_clip = ao.still_shrink = o.signal == Signal::acceleration;
+      ao.range_clip = ao.still_shrink = o.signal == Signal::kAcceleration;
       AdaptiveDmddInfo info;
-      if (forecast_adaptive_dmdd(input, hmax, ao, pred, &info) != Status::ok || info.robust.held) {
+      if (forecast_adaptive_dmdd(input, hmax, ao, pred, &info) != Status::kOk || info.robust.held) {
         res.failed = true;
         pred = forecast_zero_order_hold(input, hmax);
       }
       break;
     }
-    case Method::dmdd: {
+    case Method::kDmdd: {
       DmdModel<double> model;
-      Status st = o.solver == Solver::svd ? fit_dmd(input, o.delays, o.dmd, model)
+      Status st = o.solver == Solver::kSvd ? fit_dmd(input, o.delays, o.dmd, model)
                                           : fit_dmd_snapshots(input, o.delays, o.dmd, model);
-      if (o.solver == Solver::automatic &&
-          (st != Status::ok ||
+      if (o.solver == Solver::kAutomatic &&
+          (st != Status::kOk ||
            model.singular(model.rank - 1) * kSnapshotsMaxCondition < model.singular(0)))
         st = fit_dmd(input, o.delays, o.dmd, model);
-      if (st == Status::ok) {
+      if (st == Status::kOk) {
         pred = forecast(model, hmax);
       } else {
         res.failed = true;
@@ -219,7 +219,7 @@ WindowResult run_window(const Window& w, const EvalOptions& o,
     res.errors.push_back(e);
     res.vs_zero.push_back(z > 0 ? e / z : 0.0);
   }
-  if (o.metric == Metric::pskl) {
+  if (o.metric == Metric::kPskl) {
     res.truth = truth;
     res.predicted = p;
   }
@@ -229,15 +229,15 @@ WindowResult run_window(const Window& w, const EvalOptions& o,
 }  // namespace
 
 std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& files,
-                                   const EvalOptions& o) {
+                                   const EvalSettings& o) {
   if (o.context < 3) throw Error("--context must be at least 3 frames");
   if (o.horizons.empty()) throw Error("no horizons given");
   for (int h : o.horizons)
     if (h < 1 || h > o.chunk_extra)
       throw Error("horizon " + std::to_string(h) + " outside 1.." + std::to_string(o.chunk_extra));
-  const bool robust_family = o.method == Method::robust || o.method == Method::adaptive;
+  const bool robust_family = o.method == Method::kRobust || o.method == Method::kAdaptive;
   if (robust_family && o.delays < 1) throw Error("--delays must be 1 or more");
-  if (o.method == Method::dmdd || robust_family || o.reconstruct) {
+  if (o.method == Method::kDmdd || robust_family || o.reconstruct) {
     if (o.delays < 0) throw Error("--delays must be 0 or more");
     if (delay_columns(o.context, o.delays) < 3)
       throw Error(std::to_string(o.delays) + " delays do not fit a context of " +
@@ -307,7 +307,7 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
       Motion m = read_h36m(f);
       Eigen::MatrixXd sig =
           o.sites == h36m_joint_names() ? std::move(m.positions) : select(m, o.sites).positions;
-      if (o.signal == Signal::acceleration) sig = second_difference(sig);
+      if (o.signal == Signal::kAcceleration) sig = second_difference(sig);
       const std::string a = h36m_action(f);
       auto it = std::find(actions.begin(), actions.end(), a);
       const int action = static_cast<int>(it - actions.begin());
@@ -344,7 +344,7 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   }
   const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
   std::vector<std::vector<PowerSpectrumKl>> pskl(actions.size());
-  if (o.metric == Metric::pskl && !o.reconstruct)
+  if (o.metric == Metric::kPskl && !o.reconstruct)
     for (auto& v : pskl)
       for (int h : o.horizons) v.emplace_back(static_cast<int>(target_rows.size()), h);
   for (std::size_t i = 0; i < windows.size(); ++i) {

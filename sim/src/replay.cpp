@@ -1,7 +1,7 @@
 // Replay: logs streamed through the anticipators and scored (see replay.hpp).
 #include "takens/sim/replay.hpp"
 
-#include "takens/delay_embedding.hpp"
+#include "takens/batch/delay_embedding.hpp"
 #include "takens/sim/median_histogram.hpp"
 
 #include <algorithm>
@@ -38,7 +38,7 @@ struct Score {
 
 }  // namespace
 
-ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o,
+ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& o,
                     const std::function<void(const OriginForecast&)>& sink) {
   if (logs.empty()) throw Error("no log given");
   if (std::count(logs.begin(), logs.end(), std::string("-")) > 1)
@@ -239,7 +239,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& o
                 all.middleRows(3 * target_of[t], 3);
         };
         for (std::size_t k = 0; k < n_stream; ++k) {
-          if (streams[k]->forecast(hmax, full.data()) != Status::ok) ++result.failed_fits;
+          if (streams[k]->forecast(hmax, full.data()) != Status::kOk) ++result.failed_fits;
           select(full, p.f.forecasts[k]);
         }
         // Zero-order hold and constant velocity from the last two whole frames (one: it holds).

@@ -195,7 +195,7 @@ AccelerometerLog xsens_mtw_to_log(const std::string& lower_back, const std::stri
 
 XsensConvertStats convert_xsens_mtw(const std::string& lower_back, const std::string& left_foot,
                                     const std::string& right_foot, const std::string& out_path,
-                                    const LogWriterOptions& options) {
+                                    const LogWriterSettings& options) {
   std::array<std::int64_t, 3> repeated{};
   const AccelerometerLog log = align_mtw(lower_back, left_foot, right_foot, repeated);
   write_log(out_path, log, options);

@@ -83,7 +83,7 @@ struct EventServer::Shared {
   ServerStats stats;
 };
 
-EventServer::EventServer(const ServerOptions& options, std::string page_html)
+EventServer::EventServer(const ServerSettings& options, std::string page_html)
     : options_(options), page_(std::move(page_html)), shared_(std::make_unique<Shared>()) {
   const std::string where = options_.host + ":" + std::to_string(options_.port);
   if (options_.host.empty()) throw std::runtime_error("--serve: no host given");

@@ -15,7 +15,7 @@ LiveOutputs::LiveOutputs(const std::string& serve, const std::string& osc,
                          std::function<DevicesEvent()> devices)
     : sites_(std::move(sites)), method_(std::move(method)), devices_(std::move(devices)) {
   if (!serve.empty()) {
-    ServerOptions o;
+    ServerSettings o;
     parse_host_port(serve, o.host, o.port);
     server_ = std::make_unique<EventServer>(o, std::string(web_page()));
     const bool v6 = o.host.find(':') != std::string::npos;

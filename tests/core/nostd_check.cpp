@@ -2,8 +2,8 @@
 // tests/CMakeLists.txt), no iostream, no heap in the loop. Compiling this file is most of the
 // check; running it (CTest core.nostd_check) forecasts a two-tone signal and exits non-zero
 // when the forecast is wrong, so a broken core cannot pass by merely compiling.
-#include "takens/adaptive_anticipator.hpp"
-#include "takens/anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
+#include "takens/stream/anticipator.hpp"
 
 #if defined(__cpp_exceptions) || defined(__EXCEPTIONS)
 #error "nostd_check must be compiled with -fno-exceptions"
@@ -28,13 +28,13 @@ Adaptive adaptive;
 }  // namespace
 
 int main() {
-  Core::Config cfg;
+  Core::Settings cfg;
   cfg.channels = 15;
   cfg.context = 100;
   cfg.delays = 80;
   cfg.target_count = 3;
   cfg.targets = {0, 1, 2};
-  if (core.configure(cfg) != takens::Status::ok) return 1;
+  if (core.configure(cfg) != takens::Status::kOk) return 1;
   auto value = [](int ch, int k) {
     return static_cast<float>(std::sin(0.11 * k + 0.3 * ch) + 0.5 * std::cos(0.037 * k * (1 + ch % 3)));
   };
@@ -42,29 +42,29 @@ int main() {
   for (int k = 0; k < 300; ++k) {
     for (int ch = 0; ch < 15; ++ch) frame[ch] = value(ch, k);
     const takens::Status st = core.push(frame);
-    if (st != (k + 1 < 100 ? takens::Status::not_ready : takens::Status::ok)) return 4;
+    if (st != (k + 1 < 100 ? takens::Status::kNotReady : takens::Status::kOk)) return 4;
   }
   float out[3 * 20];
-  if (core.forecast(20, out) != takens::Status::ok) return 2;
+  if (core.forecast(20, out) != takens::Status::kOk) return 2;
   float worst = 0;
   for (int j = 0; j < 20; ++j)
     for (int t = 0; t < 3; ++t) worst = std::fmax(worst, std::fabs(out[j * 3 + t] - value(t, 300 + j)));
   if (!(worst < 1e-3f)) return 3;
   frame[4] = NAN;
-  if (core.push(frame) != takens::Status::non_finite_input || core.stats().rejected_frames != 1) return 4;
+  if (core.push(frame) != takens::Status::kNonFiniteInput || core.stats().rejected_frames != 1) return 4;
   // The adaptive core on the same motion: a smooth two-tone keeps most of the model (phi near
   // 1), forecasts are finite and inside the context's range.
-  Adaptive::Config acfg;
+  Adaptive::Settings acfg;
   acfg.channels = 15;
   acfg.context = 100;
   acfg.delays = 80;
-  if (adaptive.configure(acfg) != takens::Status::ok) return 5;
+  if (adaptive.configure(acfg) != takens::Status::kOk) return 5;
   for (int k = 0; k < 300; ++k) {
     for (int ch = 0; ch < 15; ++ch) frame[ch] = value(ch, k);
     (void)adaptive.push(frame);
   }
   float aout[15 * 20];
-  if (adaptive.forecast(20, aout) != takens::Status::ok) return 6;
+  if (adaptive.forecast(20, aout) != takens::Status::kOk) return 6;
   if (!(adaptive.stillness_weight() > 0.5)) return 7;
   for (float v : aout)
     if (!std::isfinite(v) || std::fabs(v) > 1.5f) return 8;

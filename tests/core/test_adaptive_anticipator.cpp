@@ -3,9 +3,9 @@
 // then the range and the stillness weight computed by naive loops over the same frames) at
 // every origin of sliding streams with gaps; the two decisions on inputs made to need them; bad
 // input.
-#include "takens/adaptive_anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
 
-#include "takens/adaptive_dmdd.hpp"
+#include "takens/batch/adaptive_dmdd.hpp"
 
 #include <gtest/gtest.h>
 
@@ -62,7 +62,7 @@ struct Seen {
 // to the window's scale.
 template <typename Scalar>
 double worst_difference(const Matrix& w, const Case& k, Seen& seen) {
-  typename Stream<Scalar>::Config cfg;
+  typename Stream<Scalar>::Settings cfg;
   const int m = static_cast<int>(w.rows());
   cfg.channels = m;
   cfg.context = k.context;
@@ -75,8 +75,8 @@ double worst_difference(const Matrix& w, const Case& k, Seen& seen) {
     for (std::size_t t = 0; t < k.targets.size(); ++t) cfg.targets[t] = k.targets[t];
   }
   auto s = std::make_unique<Stream<Scalar>>();
-  EXPECT_EQ(s->configure(cfg), Status::ok);
-  takens::AdaptiveDmddOptions<double> o;
+  EXPECT_EQ(s->configure(cfg), Status::kOk);
+  takens::AdaptiveDmddSettings<double> o;
   o.robust.delays = k.delays;
   o.range_clip = k.range_clip;
   o.still_shrink = k.still_shrink;
@@ -93,16 +93,16 @@ double worst_difference(const Matrix& w, const Case& k, Seen& seen) {
       }
     const Status pushed = s->push(ws.col(t).data());
     if (t + 1 - start < k.context) {
-      EXPECT_EQ(pushed, Status::not_ready);
+      EXPECT_EQ(pushed, Status::kNotReady);
       continue;
     }
-    EXPECT_EQ(pushed, Status::ok);
+    EXPECT_EQ(pushed, Status::kOk);
     if ((t + 1 - start - k.context) % 10 != 0) continue;
-    EXPECT_EQ(s->forecast(k.horizon, f.data()), Status::ok);
+    EXPECT_EQ(s->forecast(k.horizon, f.data()), Status::kOk);
     const auto window = w.middleCols(t + 1 - k.context, k.context);
     Matrix batch;
     takens::AdaptiveDmddInfo info;
-    EXPECT_EQ(takens::forecast_adaptive_dmdd(window, k.horizon, o, batch, &info), Status::ok);
+    EXPECT_EQ(takens::forecast_adaptive_dmdd(window, k.horizon, o, batch, &info), Status::kOk);
     EXPECT_FALSE(info.robust.held);
     Matrix want(mt, k.horizon);
     for (int r = 0; r < mt; ++r) want.row(r) = batch.row(k.targets.empty() ? r : k.targets[r]);
@@ -155,23 +155,23 @@ TEST(AdaptiveAnticipatorTest, FloatFramesStayCloseToTheDoubleReference) {
 // A still pose with sensor noise after motion: the weight is 0 or nearly, the forecast holds.
 TEST(AdaptiveAnticipatorTest, AStillPoseHoldsTheLastFrame) {
   const Matrix w = segments(5, 250, 5);  // the window ends 90 frames into the still segment
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 5;
   cfg.context = 60;
   cfg.delays = 40;
   Stream<double> s(cfg);
   for (Eigen::Index t = 0; t < w.cols(); ++t)
-    ASSERT_NE(s.push(w.col(t).data()), Status::bad_argument);
+    ASSERT_NE(s.push(w.col(t).data()), Status::kBadArgument);
   EXPECT_LT(s.stillness_weight(), 0.2);
   Matrix f(5, 20);
-  ASSERT_EQ(s.forecast(20, f.data()), Status::ok);
+  ASSERT_EQ(s.forecast(20, f.data()), Status::kOk);
   const Eigen::VectorXd last = w.col(w.cols() - 1);
   const Matrix robust = [&] {
     Matrix r(5, 20);
     auto copy = std::make_unique<Stream<double>::Robust>();
-    EXPECT_EQ(copy->configure(cfg), Status::ok);
+    EXPECT_EQ(copy->configure(cfg), Status::kOk);
     for (Eigen::Index t = 0; t < w.cols(); ++t) (void)copy->push(w.col(t).data());
-    EXPECT_EQ(copy->forecast(20, r.data()), Status::ok);
+    EXPECT_EQ(copy->forecast(20, r.data()), Status::kOk);
     return r;
   }();
   // Closer to holding than the robust model is, by the weight.
@@ -180,7 +180,7 @@ TEST(AdaptiveAnticipatorTest, AStillPoseHoldsTheLastFrame) {
 
 // Smooth motion keeps nearly all of the model: J s_1 ~ s_J.
 TEST(AdaptiveAnticipatorTest, SmoothMotionKeepsTheModel) {
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 3;
   cfg.context = 60;
   cfg.delays = 40;
@@ -195,16 +195,16 @@ TEST(AdaptiveAnticipatorTest, SmoothMotionKeepsTheModel) {
 // A forecast never leaves the range its channel took in the context, whatever the model says.
 TEST(AdaptiveAnticipatorTest, ForecastsStayInTheContextsRange) {
   const Matrix w = segments(5, 520, 11);
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 5;
   cfg.context = 60;
   cfg.delays = 40;
   Stream<double> s(cfg);
   Matrix f(5, 30);
   for (Eigen::Index t = 0; t < w.cols(); ++t) {
-    if (s.push(w.col(t).data()) != Status::ok) continue;
+    if (s.push(w.col(t).data()) != Status::kOk) continue;
     const Status st = s.forecast(30, f.data());
-    ASSERT_TRUE(st == Status::ok || st == Status::fallback_hold) << to_string(st);
+    ASSERT_TRUE(st == Status::kOk || st == Status::kFallbackHold) << to_string(st);
     const auto window = w.middleCols(t + 1 - 60, 60);
     for (int i = 0; i < 5; ++i) {
       EXPECT_GE(f.row(i).minCoeff(), window.row(i).minCoeff());
@@ -216,7 +216,7 @@ TEST(AdaptiveAnticipatorTest, ForecastsStayInTheContextsRange) {
 
 TEST(AdaptiveAnticipatorTest, NonFiniteFramesAreRejectedAndLeaveTheStateAsItWas) {
   const Matrix w = segments(4, 200, 13);
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 4;
   cfg.context = 60;
   cfg.delays = 40;
@@ -230,12 +230,12 @@ TEST(AdaptiveAnticipatorTest, NonFiniteFramesAreRejectedAndLeaveTheStateAsItWas)
     if (t % 17 == 3) {
       Eigen::VectorXd bad = w.col(t);
       bad(t % 4) = t % 2 ? nan : inf;
-      EXPECT_EQ(b->push(bad.data()), Status::non_finite_input);
+      EXPECT_EQ(b->push(bad.data()), Status::kNonFiniteInput);
     }
   }
   Matrix fa(4, 10), fb(4, 10);
-  ASSERT_EQ(a->forecast(10, fa.data()), Status::ok);
-  ASSERT_EQ(b->forecast(10, fb.data()), Status::ok);
+  ASSERT_EQ(a->forecast(10, fa.data()), Status::kOk);
+  ASSERT_EQ(b->forecast(10, fb.data()), Status::kOk);
   EXPECT_EQ((fa - fb).cwiseAbs().maxCoeff(), 0.0);
   EXPECT_DOUBLE_EQ(a->stillness_weight(), b->stillness_weight());
   EXPECT_GT(b->stats().rejected_frames, 0u);
@@ -245,7 +245,7 @@ TEST(AdaptiveAnticipatorTest, NonFiniteFramesAreRejectedAndLeaveTheStateAsItWas)
 
 TEST(AdaptiveAnticipatorTest, ResetForgetsEverything) {
   const Matrix w = segments(4, 200, 17);
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 4;
   cfg.context = 60;
   cfg.delays = 40;
@@ -260,39 +260,39 @@ TEST(AdaptiveAnticipatorTest, ResetForgetsEverything) {
     (void)b->push(w.col(t).data());
   }
   Matrix fa(4, 10), fb(4, 10);
-  ASSERT_EQ(a->forecast(10, fa.data()), Status::ok);
-  ASSERT_EQ(b->forecast(10, fb.data()), Status::ok);
+  ASSERT_EQ(a->forecast(10, fa.data()), Status::kOk);
+  ASSERT_EQ(b->forecast(10, fb.data()), Status::kOk);
   EXPECT_EQ((fa - fb).cwiseAbs().maxCoeff(), 0.0);
 }
 
 TEST(AdaptiveAnticipatorTest, BadConfigurationsAndCallsSayWhy) {
   Stream<double> s;
   double frame[2] = {0, 0}, out[60];
-  EXPECT_EQ(s.push(frame), Status::bad_argument);  // not configured
-  EXPECT_EQ(s.forecast(1, out), Status::bad_argument);
-  Stream<double>::Config cfg;
+  EXPECT_EQ(s.push(frame), Status::kBadArgument);  // not configured
+  EXPECT_EQ(s.forecast(1, out), Status::kBadArgument);
+  Stream<double>::Settings cfg;
   cfg.channels = 2;
   cfg.context = 60;
   cfg.delays = 58;  // c = 2 < 3
-  EXPECT_EQ(s.configure(cfg), Status::window_too_short);
+  EXPECT_EQ(s.configure(cfg), Status::kWindowTooShort);
   cfg.delays = 40;
   cfg.channels = 9;  // capacity 8
-  EXPECT_EQ(s.configure(cfg), Status::capacity_exceeded);
+  EXPECT_EQ(s.configure(cfg), Status::kCapacityExceeded);
   cfg.channels = 2;
-  ASSERT_EQ(s.configure(cfg), Status::ok);
-  EXPECT_EQ(s.push(nullptr), Status::bad_argument);
-  EXPECT_EQ(s.forecast(0, out), Status::bad_argument);
-  EXPECT_EQ(s.forecast(31, out), Status::bad_argument);
-  EXPECT_EQ(s.forecast(1, out), Status::not_ready);  // no frame yet: zeros
+  ASSERT_EQ(s.configure(cfg), Status::kOk);
+  EXPECT_EQ(s.push(nullptr), Status::kBadArgument);
+  EXPECT_EQ(s.forecast(0, out), Status::kBadArgument);
+  EXPECT_EQ(s.forecast(31, out), Status::kBadArgument);
+  EXPECT_EQ(s.forecast(1, out), Status::kNotReady);  // no frame yet: zeros
   EXPECT_EQ(out[0], 0.0);
-  EXPECT_EQ(s.push(frame), Status::not_ready);
-  EXPECT_EQ(s.forecast(2, out), Status::fallback_hold);  // not ready: holds
+  EXPECT_EQ(s.push(frame), Status::kNotReady);
+  EXPECT_EQ(s.forecast(2, out), Status::kFallbackHold);  // not ready: holds
   EXPECT_EQ(out[0], 0.0);
 }
 
 // Never NaN or infinity out, whatever comes in (huge, tiny, constant, alternating frames).
 TEST(AdaptiveAnticipatorTest, HostileFramesNeverGiveANonFiniteForecast) {
-  Stream<float>::Config cfg;
+  Stream<float>::Settings cfg;
   cfg.channels = 3;
   cfg.context = 40;
   cfg.delays = 30;

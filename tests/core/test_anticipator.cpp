@@ -1,8 +1,8 @@
 // The streaming anticipator: configuration checks, the fallback and rejection paths, exact
 // forecasts of noise-free signals, degenerate and badly scaled windows, agreement with the
 // batch DMDd, clamping and the runaway guard. Typed over float and double.
-#include "takens/anticipator.hpp"
-#include "takens/dmd.hpp"
+#include "takens/stream/anticipator.hpp"
+#include "takens/batch/dmd.hpp"
 
 #include <gtest/gtest.h>
 
@@ -44,8 +44,8 @@ struct Tol<float> {
 constexpr int kD7 = kN - 8;
 
 template <typename T>
-typename Core<T>::Config config(int targets = -1, int delays = kD) {
-  typename Core<T>::Config c;
+typename Core<T>::Settings config(int targets = -1, int delays = kD) {
+  typename Core<T>::Settings c;
   c.channels = kM;
   c.context = kN;
   c.delays = delays;
@@ -58,22 +58,22 @@ using Signal = std::function<double(int ch, int k)>;
 // Pushes frames 0..frames-1 of `f`; returns the anticipator.
 template <typename T>
 std::unique_ptr<Core<T>> stream(const Signal& f, int frames,
-                                typename Core<T>::Config cfg = config<T>()) {
+                                typename Core<T>::Settings cfg = config<T>()) {
   auto a = std::make_unique<Core<T>>();
-  EXPECT_EQ(a->configure(cfg), Status::ok);
+  EXPECT_EQ(a->configure(cfg), Status::kOk);
   std::array<T, kM> x{};
   for (int k = 0; k < frames; ++k) {
     for (int ch = 0; ch < cfg.channels; ++ch)
       x[static_cast<std::size_t>(ch)] = static_cast<T>(f(ch, k));
     const Status st = a->push(x.data());
-    EXPECT_EQ(st, k + 1 < cfg.context ? Status::not_ready : Status::ok) << "frame " << k;
+    EXPECT_EQ(st, k + 1 < cfg.context ? Status::kNotReady : Status::kOk) << "frame " << k;
   }
   return a;
 }
 
 // Max |forecast - truth| over all targets and steps, relative to max |truth|.
 template <typename T>
-double rel_error(Core<T>& a, const Signal& f, int frames, int h, Status expect = Status::ok) {
+double rel_error(Core<T>& a, const Signal& f, int frames, int h, Status expect = Status::kOk) {
   std::vector<T> out(static_cast<std::size_t>(kM * h));
   EXPECT_EQ(a.forecast(h, out.data()), expect);
   double err = 0, scale = 0;
@@ -94,63 +94,63 @@ TYPED_TEST_SUITE(AnticipatorTest, Scalars);
 TYPED_TEST(AnticipatorTest, ConfigurationIsCheckedAgainstTheCapacities) {
   using T = TypeParam;
   Core<T> a;
-  EXPECT_EQ(a.config_status(), Status::bad_argument);  // never configured
+  EXPECT_EQ(a.config_status(), Status::kBadArgument);  // never configured
   T frame[kM] = {};
   T out[kM * 4];
-  EXPECT_EQ(a.push(frame), Status::bad_argument);
-  EXPECT_EQ(a.forecast(4, out), Status::bad_argument);
+  EXPECT_EQ(a.push(frame), Status::kBadArgument);
+  EXPECT_EQ(a.forecast(4, out), Status::kBadArgument);
   auto c = config<T>();
-  EXPECT_EQ(a.configure(c), Status::ok);
+  EXPECT_EQ(a.configure(c), Status::kOk);
   c = config<T>(); c.channels = 0;
-  EXPECT_EQ(a.configure(c), Status::bad_argument);
-  EXPECT_EQ(a.push(frame), Status::bad_argument);  // a failed configure leaves it unusable
+  EXPECT_EQ(a.configure(c), Status::kBadArgument);
+  EXPECT_EQ(a.push(frame), Status::kBadArgument);  // a failed configure leaves it unusable
   c = config<T>(); c.channels = kM + 1;
-  EXPECT_EQ(a.configure(c), Status::capacity_exceeded);
+  EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
   c = config<T>(); c.context = kN + 1;
-  EXPECT_EQ(a.configure(c), Status::capacity_exceeded);
+  EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
   c = config<T>(); c.delays = kN - 2;
-  EXPECT_EQ(a.configure(c), Status::window_too_short);
+  EXPECT_EQ(a.configure(c), Status::kWindowTooShort);
   c = config<T>(); c.delays = kD - 1;  // 21 delay vectors > MaxColumns
-  EXPECT_EQ(a.configure(c), Status::capacity_exceeded);
+  EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
   c = config<T>(); c.delays = -1;
-  EXPECT_EQ(a.configure(c), Status::bad_argument);
+  EXPECT_EQ(a.configure(c), Status::kBadArgument);
   c = config<T>(); c.target_count = 2; c.targets[0] = 1; c.targets[1] = kM;
-  EXPECT_EQ(a.configure(c), Status::bad_argument);
+  EXPECT_EQ(a.configure(c), Status::kBadArgument);
   c = config<T>(); c.target_count = 0;
-  EXPECT_EQ(a.configure(c), Status::bad_argument);
+  EXPECT_EQ(a.configure(c), Status::kBadArgument);
   c = config<T>(); c.refit_period = 0;
-  EXPECT_EQ(a.configure(c), Status::bad_argument);
+  EXPECT_EQ(a.configure(c), Status::kBadArgument);
   c = config<T>(); c.runaway_factor = T(-1);
-  EXPECT_EQ(a.configure(c), Status::bad_argument);
+  EXPECT_EQ(a.configure(c), Status::kBadArgument);
   using Small = takens::Anticipator<T, kM, kN, kN - kD, kH, 2>;
-  typename Small::Config s;
+  typename Small::Settings s;
   s.channels = kM; s.context = kN; s.delays = kD;  // all 6 channels as targets: too many
   Small small;
-  EXPECT_EQ(small.configure(s), Status::capacity_exceeded);
+  EXPECT_EQ(small.configure(s), Status::kCapacityExceeded);
   s.target_count = 2; s.targets = {4, 1};
-  EXPECT_EQ(small.configure(s), Status::ok);
+  EXPECT_EQ(small.configure(s), Status::kOk);
 }
 
 TYPED_TEST(AnticipatorTest, HoldsTheLastFrameUntilTheContextIsFull) {
   using T = TypeParam;
   Core<T> a(config<T>());
   T out[kM * 3];
-  EXPECT_EQ(a.forecast(3, out), Status::not_ready);  // nothing to hold yet: zeros
+  EXPECT_EQ(a.forecast(3, out), Status::kNotReady);  // nothing to hold yet: zeros
   for (T v : out) EXPECT_EQ(v, T(0));
   T frame[kM];
   for (int k = 0; k < kN - 1; ++k) {
     for (int ch = 0; ch < kM; ++ch) frame[ch] = T(std::sin(0.2 * k + ch));
-    EXPECT_EQ(a.push(frame), Status::not_ready);
+    EXPECT_EQ(a.push(frame), Status::kNotReady);
   }
   EXPECT_FALSE(a.ready());
   EXPECT_EQ(a.frames_held(), kN - 1);
-  EXPECT_EQ(a.forecast(3, out), Status::fallback_hold);
+  EXPECT_EQ(a.forecast(3, out), Status::kFallbackHold);
   for (int j = 0; j < 3; ++j)
     for (int ch = 0; ch < kM; ++ch) EXPECT_EQ(out[j * kM + ch], frame[ch]);
   EXPECT_EQ(a.stats().fallback_forecasts, 2u);
-  EXPECT_EQ(a.forecast(0, out), Status::bad_argument);
-  EXPECT_EQ(a.forecast(kH + 1, out), Status::bad_argument);
-  EXPECT_EQ(a.push(frame), Status::ok);
+  EXPECT_EQ(a.forecast(0, out), Status::kBadArgument);
+  EXPECT_EQ(a.forecast(kH + 1, out), Status::kBadArgument);
+  EXPECT_EQ(a.push(frame), Status::kOk);
   EXPECT_TRUE(a.ready());
   EXPECT_EQ(a.stats().refits, 1u);
 }
@@ -160,20 +160,20 @@ TYPED_TEST(AnticipatorTest, RejectsNonFiniteFramesAndLeavesTheStateUnchanged) {
   const Signal f = [](int ch, int k) { return 10.0 * std::sin(0.17 * k + ch) + 0.5 * k; };
   auto a = stream<T>(f, 150);
   std::array<T, kM * 10> before{}, after{};
-  ASSERT_EQ(a->forecast(10, before.data()), Status::ok);
+  ASSERT_EQ(a->forecast(10, before.data()), Status::kOk);
   const auto stats = a->stats();
   T frame[kM];
   for (int ch = 0; ch < kM; ++ch) frame[ch] = T(1);
   frame[3] = std::numeric_limits<T>::quiet_NaN();
-  EXPECT_EQ(a->push(frame), Status::non_finite_input);
+  EXPECT_EQ(a->push(frame), Status::kNonFiniteInput);
   frame[3] = T(1);
   frame[0] = -std::numeric_limits<T>::infinity();
-  EXPECT_EQ(a->push(frame), Status::non_finite_input);
-  EXPECT_EQ(a->push(nullptr), Status::bad_argument);
+  EXPECT_EQ(a->push(frame), Status::kNonFiniteInput);
+  EXPECT_EQ(a->push(nullptr), Status::kBadArgument);
   EXPECT_EQ(a->stats().rejected_frames, 2u);
   EXPECT_EQ(a->stats().frames, stats.frames);
   EXPECT_EQ(a->stats().refits, stats.refits);
-  ASSERT_EQ(a->forecast(10, after.data()), Status::ok);
+  ASSERT_EQ(a->forecast(10, after.data()), Status::kOk);
   EXPECT_EQ(before, after);  // bit for bit
 }
 
@@ -227,18 +227,18 @@ TYPED_TEST(AnticipatorTest, AllZeroWindowHoldsThenRecovers) {
   using T = TypeParam;
   auto a = std::make_unique<Core<T>>(config<T>());
   T frame[kM] = {};
-  for (int k = 0; k < 100; ++k) ASSERT_NE(a->push(frame), Status::non_finite_input);
-  EXPECT_EQ(a->refit(), Status::rank_zero);
+  for (int k = 0; k < 100; ++k) ASSERT_NE(a->push(frame), Status::kNonFiniteInput);
+  EXPECT_EQ(a->refit(), Status::kRankZero);
   T out[kM * 5];
-  EXPECT_EQ(a->forecast(5, out), Status::fallback_hold);
+  EXPECT_EQ(a->forecast(5, out), Status::kFallbackHold);
   for (T v : out) EXPECT_EQ(v, T(0));
   EXPECT_GT(a->stats().rank_zero_refits, 0u);
   // A window with signal again gives a model again.
   for (int k = 0; k < kN; ++k) {
     for (int ch = 0; ch < kM; ++ch) frame[ch] = T(std::sin(0.3 * k + ch));
-    ASSERT_EQ(a->push(frame), Status::ok);
+    ASSERT_EQ(a->push(frame), Status::kOk);
   }
-  EXPECT_EQ(a->forecast(5, out), Status::ok);
+  EXPECT_EQ(a->forecast(5, out), Status::kOk);
 }
 
 TYPED_TEST(AnticipatorTest, RankOneWindowsAreForecastExactly) {
@@ -259,10 +259,10 @@ TYPED_TEST(AnticipatorTest, ForecastsScaleWithTheInput) {
   const Signal noise = [&](int ch, int k) { return w[static_cast<std::size_t>(k * kM + ch)]; };
   std::array<T, kM * 20> ref{}, out{};
   auto a = stream<T>(noise, 120);
-  ASSERT_EQ(a->forecast(20, ref.data()), Status::ok);
+  ASSERT_EQ(a->forecast(20, ref.data()), Status::kOk);
   for (double scale : {1e6, 1e-6}) {
     auto b = stream<T>([&](int ch, int k) { return scale * noise(ch, k); }, 120);
-    ASSERT_EQ(b->forecast(20, out.data()), Status::ok) << scale;
+    ASSERT_EQ(b->forecast(20, out.data()), Status::kOk) << scale;
     double err = 0, mag = 0;
     for (std::size_t i = 0; i < out.size(); ++i) {
       err = std::max(err, std::abs(double(out[i]) / scale - double(ref[i])));
@@ -289,12 +289,12 @@ TYPED_TEST(AnticipatorTest, RandomWindowsMatchTheBatchDmd) {
     cfg.runaway_factor = T(0);
     auto a = stream<T>([&](int ch, int k) { return x(ch, k); }, frames, cfg);
     std::array<T, kM * 20> out{};
-    ASSERT_EQ(a->forecast(20, out.data()), Status::ok);
-    takens::DmdOptions<double> o;
-    o.amplitudes = takens::AmplitudeFit::newest_column;
+    ASSERT_EQ(a->forecast(20, out.data()), Status::kOk);
+    takens::DmdSettings<double> o;
+    o.amplitudes = takens::AmplitudeFit::kNewestColumn;
     o.clamp_unstable = clamp;
     takens::DmdModel<double> model;
-    ASSERT_EQ(takens::fit_dmd(x.rightCols(kN), kD, o, model), Status::ok);
+    ASSERT_EQ(takens::fit_dmd(x.rightCols(kN), kD, o, model), Status::kOk);
     ASSERT_EQ(model.rank, kP);
     const Eigen::MatrixXd b = takens::forecast(model, 20);
     const Eigen::MatrixXd s =
@@ -343,7 +343,7 @@ TYPED_TEST(AnticipatorTest, ClampsUnstableModesAndGuardsRunaways) {
   cfg.runaway_factor = T(0.1);  // forecasts may move 10 % of the window's span at most
   auto guarded = stream<T>(grow, 120, cfg);
   std::array<T, kM * kH> out{};
-  ASSERT_EQ(guarded->forecast(kH, out.data()), Status::fallback_hold);
+  ASSERT_EQ(guarded->forecast(kH, out.data()), Status::kFallbackHold);
   EXPECT_EQ(guarded->stats().guarded_forecasts, 1u);
   for (int j = 0; j < kH; ++j)
     for (int ch = 0; ch < kM; ++ch)
@@ -360,8 +360,8 @@ TYPED_TEST(AnticipatorTest, TargetSubsetIsTheSameModelOnFewerChannels) {
   auto some = stream<T>(f, 140, cfg);
   std::array<T, kM * 10> a{};
   std::array<T, 2 * 10> s{};
-  ASSERT_EQ(all->forecast(10, a.data()), Status::ok);
-  ASSERT_EQ(some->forecast(10, s.data()), Status::ok);
+  ASSERT_EQ(all->forecast(10, a.data()), Status::kOk);
+  ASSERT_EQ(some->forecast(10, s.data()), Status::kOk);
   for (int j = 0; j < 10; ++j) {
     EXPECT_EQ(s[static_cast<std::size_t>(2 * j)], a[static_cast<std::size_t>(kM * j + 4)]);
     EXPECT_EQ(s[static_cast<std::size_t>(2 * j + 1)], a[static_cast<std::size_t>(kM * j + 1)]);
@@ -380,7 +380,7 @@ TYPED_TEST(AnticipatorTest, RefitPeriodAndReset) {
   EXPECT_EQ(a->frames_held(), 0);
   EXPECT_EQ(a->stats().frames, 0u);
   T out[kM];
-  EXPECT_EQ(a->forecast(1, out), Status::not_ready);
+  EXPECT_EQ(a->forecast(1, out), Status::kNotReady);
 }
 
 }  // namespace

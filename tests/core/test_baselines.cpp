@@ -1,4 +1,4 @@
-#include "takens/baselines.hpp"
+#include "takens/batch/baselines.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "takens/delay_embedding.hpp"
+#include "takens/batch/delay_embedding.hpp"
 
 #include <gtest/gtest.h>
 

@@ -1,4 +1,4 @@
-#include "takens/dmd.hpp"
+#include "takens/batch/dmd.hpp"
 
 #include <gtest/gtest.h>
 
@@ -11,7 +11,7 @@
 namespace {
 
 using takens::DmdModel;
-using takens::DmdOptions;
+using takens::DmdSettings;
 using takens::Status;
 
 // Two channels carrying a sum of damped sinusoids x_k = sum_i Re(c_i z_i^k).
@@ -35,7 +35,7 @@ TEST(Dmd, RecoversEigenvaluesOfDampedSinusoids) {
                                                std::polar(1.0, 1.7)};
   const Eigen::MatrixXd w = damped_sinusoids(60, z);
   DmdModel<double> model;
-  ASSERT_EQ(takens::fit_dmd(w, 5, DmdOptions<double>{}, model), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w, 5, DmdSettings<double>{}, model), Status::kOk);
   // Real signals: each z_i comes with its conjugate.
   ASSERT_EQ(model.rank, 6);
   for (const auto& zi : z) {
@@ -57,7 +57,7 @@ TEST(Dmd, ForecastsAKnownLinearSystem) {
   w.col(0) << 1.0, -0.5, 2.0;
   for (int k = 1; k < 40; ++k) w.col(k) = a * w.col(k - 1);
   DmdModel<double> model;
-  ASSERT_EQ(takens::fit_dmd(w.leftCols(30), 0, DmdOptions<double>{}, model), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w.leftCols(30), 0, DmdSettings<double>{}, model), Status::kOk);
   const Eigen::MatrixXd f = takens::forecast(model, 10);
   EXPECT_LT((f - w.middleCols(30, 10)).cwiseAbs().maxCoeff(), 1e-10);
 }
@@ -68,14 +68,14 @@ TEST(Dmd, DelaysMakeAScalarOscillatorForecastable) {
   Eigen::MatrixXd w(1, 80);
   for (int k = 0; k < 80; ++k) w(0, k) = std::sin(0.25 * k + 0.4);
   DmdModel<double> model;
-  ASSERT_EQ(takens::fit_dmd(w.leftCols(50), 1, DmdOptions<double>{}, model), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w.leftCols(50), 1, DmdSettings<double>{}, model), Status::kOk);
   EXPECT_EQ(model.rank, 2);
   const Eigen::MatrixXd f = takens::forecast(model, 30);
   EXPECT_LT((f - w.middleCols(50, 30)).cwiseAbs().maxCoeff(), 1e-10);
   // The same with the amplitudes fitted on the newest column.
-  DmdOptions<double> newest;
-  newest.amplitudes = takens::AmplitudeFit::newest_column;
-  ASSERT_EQ(takens::fit_dmd(w.leftCols(50), 1, newest, model), Status::ok);
+  DmdSettings<double> newest;
+  newest.amplitudes = takens::AmplitudeFit::kNewestColumn;
+  ASSERT_EQ(takens::fit_dmd(w.leftCols(50), 1, newest, model), Status::kOk);
   EXPECT_LT((takens::forecast(model, 30) - w.middleCols(50, 30)).cwiseAbs().maxCoeff(), 1e-10);
 }
 
@@ -87,7 +87,7 @@ TEST(Dmd, ReconstructionIsExactWhenTheDelayMatrixIsWide) {
   Eigen::MatrixXd w(4, 20);
   for (int i = 0; i < w.size(); ++i) w.data()[i] = g(rng);
   DmdModel<double> model;
-  ASSERT_EQ(takens::fit_dmd(w, 10, DmdOptions<double>{}, model), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w, 10, DmdSettings<double>{}, model), Status::kOk);
   const Eigen::MatrixXd rec = takens::reconstruct(model);
   EXPECT_LT((rec - w.rightCols(19)).cwiseAbs().maxCoeff(), 1e-8);
 }
@@ -98,21 +98,21 @@ TEST(Dmd, WithoutDelaysATallWindowIsNotReproduced) {
   Eigen::MatrixXd w(3, 30);
   for (int i = 0; i < w.size(); ++i) w.data()[i] = g(rng);
   DmdModel<double> model;
-  ASSERT_EQ(takens::fit_dmd(w, 0, DmdOptions<double>{}, model), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w, 0, DmdSettings<double>{}, model), Status::kOk);
   EXPECT_GT((takens::reconstruct(model) - w.rightCols(29)).squaredNorm() / 87.0, 1e-2);
 }
 
 TEST(Dmd, FixedRankAndClamping) {
   const std::vector<std::complex<double>> z = {std::polar(1.05, 0.3), std::polar(0.9, 0.9)};
   const Eigen::MatrixXd w = damped_sinusoids(40, z);
-  DmdOptions<double> o;
+  DmdSettings<double> o;
   o.fixed_rank = 2;
   DmdModel<double> model;
-  ASSERT_EQ(takens::fit_dmd(w, 4, o, model), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w, 4, o, model), Status::kOk);
   EXPECT_EQ(model.rank, 2);
   o.fixed_rank = 0;
   o.clamp_unstable = true;
-  ASSERT_EQ(takens::fit_dmd(w, 4, o, model), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w, 4, o, model), Status::kOk);
   for (int i = 0; i < model.rank; ++i) EXPECT_LE(std::abs(model.eigenvalues(i)), 1.0 + 1e-12);
   EXPECT_TRUE(takens::forecast(model, 200).allFinite());
 }
@@ -120,14 +120,14 @@ TEST(Dmd, FixedRankAndClamping) {
 TEST(Dmd, RejectsBadInput) {
   DmdModel<double> model;
   Eigen::MatrixXd w = Eigen::MatrixXd::Random(3, 10);
-  EXPECT_EQ(takens::fit_dmd(w, 8, DmdOptions<double>{}, model), Status::window_too_short);
-  EXPECT_EQ(takens::fit_dmd(w, -1, DmdOptions<double>{}, model), Status::bad_argument);
-  EXPECT_EQ(takens::fit_dmd(Eigen::MatrixXd(0, 0), 0, DmdOptions<double>{}, model),
-            Status::bad_argument);
+  EXPECT_EQ(takens::fit_dmd(w, 8, DmdSettings<double>{}, model), Status::kWindowTooShort);
+  EXPECT_EQ(takens::fit_dmd(w, -1, DmdSettings<double>{}, model), Status::kBadArgument);
+  EXPECT_EQ(takens::fit_dmd(Eigen::MatrixXd(0, 0), 0, DmdSettings<double>{}, model),
+            Status::kBadArgument);
   w(1, 4) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(takens::fit_dmd(w, 2, DmdOptions<double>{}, model), Status::non_finite_input);
-  EXPECT_EQ(takens::fit_dmd(Eigen::MatrixXd::Zero(3, 10), 2, DmdOptions<double>{}, model),
-            Status::rank_zero);
+  EXPECT_EQ(takens::fit_dmd(w, 2, DmdSettings<double>{}, model), Status::kNonFiniteInput);
+  EXPECT_EQ(takens::fit_dmd(Eigen::MatrixXd::Zero(3, 10), 2, DmdSettings<double>{}, model),
+            Status::kRankZero);
 }
 
 TEST(Dmd, FloatAgreesWithDoubleOnAWellConditionedSignal) {
@@ -138,12 +138,12 @@ TEST(Dmd, FloatAgreesWithDoubleOnAWellConditionedSignal) {
   }
   DmdModel<double> md;
   DmdModel<float> mf;
-  DmdOptions<float> of;
+  DmdSettings<float> of;
   of.rank_tolerance = 1e-4f;
-  DmdOptions<double> od;
+  DmdSettings<double> od;
   od.rank_tolerance = 1e-4;
-  ASSERT_EQ(takens::fit_dmd(w, 6, od, md), Status::ok);
-  ASSERT_EQ(takens::fit_dmd(w.cast<float>(), 6, of, mf), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w, 6, od, md), Status::kOk);
+  ASSERT_EQ(takens::fit_dmd(w.cast<float>(), 6, of, mf), Status::kOk);
   const Eigen::MatrixXd fd = takens::forecast(md, 10);
   const Eigen::MatrixXd ff = takens::forecast(mf, 10).cast<double>();
   EXPECT_LT((fd - ff).cwiseAbs().maxCoeff(), 1e-3);

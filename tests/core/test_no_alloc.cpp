@@ -10,9 +10,9 @@
 // rank zero, rejected frames, guarded forecasts), disarms and expects zero allocations.
 #include <Eigen/Core>
 
-#include "takens/adaptive_anticipator.hpp"
-#include "takens/anticipator.hpp"
-#include "takens/robust_anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
+#include "takens/stream/anticipator.hpp"
+#include "takens/stream/robust_anticipator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -180,7 +180,7 @@ void make_frame(int k, int m, std::mt19937& rng, Scalar* out) {
 template <typename Core, typename Paths>
 void run_10000_frames_with(int m, int targets, int refit_period, Paths paths) {
   using Scalar = typename Core::scalar_type;
-  typename Core::Config cfg;
+  typename Core::Settings cfg;
   cfg.channels = m;
   cfg.context = 100;
   cfg.delays = 80;
@@ -189,7 +189,7 @@ void run_10000_frames_with(int m, int targets, int refit_period, Paths paths) {
   cfg.refit_period = refit_period;
   cfg.runaway_factor = Scalar(20);
   auto core = std::make_unique<Core>();  // constructed (and allocated) before arming
-  ASSERT_EQ(core->configure(cfg), takens::Status::ok);
+  ASSERT_EQ(core->configure(cfg), takens::Status::kOk);
   std::mt19937 rng(42);
   std::array<Scalar, Core::max_channels> frame{};
   std::array<Scalar, Core::max_targets * 20> out{};
@@ -200,9 +200,9 @@ void run_10000_frames_with(int m, int targets, int refit_period, Paths paths) {
     for (int k = 0; k < 10000; ++k) {
       make_frame<Scalar>(k, m, rng, frame.data());
       const takens::Status ps = core->push(frame.data());
-      refused += ps == takens::Status::non_finite_input ? 1 : 0;
-      bad_calls += ps == takens::Status::bad_argument ? 1 : 0;
-      bad_calls += core->forecast(20, out.data()) == takens::Status::bad_argument ? 1 : 0;
+      refused += ps == takens::Status::kNonFiniteInput ? 1 : 0;
+      bad_calls += ps == takens::Status::kBadArgument ? 1 : 0;
+      bad_calls += core->forecast(20, out.data()) == takens::Status::kBadArgument ? 1 : 0;
       for (int j = 0; j < 20 * targets; ++j)
         bad += std::isfinite(out[static_cast<std::size_t>(j)]) ? 0 : 1;
     }

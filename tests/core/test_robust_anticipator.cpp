@@ -1,8 +1,8 @@
 // The streaming robust DMDd (robust_anticipator.hpp) against the batch one (robust_dmdd.hpp):
 // the same forecasts at every origin of a sliding stream, and its handling of bad input.
-#include "takens/robust_anticipator.hpp"
+#include "takens/stream/robust_anticipator.hpp"
 
-#include "takens/robust_dmdd.hpp"
+#include "takens/batch/robust_dmdd.hpp"
 
 #include <gtest/gtest.h>
 
@@ -46,7 +46,7 @@ struct Case {
 // batch's on the same window. Returns the largest difference relative to the window's scale.
 template <typename Scalar>
 double worst_difference(const Matrix& w, const Case& k, int* clamped = nullptr) {
-  typename Stream<Scalar>::Config cfg;
+  typename Stream<Scalar>::Settings cfg;
   cfg.channels = static_cast<int>(w.rows());
   cfg.context = k.context;
   cfg.delays = k.delays;
@@ -54,8 +54,8 @@ double worst_difference(const Matrix& w, const Case& k, int* clamped = nullptr) 
   cfg.clamp_unstable = k.clamp;
   cfg.runaway_factor = 0;
   auto s = std::make_unique<Stream<Scalar>>();
-  EXPECT_EQ(s->configure(cfg), Status::ok);
-  takens::RobustDmddOptions<double> o;
+  EXPECT_EQ(s->configure(cfg), Status::kOk);
+  takens::RobustDmddSettings<double> o;
   o.delays = k.delays;
   o.bag = k.bag;
   o.clamp_unstable = k.clamp;
@@ -67,19 +67,19 @@ double worst_difference(const Matrix& w, const Case& k, int* clamped = nullptr) 
   for (Eigen::Index t = 0; t < w.cols(); ++t) {
     const Status pushed = s->push(ws.col(t).data());
     if (t + 1 < k.context) {
-      EXPECT_EQ(pushed, Status::not_ready);
+      EXPECT_EQ(pushed, Status::kNotReady);
       continue;
     }
-    EXPECT_EQ(pushed, Status::ok);
+    EXPECT_EQ(pushed, Status::kOk);
     clamps += s->clamped_modes() > 0 ? 1 : 0;
     // Every 3rd origin (the stream still slides frame by frame): the batch reference is slow
     // under the sanitizers' -O0 build.
     if ((t + 1 - k.context) % 3 != 0) continue;
-    EXPECT_EQ(s->forecast(k.horizon, f.data()), Status::ok);
+    EXPECT_EQ(s->forecast(k.horizon, f.data()), Status::kOk);
     const auto window = w.middleCols(t + 1 - k.context, k.context);
     Matrix batch;
     takens::RobustDmddInfo info;
-    EXPECT_EQ(takens::forecast_robust_dmdd(window, k.horizon, o, batch, &info), Status::ok);
+    EXPECT_EQ(takens::forecast_robust_dmdd(window, k.horizon, o, batch, &info), Status::kOk);
     EXPECT_FALSE(info.held);
     const double scale = window.cwiseAbs().maxCoeff();
     worst = std::max(worst, (f.template cast<double>() - batch).cwiseAbs().maxCoeff() / scale);
@@ -115,25 +115,25 @@ TEST(RobustAnticipatorTest, FloatFramesStayCloseToTheDoubleBatch) {
 }
 
 TEST(RobustAnticipatorTest, LayoutOfTheBag) {
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 2;
   cfg.context = 60;
   cfg.delays = 40;
   Stream<double> s;
-  ASSERT_EQ(s.configure(cfg), Status::ok);
+  ASSERT_EQ(s.configure(cfg), Status::kOk);
   ASSERT_EQ(s.models(), 3);
   EXPECT_EQ(s.model_columns(0), 10);
   EXPECT_EQ(s.model_columns(1), 20);
   EXPECT_EQ(s.model_columns(2), 30);
   cfg.bag = false;
-  ASSERT_EQ(s.configure(cfg), Status::ok);
+  ASSERT_EQ(s.configure(cfg), Status::kOk);
   EXPECT_EQ(s.models(), 1);
   EXPECT_EQ(s.model_columns(0), 20);
 }
 
 TEST(RobustAnticipatorTest, TargetsAreTheChosenChannelsOfTheFullForecast) {
   const Matrix w = signal(6, 120, 1.0, 0.02, 11);
-  Stream<double>::Config all, some;
+  Stream<double>::Settings all, some;
   all.channels = some.channels = 6;
   all.context = some.context = 60;
   all.delays = some.delays = 40;
@@ -142,72 +142,72 @@ TEST(RobustAnticipatorTest, TargetsAreTheChosenChannelsOfTheFullForecast) {
   some.targets[1] = 1;
   Stream<double> a(all), b(some);
   for (Eigen::Index t = 0; t < w.cols(); ++t) {
-    ASSERT_NE(a.push(w.col(t).data()), Status::non_finite_input);
-    ASSERT_NE(b.push(w.col(t).data()), Status::non_finite_input);
+    ASSERT_NE(a.push(w.col(t).data()), Status::kNonFiniteInput);
+    ASSERT_NE(b.push(w.col(t).data()), Status::kNonFiniteInput);
   }
   Matrix fa(6, 15), fb(2, 15);
-  ASSERT_EQ(a.forecast(15, fa.data()), Status::ok);
-  ASSERT_EQ(b.forecast(15, fb.data()), Status::ok);
+  ASSERT_EQ(a.forecast(15, fa.data()), Status::kOk);
+  ASSERT_EQ(b.forecast(15, fb.data()), Status::kOk);
   EXPECT_LT((fb.row(0) - fa.row(4)).cwiseAbs().maxCoeff(), 1e-12);
   EXPECT_LT((fb.row(1) - fa.row(1)).cwiseAbs().maxCoeff(), 1e-12);
 }
 
 TEST(RobustAnticipatorTest, NonFiniteFramesAreRefusedAndChangeNothing) {
   const Matrix w = signal(3, 100, 1.0, 0.02, 5);
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 3;
   cfg.context = 60;
   cfg.delays = 40;
   Stream<double> clean(cfg), dirty(cfg);
   Eigen::Vector3d bad(1.0, std::numeric_limits<double>::quiet_NaN(), 2.0);
   for (Eigen::Index t = 0; t < w.cols(); ++t) {
-    ASSERT_NE(clean.push(w.col(t).data()), Status::non_finite_input);
+    ASSERT_NE(clean.push(w.col(t).data()), Status::kNonFiniteInput);
     if (t == 70) {
-      EXPECT_EQ(dirty.push(bad.data()), Status::non_finite_input);
+      EXPECT_EQ(dirty.push(bad.data()), Status::kNonFiniteInput);
       bad(1) = std::numeric_limits<double>::infinity();
-      EXPECT_EQ(dirty.push(bad.data()), Status::non_finite_input);
+      EXPECT_EQ(dirty.push(bad.data()), Status::kNonFiniteInput);
     }
-    ASSERT_NE(dirty.push(w.col(t).data()), Status::non_finite_input);
+    ASSERT_NE(dirty.push(w.col(t).data()), Status::kNonFiniteInput);
   }
   EXPECT_EQ(dirty.stats().rejected_frames, 2u);
   EXPECT_EQ(dirty.stats().frames, clean.stats().frames);
   Matrix a(3, 20), b(3, 20);
-  ASSERT_EQ(clean.forecast(20, a.data()), Status::ok);
-  ASSERT_EQ(dirty.forecast(20, b.data()), Status::ok);
+  ASSERT_EQ(clean.forecast(20, a.data()), Status::kOk);
+  ASSERT_EQ(dirty.forecast(20, b.data()), Status::kOk);
   EXPECT_EQ(a, b);
 }
 
 TEST(RobustAnticipatorTest, BeforeTheContextItHoldsAndBeforeAnyFrameItWritesZeros) {
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 2;
   cfg.context = 30;
   cfg.delays = 20;
   Stream<double> s(cfg);
   Matrix out(2, 4);
   out.setConstant(7);
-  EXPECT_EQ(s.forecast(4, out.data()), Status::not_ready);
+  EXPECT_EQ(s.forecast(4, out.data()), Status::kNotReady);
   EXPECT_EQ(out.cwiseAbs().maxCoeff(), 0.0);
   const double frame[2] = {1.5, -2.0};
-  EXPECT_EQ(s.push(frame), Status::not_ready);
-  EXPECT_EQ(s.forecast(4, out.data()), Status::fallback_hold);
+  EXPECT_EQ(s.push(frame), Status::kNotReady);
+  EXPECT_EQ(s.forecast(4, out.data()), Status::kFallbackHold);
   for (int j = 0; j < 4; ++j) {
     EXPECT_EQ(out(0, j), 1.5);
     EXPECT_EQ(out(1, j), -2.0);
   }
-  EXPECT_EQ(s.forecast(0, out.data()), Status::bad_argument);
-  EXPECT_EQ(s.forecast(31, out.data()), Status::bad_argument);
+  EXPECT_EQ(s.forecast(0, out.data()), Status::kBadArgument);
+  EXPECT_EQ(s.forecast(31, out.data()), Status::kBadArgument);
 }
 
 TEST(RobustAnticipatorTest, AStillWindowForecastsItsLastFrameExactly) {
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 3;
   cfg.context = 40;
   cfg.delays = 20;
   Stream<double> s(cfg);
   const double frame[3] = {0.25, 9.81, -3.0};
-  for (int k = 0; k < 50; ++k) ASSERT_NE(s.push(frame), Status::non_finite_input);
+  for (int k = 0; k < 50; ++k) ASSERT_NE(s.push(frame), Status::kNonFiniteInput);
   Matrix out(3, 10);
-  ASSERT_EQ(s.forecast(10, out.data()), Status::ok);
+  ASSERT_EQ(s.forecast(10, out.data()), Status::kOk);
   for (int j = 0; j < 10; ++j)
     for (int i = 0; i < 3; ++i) EXPECT_EQ(out(i, j), frame[i]);
   EXPECT_GT(s.stats().still_models, 0u);
@@ -216,65 +216,65 @@ TEST(RobustAnticipatorTest, AStillWindowForecastsItsLastFrameExactly) {
 
 TEST(RobustAnticipatorTest, ResetStartsOverAndGivesTheSameForecasts) {
   const Matrix w = signal(3, 90, 1.0, 0.05, 9);
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 3;
   cfg.context = 60;
   cfg.delays = 40;
   Stream<double> s(cfg);
   Matrix a(3, 20), b(3, 20);
   for (Eigen::Index t = 0; t < w.cols(); ++t)
-    ASSERT_NE(s.push(w.col(t).data()), Status::non_finite_input);
-  ASSERT_EQ(s.forecast(20, a.data()), Status::ok);
+    ASSERT_NE(s.push(w.col(t).data()), Status::kNonFiniteInput);
+  ASSERT_EQ(s.forecast(20, a.data()), Status::kOk);
   s.reset();
   EXPECT_FALSE(s.ready());
   for (Eigen::Index t = 30; t < w.cols(); ++t)  // the same last window
-    ASSERT_NE(s.push(w.col(t).data()), Status::non_finite_input);
-  ASSERT_EQ(s.forecast(20, b.data()), Status::ok);
+    ASSERT_NE(s.push(w.col(t).data()), Status::kNonFiniteInput);
+  ASSERT_EQ(s.forecast(20, b.data()), Status::kOk);
   EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-9 * w.cwiseAbs().maxCoeff());
 }
 
 TEST(RobustAnticipatorTest, RefitPeriodKeepsTheModelBetweenRefits) {
   const Matrix w = signal(3, 120, 1.0, 0.05, 13);
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 3;
   cfg.context = 60;
   cfg.delays = 40;
   cfg.refit_period = 4;
   Stream<double> s(cfg);
   for (Eigen::Index t = 0; t < w.cols(); ++t)
-    ASSERT_NE(s.push(w.col(t).data()), Status::non_finite_input);
+    ASSERT_NE(s.push(w.col(t).data()), Status::kNonFiniteInput);
   // Frames 60..120: the first full window refits, then every fourth frame.
   EXPECT_EQ(s.stats().refits, 1u + (120u - 60u) / 4u);
 }
 
 TEST(RobustAnticipatorTest, ConfigurationErrorsAreReported) {
-  Stream<double>::Config cfg;
+  Stream<double>::Settings cfg;
   cfg.channels = 3;
   cfg.context = 60;
   cfg.delays = 58;  // 2 columns
   Stream<double> s;
-  EXPECT_EQ(s.configure(cfg), Status::window_too_short);
+  EXPECT_EQ(s.configure(cfg), Status::kWindowTooShort);
   cfg.delays = 0;
-  EXPECT_EQ(s.configure(cfg), Status::bad_argument);
+  EXPECT_EQ(s.configure(cfg), Status::kBadArgument);
   cfg.delays = 20;  // c = 40: the 3c/2 model needs 59 columns > 40
-  EXPECT_EQ(s.configure(cfg), Status::capacity_exceeded);
+  EXPECT_EQ(s.configure(cfg), Status::kCapacityExceeded);
   cfg.bag = false;  // the c model alone fits
-  EXPECT_EQ(s.configure(cfg), Status::ok);
+  EXPECT_EQ(s.configure(cfg), Status::kOk);
   cfg.bag = true;
   cfg.delays = 40;
   cfg.channels = 9;
-  EXPECT_EQ(s.configure(cfg), Status::capacity_exceeded);
+  EXPECT_EQ(s.configure(cfg), Status::kCapacityExceeded);
   cfg.channels = 3;
   cfg.ridge = -1;
-  EXPECT_EQ(s.configure(cfg), Status::bad_argument);
+  EXPECT_EQ(s.configure(cfg), Status::kBadArgument);
   cfg.ridge = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(s.configure(cfg), Status::bad_argument);
+  EXPECT_EQ(s.configure(cfg), Status::kBadArgument);
   cfg.ridge = 1e-3;
   cfg.target_count = 1;
   cfg.targets[0] = 3;
-  EXPECT_EQ(s.configure(cfg), Status::bad_argument);
+  EXPECT_EQ(s.configure(cfg), Status::kBadArgument);
   const double frame[3] = {0, 0, 0};
-  EXPECT_EQ(s.push(frame), Status::bad_argument);  // unconfigured after a failed configure
+  EXPECT_EQ(s.push(frame), Status::kBadArgument);  // unconfigured after a failed configure
 }
 
 TEST(RobustAnticipatorTest, ARunawayForecastIsReplacedByHolding) {
@@ -282,16 +282,16 @@ TEST(RobustAnticipatorTest, ARunawayForecastIsReplacedByHolding) {
   Matrix w(1, 80);
   for (int k = 0; k < 80; ++k) w(0, k) = std::pow(1.1, k) * std::sin(0.9 * k);
   takens::RobustAnticipator<double, 1, 60, 30, 200> s;
-  takens::RobustAnticipator<double, 1, 60, 30, 200>::Config cfg;
+  takens::RobustAnticipator<double, 1, 60, 30, 200>::Settings cfg;
   cfg.channels = 1;
   cfg.context = 60;
   cfg.delays = 40;
   cfg.clamp_unstable = false;
   cfg.runaway_factor = 2;
-  ASSERT_EQ(s.configure(cfg), Status::ok);
-  for (int k = 0; k < 80; ++k) ASSERT_NE(s.push(&w(0, k)), Status::non_finite_input);
+  ASSERT_EQ(s.configure(cfg), Status::kOk);
+  for (int k = 0; k < 80; ++k) ASSERT_NE(s.push(&w(0, k)), Status::kNonFiniteInput);
   std::array<double, 200> out{};
-  EXPECT_EQ(s.forecast(200, out.data()), Status::fallback_hold);
+  EXPECT_EQ(s.forecast(200, out.data()), Status::kFallbackHold);
   for (double v : out) EXPECT_EQ(v, w(0, 79));
   EXPECT_EQ(s.stats().guarded_forecasts, 1u);
 }

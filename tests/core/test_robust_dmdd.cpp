@@ -1,7 +1,7 @@
-#include "takens/robust_dmdd.hpp"
+#include "takens/batch/robust_dmdd.hpp"
 
-#include "takens/baselines.hpp"
-#include "takens/dmd.hpp"
+#include "takens/batch/baselines.hpp"
+#include "takens/batch/dmd.hpp"
 
 #include <gtest/gtest.h>
 
@@ -12,7 +12,7 @@
 namespace {
 
 using takens::RobustDmddInfo;
-using takens::RobustDmddOptions;
+using takens::RobustDmddSettings;
 using takens::Status;
 using Matrix = Eigen::MatrixXd;
 
@@ -83,10 +83,10 @@ TEST(RobustDmdd, MatchesThePlainReference) {
   for (unsigned seed : {1u, 2u, 3u}) {
     const Matrix w = gait_like(120, 1.004, 0.2, seed);  // growing: some roots get clamped
     Matrix out;
-    RobustDmddOptions<double> o;
+    RobustDmddSettings<double> o;
     o.delays = 90;
     RobustDmddInfo info;
-    ASSERT_EQ(takens::forecast_robust_dmdd(w, 25, o, out, &info), Status::ok);
+    ASSERT_EQ(takens::forecast_robust_dmdd(w, 25, o, out, &info), Status::kOk);
     EXPECT_EQ(info.models, 3);
     EXPECT_FALSE(info.held);
     const Matrix ref = reference(w, 90, 25, 1e-3);
@@ -99,14 +99,14 @@ TEST(RobustDmdd, ContinuesANoiselessOscillationAndItsOffset) {
   const Matrix all = gait_like(160, 1.0, 0.0, 1);
   const Matrix w = all.leftCols(120);
   Matrix out;
-  RobustDmddOptions<double> o;
+  RobustDmddSettings<double> o;
   o.delays = 90;
   o.ridge = 1e-9;  // almost plain least squares: the model is then exact
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::kOk);
   EXPECT_LT((out - all.rightCols(40)).cwiseAbs().maxCoeff(), 1e-4);
   // The default ridge biases it only slightly, and it stays far better than holding.
   o.ridge = 1e-3;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::kOk);
   const Matrix zoh = takens::forecast_zero_order_hold(w, 40);
   EXPECT_LT((out - all.rightCols(40)).squaredNorm(), 1e-2 * (zoh - all.rightCols(40)).squaredNorm());
 }
@@ -115,22 +115,22 @@ TEST(RobustDmdd, ClampingKeepsAGrowingOscillationBounded) {
   // 3 % growth per frame: the paper's model (unclamped, frames) follows the growth out.
   const Matrix w = gait_like(120, 1.03, 0.0, 1);
   const double span = (w.rowwise().maxCoeff() - w.rowwise().minCoeff()).maxCoeff();
-  RobustDmddOptions<double> o;
+  RobustDmddSettings<double> o;
   o.delays = 90;
   RobustDmddInfo info;
   Matrix out;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 100, o, out, &info), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 100, o, out, &info), Status::kOk);
   EXPECT_GE(info.clamped_models, 1);
   const double reach = (out.colwise() - w.col(119)).cwiseAbs().maxCoeff();
   EXPECT_LT(reach, 3 * span);
   // The forward fit alone follows the growth out; the clamp is what bounds it.
   o.forward_backward = false;
   o.clamp_unstable = false;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 100, o, out, &info), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 100, o, out, &info), Status::kOk);
   EXPECT_EQ(info.clamped_models, 0);
   EXPECT_GT((out.colwise() - w.col(119)).cwiseAbs().maxCoeff(), 10 * span);
   o.clamp_unstable = true;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 100, o, out, &info), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 100, o, out, &info), Status::kOk);
   EXPECT_GE(info.clamped_models, 1);
   EXPECT_LT((out.colwise() - w.col(119)).cwiseAbs().maxCoeff(), 3 * span);
 }
@@ -138,11 +138,11 @@ TEST(RobustDmdd, ClampingKeepsAGrowingOscillationBounded) {
 TEST(RobustDmdd, ConstantWindowIsHeldExactly) {
   Matrix w(4, 50);
   for (int k = 0; k < 50; ++k) w.col(k) << 9.81, -1.0, 0.0, 1e3;
-  RobustDmddOptions<double> o;
+  RobustDmddSettings<double> o;
   o.delays = 30;
   Matrix out;
   RobustDmddInfo info;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 10, o, out, &info), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 10, o, out, &info), Status::kOk);
   EXPECT_FALSE(info.held);  // a zero model of the differences, not a fallback
   EXPECT_EQ(out, w.col(49).replicate(1, 10));
 }
@@ -154,10 +154,10 @@ TEST(RobustDmdd, RampKeepsItsVelocity) {
   Matrix all(2, 140);
   for (int k = 0; k < 140; ++k) all.col(k) << 0.5 * k + g(rng), 100 - 0.25 * k + g(rng);
   const Matrix w = all.leftCols(100);
-  RobustDmddOptions<double> o;
+  RobustDmddSettings<double> o;
   o.delays = 60;
   Matrix out;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::kOk);
   const Matrix truth = all.rightCols(40);
   EXPECT_LT((out - truth).squaredNorm(),
             0.01 * (takens::forecast_zero_order_hold(w, 40) - truth).squaredNorm());
@@ -172,10 +172,10 @@ TEST(RobustDmdd, NoiseAloneStaysNearTheLastFrame) {
     Matrix w(9, 200);
     for (int k = 0; k < 200; ++k)
       for (int i = 0; i < 9; ++i) w(i, k) = g(rng);
-    RobustDmddOptions<double> o;
+    RobustDmddSettings<double> o;
     o.delays = 160;
     Matrix out;
-    ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::ok);
+    ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::kOk);
     EXPECT_LT((out.colwise() - w.col(199)).cwiseAbs().maxCoeff(), 8.0) << "trial " << trial;
   }
 }
@@ -184,7 +184,7 @@ TEST(RobustDmdd, PaperModeWithoutRegularisationIsTheAR) {
   // differences, forward-backward, ridge, clamp and bag off: the paper's DMDd with newest-column
   // amplitudes.
   const Matrix w = gait_like(100, 0.995, 0.05, 5);
-  RobustDmddOptions<double> o;
+  RobustDmddSettings<double> o;
   o.delays = 70;
   o.ridge = 0;
   o.clamp_unstable = false;
@@ -192,11 +192,11 @@ TEST(RobustDmdd, PaperModeWithoutRegularisationIsTheAR) {
   o.differences = false;
   o.forward_backward = false;
   Matrix out;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 20, o, out), Status::ok);
-  takens::DmdOptions<double> dopt;
-  dopt.amplitudes = takens::AmplitudeFit::newest_column;
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 20, o, out), Status::kOk);
+  takens::DmdSettings<double> dopt;
+  dopt.amplitudes = takens::AmplitudeFit::kNewestColumn;
   takens::DmdModel<double> model;
-  ASSERT_EQ(takens::fit_dmd(w, 70, dopt, model), Status::ok);
+  ASSERT_EQ(takens::fit_dmd(w, 70, dopt, model), Status::kOk);
   ASSERT_EQ(model.rank, 29);  // full column rank: the companion form holds
   const Matrix paper = takens::forecast(model, 20);
   EXPECT_LT((out - paper).norm(), 1e-7 * paper.norm());
@@ -209,33 +209,33 @@ TEST(RobustDmdd, DoesNotDependOnTheOrigin) {
   Eigen::VectorXd offset(3);
   offset << 3000.0, -250.0, 40.0;
   const Matrix shifted = w.colwise() + offset;
-  RobustDmddOptions<double> o;
+  RobustDmddSettings<double> o;
   o.delays = 160;
   Matrix a, b;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, a), Status::ok);
-  ASSERT_EQ(takens::forecast_robust_dmdd(shifted, 40, o, b), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, a), Status::kOk);
+  ASSERT_EQ(takens::forecast_robust_dmdd(shifted, 40, o, b), Status::kOk);
   const Matrix zoh = takens::forecast_zero_order_hold(w, 40);
   EXPECT_LT(((b.colwise() - offset) - a).norm(), 1e-9 * (a - zoh).norm());
   o.differences = false;
   o.forward_backward = false;
   o.ridge = 0;
   o.clamp_unstable = false;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, a), Status::ok);
-  ASSERT_EQ(takens::forecast_robust_dmdd(shifted, 40, o, b), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, a), Status::kOk);
+  ASSERT_EQ(takens::forecast_robust_dmdd(shifted, 40, o, b), Status::kOk);
   EXPECT_GT(((b.colwise() - offset) - a).norm(), 1e-3 * (a - zoh).norm());
 }
 
 TEST(RobustDmdd, IsOneScalarFilterOfTheLastFrames) {
   const Matrix w = gait_like(200, 1.0, 0.3, 6);
-  RobustDmddOptions<double> o;
+  RobustDmddSettings<double> o;
   o.delays = 160;  // c = 40: models of 19, 39 and 59 coefficients, so 60 frames on differences
   Matrix filter, out;
-  ASSERT_EQ(takens::robust_dmdd_filter(w, 40, o, filter), Status::ok);
+  ASSERT_EQ(takens::robust_dmdd_filter(w, 40, o, filter), Status::kOk);
   ASSERT_EQ(filter.rows(), 40);
   ASSERT_EQ(filter.cols(), 60);
   // Every row sums to one: a constant frame is forecast as itself.
   EXPECT_LT((filter.rowwise().sum().array() - 1.0).abs().maxCoeff(), 1e-9);
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::kOk);
   EXPECT_LT((out - w.rightCols(60) * filter.transpose()).norm(), 1e-12 * out.norm());
   // Each channel alone gets the same forecast from the same filter.
   EXPECT_LT((out.row(1) - w.row(1).tail(60) * filter.transpose()).norm(), 1e-12 * out.norm());
@@ -243,32 +243,32 @@ TEST(RobustDmdd, IsOneScalarFilterOfTheLastFrames) {
 
 TEST(RobustDmdd, FloatAgreesWithDouble) {
   const Matrix w = gait_like(200, 1.0, 0.3, 9);
-  RobustDmddOptions<double> od;
+  RobustDmddSettings<double> od;
   od.delays = 160;
-  RobustDmddOptions<float> of;
+  RobustDmddSettings<float> of;
   of.delays = 160;
   Matrix outd;
   Eigen::MatrixXf outf;
-  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, od, outd), Status::ok);
-  ASSERT_EQ(takens::forecast_robust_dmdd(Eigen::MatrixXf(w.cast<float>()), 40, of, outf), Status::ok);
+  ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, od, outd), Status::kOk);
+  ASSERT_EQ(takens::forecast_robust_dmdd(Eigen::MatrixXf(w.cast<float>()), 40, of, outf), Status::kOk);
   const Matrix zoh = takens::forecast_zero_order_hold(w, 40);
   EXPECT_LT((outf.cast<double>() - outd).norm(), 1e-3 * (outd - zoh).norm());
 }
 
 TEST(RobustDmdd, RejectsBadInput) {
   Matrix w = gait_like(50, 1.0, 0.1, 1);
-  RobustDmddOptions<double> o;
+  RobustDmddSettings<double> o;
   o.delays = 48;
   Matrix out;
-  EXPECT_EQ(takens::forecast_robust_dmdd(w, 5, o, out), Status::window_too_short);
+  EXPECT_EQ(takens::forecast_robust_dmdd(w, 5, o, out), Status::kWindowTooShort);
   o.delays = 30;
-  EXPECT_EQ(takens::forecast_robust_dmdd(w, 0, o, out), Status::bad_argument);
+  EXPECT_EQ(takens::forecast_robust_dmdd(w, 0, o, out), Status::kBadArgument);
   o.delays = 0;
-  EXPECT_EQ(takens::forecast_robust_dmdd(w, 5, o, out), Status::bad_argument);
+  EXPECT_EQ(takens::forecast_robust_dmdd(w, 5, o, out), Status::kBadArgument);
   o.delays = 30;
   w(1, 20) = std::numeric_limits<double>::quiet_NaN();
-  EXPECT_EQ(takens::forecast_robust_dmdd(w, 5, o, out), Status::non_finite_input);
-  EXPECT_EQ(takens::forecast_robust_dmdd(Matrix(0, 0), 5, o, out), Status::bad_argument);
+  EXPECT_EQ(takens::forecast_robust_dmdd(w, 5, o, out), Status::kNonFiniteInput);
+  EXPECT_EQ(takens::forecast_robust_dmdd(Matrix(0, 0), 5, o, out), Status::kBadArgument);
 }
 
 }  // namespace

@@ -29,26 +29,26 @@ double value(int ch, int k) {
 template <typename Sized, typename Raw>
 void expect_same_as_raw_core() {
   auto sized = std::make_unique<Sized>();
-  ASSERT_EQ(sized->config_status(), Status::ok);  // configured by its constructor
+  ASSERT_EQ(sized->config_status(), Status::kOk);  // configured by its constructor
   EXPECT_EQ(sized->config().channels, 3);
   EXPECT_EQ(sized->config().context, 60);
   EXPECT_EQ(sized->config().delays, 40);
   auto raw = std::make_unique<Raw>();
-  typename Raw::Config cfg;
+  typename Raw::Settings cfg;
   cfg.channels = 3;
   cfg.context = 60;
   cfg.delays = 40;
-  ASSERT_EQ(raw->configure(cfg), Status::ok);
+  ASSERT_EQ(raw->configure(cfg), Status::kOk);
   std::array<double, 3> frame{};
   for (int k = 0; k < 90; ++k) {
     for (int c = 0; c < 3; ++c) frame[static_cast<std::size_t>(c)] = value(c, k);
-    const Status want = k + 1 < 60 ? Status::not_ready : Status::ok;
+    const Status want = k + 1 < 60 ? Status::kNotReady : Status::kOk;
     ASSERT_EQ(sized->push(std::span<const double>(frame)), want);
     ASSERT_EQ(raw->push(frame.data()), want);
   }
   std::array<double, 3 * 10> a{}, b{};
-  ASSERT_EQ(sized->forecast(10, std::span<double>(a)), Status::ok);
-  ASSERT_EQ(raw->forecast(10, b.data()), Status::ok);
+  ASSERT_EQ(sized->forecast(10, std::span<double>(a)), Status::kOk);
+  ASSERT_EQ(raw->forecast(10, b.data()), Status::kOk);
   EXPECT_EQ(a, b);
 }
 
@@ -65,15 +65,15 @@ TEST(SizedAnticipator, RobustIsTheRawCoreWithItsSizes) {
 TEST(SizedAnticipator, FewerTargetsForecastTheFirstChannels) {
   using Core = takens::SizedRobustAnticipator<double, 5, 60, 40, 7, 2>;
   auto core = std::make_unique<Core>();
-  ASSERT_EQ(core->config_status(), Status::ok);
+  ASSERT_EQ(core->config_status(), Status::kOk);
   EXPECT_EQ(core->config().target_count, 2);
   EXPECT_EQ(core->config().targets[0], 0);
   EXPECT_EQ(core->config().targets[1], 1);
   // sized_config() is the starting point for other settings.
-  Core::Config cfg = Core::sized_config();
+  Core::Settings cfg = Core::sized_config();
   cfg.targets = {4, 2};
   cfg.refit_period = 3;
-  EXPECT_EQ(core->configure(cfg), Status::ok);
+  EXPECT_EQ(core->configure(cfg), Status::kOk);
 }
 
 template <typename Core>
@@ -81,23 +81,23 @@ void spans_are_size_checked() {
   auto core = std::make_unique<Core>();
   std::vector<float> frame(3, 1.0f);
   std::vector<float> longer(4, 1.0f);
-  EXPECT_EQ(core->push(std::span<const float>(longer)), Status::bad_argument);
-  EXPECT_EQ(core->push(std::span<const float>(longer).first(2)), Status::bad_argument);
+  EXPECT_EQ(core->push(std::span<const float>(longer)), Status::kBadArgument);
+  EXPECT_EQ(core->push(std::span<const float>(longer).first(2)), Status::kBadArgument);
   EXPECT_EQ(core->stats().frames, 0u);  // nothing taken
   for (int k = 0; k < 60; ++k) {
     frame[0] = static_cast<float>(value(0, k));
-    ASSERT_NE(core->push(std::span<const float>(frame)), Status::bad_argument);
+    ASSERT_NE(core->push(std::span<const float>(frame)), Status::kBadArgument);
   }
   EXPECT_TRUE(core->ready());
   std::vector<float> out(3 * 5 - 1, -7.0f);  // one value short of 5 frames
-  EXPECT_EQ(core->forecast(5, std::span<float>(out)), Status::bad_argument);
+  EXPECT_EQ(core->forecast(5, std::span<float>(out)), Status::kBadArgument);
   for (float v : out) EXPECT_EQ(v, -7.0f);  // untouched
   out.resize(3 * 5);
-  EXPECT_EQ(core->forecast(5, std::span<float>(out)), Status::ok);
+  EXPECT_EQ(core->forecast(5, std::span<float>(out)), Status::kOk);
   std::vector<float> bigger(3 * 10, -7.0f);  // a larger buffer is fine: the first h x targets
-  EXPECT_EQ(core->forecast(5, std::span<float>(bigger)), Status::ok);
+  EXPECT_EQ(core->forecast(5, std::span<float>(bigger)), Status::kOk);
   EXPECT_EQ(bigger[15], -7.0f);
-  EXPECT_EQ(core->forecast(0, std::span<float>(bigger)), Status::bad_argument);
+  EXPECT_EQ(core->forecast(0, std::span<float>(bigger)), Status::kBadArgument);
 }
 
 TEST(SizedAnticipator, SpansAreSizeChecked) {

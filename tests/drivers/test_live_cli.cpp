@@ -172,7 +172,7 @@ const std::string& m5_log() {
 // joints at the same places simulated (100 Hz, 10 Hz low-pass), the columns then given the M17
 // names, so that `anticipate --config M17F17` finds its sites. Made once per process.
 const std::vector<std::string>& m17_sites() {
-  return takens::sim::site_names(takens::sim::SiteSet::M17);
+  return takens::sim::site_names(takens::sim::SiteSet::kM17);
 }
 const std::string& m17_log() {
   static const std::string path = [] {

@@ -4,7 +4,7 @@ include(${HERE}/common.cmake)
 set(prefix ${WORK}/prefix)
 file(REMOVE_RECURSE ${WORK})
 run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD} --prefix ${prefix})
-foreach(f bin/takens include/takens/anticipator.hpp include/takens/sim/log.hpp
+foreach(f bin/takens include/takens/stream/anticipator.hpp include/takens/sim/log.hpp
           include/takens/drivers/frame_assembler.hpp)
   if(NOT EXISTS ${prefix}/${f})
     message(FATAL_ERROR "not installed: ${f}")

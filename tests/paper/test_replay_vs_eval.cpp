@@ -24,10 +24,10 @@ void compare(takens::sim::Method eval_method, takens::sim::StreamMethod stream, 
   std::filesystem::remove(dir / "Walking.h5");
   std::filesystem::create_symlink(take, dir / "Walking.h5");
   const std::vector<int> horizons = {5, 10, 20, 50};
-  const auto m5 = takens::sim::site_names(takens::sim::SiteSet::M5);
+  const auto m5 = takens::sim::site_names(takens::sim::SiteSet::kM5);
 
-  takens::sim::EvalOptions e;
-  e.signal = takens::sim::Signal::acceleration;
+  takens::sim::EvalSettings e;
+  e.signal = takens::sim::Signal::kAcceleration;
   e.sites = m5;
   e.targets = {"RightHand"};
   e.horizons = horizons;
@@ -39,7 +39,7 @@ void compare(takens::sim::Method eval_method, takens::sim::StreamMethod stream, 
                                          takens::sim::parse_sensor_model("ideal"));
   const std::string path = (dir / "walking_m5.csv").string();
   takens::sim::write_log(path, log);
-  takens::sim::ReplayOptions r;
+  takens::sim::ReplaySettings r;
   r.sites = m5;
   r.targets = {"RightHand"};
   r.horizons = horizons;
@@ -61,17 +61,17 @@ void compare(takens::sim::Method eval_method, takens::sim::StreamMethod stream, 
 }
 
 TEST(ReplayVsEval, SameDmddErrorsOnTheSameMotion) {
-  compare(takens::sim::Method::dmdd, takens::sim::StreamMethod::paper, "dmdd");
+  compare(takens::sim::Method::kDmdd, takens::sim::StreamMethod::kPaper, "dmdd");
 }
 
 // The robust method: the streaming core in replay against the batch function in eval.
 TEST(ReplayVsEval, SameRobustErrorsOnTheSameMotion) {
-  compare(takens::sim::Method::robust, takens::sim::StreamMethod::robust, "robust");
+  compare(takens::sim::Method::kRobust, takens::sim::StreamMethod::kRobust, "robust");
 }
 
 // The default, adaptive method (issue 11): its decisions need only the window, so the stream in
 // replay and the batch in eval (on accelerations) agree too.
 TEST(ReplayVsEval, SameAdaptiveErrorsOnTheSameMotion) {
-  compare(takens::sim::Method::adaptive, takens::sim::StreamMethod::adaptive, "adaptive");
+  compare(takens::sim::Method::kAdaptive, takens::sim::StreamMethod::kAdaptive, "adaptive");
 }
 }  // namespace

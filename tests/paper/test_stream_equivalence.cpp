@@ -8,10 +8,10 @@
 // within 5 % of double's. The same for the robust DMDd (issue 6): its streaming core against
 // forecast_robust_dmdd on every window, and its Table 4 mean no worse than the paper's DMDd80.
 #include "data_path.hpp"
-#include "takens/anticipator.hpp"
-#include "takens/dmd.hpp"
-#include "takens/robust_anticipator.hpp"
-#include "takens/robust_dmdd.hpp"
+#include "takens/stream/anticipator.hpp"
+#include "takens/batch/dmd.hpp"
+#include "takens/stream/robust_anticipator.hpp"
+#include "takens/batch/robust_dmdd.hpp"
 #include "takens/sim/h36m.hpp"
 #include "takens/sim/protocol.hpp"
 
@@ -49,22 +49,22 @@ template <typename Scalar, typename F>
 void stream_windows(const std::vector<Take>& takes, bool clamp, F&& on_window) {
   for (const Take& t : takes) {
     const int m = static_cast<int>(t.x.rows());
-    typename Stream<Scalar>::Config cfg;
+    typename Stream<Scalar>::Settings cfg;
     cfg.channels = m;
     cfg.context = kContext;
     cfg.delays = kDelays;
     cfg.clamp_unstable = clamp;
     cfg.runaway_factor = 0;  // the model's own forecast, however far it goes
     auto s = std::make_unique<Stream<Scalar>>();
-    ASSERT_EQ(s->configure(cfg), takens::Status::ok);
+    ASSERT_EQ(s->configure(cfg), takens::Status::kOk);
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> xs = t.x.cast<Scalar>();
     Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> f(m, kHorizon);
     for (Eigen::Index k = 0; k < xs.cols(); ++k) {
-      ASSERT_NE(s->push(xs.col(k).data()), takens::Status::non_finite_input)
+      ASSERT_NE(s->push(xs.col(k).data()), takens::Status::kNonFiniteInput)
           << t.action << " " << k;
       const Eigen::Index start = k + 1 - kContext;
       if (start >= 0 && start % kChunk == 0 && start + kChunk <= xs.cols()) {
-        ASSERT_EQ(s->forecast(kHorizon, f.data()), takens::Status::ok) << t.action << " " << start;
+        ASSERT_EQ(s->forecast(kHorizon, f.data()), takens::Status::kOk) << t.action << " " << start;
         on_window(t, start, f.template cast<double>().eval());
       }
     }
@@ -72,14 +72,14 @@ void stream_windows(const std::vector<Take>& takes, bool clamp, F&& on_window) {
 }
 
 Eigen::MatrixXd batch_forecast(const Take& t, Eigen::Index start, bool clamp) {
-  takens::DmdOptions<double> o;  // the paper's: SVD, numerical rank, second-column amplitudes
+  takens::DmdSettings<double> o;  // the paper's: SVD, numerical rank, second-column amplitudes
   o.clamp_unstable = clamp;
   // Clamping acts on L^(j - anchor): only with the amplitudes fitted on the newest column does
   // it start from the last frame, as a streaming forecast must (unclamped the two fits agree).
-  if (clamp) o.amplitudes = takens::AmplitudeFit::newest_column;
+  if (clamp) o.amplitudes = takens::AmplitudeFit::kNewestColumn;
   takens::DmdModel<double> model;
   EXPECT_EQ(takens::fit_dmd(t.x.middleCols(start, kContext), kDelays, o, model),
-            takens::Status::ok);
+            takens::Status::kOk);
   return takens::forecast(model, kHorizon);
 }
 
@@ -103,29 +103,29 @@ void expect_equal_to_batch(const std::vector<std::string>& sites, bool clamp, do
 
 TEST(StreamEquivalence, DoubleEqualsBatchOnEveryWindowM17) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::M17), false, 1e-6);
+  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::kM17), false, 1e-6);
 }
 
 TEST(StreamEquivalence, DoubleEqualsBatchOnEveryWindowM5) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::M5), false, 1e-6);
+  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::kM5), false, 1e-6);
 }
 
 TEST(StreamEquivalence, DoubleEqualsBatchOnEveryWindowM1) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::M1), false, 1e-6);
+  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::kM1), false, 1e-6);
 }
 
 TEST(StreamEquivalence, ClampedDoubleEqualsClampedBatchM5) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::M5), true, 1e-6);
+  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::kM5), true, 1e-6);
 }
 
 TEST(StreamEquivalence, ClampedDoubleEqualsClampedBatchM1AndM17) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
   // M1 has the most unstable roots (|lambda| up to ~2 at 80 delays).
-  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::M1), true, 1e-6);
-  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::M17), true, 1e-6);
+  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::kM1), true, 1e-6);
+  expect_equal_to_batch(takens::sim::site_names(takens::sim::SiteSet::kM17), true, 1e-6);
 }
 
 // Table 4's d = 80 column (M17, h = 20): mean over actions of each action's mean window MSE.
@@ -148,7 +148,7 @@ double table4_mean(const std::vector<Take>& takes, std::vector<Eigen::MatrixXd>&
 
 TEST(StreamEquivalence, FloatTable4MeanWithinFivePercentOfDouble) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  const auto takes = load(takens::sim::site_names(takens::sim::SiteSet::M17));
+  const auto takes = load(takens::sim::site_names(takens::sim::SiteSet::kM17));
   std::vector<Eigen::MatrixXd> fd, ff;
   const double d = table4_mean<double>(takes, fd);
   const double f = table4_mean<float>(takes, ff);
@@ -176,29 +176,29 @@ std::array<double, 3> robust_means(const std::vector<Take>& takes, double tol, d
   std::map<std::string, std::array<double, 4>> acc;  // sums at h = 5, 10, 20, count
   double worst = 0;
   std::size_t windows = 0;
-  takens::RobustDmddOptions<double> o;
+  takens::RobustDmddSettings<double> o;
   o.delays = kDelays;
   for (const Take& t : takes) {
     const int m = static_cast<int>(t.x.rows());
-    typename RobustStream<Scalar>::Config cfg;
+    typename RobustStream<Scalar>::Settings cfg;
     cfg.channels = m;
     cfg.context = kContext;
     cfg.delays = kDelays;
     cfg.runaway_factor = 0;
     auto s = std::make_unique<RobustStream<Scalar>>();
-    EXPECT_EQ(s->configure(cfg), takens::Status::ok);
+    EXPECT_EQ(s->configure(cfg), takens::Status::kOk);
     const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> xs = t.x.cast<Scalar>();
     Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> f(m, kHorizon);
     for (Eigen::Index k = 0; k < xs.cols(); ++k) {
-      EXPECT_NE(s->push(xs.col(k).data()), takens::Status::non_finite_input)
+      EXPECT_NE(s->push(xs.col(k).data()), takens::Status::kNonFiniteInput)
           << t.action << " " << k;
       const Eigen::Index start = k + 1 - kContext;
       if (start < 0 || start % kChunk != 0 || start + kChunk > xs.cols()) continue;
-      EXPECT_EQ(s->forecast(kHorizon, f.data()), takens::Status::ok) << t.action << " " << start;
+      EXPECT_EQ(s->forecast(kHorizon, f.data()), takens::Status::kOk) << t.action << " " << start;
       const Eigen::MatrixXd fd = f.template cast<double>();
       Eigen::MatrixXd b;
       EXPECT_EQ(takens::forecast_robust_dmdd(t.x.middleCols(start, kContext), kHorizon, o, b),
-                takens::Status::ok);
+                takens::Status::kOk);
       // Relative to the motion over the horizon (the forecasts are absolute positions, ~1 m).
       const Eigen::MatrixXd truth = t.x.middleCols(start + kContext, kHorizon);
       const double scale = (b - truth).norm() + (truth.colwise() - truth.col(0)).norm() + 1e-9;
@@ -224,7 +224,7 @@ std::array<double, 3> robust_means(const std::vector<Take>& takes, double tol, d
 
 TEST(StreamEquivalence, RobustDoubleEqualsRobustBatchAndIsNoWorseThanDmdd80) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  const auto takes = load(takens::sim::site_names(takens::sim::SiteSet::M17));
+  const auto takes = load(takens::sim::site_names(takens::sim::SiteSet::kM17));
   double worst = 0;
   const auto mean = robust_means<double>(takes, 1e-6, &worst);
   std::printf(
@@ -241,7 +241,7 @@ TEST(StreamEquivalence, RobustDoubleEqualsRobustBatchAndIsNoWorseThanDmdd80) {
 
 TEST(StreamEquivalence, RobustFloatStaysCloseToTheDoubleBatch) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  const auto takes = load(takens::sim::site_names(takens::sim::SiteSet::M17));
+  const auto takes = load(takens::sim::site_names(takens::sim::SiteSet::kM17));
   double worst = 0;
   const auto mean = robust_means<float>(takes, 1e-3, &worst);
   std::printf(

@@ -29,7 +29,7 @@ std::map<std::string, double> published_column(const std::string& column) {
 
 TEST(PaperTable4, Dmdd80ReproducesEveryPublishedCellWithinOnePercent) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  takens::sim::EvalOptions o;
+  takens::sim::EvalSettings o;
   o.context = 100;
   o.delays = 80;
   o.horizons = {20};

@@ -23,7 +23,7 @@ using takens::sim::Motion;
 using takens::sim::SensorModel;
 using takens::sim::SensorModelKind;
 using takens::sim::simulate;
-using takens::sim::SimulateOptions;
+using takens::sim::SimulateSettings;
 
 constexpr double kPi = std::numbers::pi;
 
@@ -109,7 +109,7 @@ TEST(Accelerometer, ResamplingKeepsKnownAccelerations) {
   const Eigen::Vector3d a(0.5, 4.0, -9.81);
   auto parabola = [&](double t) -> Eigen::Vector3d { return 0.5 * a * t * t; };
   for (const auto& [from, to] : {std::pair{120.0, 100.0}, std::pair{50.0, 100.0}}) {
-    SimulateOptions o;
+    SimulateSettings o;
     o.rate_hz = to;
     const auto log =
         simulate(trajectory(parabola, static_cast<int>(3 * from) + 1, from), {"P"}, ideal(), o);
@@ -124,7 +124,7 @@ TEST(Accelerometer, ResamplingKeepsKnownAccelerations) {
   auto circle = [&](double t) -> Eigen::Vector3d {
     return {r * std::cos(w * t), r * std::sin(w * t), 0.0};
   };
-  SimulateOptions o;
+  SimulateSettings o;
   o.rate_hz = 100.0;
   const auto log = simulate(trajectory(circle, 481, 120.0), {"P"}, ideal(), o);
   for (int k = 5; k < log.samples() - 5; ++k) {  // away from the spline's ends
@@ -142,7 +142,7 @@ TEST(Accelerometer, LowPassRemovesMarkerJitterAndKeepsTheMovement) {
   };
   const Motion m = trajectory(f, 600, 120.0);
   const auto raw = simulate(m, {"P"}, ideal());
-  SimulateOptions o;
+  SimulateSettings o;
   o.lowpass_hz = 10.0;
   const auto smooth = simulate(m, {"P"}, ideal(), o);
   EXPECT_EQ(smooth.header.get("lowpass_hz"), "10");
@@ -184,7 +184,7 @@ BvhMotion rigid_body(const std::string& channels, const std::string& frame_line,
       "\n End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: " + std::to_string(frames) +
       "\nFrame Time: 0.01\n";
   for (int f = 0; f < frames; ++f) text += frame_line + "\n";
-  takens::sim::BvhOptions o;
+  takens::sim::BvhSettings o;
   o.scale = 1.0;
   o.up_axis = up;
   return takens::sim::parse_bvh(text, "body.bvh", o);
@@ -231,7 +231,7 @@ TEST(AccelerometerImu, AccelerationAndGravityRotateTogether) {
     const double t = f * 0.01;
     text += std::to_string(t * t) + " 0 0 0 0 90\n";  // x = 1/2 (2) t^2
   }
-  takens::sim::BvhOptions o;
+  takens::sim::BvhSettings o;
   o.scale = 1.0;
   const auto m = takens::sim::parse_bvh(text, "accel.bvh", o);
   const auto log = simulate(m, {"Root"}, exact_imu());
@@ -263,7 +263,7 @@ Motion standing_h36m(int frames) {
 
 TEST(AccelerometerImu, PositionOnlyFramesFromNeighbouringJoints) {
   const Motion m = standing_h36m(10);
-  const auto log = simulate(m, takens::sim::site_names(takens::sim::SiteSet::M17), exact_imu());
+  const auto log = simulate(m, takens::sim::site_names(takens::sim::SiteSet::kM17), exact_imu());
   ASSERT_EQ(log.sites(), 17);
   for (int s = 0; s < 17; ++s)  // at rest every sensor reads |g|, whatever its frame
     EXPECT_NEAR(log.accel.col(0).segment<3>(3 * s).norm(), kStandardGravity, 1e-9) << s;
@@ -285,7 +285,7 @@ TEST(AccelerometerImu, PositionOnlyFramesFromNeighbouringJoints) {
       turned.positions(3 * j + 1, f) = x;
     }
   const auto log2 =
-      simulate(turned, takens::sim::site_names(takens::sim::SiteSet::M17), exact_imu());
+      simulate(turned, takens::sim::site_names(takens::sim::SiteSet::kM17), exact_imu());
   EXPECT_LT((log2.accel - log.accel).cwiseAbs().maxCoeff(), 1e-9);
   // A joint with no known frame is an error, not a guess.
   Motion extra = m;
@@ -295,7 +295,7 @@ TEST(AccelerometerImu, PositionOnlyFramesFromNeighbouringJoints) {
   EXPECT_THROW(simulate(extra, {"Prop"}, exact_imu()), Error);
   EXPECT_NO_THROW(simulate(extra, {"Prop"}, ideal()));
   // A selection of sites lacks the neighbouring joints: an error naming the missing joint.
-  const Motion m5 = takens::sim::select(m, takens::sim::site_names(takens::sim::SiteSet::M5));
+  const Motion m5 = takens::sim::select(m, takens::sim::site_names(takens::sim::SiteSet::kM5));
   EXPECT_NO_THROW(simulate(m5, {"RightHand"}, ideal()));
   try {
     simulate(m5, {"RightHand"}, exact_imu());
@@ -309,7 +309,7 @@ TEST(AccelerometerImu, PositionOnlyFramesFromNeighbouringJoints) {
 TEST(AccelerometerImu, NoiseStatisticsWithAFixedSeed) {
   SensorModel model = exact_imu();
   model.imu.noise_density_ug = 180.0;
-  SimulateOptions o;
+  SimulateSettings o;
   o.seed = 42;
   const int frames = 20002;
   const auto log = simulate(rigid_body(kChannels, "0 0 0 0 0 0", frames), {"Root"}, model, o);
@@ -345,7 +345,7 @@ TEST(AccelerometerImu, BiasIsConstantPerRunAndVariesBetweenSeeds) {
   const auto body = rigid_body(kChannels, "0 0 0 0 0 0", 12);
   Eigen::ArrayXd first_axis(400);
   for (int seed = 0; seed < 400; ++seed) {
-    SimulateOptions o;
+    SimulateSettings o;
     o.seed = static_cast<std::uint64_t>(seed);
     const auto log = simulate(body, {"Root"}, model, o);
     const Eigen::Vector3d b = log.accel.col(0) - Eigen::Vector3d(0, kStandardGravity, 0);
@@ -363,7 +363,7 @@ TEST(AccelerometerImu, SiteNoiseDoesNotDependOnTheOtherSites) {
   const auto walk = takens::sim::read_bvh(
       (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string());
   const auto one = simulate(walk, {"RightHand"}, model);
-  const auto five = simulate(walk, takens::sim::site_names(takens::sim::SiteSet::M5), model);
+  const auto five = simulate(walk, takens::sim::site_names(takens::sim::SiteSet::kM5), model);
   EXPECT_EQ(one.accel.row(0), five.accel.row(0));
   EXPECT_NE(five.accel.row(0), five.accel.row(3));
 }
@@ -383,7 +383,7 @@ TEST(AccelerometerImu, RangeClippingAndInt16Quantisation) {
       "HIERARCHY\nROOT Body\n{\n OFFSET 0 0 0\n CHANNELS 6 " + kChannels +
       "\n End Site\n {\n  OFFSET 0 1 0\n }\n}\nMOTION\nFrames: 40\nFrame Time: 0.01\n";
   for (int k = 0; k < 40; ++k) text += "0 " + std::to_string(m.positions(1, k)) + " 0 0 0 0\n";
-  takens::sim::BvhOptions bo;
+  takens::sim::BvhSettings bo;
   bo.scale = 1.0;
   const auto log = simulate(takens::sim::parse_bvh(text, "fast.bvh", bo), {"Root"}, model);
   for (int k = 0; k < log.samples(); ++k) {
@@ -400,7 +400,7 @@ TEST(AccelerometerImu, RangeClippingAndInt16Quantisation) {
 
 TEST(Accelerometer, DroppedSamplesAreMarkedNotFilled) {
   auto f = [](double t) -> Eigen::Vector3d { return {std::sin(t), 0, 0}; };
-  SimulateOptions o;
+  SimulateSettings o;
   o.drop_probability = 0.1;
   o.seed = 7;
   const auto log = simulate(trajectory(f, 20002, 100.0), {"P"}, ideal(), o);
@@ -425,17 +425,17 @@ TEST(Accelerometer, BadInputIsAnError) {
   EXPECT_THROW(simulate(trajectory(f, 2, 100.0), {"P"}, ideal()), Error);
   EXPECT_THROW(simulate(trajectory(f, 10, 100.0), {"Q"}, ideal()), Error);
   EXPECT_THROW(simulate(trajectory(f, 10, 100.0, "furlong"), {"P"}, ideal()), Error);
-  SimulateOptions o;
+  SimulateSettings o;
   o.drop_probability = 1.5;
   EXPECT_THROW(simulate(trajectory(f, 10, 100.0), {"P"}, ideal(), o), Error);
   EXPECT_THROW(takens::sim::parse_sensor_model("perfect"), Error);
-  EXPECT_EQ(takens::sim::parse_sensor_model("IMU").kind, SensorModelKind::Imu);
+  EXPECT_EQ(takens::sim::parse_sensor_model("IMU").kind, SensorModelKind::kImu);
 }
 
 TEST(AccelerometerCmu, BundledWalk) {
   const auto walk = takens::sim::read_bvh(
       (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string());
-  const auto& m5 = takens::sim::site_names(takens::sim::SiteSet::M5);
+  const auto& m5 = takens::sim::site_names(takens::sim::SiteSet::kM5);
   const auto paper = simulate(walk, m5, ideal());
   ASSERT_EQ(paper.samples(), 341);
   // RMS acceleration per site. CMU's 120 Hz markers jitter by a fraction of a millimetre, which
@@ -461,7 +461,7 @@ TEST(AccelerometerCmu, BundledWalk) {
   EXPECT_LT((mean_root - (v1 - v0) / (341 / 120.0)).norm(), 1e-9);
   EXPECT_LT(mean_root.norm(), 0.5);
   // Low-passed at 12 Hz the jitter is gone: a walking pelvis moves at 1-3 m/s^2 RMS.
-  SimulateOptions smooth;
+  SimulateSettings smooth;
   smooth.lowpass_hz = 12.0;
   const auto filtered = simulate(walk, m5, ideal(), smooth);
   Eigen::VectorXd rms_f(5);
@@ -476,7 +476,7 @@ TEST(AccelerometerCmu, BundledWalk) {
   EXPECT_GT(rms_f(2), 2 * rms_f(4));  // the feet swing and strike
   // The imu model at 100 Hz: the pelvis keeps its heading, so the mean reading in its frame is
   // gravity, about 1 g; every value is on the int16 grid.
-  SimulateOptions o;
+  SimulateSettings o;
   o.rate_hz = 100.0;
   const auto imu = simulate(walk, m5, takens::sim::parse_sensor_model("imu"), o);
   EXPECT_EQ(imu.samples(), 284);  // 342 frame steps span 2.85 s: samples 1 .. 284 at 100 Hz
@@ -485,7 +485,7 @@ TEST(AccelerometerCmu, BundledWalk) {
   std::cout << "imu 100 Hz root: mean reading " << mean_f.transpose() << " (|.| = " << mean_f.norm()
             << "), mean |f| " << imu.accel.middleRows(12, 3).colwise().norm().mean() << " m/s^2\n";
   EXPECT_NEAR(mean_f.norm(), kStandardGravity, 0.5);
-  const double lsb = takens::sim::ImuParams{}.lsb();
+  const double lsb = takens::sim::ImuSettings{}.lsb();
   for (int k = 0; k < imu.samples(); ++k)
     for (int r = 0; r < 15; ++r)
       ASSERT_NEAR(imu.accel(r, k) / lsb, std::round(imu.accel(r, k) / lsb), 1e-6);
@@ -494,7 +494,7 @@ TEST(AccelerometerCmu, BundledWalk) {
 TEST(AccelerometerH36m, WalkingSegmentFramesAreRotations) {
   TAKENS_REQUIRE_SHARED("h36m/S5/Walking 1.h5");
   const Motion m = takens::sim::read_h36m(takens::test::shared_data() / "h36m/S5/Walking 1.h5");
-  const auto& m17 = takens::sim::site_names(takens::sim::SiteSet::M17);
+  const auto& m17 = takens::sim::site_names(takens::sim::SiteSet::kM17);
   const auto world = simulate(m, m17, ideal());
   const auto sensor = simulate(m, m17, exact_imu());
   ASSERT_EQ(world.samples(), m.frames() - 2);
@@ -513,9 +513,9 @@ TEST(AccelerometerH36m, WalkingSegmentFramesAreRotations) {
   EXPECT_NEAR(mean_root.z(), kStandardGravity, 0.5);
   // 50 Hz to a 100 Hz sensor: the same mean reading; with noise, int16 and a bias of 20 mg per
   // axis (1 sigma), within the bias of it.
-  SimulateOptions o;
+  SimulateSettings o;
   o.rate_hz = 100.0;
-  const auto& m5 = takens::sim::site_names(takens::sim::SiteSet::M5);
+  const auto& m5 = takens::sim::site_names(takens::sim::SiteSet::kM5);
   const auto exact100 = simulate(m, m5, exact_imu(), o);
   EXPECT_EQ(exact100.samples(), 2 * (m.frames() - 1) - 1);
   EXPECT_LT((exact100.accel.middleRows(12, 3).rowwise().mean() - mean_root).norm(), 0.01);

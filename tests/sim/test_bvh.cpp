@@ -16,7 +16,7 @@
 namespace {
 
 using takens::sim::BvhMotion;
-using takens::sim::BvhOptions;
+using takens::sim::BvhSettings;
 using takens::sim::Error;
 using takens::sim::parse_bvh;
 using takens::sim::read_bvh;
@@ -60,8 +60,8 @@ std::string skeleton(const std::string& root_channels, const std::string& chest_
 
 const std::string kXYZ_ZXY = "Xposition Yposition Zposition Zrotation Xrotation Yrotation";
 
-BvhOptions metres() {
-  BvhOptions o;
+BvhSettings metres() {
+  BvhSettings o;
   o.scale = 1.0;
   return o;
 }
@@ -109,7 +109,7 @@ TEST(Bvh, RootTranslationAndRotationMoveTheChildren) {
 
 TEST(Bvh, ChainedRotationsCompose) {
   // Root Z 90 and chest Z 90: the End Site's (0, 5, 0) is turned by 180 degrees.
-  BvhOptions o = metres();
+  BvhSettings o = metres();
   o.end_sites = true;
   const auto m = parse_bvh(
       skeleton(kXYZ_ZXY, "Zrotation Xrotation Yrotation", "0 0 0 90 0 0 90 0 0 0 0 0\n", 1),
@@ -156,7 +156,7 @@ TEST(Bvh, PositionChannelsFollowTheDeclaredOrder) {
 }
 
 TEST(Bvh, ScaleFramesAndRates) {
-  BvhOptions o;
+  BvhSettings o;
   o.scale = 0.5;
   const auto m = parse_bvh(skeleton(kXYZ_ZXY, "Zrotation Xrotation Yrotation",
                                     "0 0 0 0 0 0 0 0 0 0 0 0\n"
@@ -374,7 +374,7 @@ TEST(BvhCmu, SharedTakes) {
     EXPECT_EQ(m.motion.joints(), 31);
     EXPECT_EQ(m.motion.rate_hz, 120.0);
     EXPECT_DOUBLE_EQ(m.scale, take.scale);
-    for (const auto& site : takens::sim::site_names(takens::sim::SiteSet::M5))
+    for (const auto& site : takens::sim::site_names(takens::sim::SiteSet::kM5))
       EXPECT_NO_THROW(m.site_index(site)) << site;
     expect_rigid_bones(m);
     // Hip to ankle in metres (the same subject 131 in both unit systems).

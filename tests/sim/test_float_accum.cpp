@@ -3,7 +3,7 @@
 // host's double core (issue 15). Gait trial 4-1 is one where the float root finder's warm start
 // used to overflow (a root thrown far out overflows the degree-29 Horner evaluation in float):
 // two models were dropped and one forecast moved 44 % from the host's.
-#include "takens/adaptive_anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
 #include "takens/sim/log.hpp"
 #include "takens/sim/xsens_text.hpp"
 
@@ -22,8 +22,8 @@ template <typename Scalar, typename Accum>
 using Core = takens::AdaptiveAnticipator<Scalar, 15, 100, 30, 20, 15, Accum>;
 
 template <typename C>
-typename C::Config config(int channels) {
-  typename C::Config c;
+typename C::Settings config(int channels) {
+  typename C::Settings c;
   c.channels = channels;
   c.context = 100;
   c.delays = 80;
@@ -44,8 +44,8 @@ TEST(FloatAccumReal, GaitTrial4FloatAccumulationStaysWithTheHost) {
   ASSERT_EQ(m, 9);
   static Core<float, float> device;
   static Core<double, double> host;
-  ASSERT_EQ(device.configure(config<Core<float, float>>(m)), takens::Status::ok);
-  ASSERT_EQ(host.configure(config<Core<double, double>>(m)), takens::Status::ok);
+  ASSERT_EQ(device.configure(config<Core<float, float>>(m)), takens::Status::kOk);
+  ASSERT_EQ(host.configure(config<Core<double, double>>(m)), takens::Status::kOk);
   std::vector<float> xf(9), od(20 * 9);
   std::vector<double> xd(9), oh(20 * 9);
   long forecasts = 0, over = 0;

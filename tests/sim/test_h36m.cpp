@@ -29,10 +29,10 @@ TEST(H36m, MissingAndCorruptFilesGiveOneLineErrors) {
 
 TEST(H36m, SiteSets) {
   using takens::sim::SiteSet;
-  EXPECT_EQ(takens::sim::site_names(SiteSet::M1).size(), 1u);
-  EXPECT_EQ(takens::sim::site_names(SiteSet::M5).size(), 5u);
-  EXPECT_EQ(takens::sim::site_names(SiteSet::M17).size(), 17u);
-  EXPECT_EQ(takens::sim::parse_site_set("m5"), SiteSet::M5);
+  EXPECT_EQ(takens::sim::site_names(SiteSet::kM1).size(), 1u);
+  EXPECT_EQ(takens::sim::site_names(SiteSet::kM5).size(), 5u);
+  EXPECT_EQ(takens::sim::site_names(SiteSet::kM17).size(), 17u);
+  EXPECT_EQ(takens::sim::parse_site_set("m5"), SiteSet::kM5);
   EXPECT_THROW(takens::sim::parse_site_set("M6"), takens::sim::Error);
 }
 
@@ -46,7 +46,7 @@ TEST(H36mRealData, ReadsWalkingAsSeventeenJointsInMillimetres) {
   // The head is above the feet (z up), by more than a metre.
   const int head = m.joint_index("Head"), foot = m.joint_index("RightFoot");
   EXPECT_GT(m.positions(3 * head + 2, 0) - m.positions(3 * foot + 2, 0), 1000.0);
-  const auto m5 = takens::sim::select(m, takens::sim::site_names(takens::sim::SiteSet::M5));
+  const auto m5 = takens::sim::select(m, takens::sim::site_names(takens::sim::SiteSet::kM5));
   EXPECT_EQ(m5.positions.rows(), 15);
   EXPECT_EQ(m5.positions.row(0), m.positions.row(3 * m.joint_index("RightHand")));
 }

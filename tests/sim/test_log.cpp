@@ -285,7 +285,7 @@ TEST(LogTruncated, LastLineWithFewerCellsIsDroppedAndFlagged) {
 TEST(LogWriter, FlushEachRowMakesRowsVisibleWhileRecording) {
   const auto path = temp_file("live.csv");
   {
-    takens::sim::LogWriterOptions o;
+    takens::sim::LogWriterSettings o;
     o.flush_each_row = true;
     LogWriter w(path.string(), two_sites(), o);
     Eigen::VectorXd a = Eigen::VectorXd::LinSpaced(6, 1, 6);

@@ -44,12 +44,12 @@ const takens::sim::ReplayRow& row(const takens::sim::ReplayResult& r, const std:
 
 TEST(Replay, ForecastsANoiseFreeSumOfSinusoidsExactly) {
   const auto path = write_sine_log("replay_sine.csv", 300);
-  takens::sim::ReplayOptions o;
+  takens::sim::ReplaySettings o;
   o.context = 60;
   o.delays = 20;
   o.horizons = {5, 10};
   o.stride = 10;
-  o.methods = {takens::sim::StreamMethod::robust, takens::sim::StreamMethod::paper};
+  o.methods = {takens::sim::StreamMethod::kRobust, takens::sim::StreamMethod::kPaper};
   const auto r = takens::sim::replay({path}, o);
   ASSERT_EQ(r.methods, (std::vector<std::string>{"robust", "dmdd", "zero", "cv"}));
   // origins at frames 59, 69, ..., whose 10-frame future lies inside the 300 frames
@@ -75,12 +75,12 @@ TEST(Replay, DroppedSamplesAreNeverFilledAndAreCounted) {
   // A drop at frame 100: origins whose 10-frame future holds it are not scored, and the stream
   // restarts after it (no window spans the gap).
   const auto path = write_sine_log("replay_drop.csv", 300, {100});
-  takens::sim::ReplayOptions o;
+  takens::sim::ReplaySettings o;
   o.context = 60;
   o.delays = 20;
   o.horizons = {10};
   o.stride = 1;
-  o.methods = {takens::sim::StreamMethod::paper};
+  o.methods = {takens::sim::StreamMethod::kPaper};
   const auto r = takens::sim::replay({path}, o);
   EXPECT_EQ(r.gaps, 1);
   EXPECT_EQ(r.origins_dropped_future, 10);  // origins 90..99
@@ -96,7 +96,7 @@ TEST(Replay, ATruncatedLogIsReadToItsLastWholeRowAndSaysSo) {
     std::ofstream out(path, std::ios::app);
     out << "2.00,0.1,0.2";  // a recorder killed mid-row
   }
-  takens::sim::ReplayOptions o;
+  takens::sim::ReplaySettings o;
   o.context = 60;
   o.delays = 20;
   o.horizons = {5};
@@ -109,7 +109,7 @@ TEST(Replay, ATruncatedLogIsReadToItsLastWholeRowAndSaysSo) {
 
 TEST(Replay, BadOptionsAndSites) {
   const auto path = write_sine_log("replay_bad.csv", 100);
-  takens::sim::ReplayOptions o;
+  takens::sim::ReplaySettings o;
   o.context = 50;
   o.delays = 80;
   EXPECT_THROW(takens::sim::replay({path}, o), takens::sim::Error);
@@ -119,7 +119,7 @@ TEST(Replay, BadOptionsAndSites) {
   o.sites = {"Root"};
   o.targets = {"RightHand"};
   EXPECT_THROW(takens::sim::replay({path}, o), takens::sim::Error);
-  EXPECT_THROW(takens::sim::replay({"/nonexistent.csv"}, takens::sim::ReplayOptions{}),
+  EXPECT_THROW(takens::sim::replay({"/nonexistent.csv"}, takens::sim::ReplaySettings{}),
                takens::sim::Error);
 }
 
@@ -130,7 +130,7 @@ namespace {
 TEST(Replay, RealtimePacesTheRowsByTheirTimestamps) {
   // 60 rows at 100 Hz span 0.59 s: paced, the replay cannot end sooner.
   const auto path = write_sine_log("replay_realtime.csv", 60);
-  takens::sim::ReplayOptions o;
+  takens::sim::ReplaySettings o;
   o.context = 30;
   o.delays = 10;
   o.horizons = {5};
@@ -202,11 +202,11 @@ TEST(MedianHistogram, MemoryDoesNotGrowWithTheCount) {
 // The replay's medians against the exact medians of the same origins (from the sink).
 TEST(Replay, MediansMatchTheExactOnesWithinTheBound) {
   const auto path = write_sine_log("replay_median.csv", 900);
-  takens::sim::ReplayOptions o;
+  takens::sim::ReplaySettings o;
   o.context = 60;
   o.delays = 20;
   o.horizons = {5, 10};
-  o.methods = {takens::sim::StreamMethod::robust};
+  o.methods = {takens::sim::StreamMethod::kRobust};
   std::vector<std::vector<double>> errors(2);  // zero-order hold, "all", per horizon
   const auto r = takens::sim::replay({path}, o, [&](const takens::sim::OriginForecast& f) {
     const Eigen::MatrixXd diff = f.forecasts[1] - f.truth;  // zero-order hold
@@ -242,7 +242,7 @@ TEST(Replay, RealtimeDoesNotSleepThroughAHugeTimeJump) {
   }
   const std::string path = testing::TempDir() + "replay_jump.csv";
   takens::sim::write_log(path, log);
-  takens::sim::ReplayOptions o;
+  takens::sim::ReplaySettings o;
   o.context = 20;
   o.delays = 5;
   o.horizons = {5};
@@ -275,12 +275,12 @@ TEST(Replay, TakesThirtyTwoSensors) {
   }
   const std::string path = testing::TempDir() + "replay_32.csv";
   takens::sim::write_log(path, log);
-  takens::sim::ReplayOptions o;
+  takens::sim::ReplaySettings o;
   o.context = 100;
   o.delays = 60;
   o.horizons = {10};
   o.stride = 10;
-  o.methods = {takens::sim::StreamMethod::robust, takens::sim::StreamMethod::paper};
+  o.methods = {takens::sim::StreamMethod::kRobust, takens::sim::StreamMethod::kPaper};
   const auto r = takens::sim::replay({path}, o);
   EXPECT_EQ(r.targets.size(), 32u);
   EXPECT_EQ(r.origins_scored, 4);  // origins 99, 109, 119, 129

@@ -20,7 +20,7 @@
 #include <thread>
 
 using takens::sinks::EventServer;
-using takens::sinks::ServerOptions;
+using takens::sinks::ServerSettings;
 using namespace std::chrono_literals;
 
 namespace {
@@ -84,7 +84,7 @@ bool wait_until(const std::function<bool()>& pred, std::chrono::milliseconds tim
 }  // namespace
 
 TEST(EventServer, ServesThePageAtTheRoot) {
-  EventServer server(ServerOptions{}, std::string(takens::sinks::web_page()));
+  EventServer server(ServerSettings{}, std::string(takens::sinks::web_page()));
   ASSERT_NE(server.port(), 0);
   const std::string r = get(server.port(), "/");
   EXPECT_EQ(r.rfind("HTTP/1.1 200 OK\r\n", 0), 0u) << r.substr(0, 200);
@@ -103,7 +103,7 @@ TEST(EventServer, ServesThePageAtTheRoot) {
 }
 
 TEST(EventServer, ServesOnlyTwoPathsAndOnlyGet) {
-  EventServer server(ServerOptions{}, "<p>page</p>");
+  EventServer server(ServerSettings{}, "<p>page</p>");
   const auto p = server.port();
   for (const char* path : {"/index.html", "/events/x", "/app.js", "//", "/../etc/passwd"})
     EXPECT_EQ(get(p, path).rfind("HTTP/1.1 404 Not Found\r\n", 0), 0u) << path;
@@ -125,7 +125,7 @@ TEST(EventServer, ServesOnlyTwoPathsAndOnlyGet) {
 }
 
 TEST(EventServer, EventsAreServerSentEventsOneDataLineEach) {
-  EventServer server(ServerOptions{}, "page");
+  EventServer server(ServerSettings{}, "page");
   server.publish(R"({"type":"devices","n":1})", true);  // retained: sent to later streams first
   server.publish(R"({"type":"forecast","t_s":0})");     // before any stream: nobody gets it
   const int fd = dial("127.0.0.1", server.port());
@@ -155,14 +155,14 @@ TEST(EventServer, EventsAreServerSentEventsOneDataLineEach) {
 }
 
 TEST(EventServer, BindsOnlyTheAddressGiven) {
-  EventServer server(ServerOptions{}, "page");  // the default: 127.0.0.1
+  EventServer server(ServerSettings{}, "page");  // the default: 127.0.0.1
   EXPECT_EQ(server.host(), "127.0.0.1");
   const int fd = dial("127.0.0.1", server.port());
   EXPECT_GE(fd, 0);
   if (fd >= 0) close(fd);
   // Another loopback address of this machine: not listened on.
   EXPECT_EQ(dial("127.0.0.2", server.port()), -1);
-  ServerOptions o;
+  ServerSettings o;
   o.host = "127.0.0.2";
   EventServer other(o, "page");
   EXPECT_EQ(dial("127.0.0.1", other.port()), -1);
@@ -171,7 +171,7 @@ TEST(EventServer, BindsOnlyTheAddressGiven) {
   EXPECT_GE(fd2, 0);
   if (fd2 >= 0) close(fd2);
   // A port in use is an error naming the address.
-  ServerOptions taken;
+  ServerSettings taken;
   taken.port = server.port();
   try {
     EventServer twice(taken, "page");
@@ -182,10 +182,10 @@ TEST(EventServer, BindsOnlyTheAddressGiven) {
               std::string::npos)
         << e.what();
   }
-  ServerOptions none;
+  ServerSettings none;
   none.host = "";
   EXPECT_THROW(EventServer(none, "page"), std::runtime_error);
-  ServerOptions bogus;
+  ServerSettings bogus;
   bogus.host = "no.such.host.invalid";
   EXPECT_THROW(EventServer(bogus, "page"), std::runtime_error);
 }
@@ -208,7 +208,7 @@ TEST(EventServer, HostPortParsing) {
 }
 
 TEST(EventServer, ASlowBrowserNeverSlowsThePublisherAndItsDropsAreCounted) {
-  ServerOptions o;
+  ServerSettings o;
   o.queue_events = 8;
   EventServer server(o, "page");
   // The slow browser: asks for the stream and never reads it.
@@ -272,7 +272,7 @@ TEST(EventServer, ASlowBrowserNeverSlowsThePublisherAndItsDropsAreCounted) {
 }
 
 TEST(EventServer, StalledAndSurplusConnectionsAreRefused) {
-  ServerOptions o;
+  ServerSettings o;
   o.max_clients = 2;
   o.request_timeout_ms = 200;
   EventServer server(o, "page");

@@ -143,7 +143,7 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_option("--osc", a->osc, "HOST:PORT: each forecast as OSC messages over UDP");
   cmd->callback([a] {
     live::install_stop_signals();
-    if (!a->clamp && sim::parse_stream_method(a->method) != sim::StreamMethod::paper)
+    if (!a->clamp && sim::parse_stream_method(a->method) != sim::StreamMethod::kPaper)
       throw sim::Error("--no-clamp applies to --method paper (the robust method always clamps)");
     const auto f = a->config.find_first_of("Ff");
     if (a->config.size() < 4 || (a->config[0] != 'M' && a->config[0] != 'm') ||
@@ -185,7 +185,7 @@ void add_anticipate_command(CLI::App& app) {
       throw sim::Error("--horizon: 1 to " + std::to_string(kMaxHorizon));
     const std::unique_ptr<sim::Forecaster> core = make_core(cc);
     const std::string label =
-        cc.method == sim::StreamMethod::paper ? "DMDd" : sim::method_title(cc.method);
+        cc.method == sim::StreamMethod::kPaper ? "DMDd" : sim::method_title(cc.method);
     sinks::LiveOutputs outputs(a->serve, a->osc, target_sites, label, [&session] {
       sinks::DevicesEvent e;
       for (const auto& d : session->devices())
@@ -240,10 +240,10 @@ void add_anticipate_command(CLI::App& app) {
             }
             pending.pop_front();
           }
-          if (core->push(frame.data()) != Status::ok) return;
+          if (core->push(frame.data()) != Status::kOk) return;
           const Status st = core->forecast(a->horizon, out.data());
           const std::uint64_t done = drivers::host_now_us();
-          held += st == Status::ok ? 0 : 1;
+          held += st == Status::kOk ? 0 : 1;
           const double latency = static_cast<double>(done - std::min(arrival_us, done));
           const double age = static_cast<double>(static_cast<std::int64_t>(done) -
                                                  static_cast<std::int64_t>(fr.time_us));
@@ -258,13 +258,13 @@ void add_anticipate_command(CLI::App& app) {
                 frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
           pending.push_back(std::move(pf));
           outputs.forecast(t, t + a->horizon * period_s, last, pending.back().hold.data(), se_dmdd,
-                           se_hold, scored, latency, st != Status::ok);
+                           se_hold, scored, latency, st != Status::kOk);
           LiveForecast lf;
           lf.t_s = t;
           lf.forecast_t_s = t + a->horizon * period_s;
           lf.latency_us = latency;
           lf.frame_age_us = age;
-          lf.held = st != Status::ok;
+          lf.held = st != Status::kOk;
           lf.accel_mps2 = last;
           if (!sinks.on_forecast(lf, done)) output_closed = true;
         },

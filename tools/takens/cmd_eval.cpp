@@ -135,14 +135,14 @@ void add_eval_command(CLI::App& app) {
       ->capture_default_str();
 
   cmd->callback([args] {
-    sim::EvalOptions o;
+    sim::EvalSettings o;
     o.context = args->context;
     o.delays = args->delays;
     o.horizons = parse_horizons(args->horizons, o.chunk_extra);
     o.method = sim::parse_method(args->method);
     if (o.delays == 0 && !args->reconstruct &&
-        (o.method == sim::Method::dmdd || o.method == sim::Method::robust ||
-         o.method == sim::Method::adaptive))
+        (o.method == sim::Method::kDmdd || o.method == sim::Method::kRobust ||
+         o.method == sim::Method::kAdaptive))
       throw UsageError(
           "--delays 0: DMD with delays forecasts with 1 delay or more (0, plain "
           "DMD, is for --reconstruct)");

@@ -80,7 +80,7 @@ void add_record_command(CLI::App& app) {
     h.source = src;
     h.extra = {{"recorded_utc", utc_now()},
                {"assembler", "nearest sample within half a period, missing = empty cells"}};
-    sim::LogWriterOptions wo;
+    sim::LogWriterSettings wo;
     wo.flush_each_row = true;
     sim::LogWriter writer(a->out, h, wo);
 

@@ -123,7 +123,7 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
 }
 
 // Why nothing was scored, for the error message.
-std::string why_nothing_scored(const sim::ReplayResult& r, const sim::ReplayOptions& o, int hmax) {
+std::string why_nothing_scored(const sim::ReplayResult& r, const sim::ReplaySettings& o, int hmax) {
   std::ostringstream s;
   s << "no forecast origin scored: " << r.frames << " frames read";
   if (r.gaps > 0) s << ", " << r.gaps << " with a dropped context sample";
@@ -169,7 +169,7 @@ void add_replay_command(CLI::App& app) {
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->capture_default_str();
   cmd->callback([a] {
-    sim::ReplayOptions o;
+    sim::ReplaySettings o;
     if (!a->config.empty()) apply_config(a->config, o.sites, o.targets);
     if (!a->sites.empty()) o.sites = parse_sites(a->sites);
     if (!a->targets.empty()) o.targets = parse_sites(a->targets);
@@ -180,10 +180,10 @@ void add_replay_command(CLI::App& app) {
     o.realtime = a->realtime;
     o.warn = [](const std::string& w) { std::cerr << "takens: warning: " << w << "\n"; };
     if (a->method == "both")
-      o.methods = {sim::StreamMethod::robust, sim::StreamMethod::paper};
+      o.methods = {sim::StreamMethod::kRobust, sim::StreamMethod::kPaper};
     else if (a->method == "all")
-      o.methods = {sim::StreamMethod::adaptive, sim::StreamMethod::robust,
-                   sim::StreamMethod::paper};
+      o.methods = {sim::StreamMethod::kAdaptive, sim::StreamMethod::kRobust,
+                   sim::StreamMethod::kPaper};
     else
       o.methods = {sim::parse_stream_method(a->method)};
     std::vector<std::string> methods;  // the labels of ReplayResult::methods, for the sink

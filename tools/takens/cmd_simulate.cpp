@@ -57,7 +57,7 @@ void add_simulate_command(CLI::App& app) {
   cmd->callback([a] {
     sim::refuse_inputs(a->out, {a->motion});
     const sim::SensorModel model = sim::parse_sensor_model(a->model);
-    sim::SimulateOptions so;
+    sim::SimulateSettings so;
     so.rate_hz = a->rate_hz;
     so.seed = a->seed;
     so.drop_probability = a->drop;
@@ -69,7 +69,7 @@ void add_simulate_command(CLI::App& app) {
     if (ext == ".h5" || ext == ".hdf5") {
       log = sim::simulate(sim::read_h36m(a->motion), sites, model, so);
     } else {
-      sim::BvhOptions bo;
+      sim::BvhSettings bo;
       bo.scale = a->scale;
       log = sim::simulate(sim::read_bvh(a->motion, bo), sites, model, so);
     }

@@ -19,9 +19,9 @@
 // host, so allocate it once (std::make_unique), not on the stack.
 #pragma once
 
-#include "takens/adaptive_anticipator.hpp"
-#include "takens/anticipator.hpp"
-#include "takens/robust_anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
+#include "takens/stream/anticipator.hpp"
+#include "takens/stream/robust_anticipator.hpp"
 #include "takens/status.hpp"
 
 namespace takens {
@@ -48,7 +48,7 @@ class Sized : public Core {
   static_assert(Horizon >= 1, "horizon >= 1");
 
  public:
-  using Config = typename Core::Config;
+  using Settings = typename Core::Settings;
   static constexpr int channels = Channels;
   static constexpr int context = Context;
   static constexpr int delays = Delays;
@@ -56,8 +56,8 @@ class Sized : public Core {
   static constexpr int targets = Targets;
 
   // The core's default configuration with these sizes; change any field and configure() it.
-  static Config sized_config() {
-    Config c;
+  static Settings sized_config() {
+    Settings c;
     c.channels = Channels;
     c.context = Context;
     c.delays = Delays;

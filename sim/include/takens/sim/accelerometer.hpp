@@ -7,7 +7,7 @@
 // - imu: what a body-worn MEMS accelerometer reports: specific force f = a - g (g points down
 //   along the motion's up axis, so a sensor at rest reads +9.81 m/s^2 upward) rotated into a
 //   sensor frame attached to the segment, plus a constant bias per run, white noise, range
-//   clipping and int16 quantisation (ImuParams, datasheet-style).
+//   clipping and int16 quantisation (ImuSettings, datasheet-style).
 //
 // Sensor frames: for a BVH motion, the site joint's world rotation (the segment that starts at the
 // joint: the hand at RightHand, the foot at RightFoot, the pelvis at the root). For position-only
@@ -18,7 +18,7 @@
 // collinear (a straight elbow or knee, under 3 degrees) the previous frame's x is kept. Twist
 // about a limb's long axis cannot be recovered from positions: this frame is an approximation.
 //
-// Sensor rate: when SimulateOptions::rate_hz differs from the motion's, each position channel is
+// Sensor rate: when SimulateSettings::rate_hz differs from the motion's, each position channel is
 // interpolated by a not-a-knot cubic spline (exact for cubic trajectories, C2) at the sensor's
 // sample times k / rate_hz, and then differenced at the sensor's rate; rotations are slerped.
 // A motion of N frames over (N - 1) / rate_m seconds gives samples k = 1 .. K - 2 with
@@ -49,7 +49,7 @@ inline constexpr double kStandardGravity = 9.80665;  // m/s^2
 // Datasheet-style parameters of a MEMS accelerometer. Defaults: a typical consumer IMU between
 // the Bosch BMI160 (180 ug/sqrt(Hz), zero-g offset +-40 mg) and the TDK ICM-42688-P
 // (70 ug/sqrt(Hz), +-20 mg), at its +-16 g range with a 16-bit output.
-struct ImuParams {
+struct ImuSettings {
   double range_g = 16.0;              // full scale: readings are clipped to +-range_g g
   double noise_density_ug = 180.0;    // white noise density, ug/sqrt(Hz)
   double bandwidth_hz = 0.0;          // noise bandwidth; 0 = half the sensor rate (Nyquist)
@@ -62,18 +62,18 @@ struct ImuParams {
   double noise_stddev(double rate_hz) const;
 };
 
-enum class SensorModelKind { Ideal, Imu };
+enum class SensorModelKind { kIdeal, kImu };
 
 struct SensorModel {
-  SensorModelKind kind = SensorModelKind::Ideal;
-  ImuParams imu;  // used by the imu model only
+  SensorModelKind kind = SensorModelKind::kIdeal;
+  ImuSettings imu;  // used by the imu model only
 };
 
 // "ideal" or "imu" (case-insensitive) with default parameters; throws Error otherwise.
 SensorModel parse_sensor_model(const std::string& name);
 const char* to_string(SensorModelKind kind);
 
-struct SimulateOptions {
+struct SimulateSettings {
   double rate_hz = 0.0;           // sensor rate, Hz; 0 = the motion's rate (no resampling)
   double drop_probability = 0.0;  // chance that a site's sample is dropped (both models)
   std::uint64_t seed = 1;         // of the noise, the bias and the drops
@@ -91,11 +91,11 @@ struct SimulateOptions {
 // Human3.6M joints (motion.hpp's h36m_joint_names()); other joints throw Error naming the site.
 // Throws Error on an unknown site, a motion of unknown unit or up axis, or too few frames.
 AccelerometerLog simulate(const Motion& motion, const std::vector<std::string>& sites,
-                          const SensorModel& model, const SimulateOptions& options = {});
+                          const SensorModel& model, const SimulateSettings& options = {});
 // The same for a BVH motion: sites are canonical site names or joint names (BvhMotion::
 // site_index), sensor frames come from the joints' rotations.
 AccelerometerLog simulate(const BvhMotion& motion, const std::vector<std::string>& sites,
-                          const SensorModel& model, const SimulateOptions& options = {});
+                          const SensorModel& model, const SimulateSettings& options = {});
 
 // Uniform-grid not-a-knot cubic spline through y[0..n-1] (n >= 4; fewer points fall back to
 // lower-order polynomials), evaluated at fractional sample positions u (0 <= u <= n-1).

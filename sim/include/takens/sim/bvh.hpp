@@ -3,7 +3,7 @@
 // read_bvh() parses the HIERARCHY (ROOT / JOINT / End Site, OFFSET, CHANNELS in the order each
 // joint declares them, any rotation order) and the MOTION section (Frames, Frame Time, one line
 // of channel values per frame), then runs forward kinematics for every frame. The result is a
-// takens::sim::Motion in metres (the file's unit times BvhOptions::scale), the skeleton, and the
+// takens::sim::Motion in metres (the file's unit times BvhSettings::scale), the skeleton, and the
 // world orientation of every joint in every frame (what the IMU model of accelerometer.hpp
 // attaches its sensor frame to).
 //
@@ -35,7 +35,7 @@ namespace takens::sim {
 // capture, 1/0.45 inch = 0.05644 m.
 inline constexpr double kCmuBvhUnitMetres = 0.0254 / 0.45;
 
-enum class BvhChannel { Xposition, Yposition, Zposition, Xrotation, Yrotation, Zrotation };
+enum class BvhChannel { kXposition, kYposition, kZposition, kXrotation, kYrotation, kZrotation };
 const char* to_string(BvhChannel channel);
 
 struct BvhJoint {
@@ -56,7 +56,7 @@ struct BvhSkeleton {
   int find(std::string_view name) const;
 };
 
-struct BvhOptions {
+struct BvhSettings {
   // Metres per file unit. 0 (the default) infers it from the skeleton's rest-pose height along
   // `up_axis`: of metres, centimetres, millimetres, inches and kCmuBvhUnitMetres, the unit that
   // makes the rest pose's joint extent closest to 1.5 m (a standing adult's joints span
@@ -83,7 +83,7 @@ struct BvhMotion {
   Eigen::MatrixXd rotations;
   double frame_time_s = 0.0;    // as printed in the file
   double scale = 0.0;           // metres per file unit actually used
-  bool scale_inferred = false;  // true when BvhOptions::scale was 0
+  bool scale_inferred = false;  // true when BvhSettings::scale was 0
 
   // World rotation of motion joint `joint` at `frame` (no bounds check beyond Eigen's asserts).
   Eigen::Quaterniond rotation(int joint, int frame) const;
@@ -96,13 +96,13 @@ struct BvhMotion {
 
 // Reads and runs forward kinematics on a BVH file. Throws Error ("file:line: ...") on a missing
 // file, a malformed hierarchy, a bad number or a frame line with the wrong number of values.
-BvhMotion read_bvh(const std::string& path, const BvhOptions& options = {});
+BvhMotion read_bvh(const std::string& path, const BvhSettings& options = {});
 // The same on text in memory; `name` stands for the file in error messages.
-BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhOptions& options = {});
+BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhSettings& options = {});
 
 // The sub-motion of the given sites (canonical site names or joint names, resolved by
 // BvhMotion::site_index), its joint_names being the names as given: select_sites(m, site_names(
-// SiteSet::M5)) gives a Motion whose joints are called RightHand, ..., Root.
+// SiteSet::kM5)) gives a Motion whose joints are called RightHand, ..., Root.
 Motion select_sites(const BvhMotion& bvh, const std::vector<std::string>& sites);
 
 }  // namespace takens::sim

@@ -9,9 +9,9 @@
 // next to the model's work; the firmware uses the cores directly.
 #pragma once
 
-#include "takens/adaptive_anticipator.hpp"
-#include "takens/anticipator.hpp"
-#include "takens/robust_anticipator.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
+#include "takens/stream/anticipator.hpp"
+#include "takens/stream/robust_anticipator.hpp"
 #include "takens/sim/motion.hpp"
 
 #include <cstdint>
@@ -21,25 +21,25 @@
 
 namespace takens::sim {
 
-enum class StreamMethod { adaptive, robust, paper };
-inline constexpr StreamMethod kDefaultStreamMethod = StreamMethod::adaptive;
+enum class StreamMethod { kAdaptive, kRobust, kPaper };
+inline constexpr StreamMethod kDefaultStreamMethod = StreamMethod::kAdaptive;
 
 // "adaptive" (alias "default"), "robust", "paper" (alias "dmdd"); throws Error otherwise.
 inline StreamMethod parse_stream_method(const std::string& name) {
-  if (name == "adaptive" || name == "default") return StreamMethod::adaptive;
-  if (name == "robust") return StreamMethod::robust;
-  if (name == "paper" || name == "dmdd") return StreamMethod::paper;
+  if (name == "adaptive" || name == "default") return StreamMethod::kAdaptive;
+  if (name == "robust") return StreamMethod::kRobust;
+  if (name == "paper" || name == "dmdd") return StreamMethod::kPaper;
   throw Error("unknown method '" + name + "' (expected adaptive, robust or paper)");
 }
 // The label of a method in tables: "adaptive", "robust" or "dmdd" (the paper's name for its
 // method).
 inline const char* method_label(StreamMethod m) {
   switch (m) {
-    case StreamMethod::adaptive:
+    case StreamMethod::kAdaptive:
       return "adaptive";
-    case StreamMethod::robust:
+    case StreamMethod::kRobust:
       return "robust";
-    case StreamMethod::paper:
+    case StreamMethod::kPaper:
       break;
   }
   return "dmdd";
@@ -47,11 +47,11 @@ inline const char* method_label(StreamMethod m) {
 // A longer name, for figure keys and live status lines.
 inline const char* method_title(StreamMethod m) {
   switch (m) {
-    case StreamMethod::adaptive:
+    case StreamMethod::kAdaptive:
       return "adaptive DMDd";
-    case StreamMethod::robust:
+    case StreamMethod::kRobust:
       return "robust DMDd";
-    case StreamMethod::paper:
+    case StreamMethod::kPaper:
       break;
   }
   return "DMDd (paper)";
@@ -88,7 +88,7 @@ namespace detail {
 template <typename Core>
 class CoreForecaster final : public Forecaster {
  public:
-  Status configure(const typename Core::Config& c) { return core_.configure(c); }
+  Status configure(const typename Core::Settings& c) { return core_.configure(c); }
   Status push(const double* frame) override { return core_.push(frame); }
   Status forecast(int h, double* out) override { return core_.forecast(h, out); }
   void reset() override { core_.reset(); }
@@ -101,7 +101,7 @@ class CoreForecaster final : public Forecaster {
 };
 
 template <typename Core>
-std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core::Config cfg,
+std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core::Settings cfg,
                                       const char* columns_note) {
   cfg.channels = s.channels;
   cfg.context = s.context;
@@ -113,7 +113,7 @@ std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core
   cfg.target_count = s.targets.empty() ? -1 : static_cast<int>(s.targets.size());
   for (std::size_t i = 0; i < s.targets.size(); ++i) cfg.targets[i] = s.targets[i];
   auto f = std::make_unique<CoreForecaster<Core>>();
-  if (const Status st = f->configure(cfg); st != Status::ok)
+  if (const Status st = f->configure(cfg); st != Status::kOk)
     throw Error(std::string("the ") + method_label(s.method) + " anticipator cannot take context " +
                 std::to_string(s.context) + ", delays " + std::to_string(s.delays) + ", " +
                 std::to_string(s.channels) + " channels: " + to_string(st) +
@@ -131,24 +131,24 @@ std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core
 // MaxColumns * 3 / 2 + 1.
 template <int MaxChannels, int MaxContext, int MaxColumns, int MaxHorizon>
 std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
-  if (s.method == StreamMethod::paper) {
+  if (s.method == StreamMethod::kPaper) {
     using Core = Anticipator<double, MaxChannels, MaxContext, MaxColumns, MaxHorizon>;
-    typename Core::Config cfg;
+    typename Core::Settings cfg;
     cfg.clamp_unstable = s.clamp_unstable;
     cfg.runaway_factor = s.runaway_factor;
     return detail::make_core<Core>(s, cfg, "context - delays");
   }
   constexpr int kRobustColumns = MaxColumns * 3 / 2 + 1;
   constexpr int kRobustContext = MaxContext > kRobustColumns ? MaxContext : kRobustColumns;
-  if (s.method == StreamMethod::adaptive) {
+  if (s.method == StreamMethod::kAdaptive) {
     using Core =
         AdaptiveAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;
-    typename Core::Config cfg;
+    typename Core::Settings cfg;
     cfg.range_clip = s.range_clip;
     return detail::make_core<Core>(s, cfg, "3 (context - delays) / 2");
   }
   using Core = RobustAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;
-  return detail::make_core<Core>(s, typename Core::Config{}, "3 (context - delays) / 2");
+  return detail::make_core<Core>(s, typename Core::Settings{}, "3 (context - delays) / 2");
 }
 
 }  // namespace takens::sim

@@ -74,7 +74,7 @@ struct AccelerometerLog {
   std::int64_t dropped() const;
 };
 
-struct LogWriterOptions {
+struct LogWriterSettings {
   bool flush_each_row = false;  // flush after every row (a recorder that may be killed)
   // Significant digits of the accelerations; 0 writes the shortest text that reads back to the
   // same double (exact round trip).
@@ -88,10 +88,10 @@ struct LogWriterOptions {
 class LogWriter {
  public:
   // Creates (truncates) `path`; "-" writes to standard output.
-  LogWriter(const std::string& path, const LogHeader& header, const LogWriterOptions& options = {});
+  LogWriter(const std::string& path, const LogHeader& header, const LogWriterSettings& options = {});
   // Writes to a stream the caller keeps alive; `name` stands for it in error messages.
   LogWriter(std::ostream& out, const std::string& name, const LogHeader& header,
-            const LogWriterOptions& options = {});
+            const LogWriterSettings& options = {});
   LogWriter(LogWriter&&) noexcept;
   LogWriter& operator=(LogWriter&&) noexcept;
   LogWriter(const LogWriter&) = delete;
@@ -145,6 +145,6 @@ class LogReader {
 // Whole-log conveniences (memory: 3 S + S/8 doubles per row).
 AccelerometerLog read_log(const std::string& path);
 void write_log(const std::string& path, const AccelerometerLog& log,
-               const LogWriterOptions& options = {});
+               const LogWriterSettings& options = {});
 
 }  // namespace takens::sim

@@ -36,7 +36,7 @@ struct Motion {
 
 // The paper's site sets (PROTOCOL.md): M1 = right hand; M5 = right hand, left hand, right foot,
 // left foot, root; M17 = all 17 Human3.6M joints. Site names are the canonical names below.
-enum class SiteSet { M1, M5, M17 };
+enum class SiteSet { kM1, kM5, kM17 };
 
 // Parses "M1", "M5", "M17" (case-insensitive); throws Error otherwise.
 SiteSet parse_site_set(const std::string& name);

@@ -9,7 +9,7 @@
 // next takes are read. Cost: one DMDd fit per chunk (see dmd.hpp).
 #pragma once
 
-#include "takens/dmd.hpp"
+#include "takens/batch/dmd.hpp"
 #include "takens/sim/motion.hpp"
 
 #include <cstddef>
@@ -23,14 +23,14 @@ namespace takens::sim {
 // robust: the robust DMDd of issue 6 (robust_dmdd.hpp, batch; replay and anticipate stream it).
 // adaptive: the default of replay and anticipate (adaptive_dmdd.hpp, batch): the robust DMDd
 // with the range clip (accelerations only) and the stillness weight, from the context alone.
-enum class Method { dmdd, zero, cv, robust, adaptive };
-enum class Metric { mse, pskl };
-enum class Signal { position, acceleration };
+enum class Method { kDmdd, kZero, kCv, kRobust, kAdaptive };
+enum class Metric { kMse, kPskl };
+enum class Signal { kPosition, kAcceleration };
 // How a window's DMDd is computed: the explicit delay matrix's SVD (fit_dmd, the reference),
 // the method of snapshots (fit_dmd_snapshots, the same model about 30x faster in double), or
 // automatic: snapshots, redone with the SVD when the kept singular values span more than
 // kSnapshotsMaxCondition (there the Gram's squared condition number leaves too few digits).
-enum class Solver { automatic, svd, snapshots };
+enum class Solver { kAutomatic, kSvd, kSnapshots };
 inline constexpr double kSnapshotsMaxCondition = 1e6;
 
 Method parse_method(const std::string& name);  // "dmdd", "zero", "cv", "robust", "adaptive"
@@ -39,19 +39,19 @@ Signal parse_signal(const std::string& name);  // "position", "acceleration"
 Solver parse_solver(const std::string& name);  // "auto", "svd", "snapshots"
 const char* to_string(Method m);
 
-struct EvalOptions {
+struct EvalSettings {
   int context = 100;                     // frames the model sees
   int delays = 80;                       // d
   std::vector<int> horizons{5, 10, 20};  // frames (50 Hz: 0.1, 0.2, 0.4 s)
   int chunk_extra = 50;                  // chunk = context + chunk_extra frames
-  Method method = Method::dmdd;
-  Metric metric = Metric::mse;
-  Signal signal = Signal::position;  // acceleration: second time difference per frame^2
-  std::vector<std::string> sites = site_names(SiteSet::M17);  // what the model sees
+  Method method = Method::kDmdd;
+  Metric metric = Metric::kMse;
+  Signal signal = Signal::kPosition;  // acceleration: second time difference per frame^2
+  std::vector<std::string> sites = site_names(SiteSet::kM17);  // what the model sees
   std::vector<std::string> targets;  // what is scored; empty: the same as `sites`
   bool reconstruct = false;          // Table 3: reconstruction error of the context instead
-  DmdOptions<double> dmd;
-  Solver solver = Solver::automatic;  // forecasts; reconstructions always use the SVD
+  DmdSettings<double> dmd;
+  Solver solver = Solver::kAutomatic;  // forecasts; reconstructions always use the SVD
   int threads = 0;                    // 0: every hardware thread
   // Called now and then from a worker thread (serialised) with windows done and total.
   std::function<void(std::size_t done, std::size_t total)> progress;
@@ -74,7 +74,7 @@ struct ActionResult {
 // Throws Error for an unreadable file or options that cannot work (delays >= context - 2,
 // a chunk longer than every take, an unknown site).
 std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& files,
-                                   const EvalOptions& options);
+                                   const EvalSettings& options);
 
 // The *.h5 files of a folder, sorted; throws Error when it is missing or holds none.
 std::vector<std::filesystem::path> h5_files_in(const std::filesystem::path& dir);

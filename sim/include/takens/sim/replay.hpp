@@ -32,12 +32,12 @@ inline constexpr int kReplayMaxChannels = 96;  // 32 sensors, as many as record 
 inline constexpr int kReplayMaxContext = 400;
 inline constexpr int kReplayMaxColumns = 160;  // context - delays (the robust core: 3/2 of it)
 inline constexpr int kReplayMaxHorizon = 200;
-// --realtime: a step between rows longer than this is said (ReplayOptions::warn) and not slept.
+// --realtime: a step between rows longer than this is said (ReplaySettings::warn) and not slept.
 inline constexpr double kRealtimeMaxJumpS = 10.0;
 
 struct ReplayResult;
 
-struct ReplayOptions {
+struct ReplaySettings {
   std::vector<std::string> sites;    // context sites (M); empty: every site of the log
   std::vector<std::string> targets;  // forecast sites (F), a subset of sites; empty: all of them
   int context = 100;                 // frames
@@ -94,7 +94,7 @@ struct ReplayResult {
 // Replays `logs` (all with the same sites), each read once, front to back ("-": standard input,
 // once at most). `sink`, when set, receives each scored origin.
 // Throws Error for unreadable or malformed logs, sites absent from a log, bad options.
-ReplayResult replay(const std::vector<std::string>& logs, const ReplayOptions& options,
+ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& options,
                     const std::function<void(const OriginForecast&)>& sink = {});
 
 }  // namespace takens::sim

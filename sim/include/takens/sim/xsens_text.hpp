@@ -61,6 +61,6 @@ AccelerometerLog xsens_mtw_to_log(const std::string& lower_back, const std::stri
 // The same written to `out_path` (a takens log, see log.hpp); returns what it wrote.
 XsensConvertStats convert_xsens_mtw(const std::string& lower_back, const std::string& left_foot,
                                     const std::string& right_foot, const std::string& out_path,
-                                    const LogWriterOptions& options = {});
+                                    const LogWriterSettings& options = {});
 
 }  // namespace takens::sim

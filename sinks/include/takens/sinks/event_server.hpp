@@ -24,7 +24,7 @@
 
 namespace takens::sinks {
 
-struct ServerOptions {
+struct ServerSettings {
   std::string host = "127.0.0.1";
   std::uint16_t port = 0;          // 0: any free port (see EventServer::port())
   std::size_t queue_events = 256;  // per client, about 2.5 s at 100 forecasts/s
@@ -54,7 +54,7 @@ class EventServer {
  public:
   // Binds and listens, then starts the thread. Throws std::runtime_error (with the address and
   // the system's reason) when the address cannot be bound.
-  EventServer(const ServerOptions& options, std::string page_html);
+  EventServer(const ServerSettings& options, std::string page_html);
   ~EventServer();  // stops the thread, closes every connection
   EventServer(const EventServer&) = delete;
   EventServer& operator=(const EventServer&) = delete;
@@ -72,7 +72,7 @@ class EventServer {
   struct Shared;
   void loop();
 
-  ServerOptions options_;
+  ServerSettings options_;
   std::string page_;
   int listen_fd_ = -1;
   int wake_[2] = {-1, -1};

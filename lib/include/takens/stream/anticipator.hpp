@@ -60,7 +60,7 @@
 // ~1.9k); a float-float Accum type would keep the precision on the FPU (not done here).
 #pragma once
 
-#include "takens/ar_clamp.hpp"
+#include "takens/stream/ar_clamp.hpp"
 #include "takens/small_cholesky.hpp"
 #include "takens/small_complex.hpp"
 #include "takens/status.hpp"
@@ -90,7 +90,7 @@ class Anticipator {
   static constexpr int max_horizon = MaxHorizon;
   static constexpr int max_targets = MaxTargets;
 
-  struct Config {
+  struct Settings {
     int channels = 0;  // m, values per frame
     int context = 0;   // n, frames in the model's window
     int delays = 0;    // d; context - delays delay vectors (at most MaxColumns, at least 3)
@@ -123,14 +123,14 @@ class Anticipator {
   };
 
   Anticipator() = default;
-  explicit Anticipator(const Config& config) { (void)configure(config); }  // see config_status()
+  explicit Anticipator(const Settings& config) { (void)configure(config); }  // see config_status()
 
   // Checks `config` against the capacities and resets the state. On failure the object stays
   // unconfigured (push/forecast return bad_argument) and the reason is returned.
-  Status configure(const Config& config) {
+  Status configure(const Settings& config) {
     configured_ = false;
     config_status_ = check(config);
-    if (config_status_ != Status::ok) return config_status_;
+    if (config_status_ != Status::kOk) return config_status_;
     cfg_ = config;
     if (cfg_.target_count < 0) {
       cfg_.target_count = cfg_.channels;
@@ -147,7 +147,7 @@ class Anticipator {
     z_.fill(Scalar(0));  // the recurrence runs over every MaxTargets lane
     configured_ = true;
     reset();
-    return Status::ok;
+    return Status::kOk;
   }
 
   // Forgets every frame and the model; keeps the configuration. Statistics restart.
@@ -164,7 +164,7 @@ class Anticipator {
   }
 
   Status config_status() const { return config_status_; }
-  const Config& config() const { return cfg_; }
+  const Settings& config() const { return cfg_; }
   const Stats& stats() const { return stats_; }
   // Frames held, up to the context.
   int frames_held() const {
@@ -182,13 +182,13 @@ class Anticipator {
   // firmware's tables.
   Status push(std::span<const Scalar> frame) {
     if (!configured_ || frame.size() != static_cast<std::size_t>(cfg_.channels))
-      return Status::bad_argument;
+      return Status::kBadArgument;
     return push(frame.data());
   }
   Status forecast(int h, std::span<Scalar> out) {
     if (!configured_ || h < 1 ||
         out.size() < static_cast<std::size_t>(h) * static_cast<std::size_t>(cfg_.target_count))
-      return Status::bad_argument;
+      return Status::kBadArgument;
     return forecast(h, out.data());
   }
 
@@ -197,11 +197,11 @@ class Anticipator {
   // due (every refit_period frames; every frame while there is no valid model); returns ok, or
   // not_ready while fewer than `context` frames are held. Refit outcomes show in stats().
   Status push(const Scalar* frame) {
-    if (!configured_ || frame == nullptr) return Status::bad_argument;
+    if (!configured_ || frame == nullptr) return Status::kBadArgument;
     for (int i = 0; i < m_; ++i)
       if (!std::isfinite(frame[i])) {
         ++stats_.rejected_frames;
-        return Status::non_finite_input;
+        return Status::kNonFiniteInput;
       }
     const std::uint64_t a = held_;  // absolute index of this frame
     fhead_ = fhead_ + 1 == c_ ? 0 : fhead_ + 1;
@@ -232,22 +232,22 @@ class Anticipator {
     }
     ++held_;
     ++stats_.frames;
-    if (!ready()) return Status::not_ready;
+    if (!ready()) return Status::kNotReady;
     // The refit's outcome shows in stats() and in forecast()'s status.
     if (model_ == Model::none || ++since_refit_ >= cfg_.refit_period) (void)refit();
-    return Status::ok;
+    return Status::kOk;
   }
 
   // Fits the model of the current window now. ok; not_ready before `context` frames;
   // rank_zero when the window holds no usable signal (forecasts then hold the last frame).
   Status refit() {
-    if (!configured_) return Status::bad_argument;
-    if (!ready()) return Status::not_ready;
+    if (!configured_) return Status::kBadArgument;
+    if (!ready()) return Status::kNotReady;
     since_refit_ = 0;
     ++stats_.refits;
     clamp_.clear_unstable();
     const Status st = fit();
-    if (st != Status::ok) {
+    if (st != Status::kOk) {
       model_ = Model::none;
       rank_ = 0;
       ++stats_.rank_zero_refits;
@@ -261,17 +261,17 @@ class Anticipator {
   // model's forecast runs away, it holds the last frame and returns fallback_hold (not_ready
   // and zeros when no frame was ever pushed).
   Status forecast(int h, Scalar* out) {
-    if (!configured_ || out == nullptr || h < 1 || h > MaxHorizon) return Status::bad_argument;
+    if (!configured_ || out == nullptr || h < 1 || h > MaxHorizon) return Status::kBadArgument;
     ++stats_.forecasts;
     if (held_ == 0) {
       for (int j = 0; j < h * mt_; ++j) out[j] = Scalar(0);
       ++stats_.fallback_forecasts;
-      return Status::not_ready;
+      return Status::kNotReady;
     }
     if (model_ == Model::none) {
       hold(h, out);
       ++stats_.fallback_forecasts;
-      return Status::fallback_hold;
+      return Status::kFallbackHold;
     }
     load_recent();
     if (model_ == Model::companion)
@@ -281,31 +281,31 @@ class Anticipator {
     if (!plausible(h, out)) {
       hold(h, out);
       ++stats_.guarded_forecasts;
-      return Status::fallback_hold;
+      return Status::kFallbackHold;
     }
-    return Status::ok;
+    return Status::kOk;
   }
 
  private:
   enum class Model : unsigned char { none, companion, truncated };
 
-  Status check(const Config& c) const {
+  Status check(const Settings& c) const {
     if (c.channels < 1 || c.context < 1 || c.delays < 0 || c.refit_period < 1 || c.max_rank < 0)
-      return Status::bad_argument;
+      return Status::kBadArgument;
     if (!(c.runaway_factor >= Scalar(0)) || !std::isfinite(c.runaway_factor) ||
         !std::isfinite(c.rank_tolerance))
-      return Status::bad_argument;
-    if (c.channels > MaxChannels || c.context > MaxContext) return Status::capacity_exceeded;
-    if (c.context - c.delays < 3) return Status::window_too_short;
-    if (c.context - c.delays > MaxColumns) return Status::capacity_exceeded;
+      return Status::kBadArgument;
+    if (c.channels > MaxChannels || c.context > MaxContext) return Status::kCapacityExceeded;
+    if (c.context - c.delays < 3) return Status::kWindowTooShort;
+    if (c.context - c.delays > MaxColumns) return Status::kCapacityExceeded;
     if (c.target_count > MaxTargets || (c.target_count < 0 && c.channels > MaxTargets))
-      return Status::capacity_exceeded;
-    if (c.target_count == 0) return Status::bad_argument;
+      return Status::kCapacityExceeded;
+    if (c.target_count == 0) return Status::kBadArgument;
     for (int i = 0; i < c.target_count; ++i) {
       const int t = c.targets[static_cast<std::size_t>(i)];
-      if (t < 0 || t >= c.channels) return Status::bad_argument;
+      if (t < 0 || t >= c.channels) return Status::kBadArgument;
     }
-    return Status::ok;
+    return Status::kOk;
   }
 
   // --- rings ------------------------------------------------------------------------------
@@ -350,7 +350,7 @@ class Anticipator {
       for (int s = 0; s <= t; ++s) A(L_, t, s) = row[t - s];  // lower triangle of G_XX
       dmax = dmax > A(L_, t, t) ? dmax : A(L_, t, t);
     }
-    if (!(dmax > Accum(0))) return Status::rank_zero;
+    if (!(dmax > Accum(0))) return Status::kRankZero;
     const Accum floor = tol_ * dmax;
     bool full = cfg_.max_rank == 0 || cfg_.max_rank >= p;
     // In-place Cholesky G_XX = L L^T (small_cholesky.hpp).
@@ -361,7 +361,7 @@ class Anticipator {
     for (int i = 0; i < p; ++i) coef_[static_cast<std::size_t>(i)] = newest[p - i];
     detail::cholesky_solve(L_.data(), p, kMaxP, coef_.data());
     for (int i = 0; i < p; ++i) {
-      if (!std::isfinite(coef_[static_cast<std::size_t>(i)])) return Status::rank_zero;
+      if (!std::isfinite(coef_[static_cast<std::size_t>(i)])) return Status::kRankZero;
       coef_s_[static_cast<std::size_t>(i)] =
           static_cast<Scalar>(coef_[static_cast<std::size_t>(i)]);
     }
@@ -370,12 +370,12 @@ class Anticipator {
     if (cfg_.clamp_unstable && !clamp_.stable(coef_.data(), p)) {
       if (!clamp_.find_roots(p, stats_.root_sweeps)) {
         ++stats_.root_failures;
-        return Status::rank_zero;
+        return Status::kRankZero;
       }
       clamp_.collect_unstable(coef_.data(), p);
       if (clamp_.unstable_count() > 0) ++stats_.clamped_refits;
     }
-    return Status::ok;
+    return Status::kOk;
   }
 
   // Rank-deficient window: the minimum-norm least-squares operator K = X^+ Y from the r
@@ -399,13 +399,13 @@ class Anticipator {
         order[static_cast<std::size_t>(j - 1)] = tmp;
       }
     const Accum top = A(E_, order[0], order[0]);
-    if (!(top > Accum(0))) return Status::rank_zero;
+    if (!(top > Accum(0))) return Status::kRankZero;
     int r = 0;
     while (r < p && A(E_, order[static_cast<std::size_t>(r)], order[static_cast<std::size_t>(r)]) >
                         (floor > tol_ * top ? floor : tol_ * top))
       ++r;
     if (cfg_.max_rank > 0 && r > cfg_.max_rank) r = cfg_.max_rank;
-    if (r == 0) return Status::rank_zero;
+    if (r == 0) return Status::kRankZero;
     // W = V_r^T G_XY (r x p) into E_ rows (E_ no longer needed beyond the eigenvalues).
     std::array<Accum, kMaxP> mu{};
     for (int a = 0; a < r; ++a)
@@ -430,11 +430,11 @@ class Anticipator {
         A(K_, i, t) = v;
       }
     for (int i = 0; i < p * p; ++i)
-      if (!std::isfinite(K_[static_cast<std::size_t>(i)])) return Status::rank_zero;
+      if (!std::isfinite(K_[static_cast<std::size_t>(i)])) return Status::kRankZero;
     model_ = Model::truncated;
     rank_ = r;
     ++stats_.truncated_refits;
-    return Status::ok;
+    return Status::kOk;
   }
 
   // Cyclic Jacobi: S (symmetric, n x n) -> diagonal eigenvalues, V eigenvectors (columns).
@@ -553,8 +553,8 @@ class Anticipator {
   }
 
   // --- state ------------------------------------------------------------------------------
-  Config cfg_{};
-  Status config_status_ = Status::bad_argument;  // not configured yet
+  Settings cfg_{};
+  Status config_status_ = Status::kBadArgument;  // not configured yet
   bool configured_ = false;
   int m_ = 0, n_ = 0, d_ = 0, c_ = 0, p_ = 0, mt_ = 0;
   Accum tol_ = 0;

@@ -24,7 +24,7 @@
 #pragma once
 
 #include "takens/adaptive_rules.hpp"
-#include "takens/robust_anticipator.hpp"
+#include "takens/stream/robust_anticipator.hpp"
 #include "takens/status.hpp"
 
 #include <algorithm>
@@ -51,7 +51,7 @@ class AdaptiveAnticipator {
   static constexpr int max_targets = MaxTargets;
 
   // The robust core's settings, and the two decisions (both on: the default).
-  struct Config : Robust::Config {
+  struct Settings : Robust::Settings {
     bool range_clip = true;    // clip each target to its range over the context (off: positions)
     bool still_shrink = true;  // scale the displacement by the stillness weight
   };
@@ -64,20 +64,20 @@ class AdaptiveAnticipator {
   };
 
   AdaptiveAnticipator() = default;
-  explicit AdaptiveAnticipator(const Config& config) { (void)configure(config); }
+  explicit AdaptiveAnticipator(const Settings& config) { (void)configure(config); }
 
   // As RobustAnticipator::configure().
-  Status configure(const Config& config) {
+  Status configure(const Settings& config) {
     configured_ = false;
     const Status st = robust_.configure(config);
-    if (st != Status::ok) return st;
+    if (st != Status::kOk) return st;
     cfg_ = config;
     cfg_.target_count = robust_.config().target_count;
     cfg_.targets = robust_.config().targets;
     span_ = stillness_span(cfg_.context, cfg_.delays);
     configured_ = true;
     reset();
-    return Status::ok;
+    return Status::kOk;
   }
 
   // Forgets every frame and the models; keeps the configuration. Statistics restart.
@@ -89,7 +89,7 @@ class AdaptiveAnticipator {
   }
 
   Status config_status() const { return robust_.config_status(); }
-  const Config& config() const { return cfg_; }
+  const Settings& config() const { return cfg_; }
   const Stats& stats() const {
     static_cast<typename Robust::Stats&>(stats_) = robust_.stats();
     return stats_;
@@ -104,20 +104,20 @@ class AdaptiveAnticipator {
   // The same with sizes checked (as RobustAnticipator's span forms).
   Status push(std::span<const Scalar> frame) {
     if (!configured_ || frame.size() != static_cast<std::size_t>(cfg_.channels))
-      return Status::bad_argument;
+      return Status::kBadArgument;
     return push(frame.data());
   }
   Status forecast(int h, std::span<Scalar> out) {
     if (!configured_ || h < 1 ||
         out.size() < static_cast<std::size_t>(h) * static_cast<std::size_t>(cfg_.target_count))
-      return Status::bad_argument;
+      return Status::kBadArgument;
     return forecast(h, out.data());
   }
 
   // As RobustAnticipator::push(): a rejected frame (NaN/inf) leaves every state as it was.
   Status push(const Scalar* frame) {
     const Status st = robust_.push(frame);
-    if (st != Status::ok && st != Status::not_ready) return st;
+    if (st != Status::kOk && st != Status::kNotReady) return st;
     head_ = head_ + 1 == cfg_.context ? 0 : head_ + 1;
     Scalar* dst = frame_back(0);  // the oldest frame, once the ring is full
     if (cfg_.range_clip) {
@@ -154,7 +154,7 @@ class AdaptiveAnticipator {
   // decisions whenever the robust core forecast from a model (ok); a held forecast stays held.
   Status forecast(int h, Scalar* out) {
     const Status st = robust_.forecast(h, out);
-    if (st != Status::ok) return st;
+    if (st != Status::kOk) return st;
     const int mt = cfg_.target_count;
     ++stats_.adapted_forecasts;
     if (cfg_.range_clip) {
@@ -184,7 +184,7 @@ class AdaptiveAnticipator {
           out[j * mt + t] = l + ws * (out[j * mt + t] - l);
         }
     }
-    return Status::ok;
+    return Status::kOk;
   }
 
  private:
@@ -225,7 +225,7 @@ class AdaptiveAnticipator {
   }
 
   Robust robust_{};
-  Config cfg_{};
+  Settings cfg_{};
   bool configured_ = false;
   StillnessSpan span_{};
   std::uint64_t held_ = 0;  // frames accepted since reset

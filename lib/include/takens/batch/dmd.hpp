@@ -14,7 +14,7 @@
 // anticipator.hpp.
 #pragma once
 
-#include "takens/delay_embedding.hpp"
+#include "takens/batch/delay_embedding.hpp"
 #include "takens/status.hpp"
 
 #include <Eigen/Core>
@@ -30,19 +30,19 @@ namespace takens {
 
 // Which column of the delay matrix the amplitudes are fitted on.
 enum class AmplitudeFit {
-  second_column,  // the paper: a = L^-1 Theta^+ x~_2
-  newest_column,  // a' = Theta^+ x~_{n-d}: what a streaming anticipator uses
+  kSecondColumn,  // the paper: a = L^-1 Theta^+ x~_2
+  kNewestColumn,  // a' = Theta^+ x~_{n-d}: what a streaming anticipator uses
 };
 
 template <typename Scalar>
-struct DmdOptions {
+struct DmdSettings {
   // 0: numerical rank from the tolerance below; k > 0: at most k modes (the k largest
   // singular values that pass the tolerance).
   int fixed_rank = 0;
   // Singular values <= rank_tolerance * s_max are dropped. Negative: max(rows, cols) * eps,
   // numpy's matrix_rank default and PROTOCOL.md's.
   Scalar rank_tolerance = Scalar(-1);
-  AmplitudeFit amplitudes = AmplitudeFit::second_column;
+  AmplitudeFit amplitudes = AmplitudeFit::kSecondColumn;
   // Scale eigenvalues with |l| > 1 back onto the unit circle. Off for the paper's reproduction.
   bool clamp_unstable = false;
 };
@@ -95,16 +95,16 @@ struct DmdModel {
 // singular value passes the tolerance (the model is then left empty).
 template <typename Scalar, typename Derived>
 Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
-               const DmdOptions<Scalar>& options, DmdModel<Scalar>& model) {
+               const DmdSettings<Scalar>& options, DmdModel<Scalar>& model) {
   using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using Complex = std::complex<Scalar>;
   using ComplexMatrix = typename DmdModel<Scalar>::ComplexMatrix;
   using ComplexVector = typename DmdModel<Scalar>::ComplexVector;
 
   model = DmdModel<Scalar>{};
-  if (delays < 0 || window.rows() == 0 || window.cols() == 0) return Status::bad_argument;
-  if (delay_columns(static_cast<int>(window.cols()), delays) < 3) return Status::window_too_short;
-  if (!window.allFinite()) return Status::non_finite_input;
+  if (delays < 0 || window.rows() == 0 || window.cols() == 0) return Status::kBadArgument;
+  if (delay_columns(static_cast<int>(window.cols()), delays) < 3) return Status::kWindowTooShort;
+  if (!window.allFinite()) return Status::kNonFiniteInput;
 
   model.channels = static_cast<int>(window.rows());
   model.delays = delays;
@@ -127,7 +127,7 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
   int r = 0;
   while (r < model.singular.size() && model.singular(r) > rel_tol * s_max) ++r;
   if (options.fixed_rank > 0) r = std::min(r, options.fixed_rank);
-  if (r == 0 || !(s_max > 0)) return Status::rank_zero;
+  if (r == 0 || !(s_max > 0)) return Status::kRankZero;
 
   const Matrix U = svd.matrixU().leftCols(r);
   const Matrix V = svd.matrixV().leftCols(r);
@@ -135,7 +135,7 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
   const Matrix S_tilde = U.transpose() * YVSinv;
 
   Eigen::EigenSolver<Matrix> eig(S_tilde, true);
-  if (eig.info() != Eigen::Success) return Status::rank_zero;
+  if (eig.info() != Eigen::Success) return Status::kRankZero;
   ComplexVector lambda = eig.eigenvalues();
   ComplexMatrix W = eig.eigenvectors();
 
@@ -147,7 +147,7 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
     W.col(kept) = W.col(i);
     ++kept;
   }
-  if (kept == 0) return Status::rank_zero;
+  if (kept == 0) return Status::kRankZero;
   lambda.conservativeResize(kept);
   W.conservativeResize(Eigen::NoChange, kept);
 
@@ -155,7 +155,7 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
   for (int i = 0; i < kept; ++i) theta.col(i) /= lambda(i);
 
   // Amplitudes: minimum-norm least squares, as numpy's lstsq (Theta^+ x~).
-  model.anchor = options.amplitudes == AmplitudeFit::second_column ? 2 : static_cast<int>(c);
+  model.anchor = options.amplitudes == AmplitudeFit::kSecondColumn ? 2 : static_cast<int>(c);
   const ComplexVector target = H.col(model.anchor - 1).template cast<Complex>();
   model.amplitudes = theta.completeOrthogonalDecomposition().solve(target);
 
@@ -167,7 +167,7 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
   model.newest_modes = theta.bottomRows(model.channels);
   model.modes = std::move(theta);
   model.rank = kept;
-  return Status::ok;
+  return Status::kOk;
 }
 
 // Frames n+1 .. n+horizon of the window (m x horizon): the newest block of model columns

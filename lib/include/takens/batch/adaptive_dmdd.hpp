@@ -27,7 +27,7 @@
 #pragma once
 
 #include "takens/adaptive_rules.hpp"
-#include "takens/robust_dmdd.hpp"
+#include "takens/batch/robust_dmdd.hpp"
 
 #include <Eigen/Core>
 
@@ -38,8 +38,8 @@
 namespace takens {
 
 template <typename Scalar>
-struct AdaptiveDmddOptions {
-  RobustDmddOptions<Scalar> robust{};  // the model (delays, ridge, bag, ...)
+struct AdaptiveDmddSettings {
+  RobustDmddSettings<Scalar> robust{};  // the model (delays, ridge, bag, ...)
   bool range_clip = true;              // decision 1 (off for positions)
   bool still_shrink = true;            // decision 2
 };
@@ -54,14 +54,14 @@ struct AdaptiveDmddInfo {
 // (m x horizon). Returns as forecast_robust_dmdd().
 template <typename Scalar, typename Derived>
 Status forecast_adaptive_dmdd(const Eigen::MatrixBase<Derived>& window, int horizon,
-                              const AdaptiveDmddOptions<Scalar>& o,
+                              const AdaptiveDmddSettings<Scalar>& o,
                               Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& out,
                               AdaptiveDmddInfo* info = nullptr) {
   AdaptiveDmddInfo local;
   AdaptiveDmddInfo& inf = info ? *info : local;
   inf = AdaptiveDmddInfo{};
   const Status st = forecast_robust_dmdd(window, horizon, o.robust, out, &inf.robust);
-  if (st != Status::ok) return st;
+  if (st != Status::kOk) return st;
   const Eigen::Index n = window.cols();
   const auto last = window.col(n - 1).template cast<Scalar>();
   if (o.range_clip) {
@@ -91,7 +91,7 @@ Status forecast_adaptive_dmdd(const Eigen::MatrixBase<Derived>& window, int hori
     for (Eigen::Index j = 0; j < out.cols(); ++j)
       out.col(j) = last + static_cast<Scalar>(phi) * (out.col(j) - last);
   }
-  return Status::ok;
+  return Status::kOk;
 }
 
 }  // namespace takens

@@ -38,7 +38,7 @@
 // double by default all the same (a product of floats is exact in double).
 #pragma once
 
-#include "takens/ar_clamp.hpp"
+#include "takens/stream/ar_clamp.hpp"
 #include "takens/small_cholesky.hpp"
 #include "takens/status.hpp"
 
@@ -69,7 +69,7 @@ class RobustAnticipator {
   static constexpr int max_horizon = MaxHorizon;
   static constexpr int max_targets = MaxTargets;
 
-  struct Config {
+  struct Settings {
     int channels = 0;  // m, values per frame
     int context = 0;   // n, frames in the model's window (n - 1 differences)
     int delays = 0;    // d, as the paper's: the middle model has c = n - d >= 3 columns
@@ -102,16 +102,16 @@ class RobustAnticipator {
   };
 
   RobustAnticipator() = default;
-  explicit RobustAnticipator(const Config& config) {
+  explicit RobustAnticipator(const Settings& config) {
     (void)configure(config);
   }  // see config_status()
 
   // Checks `config` against the capacities and resets the state. On failure the object stays
   // unconfigured (push/forecast return bad_argument) and the reason is returned.
-  Status configure(const Config& config) {
+  Status configure(const Settings& config) {
     configured_ = false;
     config_status_ = check(config);
-    if (config_status_ != Status::ok) return config_status_;
+    if (config_status_ != Status::kOk) return config_status_;
     cfg_ = config;
     if (cfg_.target_count < 0) {
       cfg_.target_count = cfg_.channels;
@@ -127,7 +127,7 @@ class RobustAnticipator {
     z_.fill(Scalar(0));
     configured_ = true;
     reset();
-    return Status::ok;
+    return Status::kOk;
   }
 
   // Forgets every frame and the models; keeps the configuration. Statistics restart.
@@ -146,7 +146,7 @@ class RobustAnticipator {
   }
 
   Status config_status() const { return config_status_; }
-  const Config& config() const { return cfg_; }
+  const Settings& config() const { return cfg_; }
   const Stats& stats() const { return stats_; }
   int frames_held() const {
     return held_ < static_cast<std::uint64_t>(n_) ? static_cast<int>(held_) : n_;
@@ -174,13 +174,13 @@ class RobustAnticipator {
   // firmware's tables.
   Status push(std::span<const Scalar> frame) {
     if (!configured_ || frame.size() != static_cast<std::size_t>(cfg_.channels))
-      return Status::bad_argument;
+      return Status::kBadArgument;
     return push(frame.data());
   }
   Status forecast(int h, std::span<Scalar> out) {
     if (!configured_ || h < 1 ||
         out.size() < static_cast<std::size_t>(h) * static_cast<std::size_t>(cfg_.target_count))
-      return Status::bad_argument;
+      return Status::kBadArgument;
     return forecast(h, out.data());
   }
 
@@ -188,17 +188,17 @@ class RobustAnticipator {
   // is dropped and the state left as it was (only the counter moves). Refits when one is due;
   // ok, or not_ready while fewer than `context` frames are held.
   Status push(const Scalar* frame) {
-    if (!configured_ || frame == nullptr) return Status::bad_argument;
+    if (!configured_ || frame == nullptr) return Status::kBadArgument;
     for (int i = 0; i < m_; ++i)
       if (!std::isfinite(frame[i])) {
         ++stats_.rejected_frames;
-        return Status::non_finite_input;
+        return Status::kNonFiniteInput;
       }
     ++stats_.frames;
     if (held_ == 0) {  // no difference yet
       for (int i = 0; i < m_; ++i) last_[idx(i)] = frame[i];
       ++held_;
-      return ready() ? Status::ok : Status::not_ready;
+      return ready() ? Status::kOk : Status::kNotReady;
     }
     const std::uint64_t a = held_ - 1;  // absolute index of this difference
     dhead_ = dhead_ + 1 == cmax_ ? 0 : dhead_ + 1;
@@ -237,22 +237,22 @@ class RobustAnticipator {
       for (int k = 0; k < glags; ++k) grow[k] = acc[idx(k)];
     }
     ++held_;
-    if (!ready()) return Status::not_ready;
+    if (!ready()) return Status::kNotReady;
     // The refit's outcome shows in stats() and in forecast()'s status.
     if (!fitted_ || ++since_refit_ >= cfg_.refit_period) (void)refit();
-    return Status::ok;
+    return Status::kOk;
   }
 
   // Fits every model of the current window now. ok; not_ready before `context` frames;
   // rank_zero when no model could be fitted (forecasts then hold the last frame).
   Status refit() {
-    if (!configured_) return Status::bad_argument;
-    if (!ready()) return Status::not_ready;
+    if (!configured_) return Status::kBadArgument;
+    if (!ready()) return Status::kNotReady;
     since_refit_ = 0;
     ++stats_.refits;
     for (int j = 0; j < models_; ++j) fit(j);
     fitted_ = usable_models() > 0;
-    return fitted_ ? Status::ok : Status::rank_zero;
+    return fitted_ ? Status::kOk : Status::kRankZero;
   }
 
   // Writes frames n+1..n+h of the target channels into out (target_count x h, column-major:
@@ -261,17 +261,17 @@ class RobustAnticipator {
   // away, it holds the last frame and returns fallback_hold (not_ready and zeros when no frame
   // was ever pushed).
   Status forecast(int h, Scalar* out) {
-    if (!configured_ || out == nullptr || h < 1 || h > MaxHorizon) return Status::bad_argument;
+    if (!configured_ || out == nullptr || h < 1 || h > MaxHorizon) return Status::kBadArgument;
     ++stats_.forecasts;
     if (held_ == 0) {
       for (int j = 0; j < h * mt_; ++j) out[j] = Scalar(0);
       ++stats_.fallback_forecasts;
-      return Status::not_ready;
+      return Status::kNotReady;
     }
     if (!ready() || !fitted_) {
       hold(h, out);
       ++stats_.fallback_forecasts;
-      return Status::fallback_hold;
+      return Status::kFallbackHold;
     }
     const int mt = mt_;
     for (int j = 0; j < h * mt; ++j) vel_[idx(j)] = Scalar(0);
@@ -310,9 +310,9 @@ class RobustAnticipator {
     if (!plausible(h, out)) {
       hold(h, out);
       ++stats_.guarded_forecasts;
-      return Status::fallback_hold;
+      return Status::kFallbackHold;
     }
-    return Status::ok;
+    return Status::kOk;
   }
 
  private:
@@ -329,7 +329,7 @@ class RobustAnticipator {
 
   // The bag's columns, ascending, duplicates merged (short contexts): c/2, c, 3c/2 of the
   // paper's c = n - d, each within 2 (p >= 1) .. n - 1 (no delays).
-  static void layout(const Config& c, std::array<int, kMaxModels>& cols, int& count) {
+  static void layout(const Settings& c, std::array<int, kMaxModels>& cols, int& count) {
     const int cc = c.context - c.delays;
     const int want[kMaxModels] = {(cc + 1) / 2, cc, (3 * cc + 1) / 2};
     count = 0;
@@ -343,26 +343,26 @@ class RobustAnticipator {
     }
   }
 
-  Status check(const Config& c) const {
+  Status check(const Settings& c) const {
     if (c.channels < 1 || c.context < 1 || c.delays < 1 || c.refit_period < 1)
-      return Status::bad_argument;
+      return Status::kBadArgument;
     if (!(c.runaway_factor >= Scalar(0)) || !std::isfinite(c.runaway_factor) ||
         !(c.ridge >= Accum(0)) || !std::isfinite(c.ridge))
-      return Status::bad_argument;
-    if (c.channels > MaxChannels || c.context > MaxContext) return Status::capacity_exceeded;
-    if (c.context - c.delays < 3) return Status::window_too_short;
+      return Status::kBadArgument;
+    if (c.channels > MaxChannels || c.context > MaxContext) return Status::kCapacityExceeded;
+    if (c.context - c.delays < 3) return Status::kWindowTooShort;
     std::array<int, kMaxModels> cols{};
     int count = 0;
     layout(c, cols, count);
-    if (cols[idx(count - 1)] > MaxColumns) return Status::capacity_exceeded;
+    if (cols[idx(count - 1)] > MaxColumns) return Status::kCapacityExceeded;
     if (c.target_count > MaxTargets || (c.target_count < 0 && c.channels > MaxTargets))
-      return Status::capacity_exceeded;
-    if (c.target_count == 0) return Status::bad_argument;
+      return Status::kCapacityExceeded;
+    if (c.target_count == 0) return Status::kBadArgument;
     for (int i = 0; i < c.target_count; ++i) {
       const int t = c.targets[idx(i)];
-      if (t < 0 || t >= c.channels) return Status::bad_argument;
+      if (t < 0 || t >= c.channels) return Status::kBadArgument;
     }
-    return Status::ok;
+    return Status::kOk;
   }
 
   // --- rings ------------------------------------------------------------------------------
@@ -473,8 +473,8 @@ class RobustAnticipator {
   }
 
   // --- state ------------------------------------------------------------------------------
-  Config cfg_{};
-  Status config_status_ = Status::bad_argument;  // not configured yet
+  Settings cfg_{};
+  Status config_status_ = Status::kBadArgument;  // not configured yet
   bool configured_ = false;
   int m_ = 0, n_ = 0, mt_ = 0;
   int models_ = 0, cmax_ = 3, dmax_ = 0;

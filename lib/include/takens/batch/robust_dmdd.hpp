@@ -40,7 +40,7 @@
 // rounding, is robust_anticipator.hpp (2.4x to 2.8x the paper's streaming core per frame).
 #pragma once
 
-#include "takens/delay_embedding.hpp"
+#include "takens/batch/delay_embedding.hpp"
 #include "takens/status.hpp"
 
 #include <Eigen/Cholesky>
@@ -55,7 +55,7 @@
 namespace takens {
 
 template <typename Scalar>
-struct RobustDmddOptions {
+struct RobustDmddSettings {
   int delays = 80;              // d, as the paper's: sets the middle model's columns c = n - d
   Scalar ridge = Scalar(1e-3);  // Tikhonov weight relative to trace(G_XX) / p; 0: plain LS
   bool clamp_unstable = true;   // |lambda| > 1 onto the unit circle
@@ -80,7 +80,7 @@ namespace detail {
 // R is horizon x p. Returns false when the model cannot be formed.
 template <typename Scalar>
 bool robust_dmdd_model(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& u, int delays,
-                       int horizon, const RobustDmddOptions<Scalar>& o,
+                       int horizon, const RobustDmddSettings<Scalar>& o,
                        Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& R, bool& clamped) {
   using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
@@ -170,7 +170,7 @@ bool robust_dmdd_model(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynami
 // (m L horizon MACs). Returns as forecast_robust_dmdd(); on a fallback the filter holds.
 template <typename Scalar, typename Derived>
 Status robust_dmdd_filter(const Eigen::MatrixBase<Derived>& window, int horizon,
-                          const RobustDmddOptions<Scalar>& o,
+                          const RobustDmddSettings<Scalar>& o,
                           Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& filter,
                           RobustDmddInfo* info = nullptr) {
   using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
@@ -178,10 +178,10 @@ Status robust_dmdd_filter(const Eigen::MatrixBase<Derived>& window, int horizon,
   RobustDmddInfo& inf = info ? *info : local;
   inf = RobustDmddInfo{};
   if (horizon < 1 || o.delays < 1 || window.rows() == 0 || window.cols() == 0)
-    return Status::bad_argument;
+    return Status::kBadArgument;
   const int n = static_cast<int>(window.cols());
-  if (n - o.delays < 3) return Status::window_too_short;
-  if (!window.allFinite()) return Status::non_finite_input;
+  if (n - o.delays < 3) return Status::kWindowTooShort;
+  if (!window.allFinite()) return Status::kNonFiniteInput;
 
   const Matrix w = window.template cast<Scalar>();
   const Matrix u = o.differences ? Matrix(w.rightCols(n - 1) - w.leftCols(n - 1)) : w;
@@ -224,7 +224,7 @@ Status robust_dmdd_filter(const Eigen::MatrixBase<Derived>& window, int horizon,
   };
   if (inf.models == 0) {
     hold();
-    return Status::ok;
+    return Status::kOk;
   }
   V /= Scalar(inf.models);
   if (!o.differences) {
@@ -243,7 +243,7 @@ Status robust_dmdd_filter(const Eigen::MatrixBase<Derived>& window, int horizon,
     }
   }
   if (!filter.allFinite()) hold();
-  return Status::ok;
+  return Status::kOk;
 }
 
 // Forecast of frames n+1 .. n+horizon of `window` (m x n, one frame per column) into `out`
@@ -252,21 +252,21 @@ Status robust_dmdd_filter(const Eigen::MatrixBase<Derived>& window, int horizon,
 // also when the forecast fell back to holding the last frame (info->held says so).
 template <typename Scalar, typename Derived>
 Status forecast_robust_dmdd(const Eigen::MatrixBase<Derived>& window, int horizon,
-                            const RobustDmddOptions<Scalar>& o,
+                            const RobustDmddSettings<Scalar>& o,
                             Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& out,
                             RobustDmddInfo* info = nullptr) {
   Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> filter;
   RobustDmddInfo local;
   RobustDmddInfo& inf = info ? *info : local;
   const Status st = robust_dmdd_filter(window, horizon, o, filter, &inf);
-  if (st != Status::ok) return st;
+  if (st != Status::kOk) return st;
   const auto L = filter.cols();
   out = window.rightCols(L).template cast<Scalar>() * filter.transpose();
   if (!out.allFinite()) {
     inf.held = true;
     out = window.col(window.cols() - 1).template cast<Scalar>().replicate(1, horizon);
   }
-  return Status::ok;
+  return Status::kOk;
 }
 
 }  // namespace takens

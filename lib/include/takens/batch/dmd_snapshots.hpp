@@ -16,7 +16,7 @@
 // on uncentred data.
 #pragma once
 
-#include "takens/dmd.hpp"
+#include "takens/batch/dmd.hpp"
 
 #include <Eigen/Cholesky>
 
@@ -24,7 +24,7 @@ namespace takens {
 
 template <typename Scalar, typename Derived>
 Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
-                         const DmdOptions<Scalar>& options, DmdModel<Scalar>& model) {
+                         const DmdSettings<Scalar>& options, DmdModel<Scalar>& model) {
   using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
   using Complex = std::complex<Scalar>;
@@ -32,11 +32,11 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
   using ComplexVector = typename DmdModel<Scalar>::ComplexVector;
 
   model = DmdModel<Scalar>{};
-  if (delays < 0 || window.rows() == 0 || window.cols() == 0) return Status::bad_argument;
+  if (delays < 0 || window.rows() == 0 || window.cols() == 0) return Status::kBadArgument;
   const int n = static_cast<int>(window.cols());
   const int c = delay_columns(n, delays);
-  if (c < 3) return Status::window_too_short;
-  if (!window.allFinite()) return Status::non_finite_input;
+  if (c < 3) return Status::kWindowTooShort;
+  if (!window.allFinite()) return Status::kNonFiniteInput;
   const int m = static_cast<int>(window.rows());
   model.channels = m;
   model.delays = delays;
@@ -47,7 +47,7 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
 
   const int cx = c - 1;
   Eigen::SelfAdjointEigenSolver<Matrix> sym(G.topLeftCorner(cx, cx));
-  if (sym.info() != Eigen::Success) return Status::rank_zero;
+  if (sym.info() != Eigen::Success) return Status::kRankZero;
   // Descending order, as an SVD gives them.
   const Vector s2 = sym.eigenvalues().reverse();
   const Matrix Vall = sym.eigenvectors().rowwise().reverse();
@@ -60,7 +60,7 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
   int r = 0;
   while (r < cx && model.singular(r) > rel_tol * s_max) ++r;
   if (options.fixed_rank > 0) r = std::min(r, options.fixed_rank);
-  if (r == 0 || !(s_max > 0)) return Status::rank_zero;
+  if (r == 0 || !(s_max > 0)) return Status::kRankZero;
 
   const Matrix V = Vall.leftCols(r);
   const Vector s_inv = model.singular.head(r).cwiseInverse();
@@ -68,7 +68,7 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
   const Matrix S_tilde = VS.transpose() * G.block(0, 1, cx, cx) * VS;
 
   Eigen::EigenSolver<Matrix> eig(S_tilde, true);
-  if (eig.info() != Eigen::Success) return Status::rank_zero;
+  if (eig.info() != Eigen::Success) return Status::kRankZero;
   ComplexVector lambda = eig.eigenvalues();
   ComplexMatrix W = eig.eigenvectors();
   int kept = 0;
@@ -78,13 +78,13 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
     W.col(kept) = W.col(i);
     ++kept;
   }
-  if (kept == 0) return Status::rank_zero;
+  if (kept == 0) return Status::kRankZero;
   lambda.conservativeResize(kept);
   W.conservativeResize(Eigen::NoChange, kept);
 
   // Amplitudes: Theta = B W L^-1 with B = Y V S^-1, so Theta^+ x = L W^-1 B^+ x, and
   // B^+ x = (B^T B)^-1 B^T x with B^T B = VS^T G_YY VS and B^T x = VS^T Y^T x.
-  model.anchor = options.amplitudes == AmplitudeFit::second_column ? 2 : c;
+  model.anchor = options.amplitudes == AmplitudeFit::kSecondColumn ? 2 : c;
   const Matrix BtB = VS.transpose() * G.block(1, 1, cx, cx) * VS;
   const Vector Btx = VS.transpose() * G.block(1, model.anchor - 1, cx, 1);
   const Vector Bpx = BtB.ldlt().solve(Btx);
@@ -104,7 +104,7 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
   model.eigenvalues = std::move(lambda);
   model.newest_modes = std::move(newest);
   model.rank = kept;
-  return Status::ok;
+  return Status::kOk;
 }
 
 }  // namespace takens
