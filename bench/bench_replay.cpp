@@ -10,7 +10,7 @@
 #include "takens/sim/accelerometer.hpp"
 #include "takens/sim/bvh.hpp"
 #include "takens/sim/log.hpp"
-#include "takens/sim/replay.hpp"
+#include "takens/app/replay.hpp"
 
 #include <cstdlib>
 #include <filesystem>
@@ -44,16 +44,16 @@ const takens::sim::AccelerometerLog& bench_frames() {
   return log;
 }
 
-void replay_model(benchmark::State& state, takens::sim::StreamMethod method) {
+void replay_model(benchmark::State& state, takens::app::StreamMethod method) {
   const auto& log = bench_frames();
-  takens::sim::ForecasterSettings fs;
+  takens::app::ForecasterSettings fs;
   fs.method = method;
   fs.channels = static_cast<int>(log.accel.rows());
   fs.context = kContext;
   fs.delays = kDelays;
   auto f =
-      takens::sim::make_forecaster<takens::sim::kReplayMaxChannels, takens::sim::kReplayMaxContext,
-                                   takens::sim::kReplayMaxColumns, takens::sim::kReplayMaxHorizon>(
+      takens::app::make_forecaster<takens::app::kReplayMaxChannels, takens::app::kReplayMaxContext,
+                                   takens::app::kReplayMaxColumns, takens::app::kReplayMaxHorizon>(
           fs);
   Eigen::MatrixXd out(fs.channels, kHorizon);
   Eigen::Index k = 0;
@@ -66,11 +66,11 @@ void replay_model(benchmark::State& state, takens::sim::StreamMethod method) {
   }
   state.SetLabel(std::to_string(fs.channels) + " channels");
 }
-BENCHMARK_CAPTURE(replay_model, adaptive, takens::sim::StreamMethod::kAdaptive)
+BENCHMARK_CAPTURE(replay_model, adaptive, takens::app::StreamMethod::kAdaptive)
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(replay_model, robust, takens::sim::StreamMethod::kRobust)
+BENCHMARK_CAPTURE(replay_model, robust, takens::app::StreamMethod::kRobust)
     ->Unit(benchmark::kMicrosecond);
-BENCHMARK_CAPTURE(replay_model, paper, takens::sim::StreamMethod::kPaper)
+BENCHMARK_CAPTURE(replay_model, paper, takens::app::StreamMethod::kPaper)
     ->Unit(benchmark::kMicrosecond);
 
 void log_parse(benchmark::State& state) {

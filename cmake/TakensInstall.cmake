@@ -1,7 +1,7 @@
 # Install rules (issue 14): headers, the libraries, the `takens` program, a CMake package
-# (TakensConfig.cmake: find_package(Takens CONFIG COMPONENTS core sim drivers), targets
-# Takens::core, Takens::sim, Takens::drivers) and pkg-config files (takens.pc for the core,
-# takens-sim.pc, takens-drivers.pc), in the GNUInstallDirs places. Included by the root
+# (TakensConfig.cmake: find_package(Takens CONFIG COMPONENTS core sim app drivers), targets
+# Takens::core, Takens::sim, Takens::app, Takens::drivers) and pkg-config files (takens.pc for the
+# core, takens-sim.pc, takens-app.pc, takens-drivers.pc), in the GNUInstallDirs places. Included by the root
 # CMakeLists.txt when TAKENS_INSTALL is on (the default when Takens is the top-level project).
 include(GNUInstallDirs)
 include(CMakePackageConfigHelpers)
@@ -21,6 +21,13 @@ if(TARGET takens_sim)
   install(TARGETS takens_sim EXPORT TakensSimTargets
     ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
   install(EXPORT TakensSimTargets NAMESPACE Takens:: DESTINATION ${TAKENS_CMAKE_DIR})
+endif()
+if(TARGET takens_app)
+  list(APPEND TAKENS_COMPONENTS app)
+  install(DIRECTORY ${PROJECT_SOURCE_DIR}/app/include/ DESTINATION ${CMAKE_INSTALL_INCLUDEDIR})
+  install(TARGETS takens_app EXPORT TakensAppTargets
+    ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} LIBRARY DESTINATION ${CMAKE_INSTALL_LIBDIR})
+  install(EXPORT TakensAppTargets NAMESPACE Takens:: DESTINATION ${TAKENS_CMAKE_DIR})
 endif()
 if(TARGET takens_drivers)
   list(APPEND TAKENS_COMPONENTS drivers)

@@ -1,12 +1,12 @@
-# Takens::sim: motion capture in (Human3.6M, BVH), simulated accelerometers out, logs.
+# Takens::sim: motion capture in (Human3.6M, BVH, Xsens MTw text exports), simulated
+# accelerometers out, written in the accelerometer log format (log.hpp) that `takens record` also
+# writes; the host layers' one exception type (Failure, motion.hpp).
 find_package(HDF5 REQUIRED COMPONENTS C)
 find_package(Threads REQUIRED)
 add_library(takens_sim STATIC
   src/h36m.cpp
   src/hdf5_lazy.cpp
   src/motion.cpp
-  src/protocol.cpp
-  src/replay.cpp
   src/bvh.cpp
   src/accelerometer.cpp
   src/log.cpp

@@ -20,12 +20,12 @@ endfunction()
 
 takens_add_test(test_core SOURCES core/test_delay_embedding.cpp core/test_dmd.cpp
   core/test_baselines.cpp LIBS takens::core)
-takens_add_test(test_sim SOURCES sim/test_h36m.cpp sim/test_replay.cpp LIBS takens::sim)
+takens_add_test(test_sim SOURCES sim/test_h36m.cpp sim/test_replay.cpp LIBS takens::app)
 # test_h36m writes small HDF5 files of the wrong shapes.
 find_package(HDF5 REQUIRED COMPONENTS C)
 target_include_directories(test_sim PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(test_sim PRIVATE ${HDF5_C_LIBRARIES})
-takens_add_test(test_paper SOURCES paper/test_table4.cpp paper/test_replay_vs_eval.cpp LIBS takens::sim)
+takens_add_test(test_paper SOURCES paper/test_table4.cpp paper/test_replay_vs_eval.cpp LIBS takens::app)
 takens_add_test(test_robust_dmdd SOURCES core/test_robust_dmdd.cpp LIBS takens::core)
 # Its streaming form (issue 6): equal to the batch at every origin, bad input.
 takens_add_test(test_robust_anticipator SOURCES core/test_robust_anticipator.cpp LIBS takens::core)
@@ -38,14 +38,14 @@ takens_add_test(test_no_alloc SOURCES core/test_no_alloc.cpp LIBS takens::core)
 # The sized cores and the span overloads (issue 14).
 takens_add_test(test_sized SOURCES core/test_sized.cpp LIBS takens::core)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-takens_add_test(test_stream_equivalence SOURCES paper/test_stream_equivalence.cpp LIBS takens::sim)
+takens_add_test(test_stream_equivalence SOURCES paper/test_stream_equivalence.cpp LIBS takens::app)
 # The core without exceptions, RTTI or iostream, as the firmware builds it.
 add_executable(nostd_check core/nostd_check.cpp)
 target_link_libraries(nostd_check PRIVATE takens::core takens_warnings)
 target_compile_options(nostd_check PRIVATE -fno-exceptions -fno-rtti)
 add_test(NAME core.nostd_check COMMAND nostd_check)
 takens_add_test(test_sim_io SOURCES sim/test_bvh.cpp sim/test_accelerometer.cpp
-  sim/test_log.cpp sim/test_xsens_text.cpp sim/test_float_accum.cpp LIBS takens::sim)
+  sim/test_log.cpp sim/test_xsens_text.cpp sim/test_float_accum.cpp LIBS takens::app)
 
 # The command-line program end to end.
 takens_add_test(test_cli SOURCES cli/test_cli.cpp)

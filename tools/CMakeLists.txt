@@ -11,7 +11,7 @@ add_executable(takens_cli
   takens/cmd_replay.cpp
 )
 set_target_properties(takens_cli PROPERTIES OUTPUT_NAME takens)
-target_link_libraries(takens_cli PRIVATE takens::core takens::sim CLI11::CLI11 Threads::Threads
+target_link_libraries(takens_cli PRIVATE takens::core takens::app CLI11::CLI11 Threads::Threads
   nlohmann_json::nlohmann_json takens_warnings)
 # `takens --version` prints project(VERSION) of the top CMakeLists.txt.
 target_compile_definitions(takens_cli PRIVATE TAKENS_VERSION="${PROJECT_VERSION}")

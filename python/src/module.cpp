@@ -4,15 +4,15 @@
 // exactly the channels x frames column-major matrix the C++ core takes, so windows and forecasts
 // cross without reordering (one copy into the dtype asked for). Errors: bad sizes, non-finite
 // input and bad options raise ValueError with the core's message; I/O and format errors of the
-// sim library (takens::sim::Error) raise ValueError too, with its "file:line:column: problem".
+// sim library (takens::sim::Failure) raise ValueError too, with its "file:line:column: problem".
 #include "takens/batch/adaptive_dmdd.hpp"
 #include "takens/batch/dmd.hpp"
 #include "takens/batch/dmd_snapshots.hpp"
 #include "takens/batch/robust_dmdd.hpp"
-#include "takens/sim/forecaster.hpp"
+#include "takens/app/forecaster.hpp"
 #include "takens/sim/log.hpp"
-#include "takens/sim/protocol.hpp"
-#include "takens/sim/replay.hpp"
+#include "takens/app/eval.hpp"
+#include "takens/app/replay.hpp"
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
@@ -25,6 +25,7 @@
 
 namespace py = pybind11;
 namespace ts = takens::sim;
+namespace ta = takens::app;
 
 namespace {
 
@@ -72,7 +73,7 @@ py::tuple forecast_batch(const Array<double>& window, int horizon, int delays,
     if (st == takens::Status::kBadArgument || st == takens::Status::kWindowTooShort)
       fail("paper forecast", st);
     if (st != takens::Status::kOk ||
-        model.singular(model.rank - 1) * ts::kSnapshotsMaxCondition < model.singular(0))
+        model.singular(model.rank - 1) * ta::kSnapshotsMaxCondition < model.singular(0))
       st = takens::fit_dmd(x, delays, o, model);
     if (st == takens::Status::kOk) {
       out = takens::forecast(model, horizon);
@@ -92,11 +93,11 @@ py::tuple forecast_batch(const Array<double>& window, int horizon, int delays,
 // ---- streaming cores ------------------------------------------------------------------------
 
 // Capacities: the host tools' (sim/replay.hpp); the loops run over the runtime sizes.
-constexpr int kChannels = ts::kReplayMaxChannels;
-constexpr int kContext = ts::kReplayMaxContext;
-constexpr int kColumns = ts::kReplayMaxColumns;
-constexpr int kHorizon = ts::kReplayMaxHorizon;
-constexpr int kRobustColumns = kColumns * 3 / 2 + 1;  // as sim::make_forecaster
+constexpr int kChannels = ta::kReplayMaxChannels;
+constexpr int kContext = ta::kReplayMaxContext;
+constexpr int kColumns = ta::kReplayMaxColumns;
+constexpr int kHorizon = ta::kReplayMaxHorizon;
+constexpr int kRobustColumns = kColumns * 3 / 2 + 1;  // as app::make_forecaster
 constexpr int kRobustContext = kContext > kRobustColumns ? kContext : kRobustColumns;
 
 class Stream {
@@ -188,13 +189,13 @@ class CoreStream final : public Stream {
   std::string name_;
 };
 
-// THE method -> core mapping of the streaming methods (names as sim::parse_stream_method reads
-// them, settings as sim::make_forecaster gives them to `takens replay` and `anticipate`). A new
+// THE method -> core mapping of the streaming methods (names as app::parse_stream_method reads
+// them, settings as app::make_forecaster gives them to `takens replay` and `anticipate`). A new
 // method is one more case here.
 template <typename Scalar>
-std::unique_ptr<Stream> make_stream(ts::StreamMethod method, int channels, int context, int delays,
+std::unique_ptr<Stream> make_stream(ta::StreamMethod method, int channels, int context, int delays,
                                     const std::vector<int>& targets) {
-  const ts::ForecasterSettings defaults;
+  const ta::ForecasterSettings defaults;
   auto fill = [&](auto cfg, auto core_tag) {
     using Core = typename decltype(core_tag)::type;
     cfg.channels = channels;
@@ -205,22 +206,22 @@ std::unique_ptr<Stream> make_stream(ts::StreamMethod method, int channels, int c
                             std::to_string(Core::max_targets) + ")");
     cfg.target_count = targets.empty() ? -1 : static_cast<int>(targets.size());
     for (std::size_t i = 0; i < targets.size(); ++i) cfg.targets[i] = targets[i];
-    return std::unique_ptr<Stream>(new CoreStream<Core>(cfg, ts::method_label(method)));
+    return std::unique_ptr<Stream>(new CoreStream<Core>(cfg, ta::method_label(method)));
   };
   switch (method) {
-    case ts::StreamMethod::kPaper: {
+    case ta::StreamMethod::kPaper: {
       using Core = takens::Anticipator<Scalar, kChannels, kContext, kColumns, kHorizon, kChannels>;
       typename Core::Settings cfg;
       cfg.clamp_unstable = defaults.clamp_unstable;  // the published method: no clamp, no guard
       cfg.runaway_factor = static_cast<Scalar>(defaults.runaway_factor);
       return fill(cfg, std::type_identity<Core>{});
     }
-    case ts::StreamMethod::kRobust: {
+    case ta::StreamMethod::kRobust: {
       using Core = takens::RobustAnticipator<Scalar, kChannels, kRobustContext, kRobustColumns,
                                              kHorizon, kChannels>;
       return fill(typename Core::Settings{}, std::type_identity<Core>{});
     }
-    case ts::StreamMethod::kAdaptive: {
+    case ta::StreamMethod::kAdaptive: {
       using Core = takens::AdaptiveAnticipator<Scalar, kChannels, kRobustContext, kRobustColumns,
                                                kHorizon, kChannels>;
       typename Core::Settings cfg;
@@ -234,10 +235,10 @@ std::unique_ptr<Stream> make_stream(ts::StreamMethod method, int channels, int c
 std::unique_ptr<Stream> make_anticipator(int channels, int context, int delays,
                                          const std::string& method, const std::vector<int>& targets,
                                          const std::string& dtype) {
-  ts::StreamMethod m;
+  ta::StreamMethod m;
   try {
-    m = ts::parse_stream_method(method);
-  } catch (const ts::Error& e) {
+    m = ta::parse_stream_method(method);
+  } catch (const ts::Failure& e) {
     throw py::value_error(e.what());
   }
   for (int t : targets)
@@ -315,19 +316,19 @@ py::list eval_h36m(const std::string& folder, int context, int delays,
                    const std::vector<int>& horizons, const std::string& method,
                    const std::string& sites, const std::string& signal,
                    const std::vector<std::string>& targets, int threads) {
-  ts::EvalSettings o;
+  ta::EvalSettings o;
   o.context = context;
   o.delays = delays;
   o.horizons = horizons;
-  o.method = ts::parse_method(method == "paper" ? "dmdd" : method);
-  o.signal = ts::parse_signal(signal);
+  o.method = ta::parse_method(method == "paper" ? "dmdd" : method);
+  o.signal = ta::parse_signal(signal);
   o.sites = ts::site_names(ts::parse_site_set(sites));
   o.targets = targets;
   o.threads = threads;
-  std::vector<ts::ActionResult> results;
+  std::vector<ta::ActionResult> results;
   {
     py::gil_scoped_release release;  // the windows run on worker threads
-    results = ts::evaluate(ts::h5_files_in(folder), o);
+    results = ta::evaluate(ta::h5_files_in(folder), o);
   }
   py::list rows;
   for (const auto& r : results) {
@@ -348,11 +349,11 @@ PYBIND11_MODULE(_takens, m) {
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
-    } catch (const ts::Error& e) {
+    } catch (const ts::Failure& e) {
       PyErr_SetString(PyExc_ValueError, e.what());
     }
   });
-  m.attr("DEFAULT_METHOD") = ts::method_label(ts::ForecasterSettings{}.method);
+  m.attr("DEFAULT_METHOD") = ta::method_label(ta::ForecasterSettings{}.method);
   m.attr("MAX_CHANNELS") = kChannels;
   m.attr("MAX_CONTEXT") = kContext;
   m.attr("MAX_HORIZON") = kHorizon;

@@ -28,7 +28,7 @@ SensorModel parse_sensor_model(const std::string& name) {
   } else if (lower == "imu") {
     model.kind = SensorModelKind::kImu;
   } else {
-    throw Error("unknown sensor model '" + name + "' (expected ideal or imu)");
+    throw Failure("unknown sensor model '" + name + "' (expected ideal or imu)");
   }
   return model;
 }
@@ -40,11 +40,11 @@ const char* to_string(SensorModelKind kind) {
 Eigen::VectorXd cubic_resample(const Eigen::Ref<const Eigen::VectorXd>& y,
                                const Eigen::Ref<const Eigen::VectorXd>& u) {
   const Eigen::Index n = y.size();
-  if (n == 0) throw Error("cubic_resample: no samples");
+  if (n == 0) throw Failure("cubic_resample: no samples");
   Eigen::VectorXd out(u.size());
   auto check = [&](double x) {
     if (!(x >= 0.0 && x <= static_cast<double>(n - 1)))
-      throw Error("cubic_resample: position " + std::to_string(x) + " outside [0, " +
+      throw Failure("cubic_resample: position " + std::to_string(x) + " outside [0, " +
                   std::to_string(n - 1) + "]");
   };
   if (n < 4) {
@@ -103,14 +103,14 @@ double metres_per_unit(const Motion& motion) {
   if (motion.unit == "m") return 1.0;
   if (motion.unit == "mm") return 1e-3;
   if (motion.unit == "cm") return 1e-2;
-  throw Error(motion.source + ": unknown length unit '" + motion.unit + "' (expected m or mm)");
+  throw Failure(motion.source + ": unknown length unit '" + motion.unit + "' (expected m or mm)");
 }
 
 int up_index(const Motion& motion) {
   if (motion.up_axis == "x") return 0;
   if (motion.up_axis == "y") return 1;
   if (motion.up_axis == "z") return 2;
-  throw Error(motion.source + ": unknown up axis '" + motion.up_axis + "' (expected x, y or z)");
+  throw Failure(motion.source + ": unknown up axis '" + motion.up_axis + "' (expected x, y or z)");
 }
 
 std::uint64_t fnv1a(const std::string& s) {
@@ -190,21 +190,21 @@ AccelerometerLog run(const Motion& motion, const std::vector<int>& joints,
   const int N = motion.frames();
   const double rate_m = motion.rate_hz;
   if (!(rate_m > 0.0) || !std::isfinite(rate_m))
-    throw Error(motion.source + ": bad frame rate " + std::to_string(rate_m) + " Hz");
+    throw Failure(motion.source + ": bad frame rate " + std::to_string(rate_m) + " Hz");
   if (!(options.rate_hz >= 0.0) || !std::isfinite(options.rate_hz))
-    throw Error("bad sensor rate " + std::to_string(options.rate_hz) + " Hz");
+    throw Failure("bad sensor rate " + std::to_string(options.rate_hz) + " Hz");
   if (!(options.drop_probability >= 0.0 && options.drop_probability <= 1.0))
-    throw Error("bad drop probability " + std::to_string(options.drop_probability) +
+    throw Failure("bad drop probability " + std::to_string(options.drop_probability) +
                 " (expected 0..1)");
-  if (sites.empty()) throw Error("no sites to simulate");
+  if (sites.empty()) throw Failure("no sites to simulate");
   if (!(options.lowpass_hz >= 0.0 && options.lowpass_hz < rate_m / 2.0))
-    throw Error("bad low-pass cut-off " + std::to_string(options.lowpass_hz) +
+    throw Failure("bad low-pass cut-off " + std::to_string(options.lowpass_hz) +
                 " Hz (0, or below half the motion's " + std::to_string(rate_m) + " Hz)");
   const bool imu = model.kind == SensorModelKind::kImu;
   const ImuSettings& p = model.imu;
   if (imu && (!(p.range_g > 0.0) || !(p.noise_density_ug >= 0.0) || !(p.bias_mg >= 0.0) ||
               !(p.bandwidth_hz >= 0.0) || !(p.gravity >= 0.0)))
-    throw Error("bad IMU parameters (range, noise, bias, bandwidth and gravity must be >= 0)");
+    throw Failure("bad IMU parameters (range, noise, bias, bandwidth and gravity must be >= 0)");
 
   const double rate = options.rate_hz > 0.0 ? options.rate_hz : rate_m;
   const bool resample = rate != rate_m;
@@ -214,7 +214,7 @@ AccelerometerLog run(const Motion& motion, const std::vector<int>& joints,
                      ? static_cast<Eigen::Index>(std::floor(span_frames * rate / rate_m + 1e-9)) + 1
                      : static_cast<Eigen::Index>(N);
   if (N < 3 || K < 3)
-    throw Error(motion.source + ": " + std::to_string(N) + " frames at " + number_text(rate_m) +
+    throw Failure(motion.source + ": " + std::to_string(N) + " frames at " + number_text(rate_m) +
                 " Hz give no acceleration at " + number_text(rate) +
                 " Hz (needs at least 3 samples)");
   Eigen::VectorXd u(K);  // fractional frame index of each sensor sample
@@ -265,7 +265,7 @@ AccelerometerLog run(const Motion& motion, const std::vector<int>& joints,
     for (int c = 0; c < 3; ++c) {
       Eigen::VectorXd row = motion.positions.row(3 * j + c).transpose() * unit;
       if (!row.allFinite())
-        throw Error(motion.source + ": non-finite position of joint " + motion.joint_names[j]);
+        throw Failure(motion.source + ": non-finite position of joint " + motion.joint_names[j]);
       if (options.lowpass_hz > 0.0) row = lowpass_zero_phase(row, options.lowpass_hz, rate_m);
       if (resample)
         x.row(c) = cubic_resample(row, u).transpose();
@@ -392,7 +392,7 @@ AccelerometerLog simulate(const Motion& motion, const std::vector<std::string>& 
     for (const auto& s : sites) {
       const auto it = std::find(names.begin(), names.end(), s);
       if (it == names.end() || names.size() != kH36mSegments.size())
-        throw Error("imu model: no sensor frame for joint '" + s +
+        throw Failure("imu model: no sensor frame for joint '" + s +
                     "' of the position-only motion " + motion.source +
                     " (frames are known for the 17 Human3.6M joints)");
       const auto& seg = kH36mSegments[static_cast<std::size_t>(it - names.begin())];
@@ -401,7 +401,7 @@ AccelerometerLog simulate(const Motion& motion, const std::vector<std::string>& 
         const auto& name = names[static_cast<std::size_t>(seg[k])];
         const auto found = std::find(motion.joint_names.begin(), motion.joint_names.end(), name);
         if (found == motion.joint_names.end())
-          throw Error("imu model: the sensor frame of '" + s + "' needs joint '" + name +
+          throw Failure("imu model: the sensor frame of '" + s + "' needs joint '" + name +
                       "', which " + motion.source +
                       " lacks (simulate from the full 17-joint motion, not a selection)");
         j[k] = static_cast<int>(found - motion.joint_names.begin());
@@ -420,7 +420,7 @@ AccelerometerLog simulate(const BvhMotion& motion, const std::vector<std::string
   if (model.kind == SensorModelKind::kImu) {
     if (motion.rotations.rows() != 4 * motion.motion.joints() ||
         motion.rotations.cols() != motion.motion.frames())
-      throw Error(motion.motion.source + ": BVH rotations do not match its motion");
+      throw Failure(motion.motion.source + ": BVH rotations do not match its motion");
     for (int j : joints) {
       std::vector<Eigen::Quaterniond> r(static_cast<std::size_t>(motion.motion.frames()));
       for (int f = 0; f < motion.motion.frames(); ++f) r[f] = motion.rotation(j, f);

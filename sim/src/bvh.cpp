@@ -81,7 +81,7 @@ class Parser {
 
  private:
   [[noreturn]] void fail(int line, const std::string& what) const {
-    throw Error(name_ + ":" + std::to_string(line) + ": " + what);
+    throw Failure(name_ + ":" + std::to_string(line) + ": " + what);
   }
   void split_lines(std::string_view text);
   std::vector<std::string_view> split_ws(std::string_view line) const;
@@ -335,7 +335,7 @@ int axis_index(const std::string& axis) {
   if (axis == "x") return 0;
   if (axis == "y") return 1;
   if (axis == "z") return 2;
-  throw Error("bad up axis '" + axis + "': expected x, y or z");
+  throw Failure("bad up axis '" + axis + "': expected x, y or z");
 }
 
 // Metres per unit that puts the rest pose's joint extent along `up` nearest to 1.5 m.
@@ -350,7 +350,7 @@ double infer_scale(const BvhSkeleton& skeleton, int up, const std::string& name)
   }
   const double height = hi - lo;
   if (!(height > 0.0))
-    throw Error(name + ": cannot infer the length unit of a skeleton with no height: pass a scale");
+    throw Failure(name + ": cannot infer the length unit of a skeleton with no height: pass a scale");
   static constexpr std::array<double, 5> kUnits{1.0, 0.01, 0.001, 0.0254, kCmuBvhUnitMetres};
   double best = kUnits[0];
   for (double unit : kUnits)
@@ -386,7 +386,7 @@ int BvhMotion::site_index(const std::string& site) const {
       if (iequals(motion.joint_names[j], alias)) return j;
   std::string list;
   for (const auto& n : motion.joint_names) list += (list.empty() ? "" : ", ") + n;
-  throw Error("'" + site + "' is not a site or joint of " + motion.source +
+  throw Failure("'" + site + "' is not a site or joint of " + motion.source +
               " (sites: Root, RightHand, LeftHand, RightFoot, LeftFoot; joints: " + list + ")");
 }
 
@@ -417,7 +417,7 @@ BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhSet
 
   const int up = axis_index(options.up_axis);
   if (options.scale < 0.0 || !std::isfinite(options.scale))
-    throw Error(name + ": bad unit scale " + std::to_string(options.scale));
+    throw Failure(name + ": bad unit scale " + std::to_string(options.scale));
   out.scale_inferred = options.scale == 0.0;
   out.scale = out.scale_inferred ? infer_scale(out.skeleton, up, name) : options.scale;
 
@@ -496,10 +496,10 @@ BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhSet
 
 BvhMotion read_bvh(const std::string& path, const BvhSettings& options) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open BVH file");
+  if (!in) throw Failure(path + ": cannot open BVH file");
   std::ostringstream buffer;
   buffer << in.rdbuf();
-  if (in.bad()) throw Error(path + ": read error");
+  if (in.bad()) throw Failure(path + ": read error");
   return parse_bvh(buffer.str(), path, options);
 }
 

@@ -47,25 +47,25 @@ std::string h36m_action(const std::filesystem::path& file) {
 
 Motion read_h36m(const std::filesystem::path& file) {
   const std::string where = file.string() + ": ";
-  if (!std::filesystem::exists(file)) throw Error(where + "no such file");
+  if (!std::filesystem::exists(file)) throw Failure(where + "no such file");
   QuietHdf5 quiet;
   const hdf5::Api& h5 = quiet.h5;
-  if (h5.H5Fis_hdf5(file.c_str()) <= 0) throw Error(where + "not an HDF5 file");
+  if (h5.H5Fis_hdf5(file.c_str()) <= 0) throw Failure(where + "not an HDF5 file");
   H5Handle f{h5.H5Fopen(file.c_str(), 0x0000u /* H5F_ACC_RDONLY, whose macro calls H5check() */,
                         H5P_DEFAULT),
              h5.H5Fclose};
-  if (f.id < 0) throw Error(where + "cannot open as HDF5 (corrupt?)");
+  if (f.id < 0) throw Failure(where + "cannot open as HDF5 (corrupt?)");
   if (h5.H5Lexists(f.id, kDataset, H5P_DEFAULT) <= 0)
-    throw Error(where + "no dataset '" + kDataset + "'");
+    throw Failure(where + "no dataset '" + kDataset + "'");
   H5Handle ds{h5.H5Dopen2(f.id, kDataset, H5P_DEFAULT), h5.H5Dclose};
-  if (ds.id < 0) throw Error(where + "cannot open dataset '" + kDataset + "'");
+  if (ds.id < 0) throw Failure(where + "cannot open dataset '" + kDataset + "'");
   H5Handle space{h5.H5Dget_space(ds.id), h5.H5Sclose};
   if (h5.H5Sget_simple_extent_ndims(space.id) != 2)
-    throw Error(where + "dataset '" + kDataset + "' is not 2-D");
+    throw Failure(where + "dataset '" + kDataset + "' is not 2-D");
   hsize_t dims[2] = {0, 0};
   h5.H5Sget_simple_extent_dims(space.id, dims, nullptr);
   if (dims[0] != 3 * kAllJoints)
-    throw Error(where + "dataset '" + kDataset + "' has shape (" + std::to_string(dims[0]) + ", " +
+    throw Failure(where + "dataset '" + kDataset + "' has shape (" + std::to_string(dims[0]) + ", " +
                 std::to_string(dims[1]) + "), expected (96, frames)");
   const auto frames = static_cast<Eigen::Index>(dims[1]);
   const auto kept = static_cast<Eigen::Index>(3 * h36m_joint_ids().size());
@@ -86,7 +86,7 @@ Motion read_h36m(const std::filesystem::path& file) {
       const hsize_t count[2] = {3 * static_cast<hsize_t>(run), dims[1]};
       if (h5.H5Sselect_hyperslab(file_space.id, first ? H5S_SELECT_SET : H5S_SELECT_OR, start,
                                  nullptr, count, nullptr) < 0)
-        throw Error(where + "cannot select the joints of dataset '" + kDataset + "'");
+        throw Failure(where + "cannot select the joints of dataset '" + kDataset + "'");
       first = false;
       j += run;
     }
@@ -94,13 +94,13 @@ Motion read_h36m(const std::filesystem::path& file) {
     H5Handle mem_space{h5.H5Screate_simple(2, mem_dims, nullptr), h5.H5Sclose};
     if (h5.H5Dread(ds.id, h5.native_double(), mem_space.id, file_space.id, H5P_DEFAULT,
                    rows.data()) < 0)
-      throw Error(where + "cannot read dataset '" + kDataset + "' (corrupt?)");
+      throw Failure(where + "cannot read dataset '" + kDataset + "' (corrupt?)");
   }
 
   Motion m;
   m.joint_names = h36m_joint_names();
   m.positions = rows;  // the one transposing copy
-  if (!m.positions.allFinite()) throw Error(where + "dataset holds NaN or infinite values");
+  if (!m.positions.allFinite()) throw Failure(where + "dataset holds NaN or infinite values");
   m.rate_hz = kRateHz;
   m.unit = std::string("mm");
   m.up_axis = std::string("z");  // (a std::string, not a literal: GCC 12 warns falsely otherwise)

@@ -13,12 +13,12 @@ const Api& api() {
   static const Api loaded = [] {
     void* lib = ::dlopen(TAKENS_HDF5_SONAME, RTLD_NOW | RTLD_GLOBAL);
     if (!lib)
-      throw Error(std::string("cannot load the HDF5 library (" TAKENS_HDF5_SONAME "): ") +
+      throw Failure(std::string("cannot load the HDF5 library (" TAKENS_HDF5_SONAME "): ") +
                   ::dlerror());
     Api a;
     auto load = [&](auto& fn, const char* name) {
       void* sym = ::dlsym(lib, name);
-      if (!sym) throw Error(std::string(TAKENS_HDF5_SONAME ": no symbol ") + name);
+      if (!sym) throw Failure(std::string(TAKENS_HDF5_SONAME ": no symbol ") + name);
       fn = reinterpret_cast<std::remove_reference_t<decltype(fn)>>(sym);
     };
 #define TAKENS_HDF5_LOAD(name) load(a.name, #name);
@@ -39,11 +39,11 @@ const Api& api() {
     TAKENS_HDF5_LOAD(H5Sget_simple_extent_dims)
     TAKENS_HDF5_LOAD(H5Sselect_hyperslab)
 #undef TAKENS_HDF5_LOAD
-    if (a.H5open() < 0) throw Error(TAKENS_HDF5_SONAME ": H5open failed");
+    if (a.H5open() < 0) throw Failure(TAKENS_HDF5_SONAME ": H5open failed");
     // The global lookup, not the library's own symbol: a program that also links HDF5 (the
     // tests) holds a copy-relocated H5T_NATIVE_DOUBLE_g of its own, the one HDF5 then sets.
     void* native = ::dlsym(RTLD_DEFAULT, "H5T_NATIVE_DOUBLE_g");
-    if (!native) throw Error(TAKENS_HDF5_SONAME ": no symbol H5T_NATIVE_DOUBLE_g");
+    if (!native) throw Failure(TAKENS_HDF5_SONAME ": no symbol H5T_NATIVE_DOUBLE_g");
     a.native_double_g = static_cast<const hid_t*>(native);
     return a;
   }();

@@ -36,7 +36,7 @@ struct Api {
   }
 };
 
-// The library, loaded and initialised on the first call (thread-safe); throws Error naming the
+// The library, loaded and initialised on the first call (thread-safe); throws Failure naming the
 // library when it cannot be loaded.
 const Api& api();
 

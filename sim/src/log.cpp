@@ -62,19 +62,19 @@ std::string one_line(std::string s) {
 }
 
 void check_header(const LogHeader& h, const std::string& name) {
-  if (h.sites.empty()) throw Error(name + ": a log needs at least one site");
+  if (h.sites.empty()) throw Failure(name + ": a log needs at least one site");
   for (const auto& s : h.sites) {
     if (s.empty() || s.find_first_of(", \t\r\n#") != std::string::npos)
-      throw Error(name + ": bad site name '" + s + "' (no commas, spaces or '#')");
+      throw Failure(name + ": bad site name '" + s + "' (no commas, spaces or '#')");
   }
   for (std::size_t i = 0; i < h.sites.size(); ++i)
     for (std::size_t k = 0; k < i; ++k)
-      if (h.sites[i] == h.sites[k]) throw Error(name + ": site '" + h.sites[i] + "' twice");
+      if (h.sites[i] == h.sites[k]) throw Failure(name + ": site '" + h.sites[i] + "' twice");
   if (!(h.rate_hz > 0.0) || !std::isfinite(h.rate_hz))
-    throw Error(name + ": bad rate " + std::to_string(h.rate_hz) + " Hz");
+    throw Failure(name + ": bad rate " + std::to_string(h.rate_hz) + " Hz");
   for (const auto& [k, v] : h.extra) {
     if (k.empty() || k.find_first_of(":\r\n") != std::string::npos || k != trim(k))
-      throw Error(name + ": bad header key '" + k + "'");
+      throw Failure(name + ": bad header key '" + k + "'");
   }
 }
 
@@ -121,7 +121,7 @@ struct LogWriter::Impl {
       for (const char* axis : kAxes) line += "," + s + axis;
     line += "\n";
     *out << line;
-    if (!*out) throw Error(name + ": write failed");
+    if (!*out) throw Failure(name + ": write failed");
     present.resize(static_cast<Eigen::Index>(header.sites.size()));
   }
 };
@@ -137,7 +137,7 @@ LogWriter::LogWriter(const std::string& path, const LogHeader& header,
   } else {
     check_header(header, path);
     impl_->owned = std::make_unique<std::ofstream>(path, std::ios::binary | std::ios::trunc);
-    if (!*impl_->owned) throw Error(path + ": cannot create log file");
+    if (!*impl_->owned) throw Failure(path + ": cannot create log file");
     impl_->out = impl_->owned.get();
   }
   impl_->start();
@@ -169,10 +169,10 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
   Impl& w = *impl_;
   const Eigen::Index S = static_cast<Eigen::Index>(w.header.sites.size());
   if (accel.size() != 3 * S || present.size() != S)
-    throw Error(w.name + ": row of " + std::to_string(accel.size()) + " values and " +
+    throw Failure(w.name + ": row of " + std::to_string(accel.size()) + " values and " +
                 std::to_string(present.size()) + " flags for " + std::to_string(S) + " sites");
   if (!std::isfinite(t_s) || !(t_s > w.last_t))
-    throw Error(w.name + ": timestamp " + std::to_string(t_s) + " s is not after the previous " +
+    throw Failure(w.name + ": timestamp " + std::to_string(t_s) + " s is not after the previous " +
                 std::to_string(w.last_t) + " s");
   w.line.clear();
   append_number(w.line, t_s, 0);
@@ -184,10 +184,10 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
     for (int k = 0; k < 3; ++k) {
       const double v = accel(3 * s + k);
       if (!std::isfinite(v))
-        throw Error(w.name + ": non-finite value for present site " + w.header.sites[s] +
+        throw Failure(w.name + ": non-finite value for present site " + w.header.sites[s] +
                     " at t = " + std::to_string(t_s) + " s");
       if (!(std::abs(v) <= kLogMaxAbsAccel))
-        throw Error(w.name + ": acceleration " + std::to_string(v) + " m/s^2 of site " +
+        throw Failure(w.name + ": acceleration " + std::to_string(v) + " m/s^2 of site " +
                     w.header.sites[s] + " at t = " + std::to_string(t_s) + " s is beyond +-" +
                     std::to_string(static_cast<long long>(kLogMaxAbsAccel)));
       w.line += ',';
@@ -197,7 +197,7 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
   w.line += '\n';
   *w.out << w.line;
   if (w.options.flush_each_row) w.out->flush();
-  if (!*w.out) throw Error(w.name + ": write failed");
+  if (!*w.out) throw Failure(w.name + ": write failed");
   w.last_t = t_s;
   ++w.rows;
 }
@@ -206,7 +206,7 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
   Impl& w = *impl_;
   const Eigen::Index S = static_cast<Eigen::Index>(w.header.sites.size());
   if (accel.size() != 3 * S)
-    throw Error(w.name + ": row of " + std::to_string(accel.size()) + " values for " +
+    throw Failure(w.name + ": row of " + std::to_string(accel.size()) + " values for " +
                 std::to_string(S) + " sites");
   for (Eigen::Index s = 0; s < S; ++s)
     w.present(s) =
@@ -216,10 +216,10 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
 
 void LogWriter::close() {
   impl_->out->flush();
-  if (!*impl_->out) throw Error(impl_->name + ": write failed");
+  if (!*impl_->out) throw Failure(impl_->name + ": write failed");
   if (impl_->owned) {
     impl_->owned->close();
-    if (impl_->owned->fail()) throw Error(impl_->name + ": write failed on close");
+    if (impl_->owned->fail()) throw Failure(impl_->name + ": write failed on close");
     impl_->owned.reset();
     impl_->out = nullptr;
   }
@@ -268,10 +268,10 @@ struct LogReader::Impl {
   }
 
   [[noreturn]] void fail(const std::string& what) const {
-    throw Error(name + ":" + std::to_string(std::max(line_no, 1)) + ": " + what);
+    throw Failure(name + ":" + std::to_string(std::max(line_no, 1)) + ": " + what);
   }
   [[noreturn]] void fail(std::size_t column, const std::string& what) const {
-    throw Error(name + ":" + std::to_string(line_no) + ":" + std::to_string(column) + ": " + what);
+    throw Failure(name + ":" + std::to_string(line_no) + ":" + std::to_string(column) + ": " + what);
   }
   // Moves the unread bytes to the front and reads more after them; false at the end of input.
   bool fill() {
@@ -286,12 +286,12 @@ struct LogReader::Impl {
     if (in) {
       in->read(buf.data() + end, static_cast<std::streamsize>(buf.size() - end));
       got = static_cast<std::size_t>(in->gcount());
-      if (in->bad()) throw Error(name + ": read error");
+      if (in->bad()) throw Failure(name + ": read error");
     } else {
       for (;;) {
         const ssize_t n = ::read(fd, buf.data() + end, buf.size() - end);
         if (n < 0 && errno == EINTR) continue;
-        if (n < 0) throw Error(name + ": read error: " + std::strerror(errno));
+        if (n < 0) throw Failure(name + ": read error: " + std::strerror(errno));
         got = static_cast<std::size_t>(n);
         break;
       }
@@ -431,11 +431,11 @@ LogReader::LogReader(const std::string& path) : impl_(std::make_unique<Impl>()) 
     impl_->fd = STDIN_FILENO;
   } else {
     impl_->fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (impl_->fd < 0) throw Error(path + ": cannot open log file: " + std::strerror(errno));
+    if (impl_->fd < 0) throw Failure(path + ": cannot open log file: " + std::strerror(errno));
     impl_->own_fd = true;
     struct stat st {};
     if (::fstat(impl_->fd, &st) == 0 && S_ISDIR(st.st_mode))
-      throw Error(path + ": is a folder, not a log file");
+      throw Failure(path + ": is a folder, not a log file");
   }
   impl_->read_header();
 }
@@ -569,7 +569,7 @@ void write_log(const std::string& path, const AccelerometerLog& log,
   const Eigen::Index S = log.sites();
   if (log.accel.rows() != 3 * S || log.accel.cols() != log.t_s.size() || log.present.rows() != S ||
       log.present.cols() != log.t_s.size())
-    throw Error(path + ": log of inconsistent shape (" + std::to_string(log.accel.rows()) + "x" +
+    throw Failure(path + ": log of inconsistent shape (" + std::to_string(log.accel.rows()) + "x" +
                 std::to_string(log.accel.cols()) + " values, " + std::to_string(S) + " sites, " +
                 std::to_string(log.t_s.size()) + " timestamps)");
   // Into a temporary file renamed into place when whole: a failure leaves the old file as it was.

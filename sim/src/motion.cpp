@@ -10,7 +10,7 @@ int Motion::joint_index(const std::string& name) const {
   if (it != joint_names.end()) return static_cast<int>(it - joint_names.begin());
   std::string known;
   for (const auto& j : joint_names) known += (known.empty() ? "" : ", ") + j;
-  throw Error("no joint '" + name + "' in " + (source.empty() ? "motion" : source) +
+  throw Failure("no joint '" + name + "' in " + (source.empty() ? "motion" : source) +
               " (joints: " + known + ")");
 }
 
@@ -21,7 +21,7 @@ SiteSet parse_site_set(const std::string& name) {
   if (upper == "M1") return SiteSet::kM1;
   if (upper == "M5") return SiteSet::kM5;
   if (upper == "M17") return SiteSet::kM17;
-  throw Error("unknown site set '" + name + "' (expected M1, M5 or M17)");
+  throw Failure("unknown site set '" + name + "' (expected M1, M5 or M17)");
 }
 
 const char* to_string(SiteSet set) {

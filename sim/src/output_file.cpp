@@ -36,14 +36,14 @@ OutputFile::OutputFile(const std::string& path) : impl_(std::make_unique<Impl>()
     f.out = &std::cout;
     return;
   }
-  if (path.empty()) throw Error("empty output file name");
+  if (path.empty()) throw Failure("empty output file name");
   struct stat st {};
   const bool exists = ::stat(path.c_str(), &st) == 0;
-  if (exists && S_ISDIR(st.st_mode)) throw Error(path + ": is a folder, not a file");
+  if (exists && S_ISDIR(st.st_mode)) throw Failure(path + ": is a folder, not a file");
   if (exists && !S_ISREG(st.st_mode)) {
     // A device, a FIFO, a terminal: there is nothing to replace, write to it.
     f.file.open(path, std::ios::binary | std::ios::out);
-    if (!f.file) throw Error(path + ": cannot write: " + std::strerror(errno));
+    if (!f.file) throw Failure(path + ": cannot write: " + std::strerror(errno));
     f.out = &f.file;
     return;
   }
@@ -54,7 +54,7 @@ OutputFile::OutputFile(const std::string& path) : impl_(std::make_unique<Impl>()
   std::string tmpl = (dir / leaf).string();
   const int fd = ::mkstemp(tmpl.data());
   if (fd < 0)
-    throw Error(path + ": cannot create a file in " + dir.string() + ": " + std::strerror(errno));
+    throw Failure(path + ": cannot create a file in " + dir.string() + ": " + std::strerror(errno));
   f.temp = tmpl;
   // mkstemp makes it 0600; the result gets the old file's mode, or the usual 0666 & ~umask.
   mode_t mode = 0;
@@ -70,7 +70,7 @@ OutputFile::OutputFile(const std::string& path) : impl_(std::make_unique<Impl>()
   f.file.open(f.temp, std::ios::binary | std::ios::out | std::ios::trunc);
   if (!f.file) {
     ::unlink(f.temp.c_str());
-    throw Error(path + ": cannot write: " + std::strerror(errno));
+    throw Failure(path + ": cannot write: " + std::strerror(errno));
   }
   f.out = &f.file;
 }
@@ -99,15 +99,15 @@ void OutputFile::commit() {
   errno = 0;
   f.out->flush();
   if (!*f.out)
-    throw Error(name + ": write failed" + (errno ? std::string(": ") + std::strerror(errno) : ""));
+    throw Failure(name + ": write failed" + (errno ? std::string(": ") + std::strerror(errno) : ""));
   if (f.out == &f.file) {
     f.file.close();
     if (f.file.fail())
-      throw Error(name + ": write failed on close" +
+      throw Failure(name + ": write failed on close" +
                   (errno ? std::string(": ") + std::strerror(errno) : ""));
   }
   if (!f.temp.empty() && ::rename(f.temp.c_str(), f.path.c_str()) != 0)
-    throw Error(name + ": cannot rename " + f.temp + " into place: " + std::strerror(errno));
+    throw Failure(name + ": cannot rename " + f.temp + " into place: " + std::strerror(errno));
   f.committed = true;
 }
 
@@ -119,7 +119,7 @@ void refuse_inputs(const std::string& output, const std::vector<std::string>& in
     struct stat st {};
     if (in == "-" || ::stat(in.c_str(), &st) != 0) continue;
     if (st.st_dev == out.st_dev && st.st_ino == out.st_ino)
-      throw Error(output + ": is also an input (" + in + "); refusing to overwrite it");
+      throw Failure(output + ": is also an input (" + in + "); refusing to overwrite it");
   }
 }
 
@@ -127,7 +127,7 @@ ScratchDir::ScratchDir() {
   const char* tmp = std::getenv("TMPDIR");
   std::string tmpl = (std::filesystem::path(tmp && *tmp ? tmp : "/tmp") / "takens-XXXXXX").string();
   if (::mkdtemp(tmpl.data()) == nullptr)
-    throw Error("cannot make a temporary directory " + tmpl + ": " + std::strerror(errno));
+    throw Failure("cannot make a temporary directory " + tmpl + ": " + std::strerror(errno));
   path_ = tmpl;
 }
 

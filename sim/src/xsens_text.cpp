@@ -46,11 +46,11 @@ std::vector<std::string_view> split_tabs(std::string_view line) {
 
 XsensText read_xsens_text(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
-  if (!in) throw Error(path + ": cannot open Xsens text export");
+  if (!in) throw Failure(path + ": cannot open Xsens text export");
   XsensText out;
   out.path = path;
   auto fail = [&](int line, const std::string& what) {
-    throw Error(path + ":" + std::to_string(line) + ": " + what);
+    throw Failure(path + ":" + std::to_string(line) + ": " + what);
   };
   std::string line;
   int line_no = 0;
@@ -128,7 +128,7 @@ XsensText read_xsens_text(const std::string& path) {
     out.counter.push_back(unwrapped);
     acc.insert(acc.end(), a.begin(), a.end());
   }
-  if (in.bad()) throw Error(path + ": read error");
+  if (in.bad()) throw Failure(path + ": read error");
   if (out.counter.empty()) fail(line_no, "no data lines");
   out.acc = Eigen::Map<const Eigen::Matrix3Xd>(acc.data(), 3,
                                                static_cast<Eigen::Index>(out.counter.size()));
@@ -145,7 +145,7 @@ AccelerometerLog align_mtw(const std::string& lower_back, const std::string& lef
   for (int k = 0; k < 3; ++k) repeated[k] = s[k].repeated;
   for (int k = 1; k < 3; ++k) {
     if (s[k].rate_hz != s[0].rate_hz)
-      throw Error(s[k].path + ": acquisition frequency " + std::to_string(s[k].rate_hz) +
+      throw Failure(s[k].path + ": acquisition frequency " + std::to_string(s[k].rate_hz) +
                   " Hz differs from " + s[0].path + "'s " + std::to_string(s[0].rate_hz) + " Hz");
     // Counters are unwrapped from each file's first value: bring them into one 16-bit turn.
     const std::int64_t d = s[k].counter.front() - s[0].counter.front();

@@ -51,7 +51,7 @@ if(TARGET takens_cli)
   set(kill_tests LiveCli.KillingAndRestartingTheFakeDeviceLosesNothingReceived
     LiveCli.ThreeOutagesOfASuitHubSlipNoSample LiveCli.AnotherSuitHubAtTheSameLinkIsRefused)
   list(JOIN kill_tests ":" kill_filter)
-  takens_add_test(test_live_cli SOURCES test_live_cli.cpp LIBS takens::sim
+  takens_add_test(test_live_cli SOURCES test_live_cli.cpp LIBS takens::app
     TEST_FILTER "-${kill_filter}")
   foreach(kill_test IN LISTS kill_tests)
     add_test(NAME ${kill_test} COMMAND test_live_cli --gtest_filter=${kill_test})

@@ -6,8 +6,8 @@
 #include "data_path.hpp"
 #include "takens/sim/accelerometer.hpp"
 #include "takens/sim/h36m.hpp"
-#include "takens/sim/protocol.hpp"
-#include "takens/sim/replay.hpp"
+#include "takens/app/eval.hpp"
+#include "takens/app/replay.hpp"
 
 #include <gtest/gtest.h>
 
@@ -15,7 +15,7 @@ namespace {
 
 // Runs eval (batch, method `eval_method`) and replay (streaming, `stream`) on the same motion
 // and compares their errors for the right hand at every horizon.
-void compare(takens::sim::Method eval_method, takens::sim::StreamMethod stream, const char* label) {
+void compare(takens::app::Method eval_method, takens::app::StreamMethod stream, const char* label) {
   TAKENS_REQUIRE_SHARED("h36m/S5/Walking.h5");
   const auto take = takens::test::shared_data() / "h36m/S5/Walking.h5";
   const auto dir =
@@ -26,26 +26,26 @@ void compare(takens::sim::Method eval_method, takens::sim::StreamMethod stream, 
   const std::vector<int> horizons = {5, 10, 20, 50};
   const auto m5 = takens::sim::site_names(takens::sim::SiteSet::kM5);
 
-  takens::sim::EvalSettings e;
-  e.signal = takens::sim::Signal::kAcceleration;
+  takens::app::EvalSettings e;
+  e.signal = takens::app::Signal::kAcceleration;
   e.sites = m5;
   e.targets = {"RightHand"};
   e.horizons = horizons;
   e.method = eval_method;
-  const auto eval = takens::sim::evaluate({dir / "Walking.h5"}, e);
+  const auto eval = takens::app::evaluate({dir / "Walking.h5"}, e);
   ASSERT_EQ(eval.size(), 1u);
 
   const auto log = takens::sim::simulate(takens::sim::read_h36m(take), m5,
                                          takens::sim::parse_sensor_model("ideal"));
   const std::string path = (dir / "walking_m5.csv").string();
   takens::sim::write_log(path, log);
-  takens::sim::ReplaySettings r;
+  takens::app::ReplaySettings r;
   r.sites = m5;
   r.targets = {"RightHand"};
   r.horizons = horizons;
   r.stride = 150;
   r.methods = {stream};
-  const auto rep = takens::sim::replay({path}, r);
+  const auto rep = takens::app::replay({path}, r);
   EXPECT_EQ(rep.origins_scored, static_cast<std::int64_t>(eval[0].windows));
   // eval: mm per frame^2 at 50 Hz; the log: m/s^2 = mm/frame^2 * 50^2 / 1000.
   const double to_mps2_squared = (2500.0 / 1000.0) * (2500.0 / 1000.0);
@@ -61,17 +61,17 @@ void compare(takens::sim::Method eval_method, takens::sim::StreamMethod stream, 
 }
 
 TEST(ReplayVsEval, SameDmddErrorsOnTheSameMotion) {
-  compare(takens::sim::Method::kDmdd, takens::sim::StreamMethod::kPaper, "dmdd");
+  compare(takens::app::Method::kDmdd, takens::app::StreamMethod::kPaper, "dmdd");
 }
 
 // The robust method: the streaming core in replay against the batch function in eval.
 TEST(ReplayVsEval, SameRobustErrorsOnTheSameMotion) {
-  compare(takens::sim::Method::kRobust, takens::sim::StreamMethod::kRobust, "robust");
+  compare(takens::app::Method::kRobust, takens::app::StreamMethod::kRobust, "robust");
 }
 
 // The default, adaptive method (issue 11): its decisions need only the window, so the stream in
 // replay and the batch in eval (on accelerations) agree too.
 TEST(ReplayVsEval, SameAdaptiveErrorsOnTheSameMotion) {
-  compare(takens::sim::Method::kAdaptive, takens::sim::StreamMethod::kAdaptive, "adaptive");
+  compare(takens::app::Method::kAdaptive, takens::app::StreamMethod::kAdaptive, "adaptive");
 }
 }  // namespace

@@ -13,7 +13,7 @@
 #include "takens/stream/robust_anticipator.hpp"
 #include "takens/batch/robust_dmdd.hpp"
 #include "takens/sim/h36m.hpp"
-#include "takens/sim/protocol.hpp"
+#include "takens/app/eval.hpp"
 
 #include <gtest/gtest.h>
 
@@ -38,7 +38,7 @@ struct Take {
 
 std::vector<Take> load(const std::vector<std::string>& sites) {
   std::vector<Take> out;
-  for (const auto& f : takens::sim::h5_files_in(takens::test::shared_data() / "h36m/S5"))
+  for (const auto& f : takens::app::h5_files_in(takens::test::shared_data() / "h36m/S5"))
     out.push_back({takens::sim::h36m_action(f),
                    takens::sim::select(takens::sim::read_h36m(f), sites).positions});
   return out;

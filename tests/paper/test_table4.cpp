@@ -1,6 +1,6 @@
 // The paper's Table 4 (2 s context) reproduced on Human3.6M S5, where ../shared/data is present.
 #include "data_path.hpp"
-#include "takens/sim/protocol.hpp"
+#include "takens/app/eval.hpp"
 
 #include <gtest/gtest.h>
 
@@ -29,12 +29,12 @@ std::map<std::string, double> published_column(const std::string& column) {
 
 TEST(PaperTable4, Dmdd80ReproducesEveryPublishedCellWithinOnePercent) {
   TAKENS_REQUIRE_SHARED("h36m/S5");
-  takens::sim::EvalSettings o;
+  takens::app::EvalSettings o;
   o.context = 100;
   o.delays = 80;
   o.horizons = {20};
   const auto results =
-      takens::sim::evaluate(takens::sim::h5_files_in(takens::test::shared_data() / "h36m/S5"), o);
+      takens::app::evaluate(takens::app::h5_files_in(takens::test::shared_data() / "h36m/S5"), o);
   const auto paper = published_column("dmdd80");
   ASSERT_EQ(results.size(), 14u);  // Discussion is not in the data
   std::size_t windows = 0;

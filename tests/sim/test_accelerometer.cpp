@@ -17,7 +17,7 @@ namespace {
 
 using takens::sim::AccelerometerLog;
 using takens::sim::BvhMotion;
-using takens::sim::Error;
+using takens::sim::Failure;
 using takens::sim::kStandardGravity;
 using takens::sim::Motion;
 using takens::sim::SensorModel;
@@ -159,7 +159,7 @@ TEST(Accelerometer, LowPassRemovesMarkerJitterAndKeepsTheMovement) {
   const auto ends = simulate(trajectory(slow, 240, 120.0), {"P"}, ideal(), o);
   EXPECT_LT((ends.accel.row(0).array() - 0.6).abs().maxCoeff(), 0.02);
   o.lowpass_hz = 60.0;  // at Nyquist: no filter
-  EXPECT_THROW(simulate(m, {"P"}, ideal(), o), Error);
+  EXPECT_THROW(simulate(m, {"P"}, ideal(), o), Failure);
 }
 
 TEST(Accelerometer, CubicResampleIsExactForCubics) {
@@ -173,7 +173,7 @@ TEST(Accelerometer, CubicResampleIsExactForCubics) {
   for (int k = 0; k < u.size(); ++k) EXPECT_NEAR(s(k), c(u(k)), 1e-9) << u(k);
   Eigen::VectorXd outside(1);
   outside << 29.5;
-  EXPECT_THROW(takens::sim::cubic_resample(y, outside), Error);
+  EXPECT_THROW(takens::sim::cubic_resample(y, outside), Failure);
 }
 
 // A single-joint BVH: the root at rest (or translating), turned by its rotation channels.
@@ -292,7 +292,7 @@ TEST(AccelerometerImu, PositionOnlyFramesFromNeighbouringJoints) {
   extra.joint_names.push_back("Prop");
   extra.positions.conservativeResize(54, Eigen::NoChange);
   extra.positions.bottomRows(3).setZero();
-  EXPECT_THROW(simulate(extra, {"Prop"}, exact_imu()), Error);
+  EXPECT_THROW(simulate(extra, {"Prop"}, exact_imu()), Failure);
   EXPECT_NO_THROW(simulate(extra, {"Prop"}, ideal()));
   // A selection of sites lacks the neighbouring joints: an error naming the missing joint.
   const Motion m5 = takens::sim::select(m, takens::sim::site_names(takens::sim::SiteSet::kM5));
@@ -300,7 +300,7 @@ TEST(AccelerometerImu, PositionOnlyFramesFromNeighbouringJoints) {
   try {
     simulate(m5, {"RightHand"}, exact_imu());
     ADD_FAILURE() << "no error";
-  } catch (const Error& e) {
+  } catch (const Failure& e) {
     EXPECT_NE(std::string(e.what()).find("needs joint 'RightElbow'"), std::string::npos)
         << e.what();
   }
@@ -422,13 +422,13 @@ TEST(Accelerometer, DroppedSamplesAreMarkedNotFilled) {
 
 TEST(Accelerometer, BadInputIsAnError) {
   auto f = [](double t) -> Eigen::Vector3d { return {t, 0, 0}; };
-  EXPECT_THROW(simulate(trajectory(f, 2, 100.0), {"P"}, ideal()), Error);
-  EXPECT_THROW(simulate(trajectory(f, 10, 100.0), {"Q"}, ideal()), Error);
-  EXPECT_THROW(simulate(trajectory(f, 10, 100.0, "furlong"), {"P"}, ideal()), Error);
+  EXPECT_THROW(simulate(trajectory(f, 2, 100.0), {"P"}, ideal()), Failure);
+  EXPECT_THROW(simulate(trajectory(f, 10, 100.0), {"Q"}, ideal()), Failure);
+  EXPECT_THROW(simulate(trajectory(f, 10, 100.0, "furlong"), {"P"}, ideal()), Failure);
   SimulateSettings o;
   o.drop_probability = 1.5;
-  EXPECT_THROW(simulate(trajectory(f, 10, 100.0), {"P"}, ideal(), o), Error);
-  EXPECT_THROW(takens::sim::parse_sensor_model("perfect"), Error);
+  EXPECT_THROW(simulate(trajectory(f, 10, 100.0), {"P"}, ideal(), o), Failure);
+  EXPECT_THROW(takens::sim::parse_sensor_model("perfect"), Failure);
   EXPECT_EQ(takens::sim::parse_sensor_model("IMU").kind, SensorModelKind::kImu);
 }
 

@@ -17,7 +17,7 @@ namespace {
 
 using takens::sim::BvhMotion;
 using takens::sim::BvhSettings;
-using takens::sim::Error;
+using takens::sim::Failure;
 using takens::sim::parse_bvh;
 using takens::sim::read_bvh;
 
@@ -183,20 +183,20 @@ TEST(Bvh, CanonicalSitesMapToJoints) {
   EXPECT_EQ(m.site_index("Root"), 0);
   EXPECT_EQ(m.site_index("Chest"), 1);
   EXPECT_EQ(m.site_index("RightFoot"), 2);
-  EXPECT_THROW(m.site_index("LeftHand"), Error);
+  EXPECT_THROW(m.site_index("LeftHand"), Failure);
   const auto sub = takens::sim::select_sites(m, {"RightFoot", "Root"});
   ASSERT_EQ(sub.joints(), 2);
   EXPECT_EQ(sub.joint_names[1], "Root");
   expect_near(sub.positions.block<3, 1>(0, 0), {-2, -8, 0});
 }
 
-// Expects parse_bvh(text) to throw an Error whose message starts "bad.bvh:<line>:" and holds
+// Expects parse_bvh(text) to throw an Failure whose message starts "bad.bvh:<line>:" and holds
 // `words`.
 void expect_error(const std::string& text, int line, const std::string& words) {
   try {
     parse_bvh(text, "bad.bvh", metres());
     ADD_FAILURE() << "no error; expected line " << line << ": " << words;
-  } catch (const Error& e) {
+  } catch (const Failure& e) {
     const std::string what = e.what();
     EXPECT_EQ(what.rfind("bad.bvh:" + std::to_string(line) + ": ", 0), 0u) << what;
     EXPECT_NE(what.find(words), std::string::npos) << what;
@@ -254,7 +254,7 @@ TEST(BvhErrors, WrongChannelCount) {
 }
 
 TEST(BvhErrors, MissingFileAndDuplicateJoint) {
-  EXPECT_THROW(read_bvh("/nonexistent/x.bvh"), Error);
+  EXPECT_THROW(read_bvh("/nonexistent/x.bvh"), Failure);
   std::string text =
       skeleton(kXYZ_ZXY, "Zrotation Xrotation Yrotation", "0 0 0 0 0 0 0 0 0 0 0 0\n", 1);
   text.replace(text.find("JOINT RightFoot"), 15, "JOINT Chest");
@@ -262,7 +262,7 @@ TEST(BvhErrors, MissingFileAndDuplicateJoint) {
 }
 
 TEST(BvhErrors, CorruptedFilesThrowErrorOrParse) {
-  // Random cuts and byte changes of the bundled walk: each either parses or throws Error with a
+  // Random cuts and byte changes of the bundled walk: each either parses or throws Failure with a
   // "file:line:" message; nothing else (no crash, no other exception; the sanitizer build checks
   // memory).
   std::ifstream f(takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh", std::ios::binary);
@@ -293,7 +293,7 @@ TEST(BvhErrors, CorruptedFilesThrowErrorOrParse) {
     try {
       parse_bvh(text, "fuzz.bvh", metres());
       ++parsed;
-    } catch (const Error& e) {
+    } catch (const Failure& e) {
       ++errors;
       ASSERT_TRUE(std::regex_search(e.what(), std::regex("^fuzz\\.bvh:[0-9]+: "))) << e.what();
     }

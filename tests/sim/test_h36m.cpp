@@ -14,13 +14,13 @@ TEST(H36m, ActionNameIsTheFileNameUpToSpaceOrDot) {
 }
 
 TEST(H36m, MissingAndCorruptFilesGiveOneLineErrors) {
-  EXPECT_THROW(takens::sim::read_h36m("/nonexistent/x.h5"), takens::sim::Error);
+  EXPECT_THROW(takens::sim::read_h36m("/nonexistent/x.h5"), takens::sim::Failure);
   const auto tmp = std::filesystem::temp_directory_path() / "takens_not_hdf5.h5";
   std::ofstream(tmp) << "this is not HDF5\n";
   try {
     takens::sim::read_h36m(tmp);
     FAIL() << "no error";
-  } catch (const takens::sim::Error& e) {
+  } catch (const takens::sim::Failure& e) {
     EXPECT_NE(std::string(e.what()).find("not an HDF5 file"), std::string::npos) << e.what();
     EXPECT_EQ(std::string(e.what()).find('\n'), std::string::npos);
   }
@@ -33,7 +33,7 @@ TEST(H36m, SiteSets) {
   EXPECT_EQ(takens::sim::site_names(SiteSet::kM5).size(), 5u);
   EXPECT_EQ(takens::sim::site_names(SiteSet::kM17).size(), 17u);
   EXPECT_EQ(takens::sim::parse_site_set("m5"), SiteSet::kM5);
-  EXPECT_THROW(takens::sim::parse_site_set("M6"), takens::sim::Error);
+  EXPECT_THROW(takens::sim::parse_site_set("M6"), takens::sim::Failure);
 }
 
 TEST(H36mRealData, ReadsWalkingAsSeventeenJointsInMillimetres) {
@@ -74,7 +74,7 @@ void write_h5(const std::filesystem::path& file, const char* name, hsize_t rows,
 std::string error_of(const std::filesystem::path& file) {
   try {
     takens::sim::read_h36m(file);
-  } catch (const takens::sim::Error& e) {
+  } catch (const takens::sim::Failure& e) {
     return e.what();
   }
   return "";

@@ -19,7 +19,7 @@
 namespace {
 
 using takens::sim::AccelerometerLog;
-using takens::sim::Error;
+using takens::sim::Failure;
 using takens::sim::LogHeader;
 using takens::sim::LogReader;
 using takens::sim::LogRow;
@@ -153,7 +153,7 @@ void expect_error(const std::string& text, const std::string& where, const std::
     while (r.next(row)) {
     }
     ADD_FAILURE() << "no error; expected " << where << ": " << words;
-  } catch (const Error& e) {
+  } catch (const Failure& e) {
     const std::string what = e.what();
     EXPECT_EQ(what.rfind("mem.csv:" + where + ": ", 0), 0u) << what;
     EXPECT_NE(what.find(words), std::string::npos) << what;
@@ -191,7 +191,7 @@ TEST(LogErrors, MalformedHeaders) {
 }
 
 TEST(LogErrors, CorruptedLogsThrowErrorOrRead) {
-  // Random cuts and byte changes of a good log: each reads (maybe truncated) or throws Error
+  // Random cuts and byte changes of a good log: each reads (maybe truncated) or throws Failure
   // with a "name:line[:column]:" message; nothing else.
   std::string good = kHeaderText;
   for (int n = 1; n <= 40; ++n)
@@ -223,7 +223,7 @@ TEST(LogErrors, CorruptedLogsThrowErrorOrRead) {
           ASSERT_EQ(row.present(s), row.accel.segment<3>(3 * s).allFinite());
       }
       truncated += r.truncated();
-    } catch (const Error& e) {
+    } catch (const Failure& e) {
       ++errors;
       ASSERT_TRUE(std::regex_search(e.what(), std::regex("^fuzz\\.csv:[0-9]+(:[0-9]+)?: ")))
           << e.what();
@@ -306,27 +306,27 @@ TEST(LogWriter, RejectsWhatTheFormatCannotHold) {
   std::ostringstream out;
   LogHeader h = two_sites();
   h.sites = {"Right Hand"};
-  EXPECT_THROW(LogWriter(out, "mem", h), Error);
+  EXPECT_THROW(LogWriter(out, "mem", h), Failure);
   h.sites = {"a,b"};
-  EXPECT_THROW(LogWriter(out, "mem", h), Error);
+  EXPECT_THROW(LogWriter(out, "mem", h), Failure);
   h.sites = {};
-  EXPECT_THROW(LogWriter(out, "mem", h), Error);
+  EXPECT_THROW(LogWriter(out, "mem", h), Failure);
   h = two_sites();
   h.rate_hz = 0;
-  EXPECT_THROW(LogWriter(out, "mem", h), Error);
+  EXPECT_THROW(LogWriter(out, "mem", h), Failure);
   LogWriter w(out, "mem", two_sites());
   Eigen::VectorXd a = Eigen::VectorXd::Ones(6);
   Eigen::Array<bool, Eigen::Dynamic, 1> present = Eigen::Array<bool, 2, 1>(true, true);
   w.write(1.0, a, present);
-  EXPECT_THROW(w.write(1.0, a, present), Error);  // time must increase
+  EXPECT_THROW(w.write(1.0, a, present), Failure);  // time must increase
   a(2) = std::numeric_limits<double>::infinity();
-  EXPECT_THROW(w.write(2.0, a, present), Error);  // present but not finite
+  EXPECT_THROW(w.write(2.0, a, present), Failure);  // present but not finite
   a(2) = kNaN;
-  EXPECT_THROW(w.write(2.0, a, present), Error);  // NaN marked present
+  EXPECT_THROW(w.write(2.0, a, present), Failure);  // NaN marked present
   EXPECT_NO_THROW(w.write(2.0, a));               // NaN without a mask: dropped
-  EXPECT_THROW(w.write(3.0, Eigen::VectorXd::Ones(5)), Error);
-  EXPECT_THROW(LogWriter("/nonexistent/dir/x.csv", two_sites()), Error);
-  EXPECT_THROW(LogReader("/nonexistent/x.csv"), Error);
+  EXPECT_THROW(w.write(3.0, Eigen::VectorXd::Ones(5)), Failure);
+  EXPECT_THROW(LogWriter("/nonexistent/dir/x.csv", two_sites()), Failure);
+  EXPECT_THROW(LogReader("/nonexistent/x.csv"), Failure);
 }
 
 TEST(Log, DocumentedExampleReads) {
@@ -377,7 +377,7 @@ TEST(LogIssue13, CarriageReturnOnlyLineEndsGiveAOneLineError) {
   try {
     LogReader r(path.string());
     FAIL() << "a CR-only file was read";
-  } catch (const Error& e) {
+  } catch (const Failure& e) {
     const std::string what = e.what();
     EXPECT_EQ(what.find('\r'), std::string::npos);
     EXPECT_EQ(what.find('\n'), std::string::npos);
@@ -396,7 +396,7 @@ TEST(LogIssue13, AnAccelerationBeyondTheBoundIsRefusedWithLineAndColumn) {
   try {
     r.next(row);
     FAIL() << "1e300 was accepted";
-  } catch (const Error& e) {
+  } catch (const Failure& e) {
     EXPECT_NE(std::string(e.what()).find("big.csv:10:6: acceleration '1e300'"), std::string::npos)
         << e.what();
   }
@@ -408,7 +408,7 @@ TEST(LogIssue13, AnAccelerationBeyondTheBoundIsRefusedWithLineAndColumn) {
   LogWriter w(out, "mem", two_sites());
   Eigen::VectorXd a = Eigen::VectorXd::Constant(6, 1.0);
   a(2) = 2e6;
-  EXPECT_THROW(w.write(0.01, a), Error);
+  EXPECT_THROW(w.write(0.01, a), Failure);
 }
 
 // The reader reads a file of many buffers, and a pipe, once, in one pass.
@@ -457,7 +457,7 @@ TEST(LogIssue13, WriteLogLeavesTheOldFileWhenItFails) {
   log.accel = Eigen::MatrixXd::Ones(6, 3);
   log.accel(0, 2) = 5e6;  // beyond the bound: the writer stops at row 3
   log.present.setConstant(2, 3, true);
-  EXPECT_THROW(takens::sim::write_log(path.string(), log), Error);
+  EXPECT_THROW(takens::sim::write_log(path.string(), log), Failure);
   std::ifstream in(path);
   std::string line;
   std::getline(in, line);

@@ -1,4 +1,4 @@
-#include "takens/sim/replay.hpp"
+#include "takens/app/replay.hpp"
 
 #include <gtest/gtest.h>
 
@@ -35,7 +35,7 @@ std::string write_sine_log(const std::string& name, int n, const std::vector<int
   return path;
 }
 
-const takens::sim::ReplayRow& row(const takens::sim::ReplayResult& r, const std::string& method,
+const takens::app::ReplayRow& row(const takens::app::ReplayResult& r, const std::string& method,
                                   const std::string& site) {
   for (const auto& x : r.rows)
     if (x.method == method && x.site == site) return x;
@@ -44,13 +44,13 @@ const takens::sim::ReplayRow& row(const takens::sim::ReplayResult& r, const std:
 
 TEST(Replay, ForecastsANoiseFreeSumOfSinusoidsExactly) {
   const auto path = write_sine_log("replay_sine.csv", 300);
-  takens::sim::ReplaySettings o;
+  takens::app::ReplaySettings o;
   o.context = 60;
   o.delays = 20;
   o.horizons = {5, 10};
   o.stride = 10;
-  o.methods = {takens::sim::StreamMethod::kRobust, takens::sim::StreamMethod::kPaper};
-  const auto r = takens::sim::replay({path}, o);
+  o.methods = {takens::app::StreamMethod::kRobust, takens::app::StreamMethod::kPaper};
+  const auto r = takens::app::replay({path}, o);
   ASSERT_EQ(r.methods, (std::vector<std::string>{"robust", "dmdd", "zero", "cv"}));
   // origins at frames 59, 69, ..., whose 10-frame future lies inside the 300 frames
   EXPECT_EQ(r.origins_scored, 24);
@@ -66,7 +66,7 @@ TEST(Replay, ForecastsANoiseFreeSumOfSinusoidsExactly) {
   EXPECT_GT(row(r, "robust", "all").worst_vs_zero[1], 0.0);
   EXPECT_EQ(row(r, "dmdd", "RightHand").origins, 24u);
   // Each log is its own stream: two copies pool twice the origins with the same errors.
-  const auto r2 = takens::sim::replay({path, path}, o);
+  const auto r2 = takens::app::replay({path, path}, o);
   EXPECT_EQ(r2.origins_scored, 48);
   EXPECT_NEAR(row(r2, "zero", "all").mean[0], row(r, "zero", "all").mean[0], 1e-12);
 }
@@ -75,13 +75,13 @@ TEST(Replay, DroppedSamplesAreNeverFilledAndAreCounted) {
   // A drop at frame 100: origins whose 10-frame future holds it are not scored, and the stream
   // restarts after it (no window spans the gap).
   const auto path = write_sine_log("replay_drop.csv", 300, {100});
-  takens::sim::ReplaySettings o;
+  takens::app::ReplaySettings o;
   o.context = 60;
   o.delays = 20;
   o.horizons = {10};
   o.stride = 1;
-  o.methods = {takens::sim::StreamMethod::kPaper};
-  const auto r = takens::sim::replay({path}, o);
+  o.methods = {takens::app::StreamMethod::kPaper};
+  const auto r = takens::app::replay({path}, o);
   EXPECT_EQ(r.gaps, 1);
   EXPECT_EQ(r.origins_dropped_future, 10);  // origins 90..99
   // before the drop: origins 59..89 (31); after: frames 101..160 fill the context, so 160..289
@@ -96,11 +96,11 @@ TEST(Replay, ATruncatedLogIsReadToItsLastWholeRowAndSaysSo) {
     std::ofstream out(path, std::ios::app);
     out << "2.00,0.1,0.2";  // a recorder killed mid-row
   }
-  takens::sim::ReplaySettings o;
+  takens::app::ReplaySettings o;
   o.context = 60;
   o.delays = 20;
   o.horizons = {5};
-  const auto r = takens::sim::replay({path}, o);
+  const auto r = takens::app::replay({path}, o);
   EXPECT_EQ(r.frames, 200);
   EXPECT_EQ(r.truncated_logs, 1);
   ASSERT_EQ(r.notes.size(), 1u);
@@ -109,18 +109,18 @@ TEST(Replay, ATruncatedLogIsReadToItsLastWholeRowAndSaysSo) {
 
 TEST(Replay, BadOptionsAndSites) {
   const auto path = write_sine_log("replay_bad.csv", 100);
-  takens::sim::ReplaySettings o;
+  takens::app::ReplaySettings o;
   o.context = 50;
   o.delays = 80;
-  EXPECT_THROW(takens::sim::replay({path}, o), takens::sim::Error);
+  EXPECT_THROW(takens::app::replay({path}, o), takens::sim::Failure);
   o.delays = 10;
   o.sites = {"LeftFoot"};
-  EXPECT_THROW(takens::sim::replay({path}, o), takens::sim::Error);
+  EXPECT_THROW(takens::app::replay({path}, o), takens::sim::Failure);
   o.sites = {"Root"};
   o.targets = {"RightHand"};
-  EXPECT_THROW(takens::sim::replay({path}, o), takens::sim::Error);
-  EXPECT_THROW(takens::sim::replay({"/nonexistent.csv"}, takens::sim::ReplaySettings{}),
-               takens::sim::Error);
+  EXPECT_THROW(takens::app::replay({path}, o), takens::sim::Failure);
+  EXPECT_THROW(takens::app::replay({"/nonexistent.csv"}, takens::app::ReplaySettings{}),
+               takens::sim::Failure);
 }
 
 }  // namespace
@@ -130,13 +130,13 @@ namespace {
 TEST(Replay, RealtimePacesTheRowsByTheirTimestamps) {
   // 60 rows at 100 Hz span 0.59 s: paced, the replay cannot end sooner.
   const auto path = write_sine_log("replay_realtime.csv", 60);
-  takens::sim::ReplaySettings o;
+  takens::app::ReplaySettings o;
   o.context = 30;
   o.delays = 10;
   o.horizons = {5};
   o.realtime = true;
   const auto start = std::chrono::steady_clock::now();
-  const auto r = takens::sim::replay({path}, o);
+  const auto r = takens::app::replay({path}, o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_GE(s, 0.58);
   EXPECT_EQ(r.frames, 60);
@@ -144,7 +144,7 @@ TEST(Replay, RealtimePacesTheRowsByTheirTimestamps) {
 
 }  // namespace
 
-#include "takens/sim/median_histogram.hpp"
+#include "takens/app/median_histogram.hpp"
 
 #include <algorithm>
 #include <random>
@@ -162,7 +162,7 @@ TEST(MedianHistogram, IsWithinItsBoundOfTheExactMedian) {
   std::mt19937_64 rng(7);
   std::lognormal_distribution<double> spread(0.0, 4.0);  // squared errors span decades
   for (const std::size_t n : {1u, 2u, 3u, 10u, 101u, 1000u, 100000u}) {
-    takens::sim::MedianHistogram h;
+    takens::app::MedianHistogram h;
     std::vector<double> v;
     for (std::size_t i = 0; i < n; ++i) {
       const double x = i % 17 == 0 ? 0.0 : spread(rng);
@@ -174,12 +174,12 @@ TEST(MedianHistogram, IsWithinItsBoundOfTheExactMedian) {
     if (exact == 0.0) {
       EXPECT_EQ(got, 0.0);
     } else {
-      EXPECT_LE(std::abs(got - exact) / exact, takens::sim::MedianHistogram::kRelativeError)
+      EXPECT_LE(std::abs(got - exact) / exact, takens::app::MedianHistogram::kRelativeError)
           << n << " values: " << got << " against " << exact;
     }
   }
-  EXPECT_LE(takens::sim::MedianHistogram::kRelativeError, 1e-3);  // the bar
-  takens::sim::MedianHistogram empty;
+  EXPECT_LE(takens::app::MedianHistogram::kRelativeError, 1e-3);  // the bar
+  takens::app::MedianHistogram empty;
   EXPECT_TRUE(std::isnan(empty.median()));
   EXPECT_FALSE(empty.add(std::nan("")));
   EXPECT_FALSE(empty.add(-1.0));
@@ -190,7 +190,7 @@ TEST(MedianHistogram, IsWithinItsBoundOfTheExactMedian) {
 TEST(MedianHistogram, MemoryDoesNotGrowWithTheCount) {
   std::mt19937_64 rng(3);
   std::uniform_real_distribution<double> range(0.5, 2000.0);  // 12 binary exponents
-  takens::sim::MedianHistogram h;
+  takens::app::MedianHistogram h;
   for (int i = 0; i < 10000; ++i) h.add(range(rng));
   const std::size_t small = h.bytes();
   for (int i = 0; i < 1000000; ++i) h.add(range(rng));
@@ -202,13 +202,13 @@ TEST(MedianHistogram, MemoryDoesNotGrowWithTheCount) {
 // The replay's medians against the exact medians of the same origins (from the sink).
 TEST(Replay, MediansMatchTheExactOnesWithinTheBound) {
   const auto path = write_sine_log("replay_median.csv", 900);
-  takens::sim::ReplaySettings o;
+  takens::app::ReplaySettings o;
   o.context = 60;
   o.delays = 20;
   o.horizons = {5, 10};
-  o.methods = {takens::sim::StreamMethod::kRobust};
+  o.methods = {takens::app::StreamMethod::kRobust};
   std::vector<std::vector<double>> errors(2);  // zero-order hold, "all", per horizon
-  const auto r = takens::sim::replay({path}, o, [&](const takens::sim::OriginForecast& f) {
+  const auto r = takens::app::replay({path}, o, [&](const takens::app::OriginForecast& f) {
     const Eigen::MatrixXd diff = f.forecasts[1] - f.truth;  // zero-order hold
     for (int i = 0; i < 2; ++i) {
       const int h = o.horizons[static_cast<std::size_t>(i)];
@@ -220,7 +220,7 @@ TEST(Replay, MediansMatchTheExactOnesWithinTheBound) {
   for (std::size_t i = 0; i < 2; ++i) {
     const double exact = exact_median(errors[i]);
     const double got = row(r, "zero", "all").median[i];
-    EXPECT_LE(std::abs(got - exact) / exact, takens::sim::MedianHistogram::kRelativeError);
+    EXPECT_LE(std::abs(got - exact) / exact, takens::app::MedianHistogram::kRelativeError);
     double sum = 0;
     for (double e : errors[i]) sum += e;
     EXPECT_NEAR(row(r, "zero", "all").mean[i], sum / double(errors[i].size()), 1e-12 * sum);
@@ -242,7 +242,7 @@ TEST(Replay, RealtimeDoesNotSleepThroughAHugeTimeJump) {
   }
   const std::string path = testing::TempDir() + "replay_jump.csv";
   takens::sim::write_log(path, log);
-  takens::sim::ReplaySettings o;
+  takens::app::ReplaySettings o;
   o.context = 20;
   o.delays = 5;
   o.horizons = {5};
@@ -250,7 +250,7 @@ TEST(Replay, RealtimeDoesNotSleepThroughAHugeTimeJump) {
   std::vector<std::string> warnings;
   o.warn = [&](const std::string& w) { warnings.push_back(w); };
   const auto start = std::chrono::steady_clock::now();
-  const auto r = takens::sim::replay({path}, o);
+  const auto r = takens::app::replay({path}, o);
   const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   EXPECT_LT(s, 5.0);
   EXPECT_GE(s, 0.75);  // the 0.79 s either side of the jump are paced
@@ -275,13 +275,13 @@ TEST(Replay, TakesThirtyTwoSensors) {
   }
   const std::string path = testing::TempDir() + "replay_32.csv";
   takens::sim::write_log(path, log);
-  takens::sim::ReplaySettings o;
+  takens::app::ReplaySettings o;
   o.context = 100;
   o.delays = 60;
   o.horizons = {10};
   o.stride = 10;
-  o.methods = {takens::sim::StreamMethod::kRobust, takens::sim::StreamMethod::kPaper};
-  const auto r = takens::sim::replay({path}, o);
+  o.methods = {takens::app::StreamMethod::kRobust, takens::app::StreamMethod::kPaper};
+  const auto r = takens::app::replay({path}, o);
   EXPECT_EQ(r.targets.size(), 32u);
   EXPECT_EQ(r.origins_scored, 4);  // origins 99, 109, 119, 129
   EXPECT_TRUE(std::isfinite(row(r, "robust", "all").mean[0]));

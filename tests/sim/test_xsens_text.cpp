@@ -13,7 +13,7 @@
 
 namespace {
 
-using takens::sim::Error;
+using takens::sim::Failure;
 
 std::filesystem::path temp_file(const std::string& name) {
   return std::filesystem::temp_directory_path() /
@@ -151,7 +151,7 @@ TEST(XsensText, BadFilesAreErrorsWithTheLine) {
     try {
       takens::sim::read_xsens_text(bad);
       ADD_FAILURE() << "no error: " << words;
-    } catch (const Error& e) {
+    } catch (const Failure& e) {
       const std::string what = e.what();
       EXPECT_EQ(what.rfind(bad + ":" + where + ": ", 0), 0u) << what;
       EXPECT_NE(what.find(words), std::string::npos) << what;
@@ -170,11 +170,11 @@ TEST(XsensText, BadFilesAreErrorsWithTheLine) {
   expect_error("Acquisition frequency: 100 Hz\nPacketCounter\tAcc_X\tAcc_Z\n", "2",
                "no column Acc_Y");
   expect_error(head, "2", "no data lines");
-  EXPECT_THROW(takens::sim::read_xsens_text("/nonexistent/x.txt"), Error);
+  EXPECT_THROW(takens::sim::read_xsens_text("/nonexistent/x.txt"), Failure);
   // Sensors at different rates cannot be aligned by counter.
   t.paths.push_back(export_file("r1.txt", {0, 1}));
   t.paths.push_back(export_file("r2.txt", {0, 1}, "60"));
-  EXPECT_THROW(takens::sim::xsens_mtw_to_log(t.paths[1], t.paths[2], t.paths[1]), Error);
+  EXPECT_THROW(takens::sim::xsens_mtw_to_log(t.paths[1], t.paths[2], t.paths[1]), Failure);
 }
 
 TEST(XsensTextReal, GaitTrial) {

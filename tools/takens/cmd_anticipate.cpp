@@ -1,7 +1,7 @@
 // takens anticipate: live devices through a streaming anticipator, forecasts as they are made.
 //
 // Each frame of the context sites goes into the fixed-memory core of the method chosen
-// (takens/sim/forecaster.hpp: the adaptive DMDd by default, adaptive_anticipator.hpp; the paper's
+// (takens/app/forecaster.hpp: the adaptive DMDd by default, adaptive_anticipator.hpp; the paper's
 // with --method paper, anticipator.hpp);
 // once it holds `context` frames, every frame gives a forecast `horizon` frames ahead of the
 // target sites. A frame with a context site missing restarts the window (as `takens replay`
@@ -13,7 +13,7 @@
 #include "commands.hpp"
 #include "live.hpp"
 
-#include "takens/sim/forecaster.hpp"
+#include "takens/app/forecaster.hpp"
 #include "takens/sim/motion.hpp"
 #include "takens/sinks/live_outputs.hpp"
 
@@ -31,8 +31,8 @@ namespace {
 // once).
 constexpr int kMaxSensors = static_cast<int>(drivers::kMaxSensors);
 constexpr int kMaxHorizon = 500;
-std::unique_ptr<sim::Forecaster> make_core(const sim::ForecasterSettings& s) {
-  return sim::make_forecaster<3 * kMaxSensors, 1000, 100, kMaxHorizon>(s);
+std::unique_ptr<app::Forecaster> make_core(const app::ForecasterSettings& s) {
+  return app::make_forecaster<3 * kMaxSensors, 1000, 100, kMaxHorizon>(s);
 }
 
 struct AnticipateArgs {
@@ -143,12 +143,12 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_option("--osc", a->osc, "HOST:PORT: each forecast as OSC messages over UDP");
   cmd->callback([a] {
     live::install_stop_signals();
-    if (!a->clamp && sim::parse_stream_method(a->method) != sim::StreamMethod::kPaper)
-      throw sim::Error("--no-clamp applies to --method paper (the robust method always clamps)");
+    if (!a->clamp && app::parse_stream_method(a->method) != app::StreamMethod::kPaper)
+      throw sim::Failure("--no-clamp applies to --method paper (the robust method always clamps)");
     const auto f = a->config.find_first_of("Ff");
     if (a->config.size() < 4 || (a->config[0] != 'M' && a->config[0] != 'm') ||
         f == std::string::npos)
-      throw sim::Error("--config '" + a->config + "': expected M<n>F<k>, e.g. M5F5 or M5F1");
+      throw sim::Failure("--config '" + a->config + "': expected M<n>F<k>, e.g. M5F5 or M5F1");
     const auto context_sites = sim::site_names(sim::parse_site_set(a->config.substr(0, f)));
     const auto target_sites = sim::site_names(sim::parse_site_set("M" + a->config.substr(f + 1)));
 
@@ -161,12 +161,12 @@ void add_anticipate_command(CLI::App& app) {
     for (const auto& site : context_sites) {
       auto it = std::find(names.begin(), names.end(), site);
       if (it == names.end())
-        throw sim::Error("--config " + a->config + ": no device for site " + site +
+        throw sim::Failure("--config " + a->config + ": no device for site " + site +
                          " (give SPEC=" + site + ")");
       sensor_of.push_back(static_cast<std::size_t>(it - names.begin()));
     }
-    sim::ForecasterSettings cc;
-    cc.method = sim::parse_stream_method(a->method);
+    app::ForecasterSettings cc;
+    cc.method = app::parse_stream_method(a->method);
     cc.channels = 3 * static_cast<int>(context_sites.size());
     cc.context = a->context;
     cc.delays = a->delays;
@@ -176,16 +176,16 @@ void add_anticipate_command(CLI::App& app) {
     for (const auto& t : target_sites) {
       auto it = std::find(context_sites.begin(), context_sites.end(), t);
       if (it == context_sites.end())
-        throw sim::Error("--config " + a->config +
+        throw sim::Failure("--config " + a->config +
                          ": forecast sites must be among the context sites");
       const int base = 3 * static_cast<int>(it - context_sites.begin());
       for (int ax = 0; ax < 3; ++ax) cc.targets.push_back(base + ax);
     }
     if (a->horizon < 1 || a->horizon > kMaxHorizon)
-      throw sim::Error("--horizon: 1 to " + std::to_string(kMaxHorizon));
-    const std::unique_ptr<sim::Forecaster> core = make_core(cc);
+      throw sim::Failure("--horizon: 1 to " + std::to_string(kMaxHorizon));
+    const std::unique_ptr<app::Forecaster> core = make_core(cc);
     const std::string label =
-        cc.method == sim::StreamMethod::kPaper ? "DMDd" : sim::method_title(cc.method);
+        cc.method == app::StreamMethod::kPaper ? "DMDd" : app::method_title(cc.method);
     sinks::LiveOutputs outputs(a->serve, a->osc, target_sites, label, [&session] {
       sinks::DevicesEvent e;
       for (const auto& d : session->devices())

@@ -2,7 +2,7 @@
 #include "commands.hpp"
 #include "output.hpp"
 
-#include "takens/sim/protocol.hpp"
+#include "takens/app/eval.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -31,7 +31,7 @@ struct EvalArgs {
   bool timing = false;
 };
 
-void print_results(const std::vector<sim::ActionResult>& results,
+void print_results(const std::vector<app::ActionResult>& results,
                    const std::vector<std::string>& cols, const std::string& format) {
   if (format == "csv") {
     std::cout << "action,windows";
@@ -135,19 +135,19 @@ void add_eval_command(CLI::App& app) {
       ->capture_default_str();
 
   cmd->callback([args] {
-    sim::EvalSettings o;
+    app::EvalSettings o;
     o.context = args->context;
     o.delays = args->delays;
     o.horizons = parse_horizons(args->horizons, o.chunk_extra);
-    o.method = sim::parse_method(args->method);
+    o.method = app::parse_method(args->method);
     if (o.delays == 0 && !args->reconstruct &&
-        (o.method == sim::Method::kDmdd || o.method == sim::Method::kRobust ||
-         o.method == sim::Method::kAdaptive))
+        (o.method == app::Method::kDmdd || o.method == app::Method::kRobust ||
+         o.method == app::Method::kAdaptive))
       throw UsageError(
           "--delays 0: DMD with delays forecasts with 1 delay or more (0, plain "
           "DMD, is for --reconstruct)");
-    o.metric = sim::parse_metric(args->metric);
-    o.signal = sim::parse_signal(args->signal);
+    o.metric = app::parse_metric(args->metric);
+    o.signal = app::parse_signal(args->signal);
     o.sites = sim::site_names(sim::parse_site_set(args->sites));
     if (!args->targets.empty()) {
       std::stringstream in(args->targets);
@@ -155,8 +155,8 @@ void add_eval_command(CLI::App& app) {
     }
     o.reconstruct = args->reconstruct;
     o.threads = args->threads;
-    o.solver = sim::parse_solver(args->solver);
-    const auto files = sim::h5_files_in(args->dir);
+    o.solver = app::parse_solver(args->solver);
+    const auto files = app::h5_files_in(args->dir);
     const auto t0 = std::chrono::steady_clock::now();
     if (stderr_is_terminal()) {
       o.progress = [t0](std::size_t done, std::size_t total) {
@@ -169,7 +169,7 @@ void add_eval_command(CLI::App& app) {
     }
     double loop_s = 0;
     o.loop_seconds = &loop_s;
-    const auto results = sim::evaluate(files, o);
+    const auto results = app::evaluate(files, o);
     if (args->timing) {
       std::size_t windows = 0;
       for (const auto& r : results) windows += r.windows;

@@ -80,7 +80,7 @@ void add_fake_device_command(CLI::App& app) {
       ->capture_default_str();
   cmd->callback([a] {
     live::install_stop_signals();
-    if (!(a->speed > 0)) throw sim::Error("--speed must be positive");
+    if (!(a->speed > 0)) throw sim::Failure("--speed must be positive");
     auto reader = std::make_unique<sim::LogReader>(a->log);
     const sim::LogHeader header = reader->header();
     std::vector<std::size_t> chosen;
@@ -90,7 +90,7 @@ void add_fake_device_command(CLI::App& app) {
       for (const auto& name : parse_sites(a->sites)) {
         auto it = std::find(header.sites.begin(), header.sites.end(), name);
         if (it == header.sites.end())
-          throw sim::Error("--sites: '" + name + "' is not in " + a->log);
+          throw sim::Failure("--sites: '" + name + "' is not in " + a->log);
         chosen.push_back(static_cast<std::size_t>(it - header.sites.begin()));
       }
     }
@@ -105,7 +105,7 @@ void add_fake_device_command(CLI::App& app) {
     fs_.hub_serial = a->hub_serial;
     fs_.sample_period_us = static_cast<std::uint32_t>(period_us);
     auto dev = td::FakeDevice::open(fs_, a->link);
-    if (!dev) throw sim::Error(dev.error().message);
+    if (!dev) throw sim::Failure(dev.error().message);
     td::FakeDevice& fake = *dev;
     // Announce: the links are made (so a reader of the spec finds them), then the lines, flushed.
     const fs::path reg = runtime_dir() / ("takens-fake-" + std::to_string(getpid()) + ".txt");
@@ -120,7 +120,7 @@ void add_fake_device_command(CLI::App& app) {
     regf.close();
 
     auto service = [&] {
-      if (auto r = fake.service(); !r) throw sim::Error(r.error().message);
+      if (auto r = fake.service(); !r) throw sim::Failure(r.error().message);
     };
     std::int64_t rows = 0;
     double loop_offset_s = 0, t_first = 0, t_last = 0;

@@ -71,7 +71,7 @@ void add_record_command(CLI::App& app) {
     for (std::size_t i = 0; i < h.sites.size(); ++i)
       for (std::size_t j = 0; j < i; ++j)
         if (h.sites[i] == h.sites[j])
-          throw sim::Error("site '" + h.sites[i] + "' given to two sensors");
+          throw sim::Failure("site '" + h.sites[i] + "' given to two sensors");
     h.rate_hz = a->rate_hz;
     h.model = "device";
     h.frame = "sensor";
@@ -106,7 +106,7 @@ void add_record_command(CLI::App& app) {
           }
           try {
             writer.write(static_cast<double>(f.index) * period_s, accel, present);
-          } catch (const sim::Error&) {
+          } catch (const sim::Failure&) {
             // `-o -` into a pipe whose reader went away: the end, not an error.
             if (a->out == "-" && errno == EPIPE) {
               output_closed = stdout_closed() = true;

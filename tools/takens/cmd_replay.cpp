@@ -5,7 +5,7 @@
 #include "output.hpp"
 
 #include "takens/sim/output_file.hpp"
-#include "takens/sim/replay.hpp"
+#include "takens/app/replay.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -55,7 +55,7 @@ std::string fmt(double v) {
   return s.str();
 }
 
-void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const std::string& format,
+void print(const app::ReplayResult& r, const std::vector<int>& horizons, const std::string& format,
            double rate_hz) {
   if (format == "csv") {
     std::cout << "method,site,origins";
@@ -123,7 +123,7 @@ void print(const sim::ReplayResult& r, const std::vector<int>& horizons, const s
 }
 
 // Why nothing was scored, for the error message.
-std::string why_nothing_scored(const sim::ReplayResult& r, const sim::ReplaySettings& o, int hmax) {
+std::string why_nothing_scored(const app::ReplayResult& r, const app::ReplaySettings& o, int hmax) {
   std::ostringstream s;
   s << "no forecast origin scored: " << r.frames << " frames read";
   if (r.gaps > 0) s << ", " << r.gaps << " with a dropped context sample";
@@ -145,7 +145,7 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("--sites", a->sites, "context sites (M1/M5/M17 or names); default: the log's");
   cmd->add_option("--targets", a->targets, "forecast sites; default: the context sites");
   cmd->add_option("--context", a->context, "frames the model sees")
-      ->check(CLI::Range(3, sim::kReplayMaxContext))
+      ->check(CLI::Range(3, app::kReplayMaxContext))
       ->capture_default_str();
   cmd->add_option("--delays", a->delays, "delays d")
       ->check(CLI::NonNegativeNumber)
@@ -169,25 +169,25 @@ void add_replay_command(CLI::App& app) {
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->capture_default_str();
   cmd->callback([a] {
-    sim::ReplaySettings o;
+    app::ReplaySettings o;
     if (!a->config.empty()) apply_config(a->config, o.sites, o.targets);
     if (!a->sites.empty()) o.sites = parse_sites(a->sites);
     if (!a->targets.empty()) o.targets = parse_sites(a->targets);
     o.context = a->context;
     o.delays = a->delays;
-    o.horizons = parse_horizons(a->horizons, sim::kReplayMaxHorizon);
+    o.horizons = parse_horizons(a->horizons, app::kReplayMaxHorizon);
     o.stride = a->stride;
     o.realtime = a->realtime;
     o.warn = [](const std::string& w) { std::cerr << "takens: warning: " << w << "\n"; };
     if (a->method == "both")
-      o.methods = {sim::StreamMethod::kRobust, sim::StreamMethod::kPaper};
+      o.methods = {app::StreamMethod::kRobust, app::StreamMethod::kPaper};
     else if (a->method == "all")
-      o.methods = {sim::StreamMethod::kAdaptive, sim::StreamMethod::kRobust,
-                   sim::StreamMethod::kPaper};
+      o.methods = {app::StreamMethod::kAdaptive, app::StreamMethod::kRobust,
+                   app::StreamMethod::kPaper};
     else
-      o.methods = {sim::parse_stream_method(a->method)};
+      o.methods = {app::parse_stream_method(a->method)};
     std::vector<std::string> methods;  // the labels of ReplayResult::methods, for the sink
-    for (sim::StreamMethod m : o.methods) methods.push_back(sim::method_label(m));
+    for (app::StreamMethod m : o.methods) methods.push_back(app::method_label(m));
     methods.push_back("zero");
     methods.push_back("cv");
     const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
@@ -210,13 +210,13 @@ void add_replay_command(CLI::App& app) {
       png.emplace(a->plot);
       scratch.emplace();
       plot_out.open(scratch->path() / "forecasts.csv");
-      if (!plot_out) throw sim::Error("--plot: cannot write in " + scratch->path().string());
+      if (!plot_out) throw sim::Failure("--plot: cannot write in " + scratch->path().string());
     }
     std::vector<std::string> targets;  // forecast rows: 3 per target site
     double rate_hz = 0;
     int plot_target = -1;
     std::string plot_site;
-    o.on_start = [&](const sim::ReplayResult& r) {
+    o.on_start = [&](const app::ReplayResult& r) {
       targets = r.targets;
       rate_hz = r.rate_hz;
       if (!png) return;
@@ -228,7 +228,7 @@ void add_replay_command(CLI::App& app) {
     };
     Eigen::Array3d plot_lo = Eigen::Array3d::Constant(1e300), plot_hi = -plot_lo;
     std::vector<std::string> site_fields;  // csv_field of each target, made once
-    auto sink = [&](const sim::OriginForecast& f) {
+    auto sink = [&](const app::OriginForecast& f) {
       static const char* axes[] = {"ax", "ay", "az"};
       if (predictions) {
         if (site_fields.empty())
@@ -258,20 +258,20 @@ void add_replay_command(CLI::App& app) {
         plot_out << "\n";
       }
     };
-    const sim::ReplayResult r = sim::replay(a->logs, o, sink);
+    const app::ReplayResult r = app::replay(a->logs, o, sink);
     for (const auto& note : r.notes) std::cerr << "takens: " << note << "\n";
-    if (r.origins_scored == 0) throw sim::Error(why_nothing_scored(r, o, hmax));
+    if (r.origins_scored == 0) throw sim::Failure(why_nothing_scored(r, o, hmax));
     print(r, o.horizons, a->format, rate_hz);
     if (predictions) predictions->commit();
     if (png) {
       plot_out.close();
-      if (!plot_out) throw sim::Error("--plot: cannot write in " + scratch->path().string());
-      if (plot_lo(0) > plot_hi(0)) throw sim::Error("--plot: no scored forecast to draw");
+      if (!plot_out) throw sim::Failure("--plot: cannot write in " + scratch->path().string());
+      if (plot_lo(0) > plot_hi(0)) throw sim::Failure("--plot: no scored forecast to draw");
       const std::string drawn = (scratch->path() / "plot.png").string();
       run_gnuplot(replay_plot_script(drawn, (scratch->path() / "forecasts.csv").string(), plot_site,
                                      hmax, rate_hz, plot_lo, plot_hi, methods.front()));
       std::ifstream in(drawn, std::ios::binary);
-      if (!in) throw sim::Error("--plot: gnuplot wrote no image");
+      if (!in) throw sim::Failure("--plot: gnuplot wrote no image");
       png->stream() << in.rdbuf();
       png->commit();
       std::cerr << "takens: wrote " << a->plot << "\n";

@@ -63,7 +63,7 @@ void add_simulate_command(CLI::App& app) {
     so.drop_probability = a->drop;
     so.lowpass_hz = a->lowpass_hz;
     const std::vector<std::string> sites = parse_sites(a->sites);
-    if (sites.empty()) throw sim::Error("--sites: no site given");
+    if (sites.empty()) throw sim::Failure("--sites: no site given");
     const std::string ext = std::filesystem::path(a->motion).extension().string();
     sim::AccelerometerLog log;
     if (ext == ".h5" || ext == ".hdf5") {

@@ -24,7 +24,7 @@ void add_fake_device_command(CLI::App& app);
 // Shared helpers for the subcommands.
 
 // A usage error found after parsing (a value out of its range, a bad list): main() prints it
-// with a pointer to --help and exits 2 (runtime errors, takens::sim::Error, exit 1).
+// with a pointer to --help and exits 2 (runtime errors, takens::sim::Failure, exit 1).
 class UsageError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;

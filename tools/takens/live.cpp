@@ -43,11 +43,11 @@ std::unique_ptr<td::Session> open_session(const std::vector<std::string>& specs,
   std::vector<td::DeviceSpec> parsed;
   for (const auto& s : specs) {
     auto p = td::parse_spec(s);
-    if (!p) throw sim::Error(p.error().message);
+    if (!p) throw sim::Failure(p.error().message);
     parsed.push_back(std::move(*p));
   }
   if (!(max_latency_s >= 0) || max_latency_s > 60)
-    throw sim::Error("--max-latency: expected seconds, 0 to 60");
+    throw sim::Failure("--max-latency: expected seconds, 0 to 60");
   td::SessionSettings so;
   so.rate_hz = rate_hz;
   so.max_latency_us = static_cast<std::uint32_t>(max_latency_s * 1e6);
@@ -58,7 +58,7 @@ std::unique_ptr<td::Session> open_session(const std::vector<std::string>& specs,
     std::fprintf(stderr, "%stakens: %s\n", tty ? "\r\033[K" : "", e.c_str());
   };
   auto s = td::Session::open(parsed, so);
-  if (!s) throw sim::Error(s.error().message);
+  if (!s) throw sim::Failure(s.error().message);
   return std::move(*s);
 }
 
@@ -69,7 +69,7 @@ bool stdout_ok() {
     stdout_closed() = true;
     return false;
   }
-  throw sim::Error(std::string("stdout: ") + (errno ? std::strerror(errno) : "write failed"));
+  throw sim::Failure(std::string("stdout: ") + (errno ? std::strerror(errno) : "write failed"));
 }
 
 }  // namespace takens::cli::live

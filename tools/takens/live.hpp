@@ -19,12 +19,12 @@ const std::atomic<bool>& stop_flag();
 
 // The specs parsed, then the devices opened at `rate_hz` frames per second, a frame waiting at
 // most `max_latency_s` for a late sensor, configured at every connection when `configure`.
-// Throws sim::Error on a malformed spec or a device that cannot be opened.
+// Throws sim::Failure on a malformed spec or a device that cannot be opened.
 std::unique_ptr<drivers::Session> open_session(const std::vector<std::string>& specs,
                                                double rate_hz, double max_latency_s,
                                                bool configure);
 
-// stdout written and flushed: throws sim::Error when it failed (a full disk, /dev/full), and
+// stdout written and flushed: throws sim::Failure when it failed (a full disk, /dev/full), and
 // returns false when the reader went away (a closed pipe: EPIPE), so that the caller ends.
 bool stdout_ok();
 

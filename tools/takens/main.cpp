@@ -127,7 +127,7 @@ int main(int argc, char** argv) {
     std::cout.flush();
     if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {
       if (errno == EPIPE || takens::cli::stdout_closed()) return 0;
-      throw takens::sim::Error(std::string("standard output: write failed: ") +
+      throw takens::sim::Failure(std::string("standard output: write failed: ") +
                                std::strerror(errno ? errno : EIO));
     }
   } catch (const CLI::ParseError& e) {

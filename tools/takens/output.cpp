@@ -1,7 +1,7 @@
 // CSV fields, JSON, gnuplot: see output.hpp.
 #include "output.hpp"
 
-#include "takens/sim/forecaster.hpp"
+#include "takens/app/forecaster.hpp"
 #include "takens/sim/motion.hpp"
 
 #include <nlohmann/json.hpp>
@@ -46,7 +46,7 @@ std::string gnuplot_quote(const std::string& s) {
 
 void run_gnuplot(const std::string& script) {
   int fds[2];
-  if (::pipe(fds) != 0) throw sim::Error(std::string("--plot: pipe: ") + std::strerror(errno));
+  if (::pipe(fds) != 0) throw sim::Failure(std::string("--plot: pipe: ") + std::strerror(errno));
   posix_spawn_file_actions_t actions;
   posix_spawn_file_actions_init(&actions);
   posix_spawn_file_actions_adddup2(&actions, fds[0], STDIN_FILENO);
@@ -60,7 +60,7 @@ void run_gnuplot(const std::string& script) {
   ::close(fds[0]);
   if (err != 0) {
     ::close(fds[1]);
-    throw sim::Error(std::string("--plot: cannot run gnuplot (is it installed?): ") +
+    throw sim::Failure(std::string("--plot: cannot run gnuplot (is it installed?): ") +
                      std::strerror(err));
   }
   // gnuplot dying early must be an error here, not a SIGPIPE that ends takens.
@@ -84,7 +84,7 @@ void run_gnuplot(const std::string& script) {
   while (::waitpid(pid, &status, 0) < 0 && errno == EINTR) {
   }
   if (!written || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
-    throw sim::Error("--plot: gnuplot failed (its messages are above)");
+    throw sim::Failure("--plot: gnuplot failed (its messages are above)");
 }
 
 // Forecasts at one horizon against the truth, for one site's three axes: the gnuplot script
@@ -113,7 +113,7 @@ std::string replay_plot_script(const std::string& png, const std::string& data,
     gp << "plot " << gnuplot_quote(data) << " using 1:" << 2 + a
        << " with lines lw 2 lc rgb 'black' title 'log', "
        << "'' using 1:" << 5 + a << " with lines lw 1.5 lc rgb '#d62728' title '"
-       << sim::method_title(sim::parse_stream_method(method)) << "', "
+       << app::method_title(app::parse_stream_method(method)) << "', "
        << "'' using 1:" << 8 + a
        << " with lines lw 1 dt 2 lc rgb '#1f77b4' title 'zero-order hold', "
        << "'' using 1:" << 11 + a

@@ -26,7 +26,7 @@ std::string csv_field(const std::string& s);
 void print_json(std::ostream& out, const nlohmann::json& value);
 
 // Runs gnuplot with `script` on its standard input: no shell, so no quoting of paths beyond the
-// script's own (gnuplot_quote). Throws takens::sim::Error when gnuplot is missing or fails.
+// script's own (gnuplot_quote). Throws takens::sim::Failure when gnuplot is missing or fails.
 void run_gnuplot(const std::string& script);
 // A gnuplot single-quoted string: 'it''s' for it's.
 std::string gnuplot_quote(const std::string& s);

@@ -69,7 +69,7 @@ struct SensorModel {
   ImuSettings imu;  // used by the imu model only
 };
 
-// "ideal" or "imu" (case-insensitive) with default parameters; throws Error otherwise.
+// "ideal" or "imu" (case-insensitive) with default parameters; throws Failure otherwise.
 SensorModel parse_sensor_model(const std::string& name);
 const char* to_string(SensorModelKind kind);
 
@@ -88,8 +88,8 @@ struct SimulateSettings {
 
 // Simulates accelerometers at `sites` (joint names of the motion) of a position-only motion
 // (Human3.6M). The imu model needs segment frames from neighbouring joints, known for the
-// Human3.6M joints (motion.hpp's h36m_joint_names()); other joints throw Error naming the site.
-// Throws Error on an unknown site, a motion of unknown unit or up axis, or too few frames.
+// Human3.6M joints (motion.hpp's h36m_joint_names()); other joints throw Failure naming the site.
+// Throws Failure on an unknown site, a motion of unknown unit or up axis, or too few frames.
 AccelerometerLog simulate(const Motion& motion, const std::vector<std::string>& sites,
                           const SensorModel& model, const SimulateSettings& options = {});
 // The same for a BVH motion: sites are canonical site names or joint names (BvhMotion::

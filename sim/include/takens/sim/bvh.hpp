@@ -18,7 +18,7 @@
 // Cost: the whole file is read into memory; parsing and kinematics are O(frames x joints): a
 // CMU take of 885 frames and 38 joints (05_06) reads in 30-50 ms on a busy 2-core machine, about
 // 40 us per frame. Memory: the file's text, plus 3 + 4 doubles per joint
-// and frame. Bad input throws takens::sim::Error with a one-line message "file:line: problem".
+// and frame. Bad input throws takens::sim::Failure with a one-line message "file:line: problem".
 #pragma once
 
 #include "takens/sim/motion.hpp"
@@ -89,12 +89,12 @@ struct BvhMotion {
   Eigen::Quaterniond rotation(int joint, int frame) const;
   // Motion joint index of a site: a canonical site name of motion.hpp (Root = the BVH root;
   // RightHand, LeftHand, RightFoot, LeftFoot = the wrists and ankles under their CMU names,
-  // RightHand/RightWrist, RightFoot/RightAnkle, ...) or any joint by its own name. Throws Error
+  // RightHand/RightWrist, RightFoot/RightAnkle, ...) or any joint by its own name. Throws Failure
   // naming the file's joints when nothing matches.
   int site_index(const std::string& site) const;
 };
 
-// Reads and runs forward kinematics on a BVH file. Throws Error ("file:line: ...") on a missing
+// Reads and runs forward kinematics on a BVH file. Throws Failure ("file:line: ...") on a missing
 // file, a malformed hierarchy, a bad number or a frame line with the wrong number of values.
 BvhMotion read_bvh(const std::string& path, const BvhSettings& options = {});
 // The same on text in memory; `name` stands for the file in error messages.

@@ -18,7 +18,7 @@ namespace takens::sim {
 // The 0-based ids, among Human3.6M's 32 joints, of the 17 joints kept, in PROTOCOL.md's order.
 const std::vector<int>& h36m_joint_ids();
 
-// Reads one take. Throws Error ("<file>: <what>") for a missing or corrupt file, a missing
+// Reads one take. Throws Failure ("<file>: <what>") for a missing or corrupt file, a missing
 // dataset, or a shape other than (96, N).
 Motion read_h36m(const std::filesystem::path& file);
 

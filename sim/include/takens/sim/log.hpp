@@ -9,7 +9,7 @@
 // LogWriter writes row by row (optionally flushing each row, for a recorder that may be killed);
 // LogReader streams row by row and never holds more than one line, so a log of hours costs the
 // memory of one row; it reads a file, "-" (standard input) or a pipe once, front to back, in one
-// pass (read(2) into a buffer, std::from_chars). Malformed input throws takens::sim::Error
+// pass (read(2) into a buffer, std::from_chars). Malformed input throws takens::sim::Failure
 // "file:line:column: problem" (the column is the 1-based cell number; a bad cell is quoted, cut to
 // 40 characters). A UTF-8 byte-order mark before the first line is skipped; CRLF line ends are
 // read, a CR inside a line (CR-only line ends) is an error. A last line cut off mid-row (no final
@@ -81,7 +81,7 @@ struct LogWriterSettings {
   int precision = 0;
 };
 
-// Writes a log row by row. Cost: one formatted line per row, no other memory. Throws Error on a
+// Writes a log row by row. Cost: one formatted line per row, no other memory. Throws Failure on a
 // bad header (no sites, a site name with ',' or whitespace, rate <= 0), on a row of the wrong
 // size, a non-finite value marked present, a timestamp not after the previous one, and on I/O
 // failure. Not copyable; movable.
@@ -104,7 +104,7 @@ class LogWriter {
   // The same, a site being dropped when any of its three values is NaN.
   void write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel);
   void write(const LogRow& row) { write(row.t_s, row.accel, row.present); }
-  // Flushes; throws Error if anything failed to reach the file.
+  // Flushes; throws Failure if anything failed to reach the file.
   void close();
   std::int64_t rows() const;
 
@@ -128,7 +128,7 @@ class LogReader {
 
   const LogHeader& header() const;
   // Reads the next whole row into `row`; false at the end (or before a cut-off last line).
-  // Throws Error "name:line:column: problem" on a malformed row.
+  // Throws Failure "name:line:column: problem" on a malformed row.
   bool next(LogRow& row);
   // True once next() has met a cut-off last line (no final newline, or fewer cells) and stopped
   // before it; truncated_line() is its line number (0 when not truncated).

@@ -3,7 +3,7 @@
 // A Motion holds J named joints' positions, one frame per column: rows 3j..3j+2 are joint j's
 // x, y, z. Readers (Human3.6M HDF5, BVH) produce it; site selection and the accelerometer
 // simulator consume it. Host-side code: it owns heap memory and reports bad input by throwing
-// takens::sim::Error with a one-line message.
+// takens::sim::Failure with a one-line message.
 #pragma once
 
 #include <Eigen/Core>
@@ -15,7 +15,7 @@
 namespace takens::sim {
 
 // A one-line, user-facing error (bad file, bad shape, bad name). The CLI prints what() and exits 1.
-class Error : public std::runtime_error {
+class Failure : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
 };
@@ -30,7 +30,7 @@ struct Motion {
 
   int joints() const { return static_cast<int>(joint_names.size()); }
   int frames() const { return static_cast<int>(positions.cols()); }
-  // Index of a joint by name; throws Error naming the motion's joints when absent.
+  // Index of a joint by name; throws Failure naming the motion's joints when absent.
   int joint_index(const std::string& name) const;
 };
 
@@ -38,7 +38,7 @@ struct Motion {
 // left foot, root; M17 = all 17 Human3.6M joints. Site names are the canonical names below.
 enum class SiteSet { kM1, kM5, kM17 };
 
-// Parses "M1", "M5", "M17" (case-insensitive); throws Error otherwise.
+// Parses "M1", "M5", "M17" (case-insensitive); throws Failure otherwise.
 SiteSet parse_site_set(const std::string& name);
 const char* to_string(SiteSet set);
 

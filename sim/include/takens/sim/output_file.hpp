@@ -5,9 +5,9 @@
 // error in the middle) leaves whatever was there before untouched; the temporary file is removed
 // when the OutputFile goes without commit(). A target that exists and is not a regular file
 // (/dev/null, /dev/full, a FIFO, a terminal) is written directly; "-" is standard output.
-// commit() flushes and checks every write: a failed write is an Error, never a silent loss.
+// commit() flushes and checks every write: a failed write is an Failure, never a silent loss.
 //
-// refuse_inputs() makes an output that is one of the inputs an Error: the same file by device
+// refuse_inputs() makes an output that is one of the inputs an Failure: the same file by device
 // and inode, whatever path names it (a symbolic link, "./x", a hard link).
 //
 // ScratchDir is a private temporary directory (mkdtemp under $TMPDIR or /tmp, mode 0700) for
@@ -25,7 +25,7 @@ namespace takens::sim {
 
 class OutputFile {
  public:
-  // Opens `path` ("-": standard output) for writing; throws Error when its folder cannot take a
+  // Opens `path` ("-": standard output) for writing; throws Failure when its folder cannot take a
   // file.
   explicit OutputFile(const std::string& path);
   OutputFile(OutputFile&&) noexcept;
@@ -36,7 +36,7 @@ class OutputFile {
 
   std::ostream& stream();
   const std::string& path() const;
-  // Flushes, checks, closes and renames into place. Throws Error "<path>: write failed: <why>".
+  // Flushes, checks, closes and renames into place. Throws Failure "<path>: write failed: <why>".
   void commit();
 
  private:
@@ -44,13 +44,13 @@ class OutputFile {
   std::unique_ptr<Impl> impl_;
 };
 
-// Throws Error "<output>: is also an input (<input>); refusing to overwrite it" when `output`
+// Throws Failure "<output>: is also an input (<input>); refusing to overwrite it" when `output`
 // exists and is the same file as one of `inputs` ("-" and paths that do not exist are skipped).
 void refuse_inputs(const std::string& output, const std::vector<std::string>& inputs);
 
 class ScratchDir {
  public:
-  ScratchDir();  // throws Error when no temporary directory can be made
+  ScratchDir();  // throws Failure when no temporary directory can be made
   ScratchDir(const ScratchDir&) = delete;
   ScratchDir& operator=(const ScratchDir&) = delete;
   ~ScratchDir();  // removes the directory and everything in it

@@ -16,7 +16,7 @@
 // (counter - first) / rate, and a sensor without that packet gets empty cells (a dropped sample,
 // never interpolated). Cost: each file is read whole (3 doubles and one integer per packet;
 // an hour at 100 Hz is about 10 MB per sensor); the log is written row by row.
-// Bad input throws takens::sim::Error "file:line: problem".
+// Bad input throws takens::sim::Failure "file:line: problem".
 #pragma once
 
 #include "takens/sim/log.hpp"
@@ -41,7 +41,7 @@ struct XsensText {
   int first_repeat_line = 0;          // 1-based line of the first of those, 0 when none
 };
 
-// Reads one MT Manager text export. Throws Error on a missing file, a missing
+// Reads one MT Manager text export. Throws Failure on a missing file, a missing
 // "Acquisition frequency" line or column, a bad number, or a counter that goes back (other than
 // its wrap at 65536); a counter equal to the one before is a repeat (kept first, counted).
 XsensText read_xsens_text(const std::string& path);
@@ -55,7 +55,7 @@ struct XsensConvertStats {
 
 // The three sensors aligned into a log in memory (sites Root, LeftFoot, RightFoot, model
 // "xsens-mtw", frame "sensor"; header `repeated_packets` gives the repeats per site). Throws
-// Error when their rates differ.
+// Failure when their rates differ.
 AccelerometerLog xsens_mtw_to_log(const std::string& lower_back, const std::string& left_foot,
                                   const std::string& right_foot);
 // The same written to `out_path` (a takens log, see log.hpp); returns what it wrote.

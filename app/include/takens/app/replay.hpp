@@ -1,6 +1,6 @@
 // Replay: a recorded accelerometer log streamed through the anticipator as live sensors would be.
 //
-// Rows are read one at a time (LogReader). Every frame goes to the streaming anticipators of
+// Rows are read one at a time (sim::LogReader). Every frame goes to the streaming anticipators of
 // the methods asked for (forecaster.hpp: the robust DMDd by default, the paper's DMDd with
 // `paper`; both refit every frame); at each forecast
 // origin (every `stride` frames from frame `context` on) each method forecasts the next
@@ -17,7 +17,7 @@
 // MedianHistogram::kRelativeError (0.049 %) of the exact ones (median_histogram.hpp).
 #pragma once
 
-#include "takens/sim/forecaster.hpp"
+#include "takens/app/forecaster.hpp"
 #include "takens/sim/log.hpp"
 
 #include <cstdint>
@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-namespace takens::sim {
+namespace takens::app {
 
 // Capacities of the anticipator replay runs (lib/anticipator.hpp is fixed-capacity).
 inline constexpr int kReplayMaxChannels = 96;  // 32 sensors, as many as record writes
@@ -93,8 +93,8 @@ struct ReplayResult {
 
 // Replays `logs` (all with the same sites), each read once, front to back ("-": standard input,
 // once at most). `sink`, when set, receives each scored origin.
-// Throws Error for unreadable or malformed logs, sites absent from a log, bad options.
+// Throws sim::Failure for unreadable or malformed logs, sites absent from a log, bad options.
 ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& options,
                     const std::function<void(const OriginForecast&)>& sink = {});
 
-}  // namespace takens::sim
+}  // namespace takens::app

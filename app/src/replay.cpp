@@ -1,8 +1,8 @@
 // Replay: logs streamed through the anticipators and scored (see replay.hpp).
-#include "takens/sim/replay.hpp"
+#include "takens/app/replay.hpp"
 
 #include "takens/batch/delay_embedding.hpp"
-#include "takens/sim/median_histogram.hpp"
+#include "takens/app/median_histogram.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -10,7 +10,7 @@
 #include <memory>
 #include <thread>
 
-namespace takens::sim {
+namespace takens::app {
 namespace {
 
 // The host's anticipators: capacities large enough for every setting the tools accept (32
@@ -40,22 +40,22 @@ struct Score {
 
 ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& o,
                     const std::function<void(const OriginForecast&)>& sink) {
-  if (logs.empty()) throw Error("no log given");
+  if (logs.empty()) throw sim::Failure("no log given");
   if (std::count(logs.begin(), logs.end(), std::string("-")) > 1)
-    throw Error("standard input ('-') can be read once only");
-  if (o.horizons.empty()) throw Error("no horizons given");
+    throw sim::Failure("standard input ('-') can be read once only");
+  if (o.horizons.empty()) throw sim::Failure("no horizons given");
   for (int h : o.horizons)
-    if (h < 1) throw Error("horizons must be 1 frame or more");
-  if (o.stride < 1) throw Error("--stride must be 1 or more");
-  if (o.context < 3) throw Error("--context must be at least 3 frames");
+    if (h < 1) throw sim::Failure("horizons must be 1 frame or more");
+  if (o.stride < 1) throw sim::Failure("--stride must be 1 or more");
+  if (o.context < 3) throw sim::Failure("--context must be at least 3 frames");
   if (*std::max_element(o.horizons.begin(), o.horizons.end()) > kReplayMaxHorizon)
-    throw Error("horizons longer than " + std::to_string(kReplayMaxHorizon) + " frames");
+    throw sim::Failure("horizons longer than " + std::to_string(kReplayMaxHorizon) + " frames");
   if (o.delays < 0 || delay_columns(o.context, o.delays) < 3)
-    throw Error(std::to_string(o.delays) + " delays do not fit a context of " +
+    throw sim::Failure(std::to_string(o.delays) + " delays do not fit a context of " +
                 std::to_string(o.context) + " frames (at most " + std::to_string(o.context - 3) +
                 ")");
   const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
-  if (o.methods.empty()) throw Error("no method given");
+  if (o.methods.empty()) throw sim::Failure("no method given");
   const std::size_t n_stream = o.methods.size();
   const std::size_t n_methods = n_stream + 2;
   const std::size_t n_h = o.horizons.size();
@@ -78,17 +78,17 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
   std::vector<double> origin_error;  // one origin's errors, same indexing
 
   for (std::size_t li = 0; li < logs.size(); ++li) {
-    LogReader reader(logs[li]);
-    const LogHeader& header = reader.header();
+    sim::LogReader reader(logs[li]);
+    const sim::LogHeader& header = reader.header();
     std::vector<int> site_cols;  // log site index of each context site
     if (li == 0) {
       sites = o.sites.empty() ? header.sites : o.sites;
       targets = o.targets.empty() ? sites : o.targets;
       for (const auto& t : targets)
         if (std::find(sites.begin(), sites.end(), t) == sites.end())
-          throw Error("target site '" + t + "' is not one of the context sites");
+          throw sim::Failure("target site '" + t + "' is not one of the context sites");
       if (3 * static_cast<int>(sites.size()) > kReplayMaxChannels)
-        throw Error(std::to_string(sites.size()) + " context sites: replay takes up to " +
+        throw sim::Failure(std::to_string(sites.size()) + " context sites: replay takes up to " +
                     std::to_string(kReplayMaxChannels / 3) + " (" +
                     std::to_string(kReplayMaxChannels) + " channels)");
       scores = std::vector<Score>(n_methods * (targets.size() + 1) * n_h);
@@ -102,7 +102,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
       if (it == header.sites.end()) {
         std::string have;
         for (const auto& h : header.sites) have += (have.empty() ? "" : ", ") + h;
-        throw Error(logs[li] + ": no site '" + s + "' (the log has " + have + ")");
+        throw sim::Failure(logs[li] + ": no site '" + s + "' (the log has " + have + ")");
       }
       site_cols.push_back(static_cast<int>(it - header.sites.begin()));
     }
@@ -138,7 +138,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
     Eigen::VectorXd x(m), prev(m);                // this frame and the previous whole one
     Eigen::Array<double, Eigen::Dynamic, 1> cum;  // per target, squared error summed over h
     cum.resize(static_cast<Eigen::Index>(targets.size()));
-    LogRow row;
+    sim::LogRow row;
     std::int64_t frame = -1;
     std::int64_t run = 0;  // whole frames since the last gap
     const auto wall_start = std::chrono::steady_clock::now();
@@ -287,4 +287,4 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
   return result;
 }
 
-}  // namespace takens::sim
+}  // namespace takens::app

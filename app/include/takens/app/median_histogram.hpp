@@ -19,7 +19,7 @@
 #include <memory>
 #include <vector>
 
-namespace takens::sim {
+namespace takens::app {
 
 class MedianHistogram {
  public:
@@ -88,4 +88,4 @@ class MedianHistogram {
   std::vector<std::unique_ptr<Block>> blocks_;  // kBlocks entries once anything is added
 };
 
-}  // namespace takens::sim
+}  // namespace takens::app

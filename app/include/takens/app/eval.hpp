@@ -18,7 +18,7 @@
 #include <string>
 #include <vector>
 
-namespace takens::sim {
+namespace takens::app {
 
 // robust: the robust DMDd of issue 6 (robust_dmdd.hpp, batch; replay and anticipate stream it).
 // adaptive: the default of replay and anticipate (adaptive_dmdd.hpp, batch): the robust DMDd
@@ -47,7 +47,7 @@ struct EvalSettings {
   Method method = Method::kDmdd;
   Metric metric = Metric::kMse;
   Signal signal = Signal::kPosition;  // acceleration: second time difference per frame^2
-  std::vector<std::string> sites = site_names(SiteSet::kM17);  // what the model sees
+  std::vector<std::string> sites = sim::site_names(sim::SiteSet::kM17);  // what the model sees
   std::vector<std::string> targets;  // what is scored; empty: the same as `sites`
   bool reconstruct = false;          // Table 3: reconstruction error of the context instead
   DmdSettings<double> dmd;
@@ -71,12 +71,12 @@ struct ActionResult {
 };
 
 // Runs the protocol over `files` (Human3.6M takes). Results are sorted by action name.
-// Throws Error for an unreadable file or options that cannot work (delays >= context - 2,
+// Throws sim::Failure for an unreadable file or options that cannot work (delays >= context - 2,
 // a chunk longer than every take, an unknown site).
 std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& files,
                                    const EvalSettings& options);
 
-// The *.h5 files of a folder, sorted; throws Error when it is missing or holds none.
+// The *.h5 files of a folder, sorted; throws sim::Failure when it is missing or holds none.
 std::vector<std::filesystem::path> h5_files_in(const std::filesystem::path& dir);
 
 // Power-spectrum KL divergence (Hernandez, Gall, Moreno-Noguer, ICCV 2019) between a set of
@@ -92,4 +92,4 @@ class PowerSpectrumKl {
   Eigen::MatrixXd truth_power_, predicted_power_;  // channels x bins, summed over sequences
 };
 
-}  // namespace takens::sim
+}  // namespace takens::app

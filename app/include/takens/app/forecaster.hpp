@@ -5,7 +5,7 @@
 // told when to hold), `robust` (robust_anticipator.hpp, issue 6) and `paper` (the published
 // DMDd: anticipator.hpp, unchanged). All are fixed-capacity cores; make_forecaster()
 // builds one on the heap (a few MB for the host's capacities) and turns a configuration it
-// cannot take into an Error that names the capacity. A virtual call per frame costs nothing
+// cannot take into an sim::Failure that names the capacity. A virtual call per frame costs nothing
 // next to the model's work; the firmware uses the cores directly.
 #pragma once
 
@@ -19,17 +19,17 @@
 #include <string>
 #include <vector>
 
-namespace takens::sim {
+namespace takens::app {
 
 enum class StreamMethod { kAdaptive, kRobust, kPaper };
 inline constexpr StreamMethod kDefaultStreamMethod = StreamMethod::kAdaptive;
 
-// "adaptive" (alias "default"), "robust", "paper" (alias "dmdd"); throws Error otherwise.
+// "adaptive" (alias "default"), "robust", "paper" (alias "dmdd"); throws sim::Failure otherwise.
 inline StreamMethod parse_stream_method(const std::string& name) {
   if (name == "adaptive" || name == "default") return StreamMethod::kAdaptive;
   if (name == "robust") return StreamMethod::kRobust;
   if (name == "paper" || name == "dmdd") return StreamMethod::kPaper;
-  throw Error("unknown method '" + name + "' (expected adaptive, robust or paper)");
+  throw sim::Failure("unknown method '" + name + "' (expected adaptive, robust or paper)");
 }
 // The label of a method in tables: "adaptive", "robust" or "dmdd" (the paper's name for its
 // method).
@@ -108,13 +108,13 @@ std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core
   cfg.delays = s.delays;
   cfg.refit_period = s.refit_period;
   if (s.targets.size() > static_cast<std::size_t>(Core::max_targets))
-    throw Error("too many forecast channels (" + std::to_string(s.targets.size()) + "; capacity " +
+    throw sim::Failure("too many forecast channels (" + std::to_string(s.targets.size()) + "; capacity " +
                 std::to_string(Core::max_targets) + ")");
   cfg.target_count = s.targets.empty() ? -1 : static_cast<int>(s.targets.size());
   for (std::size_t i = 0; i < s.targets.size(); ++i) cfg.targets[i] = s.targets[i];
   auto f = std::make_unique<CoreForecaster<Core>>();
   if (const Status st = f->configure(cfg); st != Status::kOk)
-    throw Error(std::string("the ") + method_label(s.method) + " anticipator cannot take context " +
+    throw sim::Failure(std::string("the ") + method_label(s.method) + " anticipator cannot take context " +
                 std::to_string(s.context) + ", delays " + std::to_string(s.delays) + ", " +
                 std::to_string(s.channels) + " channels: " + to_string(st) +
                 " (capacity: " + std::to_string(Core::max_channels) + " channels, context " +
@@ -151,4 +151,4 @@ std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
   return detail::make_core<Core>(s, typename Core::Settings{}, "3 (context - delays) / 2");
 }
 
-}  // namespace takens::sim
+}  // namespace takens::app

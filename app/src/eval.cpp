@@ -1,4 +1,4 @@
-#include "takens/sim/protocol.hpp"
+#include "takens/app/eval.hpp"
 
 #include "takens/batch/baselines.hpp"
 #include "takens/batch/dmd_snapshots.hpp"
@@ -17,7 +17,7 @@
 #include <numbers>
 #include <thread>
 
-namespace takens::sim {
+namespace takens::app {
 
 Method parse_method(const std::string& name) {
   if (name == "dmdd" || name == "paper") return Method::kDmdd;
@@ -25,26 +25,26 @@ Method parse_method(const std::string& name) {
   if (name == "cv") return Method::kCv;
   if (name == "robust") return Method::kRobust;
   if (name == "adaptive" || name == "default") return Method::kAdaptive;
-  throw Error("unknown method '" + name + "' (expected dmdd, adaptive, robust, zero or cv)");
+  throw sim::Failure("unknown method '" + name + "' (expected dmdd, adaptive, robust, zero or cv)");
 }
 
 Metric parse_metric(const std::string& name) {
   if (name == "mse") return Metric::kMse;
   if (name == "pskl") return Metric::kPskl;
-  throw Error("unknown metric '" + name + "' (expected mse or pskl)");
+  throw sim::Failure("unknown metric '" + name + "' (expected mse or pskl)");
 }
 
 Signal parse_signal(const std::string& name) {
   if (name == "position") return Signal::kPosition;
   if (name == "acceleration") return Signal::kAcceleration;
-  throw Error("unknown signal '" + name + "' (expected position or acceleration)");
+  throw sim::Failure("unknown signal '" + name + "' (expected position or acceleration)");
 }
 
 Solver parse_solver(const std::string& name) {
   if (name == "auto") return Solver::kAutomatic;
   if (name == "svd") return Solver::kSvd;
   if (name == "snapshots") return Solver::kSnapshots;
-  throw Error("unknown solver '" + name + "' (expected auto, svd or snapshots)");
+  throw sim::Failure("unknown solver '" + name + "' (expected auto, svd or snapshots)");
 }
 
 const char* to_string(Method m) {
@@ -64,11 +64,11 @@ const char* to_string(Method m) {
 }
 
 std::vector<std::filesystem::path> h5_files_in(const std::filesystem::path& dir) {
-  if (!std::filesystem::is_directory(dir)) throw Error(dir.string() + ": no such folder");
+  if (!std::filesystem::is_directory(dir)) throw sim::Failure(dir.string() + ": no such folder");
   std::vector<std::filesystem::path> files;
   for (const auto& e : std::filesystem::directory_iterator(dir))
     if (e.is_regular_file() && e.path().extension() == ".h5") files.push_back(e.path());
-  if (files.empty()) throw Error(dir.string() + ": no *.h5 files in this folder");
+  if (files.empty()) throw sim::Failure(dir.string() + ": no *.h5 files in this folder");
   std::sort(files.begin(), files.end());
   return files;
 }
@@ -230,17 +230,17 @@ WindowResult run_window(const Window& w, const EvalSettings& o,
 
 std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& files,
                                    const EvalSettings& o) {
-  if (o.context < 3) throw Error("--context must be at least 3 frames");
-  if (o.horizons.empty()) throw Error("no horizons given");
+  if (o.context < 3) throw sim::Failure("--context must be at least 3 frames");
+  if (o.horizons.empty()) throw sim::Failure("no horizons given");
   for (int h : o.horizons)
     if (h < 1 || h > o.chunk_extra)
-      throw Error("horizon " + std::to_string(h) + " outside 1.." + std::to_string(o.chunk_extra));
+      throw sim::Failure("horizon " + std::to_string(h) + " outside 1.." + std::to_string(o.chunk_extra));
   const bool robust_family = o.method == Method::kRobust || o.method == Method::kAdaptive;
-  if (robust_family && o.delays < 1) throw Error("--delays must be 1 or more");
+  if (robust_family && o.delays < 1) throw sim::Failure("--delays must be 1 or more");
   if (o.method == Method::kDmdd || robust_family || o.reconstruct) {
-    if (o.delays < 0) throw Error("--delays must be 0 or more");
+    if (o.delays < 0) throw sim::Failure("--delays must be 0 or more");
     if (delay_columns(o.context, o.delays) < 3)
-      throw Error(std::to_string(o.delays) + " delays do not fit a context of " +
+      throw sim::Failure(std::to_string(o.delays) + " delays do not fit a context of " +
                   std::to_string(o.context) + " frames (at most " + std::to_string(o.context - 3) +
                   ")");
   }
@@ -249,7 +249,7 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   std::vector<int> target_rows;
   for (const auto& t : targets) {
     auto it = std::find(o.sites.begin(), o.sites.end(), t);
-    if (it == o.sites.end()) throw Error("target '" + t + "' is not one of the context sites");
+    if (it == o.sites.end()) throw sim::Failure("target '" + t + "' is not one of the context sites");
     const int j = static_cast<int>(it - o.sites.begin());
     for (int k = 0; k < 3; ++k) target_rows.push_back(3 * j + k);
   }
@@ -304,11 +304,11 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   try {
     for (unsigned t = 1; t < n_threads; ++t) pool.emplace_back(worker);
     for (const auto& f : files) {
-      Motion m = read_h36m(f);
+      sim::Motion m = sim::read_h36m(f);
       Eigen::MatrixXd sig =
-          o.sites == h36m_joint_names() ? std::move(m.positions) : select(m, o.sites).positions;
+          o.sites == sim::h36m_joint_names() ? std::move(m.positions) : select(m, o.sites).positions;
       if (o.signal == Signal::kAcceleration) sig = second_difference(sig);
-      const std::string a = h36m_action(f);
+      const std::string a = sim::h36m_action(f);
       auto it = std::find(actions.begin(), actions.end(), a);
       const int action = static_cast<int>(it - actions.begin());
       if (it == actions.end()) actions.push_back(a);
@@ -328,7 +328,7 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   finish();
   if (windows.empty()) {
     for (auto& t : pool) t.join();
-    throw Error("no take is long enough for one chunk of " + std::to_string(chunk) + " frames");
+    throw sim::Failure("no take is long enough for one chunk of " + std::to_string(chunk) + " frames");
   }
   worker();
   for (auto& t : pool) t.join();
@@ -372,4 +372,4 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   return out;
 }
 
-}  // namespace takens::sim
+}  // namespace takens::app
