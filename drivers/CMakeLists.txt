@@ -8,31 +8,33 @@ pkg_check_modules(LIBSERIALPORT REQUIRED IMPORTED_TARGET libserialport)
 pkg_check_modules(HIDAPI_HIDRAW REQUIRED hidapi-hidraw)
 pkg_check_modules(LIBUSB REQUIRED IMPORTED_TARGET libusb-1.0)
 
-# The pure decoders/encoders (no I/O): also built on their own for the fuzzers.
+# The pure parts (no I/O): the protocol decoders/encoders (src/proto) and the glue that joins
+# them in data-flow order (spec, sample_source, device_clock, frame_assembler); also built on
+# their own for the fuzzers.
 set(TAKENS_DRIVERS_PURE_SOURCES
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/witmotion.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/xbus.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/xbus_config.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/hid_descriptor.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/hid_sensor.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/suit.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/frame_assembler.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/witmotion.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/witmotion_time.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/xbus.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/xbus_config.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/hid_descriptor.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/hid_sensor.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/suit.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/proto/suit_sites.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/spec.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/suit_sites.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/witmotion_time.cpp
-  ${CMAKE_CURRENT_SOURCE_DIR}/src/device_clock.cpp
   ${CMAKE_CURRENT_SOURCE_DIR}/src/sample_source.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/device_clock.cpp
+  ${CMAKE_CURRENT_SOURCE_DIR}/src/frame_assembler.cpp
 )
 add_library(takens_drivers STATIC
   ${TAKENS_DRIVERS_PURE_SOURCES}
-  src/error.cpp
-  src/serial.cpp
-  src/hid_device.cpp
-  src/usb.cpp
-  src/pty.cpp
-  src/link.cpp
-  src/session.cpp
-  src/fake_device.cpp
+  src/io/error.cpp
+  src/io/serial.cpp
+  src/io/hid_device.cpp
+  src/io/usb.cpp
+  src/io/pty.cpp
+  src/io/link.cpp
+  src/session.cpp      # the transports and the pure parts joined: reader threads, reconnection
+  src/fake_device.cpp  # the encoders on pseudo-terminals: what `takens fake-device` serves
 )
 add_library(takens::drivers ALIAS takens_drivers)
 add_library(Takens::drivers ALIAS takens_drivers)

@@ -6,8 +6,8 @@
 #include <span>
 
 #include "fuzz_check.hpp"
-#include "takens/drivers/hid_descriptor.hpp"
-#include "takens/drivers/hid_sensor.hpp"
+#include "takens/drivers/proto/hid_descriptor.hpp"
+#include "takens/drivers/proto/hid_sensor.hpp"
 
 namespace hid = takens::drivers::hid;
 

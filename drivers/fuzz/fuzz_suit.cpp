@@ -6,7 +6,7 @@
 #include <span>
 
 #include "fuzz_check.hpp"
-#include "takens/drivers/suit.hpp"
+#include "takens/drivers/proto/suit.hpp"
 
 namespace suit = takens::drivers::suit;
 
@@ -42,7 +42,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
           len = suit::encode_configuration(m->header, m->configuration, f);
           break;
         case suit::MessageType::kError:
-          len = suit::encode_error(m->header, m->error, f);
+          len = suit::encode_error(m->header, m->device_error, f);
           break;
       }
       FUZZ_CHECK(len > 0);

@@ -6,7 +6,7 @@
 #include <span>
 
 #include "fuzz_check.hpp"
-#include "takens/drivers/witmotion.hpp"
+#include "takens/drivers/proto/witmotion.hpp"
 
 namespace wm = takens::drivers::witmotion;
 

@@ -8,8 +8,8 @@
 #include <vector>
 
 #include "fuzz_check.hpp"
-#include "takens/drivers/xbus.hpp"
-#include "takens/drivers/xbus_config.hpp"
+#include "takens/drivers/proto/xbus.hpp"
+#include "takens/drivers/proto/xbus_config.hpp"
 
 namespace xb = takens::drivers::xbus;
 

@@ -1,9 +1,9 @@
 #include "takens/drivers/fake_device.hpp"
 
-#include "takens/drivers/suit_sites.hpp"
-#include "takens/drivers/usb.hpp"
-#include "takens/drivers/witmotion.hpp"
-#include "takens/drivers/witmotion_time.hpp"
+#include "takens/drivers/io/usb.hpp"
+#include "takens/drivers/proto/suit_sites.hpp"
+#include "takens/drivers/proto/witmotion.hpp"
+#include "takens/drivers/proto/witmotion_time.hpp"
 
 #include <unistd.h>
 #include <algorithm>

@@ -1,6 +1,6 @@
 #include "takens/drivers/sample_source.hpp"
 
-#include "takens/drivers/witmotion_time.hpp"
+#include "takens/drivers/proto/witmotion_time.hpp"
 
 #include <algorithm>
 

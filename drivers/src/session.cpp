@@ -1,9 +1,9 @@
 #include "takens/drivers/session.hpp"
 
-#include "takens/drivers/suit_sites.hpp"
-#include "takens/drivers/witmotion.hpp"
-#include "takens/drivers/xbus.hpp"
-#include "takens/drivers/xbus_config.hpp"
+#include "takens/drivers/proto/suit_sites.hpp"
+#include "takens/drivers/proto/witmotion.hpp"
+#include "takens/drivers/proto/xbus.hpp"
+#include "takens/drivers/proto/xbus_config.hpp"
 
 #include <algorithm>
 #include <chrono>

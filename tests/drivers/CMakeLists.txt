@@ -1,9 +1,9 @@
 takens_add_test(test_drivers
   SOURCES
-    test_witmotion.cpp
-    test_xbus.cpp
-    test_hid.cpp
-    test_suit.cpp
+    proto/test_witmotion.cpp
+    proto/test_xbus.cpp
+    proto/test_hid.cpp
+    proto/test_suit.cpp
     test_frame_assembler.cpp
     test_no_alloc.cpp
     test_end_to_end.cpp
@@ -11,13 +11,15 @@ takens_add_test(test_drivers
   LIBS takens::drivers)
 target_compile_definitions(test_drivers PRIVATE
   TAKENS_DRIVERS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
-target_include_directories(test_drivers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
+# data_path.hpp (tests/), test_util.hpp (tests/drivers)
+target_include_directories(test_drivers PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/.. ${CMAKE_CURRENT_SOURCE_DIR})
 
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 if(UMOCKDEV_FOUND)
-  takens_add_test(test_drivers_transport SOURCES test_transport.cpp test_usb_umockdev.cpp
+  takens_add_test(test_drivers_transport SOURCES io/test_transport.cpp io/test_usb_umockdev.cpp
     LIBS takens::drivers PkgConfig::UMOCKDEV)
+  target_include_directories(test_drivers_transport PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(test_drivers_transport PRIVATE
     TAKENS_DRIVERS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
   find_program(UMOCKDEV_WRAPPER umockdev-wrapper)

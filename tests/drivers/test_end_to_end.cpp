@@ -10,11 +10,11 @@
 #include <vector>
 
 #include "takens/drivers/frame_assembler.hpp"
-#include "takens/drivers/pty.hpp"
-#include "takens/drivers/serial.hpp"
-#include "takens/drivers/suit.hpp"
-#include "takens/drivers/witmotion.hpp"
-#include "takens/drivers/xbus.hpp"
+#include "takens/drivers/io/pty.hpp"
+#include "takens/drivers/io/serial.hpp"
+#include "takens/drivers/proto/suit.hpp"
+#include "takens/drivers/proto/witmotion.hpp"
+#include "takens/drivers/proto/xbus.hpp"
 
 namespace td = takens::drivers;
 using namespace std::chrono_literals;

@@ -4,8 +4,8 @@
 // fake device's encoders (WitMotion, suit), without pseudo-terminals.
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <unistd.h>
+#include <cstring>
 
 #include <filesystem>
 #include <fstream>
@@ -17,13 +17,13 @@
 #include "takens/drivers/device_clock.hpp"
 #include "takens/drivers/fake_device.hpp"
 #include "takens/drivers/frame_assembler.hpp"
-#include "takens/drivers/hid_descriptor.hpp"
-#include "takens/drivers/link.hpp"
+#include "takens/drivers/io/link.hpp"
+#include "takens/drivers/proto/hid_descriptor.hpp"
+#include "takens/drivers/proto/suit_sites.hpp"
+#include "takens/drivers/proto/witmotion_time.hpp"
 #include "takens/drivers/reconnect.hpp"
 #include "takens/drivers/sample_source.hpp"
 #include "takens/drivers/spec.hpp"
-#include "takens/drivers/suit_sites.hpp"
-#include "takens/drivers/witmotion_time.hpp"
 #include "test_util.hpp"
 
 namespace td = takens::drivers;

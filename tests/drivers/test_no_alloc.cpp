@@ -8,11 +8,11 @@
 #include <vector>
 
 #include "takens/drivers/frame_assembler.hpp"
-#include "takens/drivers/hid_descriptor.hpp"
-#include "takens/drivers/hid_sensor.hpp"
-#include "takens/drivers/suit.hpp"
-#include "takens/drivers/witmotion.hpp"
-#include "takens/drivers/xbus.hpp"
+#include "takens/drivers/proto/hid_descriptor.hpp"
+#include "takens/drivers/proto/hid_sensor.hpp"
+#include "takens/drivers/proto/suit.hpp"
+#include "takens/drivers/proto/witmotion.hpp"
+#include "takens/drivers/proto/xbus.hpp"
 #include "test_util.hpp"
 
 // Under AddressSanitizer the runtime owns operator new/delete (replacing them here would mix

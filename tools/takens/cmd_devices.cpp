@@ -9,9 +9,9 @@
 #include "commands.hpp"
 #include "takens/drivers/spec.hpp"
 
-#include "takens/drivers/hid_device.hpp"
-#include "takens/drivers/serial.hpp"
-#include "takens/drivers/usb.hpp"
+#include "takens/drivers/io/hid_device.hpp"
+#include "takens/drivers/io/serial.hpp"
+#include "takens/drivers/io/usb.hpp"
 
 #include <csignal>
 #include <cstdio>

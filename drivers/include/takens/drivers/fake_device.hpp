@@ -16,11 +16,11 @@
 // Cost: one pseudo-terminal per port and a byte buffer each; encoding is pure (FakeEncoder).
 #pragma once
 
-#include "takens/drivers/error.hpp"
-#include "takens/drivers/pty.hpp"
+#include "takens/drivers/io/error.hpp"
+#include "takens/drivers/io/pty.hpp"
+#include "takens/drivers/proto/suit.hpp"
+#include "takens/drivers/proto/xbus.hpp"
 #include "takens/drivers/spec.hpp"
-#include "takens/drivers/suit.hpp"
-#include "takens/drivers/xbus.hpp"
 
 #include <array>
 #include <cstdint>

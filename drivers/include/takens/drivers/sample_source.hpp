@@ -12,11 +12,11 @@
 #pragma once
 
 #include "takens/drivers/frame_assembler.hpp"
-#include "takens/drivers/hid_sensor.hpp"
+#include "takens/drivers/proto/hid_sensor.hpp"
+#include "takens/drivers/proto/suit.hpp"
+#include "takens/drivers/proto/witmotion.hpp"
+#include "takens/drivers/proto/xbus.hpp"
 #include "takens/drivers/spec.hpp"
-#include "takens/drivers/suit.hpp"
-#include "takens/drivers/witmotion.hpp"
-#include "takens/drivers/xbus.hpp"
 
 #include <cstddef>
 #include <cstdint>

@@ -16,9 +16,9 @@
 #pragma once
 
 #include "takens/drivers/device_clock.hpp"
-#include "takens/drivers/error.hpp"
 #include "takens/drivers/frame_assembler.hpp"
-#include "takens/drivers/link.hpp"
+#include "takens/drivers/io/error.hpp"
+#include "takens/drivers/io/link.hpp"
 #include "takens/drivers/reconnect.hpp"
 #include "takens/drivers/sample_source.hpp"
 #include "takens/drivers/spec.hpp"

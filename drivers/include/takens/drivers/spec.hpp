@@ -7,7 +7,7 @@
 // Cost: pure; a spec allocates its strings when parsed (once per device, off the sample path).
 #pragma once
 
-#include "takens/drivers/error.hpp"
+#include "takens/drivers/io/error.hpp"
 
 #include <cstdint>
 #include <string>

@@ -1,0 +1,122 @@
+#include "takens/drivers/proto/xbus_config.hpp"
+
+#include <algorithm>
+#include <cstring>
+
+namespace takens::drivers::xbus {
+
+ConfiguratorSettings acceleration_settings(std::uint16_t rate_hz) {
+  ConfiguratorSettings s;
+  s.outputs[0] = {data_id::kPacketCounter, 0xFFFF};
+  s.outputs[1] = {data_id::kSampleTimeFine, 0xFFFF};
+  s.outputs[2] = {data_id::kAcceleration, rate_hz};
+  s.output_count = 3;
+  return s;
+}
+
+void Configurator::fail(Failure f) {
+  state_ = State::kFailed;
+  failure_ = f;
+  send_due_ = false;
+}
+
+void Configurator::enter(State s, std::uint64_t now_ms) {
+  state_ = s;
+  attempts_ = 0;
+  send_due_ = true;
+  deadline_ms_ = now_ms;
+  switch (s) {
+    case State::kAwaitConfigAck: {
+      const auto m = go_to_config();
+      std::memcpy(request_.data(), m.data(), m.size());
+      request_size_ = m.size();
+      break;
+    }
+    case State::kAwaitOutputAck:
+      request_size_ = set_output_configuration(
+          std::span<const OutputSetting>(settings_.outputs.data(), settings_.output_count),
+          request_);
+      if (request_size_ == 0) fail(Failure::kBadSettings);
+      break;
+    case State::kAwaitMeasurementAck: {
+      const auto m = go_to_measurement();
+      std::memcpy(request_.data(), m.data(), m.size());
+      request_size_ = m.size();
+      break;
+    }
+    default:
+      send_due_ = false;
+      request_size_ = 0;
+      break;
+  }
+}
+
+void Configurator::start(std::uint64_t now_ms) {
+  failure_ = Failure::kNone;
+  device_error_ = 0;
+  ack_output_size_ = 0;
+  retries_total_ = 0;
+  ignored_ = 0;
+  if (settings_.output_count == 0 || settings_.output_count > ConfiguratorSettings::kMaxOutputs) {
+    fail(Failure::kBadSettings);
+    return;
+  }
+  enter(State::kAwaitConfigAck, now_ms);
+}
+
+void Configurator::on_message(const Message& m, std::uint64_t now_ms) {
+  if (state_ == State::kIdle || state_ == State::kDone || state_ == State::kFailed) {
+    ++ignored_;
+    return;
+  }
+  if (m.is(Mid::kError)) {
+    device_error_ = m.data.empty() ? 0 : m.data[0];
+    fail(Failure::kDeviceError);
+    return;
+  }
+  switch (state_) {
+    case State::kAwaitConfigAck:
+      if (m.is(Mid::kGoToConfigAck)) {
+        enter(State::kAwaitOutputAck, now_ms);
+        return;
+      }
+      break;
+    case State::kAwaitOutputAck:
+      if (m.is(Mid::kOutputConfiguration)) {
+        ack_output_size_ = std::min(m.data.size(), ack_output_.size());
+        if (ack_output_size_ > 0) std::memcpy(ack_output_.data(), m.data.data(), ack_output_size_);
+        enter(State::kAwaitMeasurementAck, now_ms);
+        return;
+      }
+      break;
+    case State::kAwaitMeasurementAck:
+      if (m.is(Mid::kGoToMeasurementAck)) {
+        enter(State::kDone, now_ms);
+        return;
+      }
+      break;
+    default:
+      break;
+  }
+  ++ignored_;
+}
+
+std::span<const std::uint8_t> Configurator::poll(std::uint64_t now_ms) {
+  if (state_ != State::kAwaitConfigAck && state_ != State::kAwaitOutputAck &&
+      state_ != State::kAwaitMeasurementAck)
+    return {};
+  if (!send_due_) {
+    if (now_ms < deadline_ms_) return {};
+    if (attempts_ > settings_.max_retries) {
+      fail(Failure::kTimeout);
+      return {};
+    }
+    ++retries_total_;
+  }
+  ++attempts_;
+  send_due_ = false;
+  deadline_ms_ = now_ms + settings_.timeout_ms;
+  return std::span<const std::uint8_t>(request_.data(), request_size_);
+}
+
+}  // namespace takens::drivers::xbus
