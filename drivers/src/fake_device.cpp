@@ -146,6 +146,12 @@ void FakeEncoder::host_bytes(std::size_t port, std::span<const std::uint8_t> in)
     } else if (m->is(xbus::Mid::kGoToMeasurement)) {
       p.measuring = true;
       n = xbus::encode_message(static_cast<std::uint8_t>(xbus::Mid::kGoToMeasurementAck), {}, out);
+    } else if (m->is(xbus::Mid::kReqDid) && !p.measuring) {
+      const std::uint32_t id = s_.xbus_device_id + static_cast<std::uint32_t>(port);
+      xbus::DeviceId d;
+      d.size = 4;
+      for (int i = 0; i < 4; ++i) d.bytes[i] = static_cast<std::uint8_t>(id >> (24 - 8 * i));
+      n = xbus::encode_device_id(d, out);
     } else if (m->is(xbus::Mid::kSetOutputConfiguration)) {
       n = xbus::encode_message(static_cast<std::uint8_t>(xbus::Mid::kOutputConfiguration), m->data,
                                out);

@@ -36,6 +36,7 @@ std::optional<std::string> Device::identity() const {
   std::string s;
   if (first_identity_.known()) s = first_identity_.text();
   if (!hub_serial_.empty()) s += (s.empty() ? "" : ", ") + ("suit hub serial " + hub_serial_);
+  if (!device_id_.empty()) s += (s.empty() ? "" : ", ") + ("MTi DeviceID " + device_id_);
   if (s.empty()) return std::nullopt;
   return s;
 }
@@ -58,7 +59,12 @@ bool Device::try_open(std::string& why) {
   }
   link_ = std::move(*l);
   if (link_.hid_layout()) source_.set_hid_layout(*link_.hid_layout());
-  if (link_.is_serial() && session_.settings_.configure && !configure(why)) {
+  const bool opened = !link_.is_serial()                  ? true
+                      : spec_.protocol == Protocol::kXbus ? open_xbus(why)
+                      : spec_.protocol == Protocol::kWitmotion && session_.settings_.configure
+                          ? configure_witmotion(why)
+                          : true;
+  if (!opened) {
     link_.close();
     return false;
   }
@@ -67,22 +73,34 @@ bool Device::try_open(std::string& why) {
   return true;
 }
 
-bool Device::configure(std::string& why) {
+bool Device::configure_witmotion(std::string& why) {
+  std::vector<witmotion::Command> cmds = {
+      witmotion::unlock(),
+      witmotion::set_output_content(witmotion::kContentTime | witmotion::kContentAcceleration)};
+  if (auto r = witmotion::set_output_rate(session_.settings_.rate_hz)) cmds.push_back(*r);
+  for (const auto& c : cmds)
+    if (auto w = link_.write(c, 200ms); !w) {
+      why = w.error().message;
+      return false;
+    }
+  return true;
+}
+
+// At every opening of an MTi: GoToConfig -> ReqDID -> [SetOutputConfiguration] ->
+// GoToMeasurement. The DeviceID tells it from another MTi at the same name; MTData2 that comes
+// before GoToConfig is acknowledged is not recorded (the opening's flush drops older bytes too).
+bool Device::open_xbus(std::string& why) {
+  const bool full = session_.settings_.configure;
   const double rate = session_.settings_.rate_hz;
-  if (spec_.protocol == Protocol::kWitmotion) {
-    std::vector<witmotion::Command> cmds = {
-        witmotion::unlock(),
-        witmotion::set_output_content(witmotion::kContentTime | witmotion::kContentAcceleration)};
-    if (auto r = witmotion::set_output_rate(rate)) cmds.push_back(*r);
-    for (const auto& c : cmds)
-      if (auto w = link_.write(c, 200ms); !w) {
-        why = w.error().message;
-        return false;
-      }
-    return true;
+  xbus::ConfiguratorSettings settings =
+      full ? xbus::acceleration_settings(static_cast<std::uint16_t>(rate))
+           : xbus::identify_settings();
+  settings.request_device_id = true;
+  if (!full) {  // a stream that never answers (a replayed capture) costs 0.6 s at the opening
+    settings.timeout_ms = 200;
+    settings.max_retries = 2;
   }
-  if (spec_.protocol != Protocol::kXbus) return true;
-  xbus::Configurator cfg(xbus::acceleration_settings(static_cast<std::uint16_t>(rate)));
+  xbus::Configurator cfg(settings);
   xbus::Decoder dec;
   auto now_ms = [] { return host_now_us() / 1000; };
   cfg.start(now_ms());
@@ -102,18 +120,36 @@ bool Device::configure(std::string& why) {
     std::span<const std::uint8_t> in(buf.data(), *n);
     while (auto m = dec.next(in)) cfg.on_message(*m, now_ms());
   }
-  if (cfg.state() == State::kDone) {
+  using Failure = xbus::Configurator::Failure;
+  // Not configuring, an MTi that never acknowledges GoToConfig is left as it streams: it simply
+  // gives no DeviceID.
+  const bool unanswered = !full && cfg.state() == State::kFailed &&
+                          cfg.failure() == Failure::kTimeout && !cfg.config_acknowledged();
+  if (cfg.state() != State::kDone && !unanswered) {
+    why = cancelled()                          ? "cancelled"
+          : cfg.failure() == Failure::kTimeout ? "Xbus configuration: no acknowledgement (time-out)"
+          : cfg.failure() == Failure::kDeviceError
+              ? "Xbus configuration: device error " + std::to_string(cfg.device_error())
+              : "Xbus configuration failed";
+    return false;
+  }
+  std::string id;
+  if (cfg.device_id()) id = xbus::device_id_text(*cfg.device_id()).data();
+  if (!device_id_.empty() && id != device_id_) {
+    ++counters_.other_device;
+    why = id.empty() ? "the device at " + spec_.path + " gives no DeviceID (the MTi was " +
+                           device_id_ + "): not resumed"
+                     : "another MTi (DeviceID " + id + ", was " + device_id_ + ") is at " +
+                           spec_.path + ": not resumed";
+    return false;
+  }
+  if (device_id_.empty() && !id.empty()) device_id_ = id;  // the first DeviceID is the device's
+  if (full)
     session_.post_event(spec_.text + ": configured (Xbus: PacketCounter, SampleTimeFine, " +
                         "Acceleration at " + std::to_string(static_cast<int>(rate)) +
-                        " Hz acknowledged; " + std::to_string(cfg.retries()) + " re-sends)");
-    return true;
-  }
-  using Failure = xbus::Configurator::Failure;
-  why = cfg.failure() == Failure::kTimeout ? "Xbus configuration: no acknowledgement (time-out)"
-        : cfg.failure() == Failure::kDeviceError
-            ? "Xbus configuration: device error " + std::to_string(cfg.device_error())
-            : "Xbus configuration failed";
-  return false;
+                        " Hz acknowledged; " + std::to_string(cfg.retries()) + " re-sends" +
+                        (id.empty() ? "; no DeviceID" : "; DeviceID " + id) + ")");
+  return true;
 }
 
 Outcome Device::open_first() {

@@ -51,7 +51,8 @@ if(TARGET takens_cli)
   # device's link, would read that device's samples (seen in CI under ctest -j2 as ~100 samples
   # "received" but "late").
   set(kill_tests LiveCli.KillingAndRestartingTheFakeDeviceLosesNothingReceived
-    LiveCli.ThreeOutagesOfASuitHubSlipNoSample LiveCli.AnotherSuitHubAtTheSameLinkIsRefused)
+    LiveCli.ThreeOutagesOfASuitHubSlipNoSample LiveCli.AnotherSuitHubAtTheSameLinkIsRefused
+    LiveCli.AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack)
   list(JOIN kill_tests ":" kill_filter)
   takens_add_test(test_live_cli SOURCES test_live_cli.cpp LIBS takens::sim
     TEST_FILTER "-${kill_filter}")

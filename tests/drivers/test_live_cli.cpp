@@ -14,6 +14,7 @@
 #include <poll.h>
 #include <sys/wait.h>
 #include <unistd.h>
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <csignal>
@@ -725,6 +726,67 @@ TEST(LiveCli, AnotherSuitHubAtTheSameLinkIsRefused) {
             std::string::npos)
       << err;
   EXPECT_GT(summary_count(err, "samples of another device dropped)"), 0) << err;
+}
+
+// Issue 13.9: another MTi (another DeviceID) restarted on the same --link is refused at the
+// reopening, before a sample of it is read, and the session waits for the first: when the first
+// MTi comes back on the link it is reconnected and recorded. The other MTi streams another
+// site's column, so a row of it in the log would be far from the recorded site's values.
+TEST(LiveCli, AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack) {
+  const std::string link = tmp("mti_id");
+  const std::string rec = tmp("mti_rec.csv");
+  auto start_fake = [&](const char* device_id, const char* site, int i) {
+    return std::make_unique<Child>(
+        std::vector<std::string>{"fake-device", "--protocol", "xbus", "--loop", "--link", link,
+                                 "--sites", site, "--device-id", device_id, m5_log()},
+        tmp("mti_fake" + std::to_string(i) + ".err"));
+  };
+  auto fake = start_fake("0370AA01", "RightHand", 0);
+  const auto lines = fake->lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("mti_fake0.err"));
+  const std::string spec = split(lines[0], '\t').at(1);
+  EXPECT_EQ(spec, "xbus:" + link + "@921600=RightHand");
+  Child record({"record", spec, "--seconds", "11", "-o", rec}, tmp("mti_rec.err"),
+               tmp("mti_rec.out"));
+  std::this_thread::sleep_for(2500ms);
+  fake->signal(SIGKILL);
+  fake->wait(5s);
+  fake = start_fake("0370BB02", "LeftFoot", 1);  // another MTi at the name
+  ASSERT_EQ(fake->lines(1, 10s).size(), 1u) << slurp(tmp("mti_fake1.err"));
+  std::this_thread::sleep_for(3000ms);
+  fake->signal(SIGKILL);
+  fake->wait(5s);
+  fake = start_fake("0370AA01", "RightHand", 2);  // the first one again
+  ASSERT_EQ(fake->lines(1, 10s).size(), 1u) << slurp(tmp("mti_fake2.err"));
+  ASSERT_EQ(record.wait(30s), 0) << slurp(tmp("mti_rec.err"));
+  fake->signal(SIGTERM);
+  fake->wait(5s);
+  const std::string err = slurp(tmp("mti_rec.err"));
+  EXPECT_NE(err.find("another MTi (DeviceID 0370BB02, was 0370AA01)"), std::string::npos) << err;
+  EXPECT_GE(summary_count(err, "reopenings refused (another device)"), 1) << err;
+  EXPECT_NE(err.find("reconnected, resuming"), std::string::npos) << err;
+  EXPECT_NE(err.find("is MTi DeviceID 0370AA01 (checked at every reconnection"), std::string::npos)
+      << err;
+  const auto all = takens::sim::read_log(m5_log());
+  const auto got = takens::sim::read_log(rec);
+  // The source's RightHand column alone (the recording's one site).
+  const auto at = std::find(all.header.sites.begin(), all.header.sites.end(), "RightHand");
+  ASSERT_NE(at, all.header.sites.end());
+  const int k = static_cast<int>(at - all.header.sites.begin());
+  takens::sim::AccelerometerLog src = all;
+  src.header.sites = {"RightHand"};
+  src.accel = all.accel.middleRows(3 * k, 3);
+  src.present = all.present.middleRows(k, 1);
+  const auto ms = match(src, got);
+  // Two stretches of the first MTi (before the kill, after its return), nothing in between.
+  const auto r = runs(ms);
+  EXPECT_GE(r.size(), 2u) << err;
+  int stretches = ms.empty() ? 0 : 1;
+  for (std::size_t i = 1; i < ms.size(); ++i) stretches += ms[i].row - ms[i - 1].row >= 50;
+  EXPECT_EQ(stretches, 2) << err;
+  double worst = 0;
+  for (const auto& m : ms) worst = std::max(worst, m.error);
+  EXPECT_LE(worst, 1e-5) << "a row of the other MTi (another site's values) was written";
 }
 
 TEST(LiveCli, CtrlCEndsTheRecordingWithAWholeLastRow) {

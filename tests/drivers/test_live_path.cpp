@@ -21,6 +21,7 @@
 #include "takens/drivers/proto/hid_descriptor.hpp"
 #include "takens/drivers/proto/suit_sites.hpp"
 #include "takens/drivers/proto/witmotion_time.hpp"
+#include "takens/drivers/proto/xbus.hpp"
 #include "takens/drivers/reconnect.hpp"
 #include "takens/drivers/sample_source.hpp"
 #include "takens/drivers/spec.hpp"
@@ -616,6 +617,40 @@ TEST(SampleSource, XbusFreeAccelerationOnlyIsRefusedNotRecorded) {
   ASSERT_TRUE(why.has_value());
   EXPECT_NE(why->find("Acceleration"), std::string::npos) << *why;
   EXPECT_FALSE(src.take_refusal().has_value());  // said once
+}
+
+// Issue 13.9: each fake MTi port answers ReqDID with its own DeviceID, in config mode only (the
+// session asks for it after GoToConfig), so that a test can put another MTi at the same name.
+TEST(FakeEncoder, XbusPortsAnswerReqDidWithTheirDeviceIdInConfigMode) {
+  td::FakeDeviceSettings fs;
+  fs.protocol = td::Protocol::kXbus;
+  fs.sites = {"Root", "Head"};
+  fs.xbus_device_id = 0x0370AA00;
+  td::FakeEncoder enc(fs);
+  auto answers = [&](std::size_t port, std::span<const std::uint8_t> req) {
+    enc.bytes(port).clear();
+    enc.host_bytes(port, req);
+    td::xbus::Decoder dec;
+    std::span<const std::uint8_t> in(enc.bytes(port));
+    std::vector<std::pair<std::uint8_t, std::string>> got;
+    while (auto m = dec.next(in)) {
+      const auto id = td::xbus::device_id(*m);
+      got.push_back({m->mid, id ? std::string(td::xbus::device_id_text(*id).data()) : ""});
+    }
+    return got;
+  };
+  const auto rdid = td::xbus::req_did();
+  // Measuring: ReqDID is not answered with a DeviceID (an Error).
+  auto a = answers(0, rdid);
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(a[0].first, 0x42);
+  for (std::size_t p = 0; p < 2; ++p) {
+    answers(p, td::xbus::go_to_config());
+    a = answers(p, rdid);
+    ASSERT_EQ(a.size(), 1u);
+    EXPECT_EQ(a[0].first, 0x01);
+    EXPECT_EQ(a[0].second, p == 0 ? "0370AA00" : "0370AA01");
+  }
 }
 
 }  // namespace

@@ -40,6 +40,7 @@ struct FakeArgs {
   double linger = 0.5;
   double delay = 0;
   std::string hub_serial = "FAKE0001";
+  std::string device_id = "03F00001";
 };
 
 // The directory where running fake devices announce themselves to `takens devices`.
@@ -69,6 +70,14 @@ void add_fake_device_command(CLI::App& app) {
   cmd->add_option("--sites", a->sites, "the sites to stream (M1/M5/M17 or names); default all");
   cmd->add_option("--batch", a->batch, "suit: samples per batch")->capture_default_str();
   cmd->add_option("--hub-serial", a->hub_serial, "suit: the serial number the hub's Identity gives")
+      ->capture_default_str();
+  cmd->add_option("--device-id", a->device_id,
+                  "xbus: the DeviceID (hex) the first port answers to ReqDID (port p: + p)")
+      ->check([](const std::string& v) {
+        const bool hex = !v.empty() && v.size() <= 8 &&
+                         v.find_first_not_of("0123456789abcdefABCDEF") == std::string::npos;
+        return hex ? std::string() : "expected 1 to 8 hex digits";
+      })
       ->capture_default_str();
   cmd->add_option("--seconds", a->seconds,
                   "stop after this long (0: at the log's end, or never "
@@ -103,6 +112,7 @@ void add_fake_device_command(CLI::App& app) {
     for (std::size_t s : chosen) fs_.sites.push_back(header.sites[s]);
     fs_.batch = a->batch;
     fs_.hub_serial = a->hub_serial;
+    fs_.xbus_device_id = static_cast<std::uint32_t>(std::stoul(a->device_id, nullptr, 16));
     fs_.sample_period_us = static_cast<std::uint32_t>(period_us);
     auto dev = td::FakeDevice::open(fs_, a->link);
     if (!dev) throw sim::Error(dev.error().message);

@@ -37,7 +37,7 @@ const char* no_identity(drivers::Protocol p) {
     case drivers::Protocol::kWitmotion:
       return "WitMotion sends no identity";
     case drivers::Protocol::kXbus:
-      return "an MTi gives its DeviceID only in configuration mode, which is not asked for";
+      return "the MTi gave no DeviceID: GoToConfig or ReqDID unanswered";
     case drivers::Protocol::kSuit:
       return "the hub sent no Identity message";
     case drivers::Protocol::kHid:

@@ -452,6 +452,36 @@ std::array<std::uint8_t, 5> go_to_measurement() {
   return m;
 }
 
+std::array<std::uint8_t, 5> req_did() {
+  std::array<std::uint8_t, 5> m{};
+  encode_message(static_cast<std::uint8_t>(Mid::kReqDid), {}, m);
+  return m;
+}
+
+std::optional<DeviceId> device_id(const Message& m) {
+  if (!m.is(Mid::kDeviceId) && !m.is(Mid::kInitMtResults)) return std::nullopt;
+  if (m.data.size() != 4 && m.data.size() != 8) return std::nullopt;
+  DeviceId id;
+  id.size = static_cast<std::uint8_t>(m.data.size());
+  std::memcpy(id.bytes.data(), m.data.data(), m.data.size());
+  return id;
+}
+
+std::array<char, 17> device_id_text(const DeviceId& id) {
+  static constexpr char kHex[] = "0123456789ABCDEF";
+  std::array<char, 17> t{};
+  for (std::size_t i = 0; i < id.size && i < id.bytes.size(); ++i) {
+    t[2 * i] = kHex[id.bytes[i] >> 4];
+    t[2 * i + 1] = kHex[id.bytes[i] & 0x0F];
+  }
+  return t;
+}
+
+std::size_t encode_device_id(const DeviceId& id, std::span<std::uint8_t> out) {
+  return encode_message(static_cast<std::uint8_t>(Mid::kDeviceId),
+                        std::span<const std::uint8_t>(id.bytes.data(), id.size), out);
+}
+
 std::size_t encode_mtdata2_acceleration(std::uint16_t packet_counter,
                                         std::uint32_t sample_time_fine,
                                         const std::array<double, 3>& accel_mps2,

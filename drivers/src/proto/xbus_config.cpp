@@ -14,6 +14,12 @@ ConfiguratorSettings acceleration_settings(std::uint16_t rate_hz) {
   return s;
 }
 
+ConfiguratorSettings identify_settings() {
+  ConfiguratorSettings s;
+  s.request_device_id = true;
+  return s;
+}
+
 void Configurator::fail(Failure f) {
   state_ = State::kFailed;
   failure_ = f;
@@ -28,6 +34,12 @@ void Configurator::enter(State s, std::uint64_t now_ms) {
   switch (s) {
     case State::kAwaitConfigAck: {
       const auto m = go_to_config();
+      std::memcpy(request_.data(), m.data(), m.size());
+      request_size_ = m.size();
+      break;
+    }
+    case State::kAwaitDeviceId: {
+      const auto m = req_did();
       std::memcpy(request_.data(), m.data(), m.size());
       request_size_ = m.size();
       break;
@@ -51,13 +63,20 @@ void Configurator::enter(State s, std::uint64_t now_ms) {
   }
 }
 
+Configurator::State Configurator::after_device_id() const {
+  return settings_.output_count > 0 ? State::kAwaitOutputAck : State::kAwaitMeasurementAck;
+}
+
 void Configurator::start(std::uint64_t now_ms) {
   failure_ = Failure::kNone;
+  config_acked_ = false;
+  device_id_.reset();
   device_error_ = 0;
   ack_output_size_ = 0;
   retries_total_ = 0;
   ignored_ = 0;
-  if (settings_.output_count == 0 || settings_.output_count > ConfiguratorSettings::kMaxOutputs) {
+  if ((settings_.output_count == 0 && !settings_.request_device_id) ||
+      settings_.output_count > ConfiguratorSettings::kMaxOutputs) {
     fail(Failure::kBadSettings);
     return;
   }
@@ -69,6 +88,11 @@ void Configurator::on_message(const Message& m, std::uint64_t now_ms) {
     ++ignored_;
     return;
   }
+  if (state_ == State::kAwaitDeviceId && (m.is(Mid::kError) || m.is(Mid::kDeviceId))) {
+    device_id_ = xbus::device_id(m);  // an Error, or a malformed answer: no DeviceID, go on
+    enter(after_device_id(), now_ms);
+    return;
+  }
   if (m.is(Mid::kError)) {
     device_error_ = m.data.empty() ? 0 : m.data[0];
     fail(Failure::kDeviceError);
@@ -77,7 +101,8 @@ void Configurator::on_message(const Message& m, std::uint64_t now_ms) {
   switch (state_) {
     case State::kAwaitConfigAck:
       if (m.is(Mid::kGoToConfigAck)) {
-        enter(State::kAwaitOutputAck, now_ms);
+        config_acked_ = true;
+        enter(settings_.request_device_id ? State::kAwaitDeviceId : after_device_id(), now_ms);
         return;
       }
       break;
@@ -102,16 +127,19 @@ void Configurator::on_message(const Message& m, std::uint64_t now_ms) {
 }
 
 std::span<const std::uint8_t> Configurator::poll(std::uint64_t now_ms) {
-  if (state_ != State::kAwaitConfigAck && state_ != State::kAwaitOutputAck &&
-      state_ != State::kAwaitMeasurementAck)
+  if (state_ != State::kAwaitConfigAck && state_ != State::kAwaitDeviceId &&
+      state_ != State::kAwaitOutputAck && state_ != State::kAwaitMeasurementAck)
     return {};
   if (!send_due_) {
     if (now_ms < deadline_ms_) return {};
-    if (attempts_ > settings_.max_retries) {
+    if (attempts_ <= settings_.max_retries) {
+      ++retries_total_;
+    } else if (state_ == State::kAwaitDeviceId) {
+      enter(after_device_id(), now_ms);  // no DeviceID: the sequence goes on without it
+    } else {
       fail(Failure::kTimeout);
       return {};
     }
-    ++retries_total_;
   }
   ++attempts_;
   send_due_ = false;

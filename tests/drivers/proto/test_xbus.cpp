@@ -492,6 +492,114 @@ TEST(XbusConfigurator, RejectsEmptySettings) {
   EXPECT_TRUE(c.poll(0).empty());
 }
 
+// Issue 13.9: the DeviceID tells one MTi from another at a reconnection.
+TEST(XbusConfigurator, IdentifyOnlyAsksForTheDeviceIdAndReturnsToMeasurement) {
+  xb::Configurator c(xb::identify_settings());
+  c.start(0);
+  const auto gtc = xb::go_to_config(), rdid = xb::req_did(), gtm = xb::go_to_measurement();
+  auto tx = c.poll(0);
+  EXPECT_TRUE(std::equal(tx.begin(), tx.end(), gtc.begin(), gtc.end()));
+  c.on_message(msg(0x31), 5);
+  EXPECT_TRUE(c.config_acknowledged());
+  EXPECT_EQ(c.state(), xb::Configurator::State::kAwaitDeviceId);
+  tx = c.poll(5);
+  EXPECT_TRUE(std::equal(tx.begin(), tx.end(), rdid.begin(), rdid.end()));
+  const std::uint8_t id[] = {0x03, 0x70, 0x03, 0xF8};
+  c.on_message(msg(0x01, id), 6);
+  tx = c.poll(6);  // no output configuration: straight back to measurement
+  EXPECT_TRUE(std::equal(tx.begin(), tx.end(), gtm.begin(), gtm.end()));
+  c.on_message(msg(0x11), 7);
+  EXPECT_EQ(c.state(), xb::Configurator::State::kDone);
+  ASSERT_TRUE(c.device_id());
+  EXPECT_STREQ(xb::device_id_text(*c.device_id()).data(), "037003F8");
+}
+
+TEST(XbusConfigurator, AnUnansweredOrRefusedReqDidStillEndsInMeasurement) {
+  for (const bool refused : {false, true}) {
+    auto s = xb::identify_settings();
+    s.timeout_ms = 100;
+    s.max_retries = 1;
+    xb::Configurator c(s);
+    c.start(0);
+    c.poll(0);
+    c.on_message(msg(0x31), 1);
+    EXPECT_EQ(c.poll(1)[2], 0x00);  // ReqDID
+    if (refused) {
+      const std::uint8_t code[] = {0x04};
+      c.on_message(msg(0x42, code), 2);
+    } else {
+      EXPECT_EQ(c.poll(101)[2], 0x00);  // re-sent once
+      EXPECT_TRUE(c.poll(150).empty());
+    }
+    const auto tx = c.poll(refused ? 2 : 201);  // given up: GoToMeasurement, no failure
+    ASSERT_EQ(tx.size(), 5u) << refused;
+    EXPECT_EQ(tx[2], 0x10) << refused;
+    c.on_message(msg(0x11), 210);
+    EXPECT_EQ(c.state(), xb::Configurator::State::kDone) << refused;
+    EXPECT_FALSE(c.device_id()) << refused;
+  }
+}
+
+TEST(XbusConfigurator, FullConfigurationWithTheDeviceId) {
+  auto s = xb::acceleration_settings(100);
+  s.request_device_id = true;
+  xb::Configurator c(s);
+  c.start(0);
+  c.poll(0);
+  c.on_message(msg(0x31), 1);
+  EXPECT_EQ(c.poll(1)[2], 0x00);
+  const std::uint8_t id[] = {0x01, 0x23, 0x45, 0x67, 0x89, 0xAB, 0xCD, 0xEF};  // 8 bytes
+  c.on_message(msg(0x01, id), 2);
+  EXPECT_EQ(c.poll(2)[2], 0xC0);
+  c.on_message(msg(0xC1), 3);
+  EXPECT_EQ(c.poll(3)[2], 0x10);
+  c.on_message(msg(0x11), 4);
+  EXPECT_EQ(c.state(), xb::Configurator::State::kDone);
+  ASSERT_TRUE(c.device_id());
+  EXPECT_STREQ(xb::device_id_text(*c.device_id()).data(), "0123456789ABCDEF");
+}
+
+TEST(XbusConfigurator, NoAnswerToGoToConfigIsATimeOutBeforeConfigMode) {
+  auto s = xb::identify_settings();
+  s.timeout_ms = 100;
+  s.max_retries = 0;
+  xb::Configurator c(s);
+  c.start(0);
+  c.poll(0);
+  EXPECT_TRUE(c.poll(100).empty());
+  EXPECT_EQ(c.failure(), xb::Configurator::Failure::kTimeout);
+  EXPECT_FALSE(c.config_acknowledged());
+}
+
+// The real MTi-300's InitMTResults (0x03) holds the DeviceID that MT Manager shows
+// ("Device ID: 037003F8" in ../shared/data/xsens/mti300-decoded.md); DeviceID (0x01) carries it
+// the same way; ReqDID is the 5-byte request.
+TEST(XbusDeviceId, RealMti300InitMtResultsAndTheDeviceIdMessage) {
+  const auto lines = golden();
+  std::optional<xb::DeviceId> id;
+  for (const auto& l : lines) {
+    xb::Message m;
+    std::size_t used = 0;
+    if (xb::parse_message(l, m, used) == xb::ParseStatus::kOk && m.is(xb::Mid::kInitMtResults))
+      id = xb::device_id(m);
+  }
+  ASSERT_TRUE(id) << "no InitMTResults in the capture";
+  EXPECT_STREQ(xb::device_id_text(*id).data(), "037003F8");
+  std::array<std::uint8_t, 16> buf{};
+  const std::size_t n = xb::encode_device_id(*id, buf);
+  EXPECT_EQ(takens::test::hex_string({buf.begin(), buf.begin() + static_cast<long>(n)}),
+            "FAFF0104037003F88E");
+  xb::Message m;
+  std::size_t used = 0;
+  ASSERT_EQ(xb::parse_message(std::span(buf.data(), n), m, used), xb::ParseStatus::kOk);
+  EXPECT_EQ(xb::device_id(m), id);
+  const auto rd = xb::req_did();
+  EXPECT_EQ(takens::test::hex_string({rd.begin(), rd.end()}), "FAFF000001");
+  const std::uint8_t three[] = {1, 2, 3};  // neither 4 nor 8 bytes: not a DeviceID
+  EXPECT_FALSE(xb::device_id(msg(0x01, three)));
+  EXPECT_FALSE(xb::device_id(msg(0x36, std::span(buf.data() + 4, 4))));
+}
+
 // Found by fuzz_xbus: the long length form may announce fewer than 255 bytes; it is legal and
 // its wire size is reported as sent.
 TEST(Xbus, LongLengthFormWithShortData) {

@@ -9,9 +9,12 @@
 // Identity before the first batch and every 5 s of device time (docs/suit-protocol.md). A sample
 // missing in the row is not sent (WitMotion, Xbus: the packet counter still advances) or flagged
 // missing (suit). The Xbus port answers the configuration sequence (GoToConfig,
-// SetOutputConfiguration, GoToMeasurement acknowledged; anything else: Error 0x42 code 4) and sends
-// MTData2 only in measurement mode; WitMotion's configuration writes have no answer in the
-// protocol.
+// SetOutputConfiguration, GoToMeasurement acknowledged; ReqDID in config mode answered with its
+// DeviceID; anything else: Error 0x42 code 4) and sends MTData2 only in measurement mode;
+// WitMotion's configuration writes have no answer in the protocol.
+//
+// It sits beside session.hpp, not in io/ or proto/: like the session it joins the two (the
+// protocols' encoders, proto/, on pseudo-terminals, io/pty), in the other direction.
 //
 // Cost: one pseudo-terminal per port and a byte buffer each; encoding is pure (FakeEncoder).
 #pragma once
@@ -31,11 +34,12 @@
 namespace takens::drivers {
 
 struct FakeDeviceSettings {
-  Protocol protocol = Protocol::kWitmotion;  // witmotion, xbus or suit
-  std::vector<std::string> sites;            // the site of each sample column
-  int batch = 1;                             // suit: samples per batch
-  std::uint32_t sample_period_us = 10000;    // suit: the batches' sample period
-  std::string hub_serial = "FAKE0001";       // suit: the Identity's serial
+  Protocol protocol = Protocol::kWitmotion;   // witmotion, xbus or suit
+  std::vector<std::string> sites;             // the site of each sample column
+  int batch = 1;                              // suit: samples per batch
+  std::uint32_t sample_period_us = 10000;     // suit: the batches' sample period
+  std::string hub_serial = "FAKE0001";        // suit: the Identity's serial
+  std::uint32_t xbus_device_id = 0x03F00001;  // Xbus: port p answers ReqDID with this + p
 };
 
 // The pure half: rows in, each port's bytes out. Its errors (too many sites, a batch beyond the

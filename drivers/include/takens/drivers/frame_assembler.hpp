@@ -10,8 +10,9 @@
 // that moment), and the first frame waits `max_latency_us` after the first sample, so the offset
 // estimate has settled before frame times are fixed.
 //
-// Cost: fixed capacity (kMaxSensors = 32 sensors, kQueueCapacity pending samples each: about
-// 165 KB, so allocate it once rather than on a small stack), no allocation; push() is O(1),
+// Cost: fixed capacity (kMaxSensors sensors, kQueueCapacity pending samples each: its size is
+// in drivers/README.md, Sizes; allocate it once rather than on a small stack), no allocation;
+// push() is O(1),
 // pop() O(sensors x pending). Pure: the caller passes the times.
 #pragma once
 

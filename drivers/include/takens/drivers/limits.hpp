@@ -8,7 +8,7 @@
 
 namespace takens::drivers {
 
-// The 17 joints of M17 with margin (a Frame is about 1 KB at this capacity).
+// The 17 joints of M17 with margin (the size of a Frame at this capacity: drivers/README.md).
 inline constexpr std::size_t kMaxSensors = 32;
 
 }  // namespace takens::drivers

@@ -7,8 +7,9 @@
 // batch timestamp + k * sample period; Identity messages give the hub's serial) and HID (one
 // input report per read, no device time).
 //
-// Cost: pure (no I/O, no clock); the decoders' fixed state (about 14 KB, mostly the suit
-// decoder's frame buffer); feed() appends to the caller's vector and allocates only when it grows.
+// Cost: pure (no I/O, no clock); the decoders' fixed state (mostly the suit decoder's frame
+// buffer and message; sizes in drivers/README.md, Sizes); feed() appends to the caller's vector
+// and allocates only when it grows.
 #pragma once
 
 #include "takens/drivers/frame_assembler.hpp"

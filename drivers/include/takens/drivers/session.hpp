@@ -5,14 +5,15 @@
 // sensor (a restarted device clock re-based) and a ReconnectPolicy: a device that vanishes is
 // reported, closed and reopened with back-off, and frames go on meanwhile with its samples
 // marked missing. A reopened device must be the one that was there (LinkIdentity: a USB
-// adapter's port path and serial number; a suit hub's Identity serial); another one is refused
-// and reported, and the session keeps trying for the first. WitMotion and Xbus carry no identity
-// in their sample stream, so on a pseudo-terminal or a serial port that is not on USB nothing
-// tells two sensors apart: `identity_checked()` says so, and `record` prints it.
+// adapter's port path and serial number; an MTi's DeviceID, asked for at every opening; a suit
+// hub's Identity serial, checked when its Identity comes); another one is refused and reported,
+// and the session keeps trying for the first. WitMotion carries no identity, so on a
+// pseudo-terminal or a serial port that is not on USB nothing tells two WitMotion sensors apart
+// (nor an MTi that does not answer ReqDID): `identity_checked()` says so, and `record` prints it.
 //
 // Cost: one thread per device, each with a 4 KB read buffer and its decoders; the caller's
-// thread runs the frame assembler (about 165 KB, allocated once); samples cross threads through
-// one mutex-guarded vector, swapped every 2 ms.
+// thread runs the frame assembler (allocated once; drivers/README.md, Sizes); samples cross threads
+// through one mutex-guarded vector, swapped every 2 ms.
 #pragma once
 
 #include "takens/drivers/device_clock.hpp"
@@ -47,7 +48,7 @@ struct DeviceCounters {
   std::atomic<std::uint64_t> sequence_gaps{0};    // samples the device counted but never sent
   std::atomic<std::uint64_t> disconnects{0};
   std::atomic<std::uint64_t> reconnects{0};
-  std::atomic<std::uint64_t> other_device{0};     // reopened, but another device: refused
+  std::atomic<std::uint64_t> other_device{0};     // reopened, but another (or unproven) device
   std::atomic<std::uint64_t> foreign_samples{0};  // from another suit hub at the name: dropped
   std::atomic<bool> connected{false};
 };
@@ -57,9 +58,11 @@ struct SessionSettings {
   std::uint32_t max_latency_us = 100000;      // assembler: a frame waits at most this long
   std::uint32_t discovery_timeout_ms = 3000;  // a suit hub must send a batch within this
   std::uint32_t backoff_min_ms = 100, backoff_max_ms = 2000;
-  // Configure the devices at every (re)connection: Xbus GoToConfig -> SetOutputConfiguration
-  // (PacketCounter, SampleTimeFine, Acceleration at rate_hz) -> GoToMeasurement with acks and
-  // retries; WitMotion unlock, output content (time, acceleration) and rate (no acks exist).
+  // Configure the devices at every (re)connection: Xbus GoToConfig -> ReqDID ->
+  // SetOutputConfiguration (PacketCounter, SampleTimeFine, Acceleration at rate_hz) ->
+  // GoToMeasurement with acks and retries; WitMotion unlock, output content (time,
+  // acceleration) and rate (no acks exist). Without it an MTi is still taken to config mode
+  // and back at every opening, for its DeviceID (GoToConfig -> ReqDID -> GoToMeasurement).
   bool configure = false;
   // Set (by a signal handler, say) to end a suit hub's discovery or a configuration early.
   const std::atomic<bool>* cancel = nullptr;
@@ -137,7 +140,8 @@ class Device {
   std::size_t sensors() const { return source_.sensors(); }
   const std::vector<std::uint8_t>& hub_site_ids() const { return source_.hub_site_ids(); }
   // What tells this device from another at its name: "USB 1-2 serial A1B2", "suit hub serial
-  // FAKE0001", or nullopt when nothing does (WitMotion or Xbus on a pty or a non-USB port).
+  // FAKE0001", "MTi DeviceID 037003F8", or nullopt when nothing does (WitMotion, or an MTi that
+  // gave no DeviceID, on a pty or a non-USB port).
   std::optional<std::string> identity() const;
   bool identity_checked() const { return identity().has_value(); }
 
@@ -145,7 +149,8 @@ class Device {
   friend class Session;
   Outcome open_first();  // the first open, and a suit hub's discovery
   bool try_open(std::string& why);
-  bool configure(std::string& why);  // on the open serial link
+  bool configure_witmotion(std::string& why);  // on the open serial link
+  bool open_xbus(std::string& why);            // DeviceID (checked), configuration
   bool cancelled() const;
   void start();
   void stop();
@@ -163,6 +168,7 @@ class Device {
   bool have_first_identity_ = false;
   std::string hub_serial_;          // suit: the first Identity's serial (empty: none seen)
   bool awaiting_identity_ = false;  // suit: another hub was here; take nothing until it is ours
+  std::string device_id_;           // Xbus: the first DeviceID answered (empty: none yet)
   std::vector<DeviceClock> clocks_;
   std::vector<SourceSample> decoded_;
   std::vector<TimedSample> released_;

@@ -5,7 +5,7 @@
 // Here: COBS and the CRC, one encoder per message type, and a streaming decoder.
 //
 // Cost: the decoder holds one encoded-frame buffer (kMaxEncodedSize bytes) and one decoded
-// Message (about 6.8 KB, fixed capacity: kMaxSensors sensors x kMaxSamples samples); no
+// Message (fixed capacity: kMaxSensors sensors x kMaxSamples samples); no
 // allocation; each byte is copied once into the buffer and decoded once at its delimiter. A
 // frame spoiled by garbage or corruption is lost whole and the decoder resynchronises at the
 // next 0x00. Encoders write into caller-provided spans and allocate nothing.

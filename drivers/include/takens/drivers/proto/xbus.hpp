@@ -2,7 +2,7 @@
 // `FA FF MID LEN [LENH LENL when LEN = 0xFF] data CS`, a decoder of MTData2 (0x36) data items
 // into SI values, and encoders of the configuration messages.
 //
-// Cost: the message decoder holds one buffer of kMaxDataLength + 7 bytes (about 2 KB), allocates
+// Cost: the message decoder holds one buffer of kMaxDataLength + 7 bytes, allocates
 // nothing and touches each byte once; after a bad checksum it re-scans the bytes it already holds
 // for the next preamble (so a valid message hidden in a corrupt one is still found). A message's
 // data span points into the decoder's buffer and is valid until the next call to next().
@@ -274,6 +274,24 @@ std::size_t encode_message(std::uint8_t mid, std::span<const std::uint8_t> data,
 
 std::array<std::uint8_t, 5> go_to_config();       // FA FF 30 00 D1
 std::array<std::uint8_t, 5> go_to_measurement();  // FA FF 10 00 F1
+std::array<std::uint8_t, 5> req_did();            // FA FF 00 00 01 (answered in config mode)
+
+// --- Device identifier ---------------------------------------------------------------------
+
+// What tells one MTi from another: its DeviceID, 4 bytes big endian (8 on the MTi 600 series
+// and later), printed by MT Manager in upper-case hex ("037003F8"). An MTi sends it in a
+// DeviceID message (0x01, the answer to ReqDID 0x00) and in InitMTResults (0x03).
+struct DeviceId {
+  std::array<std::uint8_t, 8> bytes{};
+  std::uint8_t size = 0;  // 4 or 8
+  bool operator==(const DeviceId&) const = default;
+};
+// The DeviceID that `m` carries, if it is a DeviceID or InitMTResults message of 4 or 8 bytes.
+std::optional<DeviceId> device_id(const Message& m);
+// As MT Manager prints it: "037003F8".
+std::array<char, 17> device_id_text(const DeviceId& id);
+// A DeviceID message (0x01) holding `id`; 0 when out is too small.
+std::size_t encode_device_id(const DeviceId& id, std::span<std::uint8_t> out);
 
 struct OutputSetting {
   std::uint16_t data_id = 0;  // with precision/frame bits

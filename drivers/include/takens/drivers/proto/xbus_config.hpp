@@ -1,7 +1,12 @@
-// The Xbus configuration sequence GoToConfig -> SetOutputConfiguration -> GoToMeasurement as a
-// pure state machine: it is fed decoded messages and the current time and says which bytes to
-// send next. Each request waits for its acknowledgement (MID + 1) for `timeout_ms`, is re-sent up
-// to `max_retries` times, and an Error message (0x42) ends the sequence with the device's code.
+// The Xbus configuration sequence GoToConfig -> [ReqDID] -> [SetOutputConfiguration] ->
+// GoToMeasurement as a pure state machine: it is fed decoded messages and the current time and
+// says which bytes to send next. Each request waits for its acknowledgement (MID + 1) for
+// `timeout_ms`, is re-sent up to `max_retries` times, and an Error message (0x42) ends the
+// sequence with the device's code. ReqDID (asked for with request_device_id) is the exception:
+// a device that does not answer it, or answers with an Error, has no known DeviceID and the
+// sequence goes on, so that the device is always taken back to measurement. With no outputs the
+// sequence only asks for the DeviceID (identify_settings()): what a session does at every
+// opening of an MTi, to tell it from another MTi at the same name.
 //
 // Cost: no I/O, no allocation; the pending request (at most kMaxRequestSize bytes) is held inside.
 #pragma once
@@ -9,6 +14,7 @@
 #include <array>
 #include <cstddef>
 #include <cstdint>
+#include <optional>
 #include <span>
 
 #include "takens/drivers/proto/xbus.hpp"
@@ -21,16 +27,21 @@ struct ConfiguratorSettings {
   std::size_t output_count = 0;
   std::uint32_t timeout_ms = 500;  // per attempt
   std::uint8_t max_retries = 3;    // re-sends after the first attempt
+  bool request_device_id = false;  // ReqDID in config mode (device_id() holds the answer)
 };
 
 // Acceleration (float32, ENU) at rate_hz plus PacketCounter and SampleTimeFine with every sample.
 ConfiguratorSettings acceleration_settings(std::uint16_t rate_hz);
+// Only the DeviceID: GoToConfig -> ReqDID -> GoToMeasurement, the output configuration left as
+// the device has it.
+ConfiguratorSettings identify_settings();
 
 class Configurator {
  public:
   enum class State : std::uint8_t {
     kIdle,
     kAwaitConfigAck,
+    kAwaitDeviceId,
     kAwaitOutputAck,
     kAwaitMeasurementAck,
     kDone,
@@ -54,6 +65,10 @@ class Configurator {
   std::uint8_t device_error() const { return device_error_; }  // code of an Error (0x42)
   std::uint32_t retries() const { return retries_total_; }
   std::uint32_t ignored_messages() const { return ignored_; }  // e.g. MTData2 still streaming
+  // Whether the device acknowledged GoToConfig (it speaks Xbus and is in config mode or was).
+  bool config_acknowledged() const { return config_acked_; }
+  // The DeviceID it answered to ReqDID (nullopt: not asked, not answered, or refused).
+  const std::optional<DeviceId>& device_id() const { return device_id_; }
   // The OutputConfiguration the device acknowledged (its data echoes the settings it took).
   std::span<const std::uint8_t> acknowledged_output() const {
     return std::span(ack_output_.data(), ack_output_size_);
@@ -61,6 +76,7 @@ class Configurator {
 
  private:
   void enter(State s, std::uint64_t now_ms);
+  State after_device_id() const;
   void fail(Failure f);
   ConfiguratorSettings settings_;
   State state_ = State::kIdle;
@@ -73,6 +89,8 @@ class Configurator {
   std::uint8_t attempts_ = 0;
   std::uint32_t retries_total_ = 0;
   std::uint32_t ignored_ = 0;
+  bool config_acked_ = false;
+  std::optional<DeviceId> device_id_;
   std::array<std::uint8_t, ConfiguratorSettings::kMaxOutputs * 4> ack_output_{};
   std::size_t ack_output_size_ = 0;
 };
