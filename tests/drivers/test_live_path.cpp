@@ -335,6 +335,40 @@ TEST(LinkIdentity, ATtyUsbAdapterIsFoundInSysfs) {
   fs::remove_all(root);
 }
 
+// A hidraw node of a USB HID sensor (below the interface, its HID device, then hidraw/hidraw3)
+// and a USB device named by its port path (a suit hub, hidapi's usb: paths) have theirs too.
+TEST(LinkIdentity, AHidrawNodeAndAUsbPortAreFoundInSysfs) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(testing::TempDir()) / ("sysfs_hid_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  const fs::path usb = root / "sys/devices/pci0000:00/usb3/3-1.4";
+  const fs::path hid = usb / "3-1.4:1.0/0003:1022:0001.0007";
+  fs::create_directories(hid / "hidraw/hidraw3");
+  std::ofstream(usb / "busnum") << "3\n";
+  std::ofstream(usb / "devpath") << "1.4\n";
+  std::ofstream(usb / "serial") << "SH-0042\n";
+  fs::create_directories(root / "sys/class/hidraw/hidraw3");
+  fs::create_directory_symlink(hid, root / "sys/class/hidraw/hidraw3/device");
+  fs::create_directories(root / "sys/bus/usb/devices");
+  fs::create_directory_symlink(usb, root / "sys/bus/usb/devices/3-1.4");
+  fs::create_directories(root / "dev");
+  std::ofstream(root / "dev/hidraw3") << "";
+  const auto id =
+      td::device_usb_identity((root / "dev/hidraw3").string(), "hidraw", (root / "sys").string());
+  EXPECT_EQ(id.usb_port_path, "3-1.4");
+  EXPECT_EQ(id.usb_serial, "SH-0042");
+  EXPECT_EQ(id.text(), "USB 3-1.4 serial SH-0042");
+  const auto port = td::usb_port_identity("3-1.4", (root / "sys").string());
+  EXPECT_EQ(port.usb_port_path, "3-1.4");
+  EXPECT_EQ(port.usb_serial, "SH-0042");
+  // Another hidraw node that sysfs does not put on USB (an I2C sensor hub): nothing known.
+  std::ofstream(root / "dev/hidraw4") << "";
+  EXPECT_FALSE(
+      td::device_usb_identity((root / "dev/hidraw4").string(), "hidraw", (root / "sys").string())
+          .known());
+  fs::remove_all(root);
+}
+
 // --- the protocol glue -------------------------------------------------------------------
 
 // Feeds `bytes` in chunks of 1..max_chunk with arrival time = byte offset (us).

@@ -41,7 +41,7 @@ const char* no_identity(drivers::Protocol p) {
     case drivers::Protocol::kSuit:
       return "the hub sent no Identity message";
     case drivers::Protocol::kHid:
-      return "hidraw gives no serial number here";
+      return "HID reports carry no identity";
   }
   return "?";
 }

@@ -36,15 +36,23 @@ std::string first_line(const fs::path& p) {
 }
 }  // namespace
 
-LinkIdentity tty_usb_identity(const std::string& tty_path, const std::string& sysfs) {
+LinkIdentity usb_port_identity(const std::string& port_path, const std::string& sysfs) {
+  LinkIdentity id;
+  id.usb_port_path = port_path;
+  id.usb_serial = first_line(fs::path(sysfs) / "bus/usb/devices" / port_path / "serial");
+  return id;
+}
+
+LinkIdentity device_usb_identity(const std::string& dev_path, const std::string& cls,
+                                 const std::string& sysfs) {
   LinkIdentity id;
   std::error_code ec;
-  const fs::path dev = fs::canonical(tty_path, ec);
+  const fs::path dev = fs::canonical(dev_path, ec);
   if (ec) return id;
-  fs::path p = fs::canonical(fs::path(sysfs) / "class/tty" / dev.filename() / "device", ec);
+  fs::path p = fs::canonical(fs::path(sysfs) / "class" / cls / dev.filename() / "device", ec);
   if (ec) return id;
-  // Up from the tty's device (a USB interface "1-2:1.0", or the adapter's port below it) to the
-  // first USB device: the directory with a `busnum`; its name is the port path.
+  // Up from the node's device (a USB interface "1-2:1.0", a tty port or a HID device below it)
+  // to the first USB device: the directory with a `busnum`; its name is the port path.
   for (int up = 0; up < 6 && !p.empty() && p != p.root_path(); ++up, p = p.parent_path())
     if (fs::exists(p / "busnum", ec) && fs::exists(p / "devpath", ec)) {
       id.usb_port_path = p.filename().string();
@@ -69,7 +77,11 @@ Result<Link> Link::open(const DeviceSpec& spec) {
                    "descriptor"};
     link.hid_layout_ = acc;
     link.hid_.emplace(std::move(*h));
-    // hidraw nodes and hidapi's libusb paths carry no USB serial through this interface.
+    // hidapi's libusb paths name the port ("usb:1-3:1.0"); a hidraw node's is found in sysfs.
+    if (spec.path.rfind("usb:", 0) == 0)
+      link.identity_ = usb_port_identity(spec.path.substr(4, spec.path.find(':', 4) - 4));
+    else
+      link.identity_ = device_usb_identity(spec.path, "hidraw");
   } else if (spec.protocol == Protocol::kSuit && spec.usb) {
     auto ctx = UsbContext::create();
     if (!ctx) return ctx.error();
@@ -77,8 +89,7 @@ Result<Link> Link::open(const DeviceSpec& spec) {
     if (!u) return u.error();
     link.usb_ctx_.emplace(std::move(*ctx));
     link.usb_.emplace(std::move(*u));
-    link.identity_.usb_port_path = spec.path;
-    link.identity_.usb_serial = first_line(fs::path("/sys/bus/usb/devices") / spec.path / "serial");
+    link.identity_ = usb_port_identity(spec.path);
   } else {
     SerialSettings ss;
     ss.baud = spec.baud;

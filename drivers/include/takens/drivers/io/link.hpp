@@ -34,10 +34,18 @@ struct LinkIdentity {
 // Whether `now` may be the device that `first` was: every field both know must agree.
 bool same_device(const LinkIdentity& first, const LinkIdentity& now);
 
-// The USB identity of a tty (/dev/ttyUSB0, or a symbolic link to one) from sysfs: the USB device
-// above /sys/class/tty/NAME/device and its `serial`; empty fields when there is none. `sysfs` is
-// the root (umockdev's testbed puts it elsewhere).
-LinkIdentity tty_usb_identity(const std::string& tty_path, const std::string& sysfs = "/sys");
+// The USB identity of a device node of sysfs class `cls` ("tty": /dev/ttyUSB0; "hidraw":
+// /dev/hidraw3; or a symbolic link to one): the USB device above /sys/class/CLS/NAME/device and
+// its `serial`; empty fields when there is none (a pty, an I2C sensor hub). `sysfs` is the root
+// (umockdev's testbed puts it elsewhere).
+LinkIdentity device_usb_identity(const std::string& dev_path, const std::string& cls,
+                                 const std::string& sysfs = "/sys");
+inline LinkIdentity tty_usb_identity(const std::string& tty_path,
+                                     const std::string& sysfs = "/sys") {
+  return device_usb_identity(tty_path, "tty", sysfs);
+}
+// The USB device at a port path ("1-2.3"): the path and its `serial` from sysfs.
+LinkIdentity usb_port_identity(const std::string& port_path, const std::string& sysfs = "/sys");
 
 class Link {
  public:
