@@ -6,7 +6,7 @@ packages=(
   libeigen3-dev libhdf5-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libserialport-dev libhidapi-dev libusb-1.0-0-dev umockdev libumockdev-dev
-  libhidapi-hidraw0 libhidapi-libusb0  # both dlopened at run time (drivers/src/hid_device.cpp)
+  libhidapi-hidraw0 libhidapi-libusb0  # both dlopened at run time (drivers/src/io/hid_device.cpp)
   gnuplot-nox python3 python3-numpy python3-h5py
   # the Python module (python/): built offline with Debian's pybind11 and setuptools, tested with pytest
   python3-dev python3-venv python3-setuptools python3-pybind11 pybind11-dev python3-pytest python3-matplotlib

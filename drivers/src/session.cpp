@@ -35,8 +35,10 @@ bool Device::cancelled() const {
 std::optional<std::string> Device::identity() const {
   std::string s;
   if (first_identity_.known()) s = first_identity_.text();
-  if (!hub_serial_.empty()) s += (s.empty() ? "" : ", ") + ("suit hub serial " + hub_serial_);
-  if (!device_id_.empty()) s += (s.empty() ? "" : ", ") + ("MTi DeviceID " + device_id_);
+  if (!hub_serial_.first().empty())
+    s += (s.empty() ? "" : ", ") + ("suit hub serial " + hub_serial_.first());
+  if (!device_id_.first().empty())
+    s += (s.empty() ? "" : ", ") + ("MTi DeviceID " + device_id_.first());
   if (s.empty()) return std::nullopt;
   return s;
 }
@@ -135,15 +137,16 @@ bool Device::open_xbus(std::string& why) {
   }
   std::string id;
   if (cfg.device_id()) id = xbus::device_id_text(*cfg.device_id()).data();
-  if (!device_id_.empty() && id != device_id_) {
+  using Verdict = IdentityCheck::Verdict;
+  if (const auto v = device_id_.check(id); v == Verdict::kOther || v == Verdict::kUnproven) {
     ++counters_.other_device;
-    why = id.empty() ? "the device at " + spec_.path + " gives no DeviceID (the MTi was " +
-                           device_id_ + "): not resumed"
-                     : "another MTi (DeviceID " + id + ", was " + device_id_ + ") is at " +
-                           spec_.path + ": not resumed";
+    why = v == Verdict::kUnproven
+              ? "the device at " + spec_.path + " gives no DeviceID (the MTi was " +
+                    device_id_.first() + "): not resumed"
+              : "another MTi (DeviceID " + id + ", was " + device_id_.first() + ") is at " +
+                    spec_.path + ": not resumed";
     return false;
   }
-  if (device_id_.empty() && !id.empty()) device_id_ = id;  // the first DeviceID is the device's
   if (full)
     session_.post_event(spec_.text + ": configured (Xbus: PacketCounter, SampleTimeFine, " +
                         "Acceleration at " + std::to_string(static_cast<int>(rate)) +
@@ -201,23 +204,23 @@ void Device::handle(std::span<const std::uint8_t> bytes, std::uint64_t arrival_u
     stop_ = true;  // a configuration error, not an outage: no reconnection
   }
   if (const auto serial = source_.take_identity()) {
-    if (hub_serial_.empty()) {
-      hub_serial_ = *serial;
-    } else if (*serial != hub_serial_) {
+    const auto v = hub_serial_.check(*serial);
+    // An Identity with no serial after one with a serial is not this hub either.
+    if (v == IdentityCheck::Verdict::kOther || v == IdentityCheck::Verdict::kUnproven) {
       // Another hub answers at this name: what it sent is not this device's. It is let go, and
       // after the next reopening nothing is taken until the hub's Identity says it is this one.
       ++counters_.other_device;
-      session_.post_event(spec_.text + ": another suit hub (serial " + *serial + ", was " +
-                          hub_serial_ + ") is at " + spec_.path + ": not resumed");
+      session_.post_event(spec_.text + ": another suit hub (" +
+                          (serial->empty() ? "no serial" : "serial " + *serial) + ", was " +
+                          hub_serial_.first() + ") is at " + spec_.path + ": not resumed");
       awaiting_identity_ = true;
       counters_.foreign_samples += decoded_.size();
       decoded_.clear();
       link_.close();
       counters_.connected = false;
       return;
-    } else {
-      awaiting_identity_ = false;
     }
+    if (v == IdentityCheck::Verdict::kSame) awaiting_identity_ = false;
   }
   if (awaiting_identity_) {
     counters_.foreign_samples += decoded_.size();

@@ -388,6 +388,24 @@ TEST(LiveCli, XbusConfigurationThatIsNeverAcknowledgedFails) {
       << slurp(err_file);
 }
 
+// Issue 13.9: without --configure an MTi is still asked for its DeviceID at the opening; a
+// stream that acknowledges nothing (here WitMotion bytes read as Xbus) is not an error: it is
+// recorded, and the summary says its identity was not checked.
+TEST(LiveCli, AnXbusStreamThatAnswersNothingIsRecordedWithItsIdentityNotChecked) {
+  Child fake({"fake-device", "--protocol", "witmotion", "--loop", "--sites", "Root", m5_log()},
+             tmp("fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
+  const std::string path = split(lines[0], '\t').at(0);
+  const std::string err_file = tmp("noid.err");
+  Child record({"record", "xbus:" + path + "@921600=Root", "--seconds", "1", "-o", tmp("noid.csv")},
+               err_file, tmp("noid.out"));
+  EXPECT_EQ(record.wait(15s), 0) << slurp(err_file);
+  EXPECT_NE(slurp(err_file).find("identity not checked (the MTi gave no DeviceID"),
+            std::string::npos)
+      << slurp(err_file);
+}
+
 INSTANTIATE_TEST_SUITE_P(Protocols, LiveRoundTrip, testing::Values("witmotion", "xbus", "suit"));
 
 TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {

@@ -301,6 +301,22 @@ TEST(ReconnectPolicy, DoublesToTheCapAndResetsOnConnection) {
 
 // --- link identity -----------------------------------------------------------------------
 
+// Issue 13.9: the first identity given is the device's; after a reopening another one, or none
+// where there was one, is refused (session.cpp: an MTi's DeviceID, a suit hub's serial).
+TEST(IdentityCheck, TheFirstIsKeptAndLaterOnesAreJudgedAgainstIt) {
+  using V = td::IdentityCheck::Verdict;
+  td::IdentityCheck c;
+  EXPECT_EQ(c.check(""), V::kUnknown);  // an MTi that answered nothing: nothing to check yet
+  EXPECT_EQ(c.first(), "");
+  EXPECT_EQ(c.check("0370AA01"), V::kFirst);
+  EXPECT_EQ(c.first(), "0370AA01");
+  EXPECT_EQ(c.check("0370AA01"), V::kSame);
+  EXPECT_EQ(c.check("0370BB02"), V::kOther);
+  EXPECT_EQ(c.check(""), V::kUnproven);
+  EXPECT_EQ(c.first(), "0370AA01");  // never replaced
+  EXPECT_EQ(c.check("0370AA01"), V::kSame);
+}
+
 TEST(LinkIdentity, SameDeviceWhereTheFieldsAgree) {
   const td::LinkIdentity a{"1-2", "A1B2"}, b{"1-2", "ZZZZ"}, c{"1-3", "A1B2"}, none{};
   EXPECT_TRUE(td::same_device(a, a));

@@ -166,9 +166,9 @@ class Device {
   SampleSource source_;
   LinkIdentity first_identity_;
   bool have_first_identity_ = false;
-  std::string hub_serial_;          // suit: the first Identity's serial (empty: none seen)
+  IdentityCheck hub_serial_;        // suit: the first Identity's serial
   bool awaiting_identity_ = false;  // suit: another hub was here; take nothing until it is ours
-  std::string device_id_;           // Xbus: the first DeviceID answered (empty: none yet)
+  IdentityCheck device_id_;         // Xbus: the first DeviceID answered
   std::vector<DeviceClock> clocks_;
   std::vector<SourceSample> decoded_;
   std::vector<TimedSample> released_;

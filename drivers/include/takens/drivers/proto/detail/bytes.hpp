@@ -1,6 +1,8 @@
 // Byte-order helpers shared by the decoders: read and write fixed-width integers and IEEE floats
-// at a position in a byte span, little or big endian. Header-only, no allocation; the caller
-// checks the bounds before calling (every function reads exactly sizeof(T) bytes at p).
+// at a position in a byte span, little or big endian. The caller checks the bounds before
+// calling (every function reads exactly sizeof(T) bytes at p).
+//
+// Cost: header-only, no allocation; a load or store and a byte swap where the order differs.
 #pragma once
 
 #include <bit>
