@@ -1,11 +1,11 @@
 // The protocol glue: bytes from one device, with their host arrival time, in; timed
 // accelerometer samples out, one per sensor per output cycle. One class for the four protocols:
 // WitMotion (a 0x50 time packet before a 0x51 acceleration packet gives the sample its device
-// time; a time packet belongs to one output cycle), Xbus (MTData2 Acceleration, else
-// FreeAcceleration, with SampleTimeFine as device time; PacketCounter gaps counted), the suit hub
-// (sample batches: the first one names the hub's sensors by site id, every sample gets the
-// batch timestamp + k * sample period; Identity messages give the hub's serial) and HID (one
-// input report per read, no device time).
+// time; a time packet belongs to one output cycle), Xbus (MTData2 Acceleration only, never
+// FreeAcceleration: xbus::AccelerationPicker; SampleTimeFine as device time; PacketCounter gaps
+// counted), the suit hub (sample batches: the first one names the hub's sensors by site id,
+// every sample gets the batch timestamp + k * sample period; Identity messages give the hub's
+// serial) and HID (one input report per read, no device time).
 //
 // Cost: pure (no I/O, no clock); the decoders' fixed state (mostly the suit decoder's frame
 // buffer and message; sizes in drivers/README.md, Sizes); feed() appends to the caller's vector
