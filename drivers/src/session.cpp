@@ -264,6 +264,7 @@ void Device::release(bool finish) {
 void Device::loop() {
   std::array<std::uint8_t, 4096> buf{};
   ReconnectPolicy policy(session_.settings_.backoff_min_ms, session_.settings_.backoff_max_ms);
+  std::string last_why;  // of the outage's last failed attempt: a new reason is reported too
   while (!stop_) {
     if (!link_.is_open()) {
       std::string why;
@@ -271,10 +272,14 @@ void Device::loop() {
         ++counters_.reconnects;
         session_.post_event(spec_.text + ": reconnected, resuming");
         policy.on_connected();
+        last_why.clear();
       } else {
         const std::uint32_t w = policy.on_failed_attempt();
-        if (policy.report_failure())
+        // The first failure of an outage, and each change of reason (the link is back, but
+        // another device is on it), not the same message every back-off step.
+        if (policy.report_failure() || why != last_why)
           session_.post_event(spec_.text + ": cannot reopen (" + why + "); retrying with back-off");
+        last_why = why;
         wait_ms(w);
         continue;
       }
