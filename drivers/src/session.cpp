@@ -1,9 +1,9 @@
 #include "takens/drivers/session.hpp"
 
-#include "takens/drivers/suit_sites.hpp"
-#include "takens/drivers/witmotion.hpp"
-#include "takens/drivers/xbus.hpp"
-#include "takens/drivers/xbus_config.hpp"
+#include "takens/drivers/proto/suit_sites.hpp"
+#include "takens/drivers/proto/witmotion.hpp"
+#include "takens/drivers/proto/xbus.hpp"
+#include "takens/drivers/proto/xbus_config.hpp"
 
 #include <algorithm>
 #include <chrono>
@@ -35,7 +35,10 @@ bool Device::cancelled() const {
 std::optional<std::string> Device::identity() const {
   std::string s;
   if (first_identity_.known()) s = first_identity_.text();
-  if (!hub_serial_.empty()) s += (s.empty() ? "" : ", ") + ("suit hub serial " + hub_serial_);
+  if (!hub_serial_.first().empty())
+    s += (s.empty() ? "" : ", ") + ("suit hub serial " + hub_serial_.first());
+  if (!device_id_.first().empty())
+    s += (s.empty() ? "" : ", ") + ("MTi DeviceID " + device_id_.first());
   if (s.empty()) return std::nullopt;
   return s;
 }
@@ -58,7 +61,12 @@ bool Device::try_open(std::string& why) {
   }
   link_ = std::move(*l);
   if (link_.hid_layout()) source_.set_hid_layout(*link_.hid_layout());
-  if (link_.is_serial() && session_.settings_.configure && !configure(why)) {
+  const bool opened = !link_.is_serial()                  ? true
+                      : spec_.protocol == Protocol::kXbus ? open_xbus(why)
+                      : spec_.protocol == Protocol::kWitmotion && session_.settings_.configure
+                          ? configure_witmotion(why)
+                          : true;
+  if (!opened) {
     link_.close();
     return false;
   }
@@ -67,22 +75,34 @@ bool Device::try_open(std::string& why) {
   return true;
 }
 
-bool Device::configure(std::string& why) {
+bool Device::configure_witmotion(std::string& why) {
+  std::vector<witmotion::Command> cmds = {
+      witmotion::unlock(),
+      witmotion::set_output_content(witmotion::kContentTime | witmotion::kContentAcceleration)};
+  if (auto r = witmotion::set_output_rate(session_.settings_.rate_hz)) cmds.push_back(*r);
+  for (const auto& c : cmds)
+    if (auto w = link_.write(c, 200ms); !w) {
+      why = w.error().message;
+      return false;
+    }
+  return true;
+}
+
+// At every opening of an MTi: GoToConfig -> ReqDID -> [SetOutputConfiguration] ->
+// GoToMeasurement. The DeviceID tells it from another MTi at the same name; MTData2 that comes
+// before GoToConfig is acknowledged is not recorded (the opening's flush drops older bytes too).
+bool Device::open_xbus(std::string& why) {
+  const bool full = session_.settings_.configure;
   const double rate = session_.settings_.rate_hz;
-  if (spec_.protocol == Protocol::kWitmotion) {
-    std::vector<witmotion::Command> cmds = {
-        witmotion::unlock(),
-        witmotion::set_output_content(witmotion::kContentTime | witmotion::kContentAcceleration)};
-    if (auto r = witmotion::set_output_rate(rate)) cmds.push_back(*r);
-    for (const auto& c : cmds)
-      if (auto w = link_.write(c, 200ms); !w) {
-        why = w.error().message;
-        return false;
-      }
-    return true;
+  xbus::ConfiguratorSettings settings =
+      full ? xbus::acceleration_settings(static_cast<std::uint16_t>(rate))
+           : xbus::identify_settings();
+  settings.request_device_id = true;
+  if (!full) {  // a stream that never answers (a replayed capture) costs 0.6 s at the opening
+    settings.timeout_ms = 200;
+    settings.max_retries = 2;
   }
-  if (spec_.protocol != Protocol::kXbus) return true;
-  xbus::Configurator cfg(xbus::acceleration_settings(static_cast<std::uint16_t>(rate)));
+  xbus::Configurator cfg(settings);
   xbus::Decoder dec;
   auto now_ms = [] { return host_now_us() / 1000; };
   cfg.start(now_ms());
@@ -102,18 +122,37 @@ bool Device::configure(std::string& why) {
     std::span<const std::uint8_t> in(buf.data(), *n);
     while (auto m = dec.next(in)) cfg.on_message(*m, now_ms());
   }
-  if (cfg.state() == State::kDone) {
+  using Failure = xbus::Configurator::Failure;
+  // Not configuring, an MTi that never acknowledges GoToConfig is left as it streams: it simply
+  // gives no DeviceID.
+  const bool unanswered = !full && cfg.state() == State::kFailed &&
+                          cfg.failure() == Failure::kTimeout && !cfg.config_acknowledged();
+  if (cfg.state() != State::kDone && !unanswered) {
+    why = cancelled()                          ? "cancelled"
+          : cfg.failure() == Failure::kTimeout ? "Xbus configuration: no acknowledgement (time-out)"
+          : cfg.failure() == Failure::kDeviceError
+              ? "Xbus configuration: device error " + std::to_string(cfg.device_error())
+              : "Xbus configuration failed";
+    return false;
+  }
+  std::string id;
+  if (cfg.device_id()) id = xbus::device_id_text(*cfg.device_id()).data();
+  using Verdict = IdentityCheck::Verdict;
+  if (const auto v = device_id_.check(id); v == Verdict::kOther || v == Verdict::kUnproven) {
+    ++counters_.other_device;
+    why = v == Verdict::kUnproven
+              ? "the device at " + spec_.path + " gives no DeviceID (the MTi was " +
+                    device_id_.first() + "): not resumed"
+              : "another MTi (DeviceID " + id + ", was " + device_id_.first() + ") is at " +
+                    spec_.path + ": not resumed";
+    return false;
+  }
+  if (full)
     session_.post_event(spec_.text + ": configured (Xbus: PacketCounter, SampleTimeFine, " +
                         "Acceleration at " + std::to_string(static_cast<int>(rate)) +
-                        " Hz acknowledged; " + std::to_string(cfg.retries()) + " re-sends)");
-    return true;
-  }
-  using Failure = xbus::Configurator::Failure;
-  why = cfg.failure() == Failure::kTimeout ? "Xbus configuration: no acknowledgement (time-out)"
-        : cfg.failure() == Failure::kDeviceError
-            ? "Xbus configuration: device error " + std::to_string(cfg.device_error())
-            : "Xbus configuration failed";
-  return false;
+                        " Hz acknowledged; " + std::to_string(cfg.retries()) + " re-sends" +
+                        (id.empty() ? "; no DeviceID" : "; DeviceID " + id) + ")");
+  return true;
 }
 
 Outcome Device::open_first() {
@@ -165,23 +204,23 @@ void Device::handle(std::span<const std::uint8_t> bytes, std::uint64_t arrival_u
     stop_ = true;  // a configuration error, not an outage: no reconnection
   }
   if (const auto serial = source_.take_identity()) {
-    if (hub_serial_.empty()) {
-      hub_serial_ = *serial;
-    } else if (*serial != hub_serial_) {
+    const auto v = hub_serial_.check(*serial);
+    // An Identity with no serial after one with a serial is not this hub either.
+    if (v == IdentityCheck::Verdict::kOther || v == IdentityCheck::Verdict::kUnproven) {
       // Another hub answers at this name: what it sent is not this device's. It is let go, and
       // after the next reopening nothing is taken until the hub's Identity says it is this one.
       ++counters_.other_device;
-      session_.post_event(spec_.text + ": another suit hub (serial " + *serial + ", was " +
-                          hub_serial_ + ") is at " + spec_.path + ": not resumed");
+      session_.post_event(spec_.text + ": another suit hub (" +
+                          (serial->empty() ? "no serial" : "serial " + *serial) + ", was " +
+                          hub_serial_.first() + ") is at " + spec_.path + ": not resumed");
       awaiting_identity_ = true;
       counters_.foreign_samples += decoded_.size();
       decoded_.clear();
       link_.close();
       counters_.connected = false;
       return;
-    } else {
-      awaiting_identity_ = false;
     }
+    if (v == IdentityCheck::Verdict::kSame) awaiting_identity_ = false;
   }
   if (awaiting_identity_) {
     counters_.foreign_samples += decoded_.size();
@@ -225,6 +264,7 @@ void Device::release(bool finish) {
 void Device::loop() {
   std::array<std::uint8_t, 4096> buf{};
   ReconnectPolicy policy(session_.settings_.backoff_min_ms, session_.settings_.backoff_max_ms);
+  std::string last_why;  // of the outage's last failed attempt: a new reason is reported too
   while (!stop_) {
     if (!link_.is_open()) {
       std::string why;
@@ -232,10 +272,14 @@ void Device::loop() {
         ++counters_.reconnects;
         session_.post_event(spec_.text + ": reconnected, resuming");
         policy.on_connected();
+        last_why.clear();
       } else {
         const std::uint32_t w = policy.on_failed_attempt();
-        if (policy.report_failure())
+        // The first failure of an outage, and each change of reason (the link is back, but
+        // another device is on it), not the same message every back-off step.
+        if (policy.report_failure() || why != last_why)
           session_.post_event(spec_.text + ": cannot reopen (" + why + "); retrying with back-off");
+        last_why = why;
         wait_ms(w);
         continue;
       }

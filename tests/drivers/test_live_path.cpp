@@ -4,8 +4,8 @@
 // fake device's encoders (WitMotion, suit), without pseudo-terminals.
 #include <gtest/gtest.h>
 
-#include <cstring>
 #include <unistd.h>
+#include <cstring>
 
 #include <filesystem>
 #include <fstream>
@@ -17,13 +17,14 @@
 #include "takens/drivers/device_clock.hpp"
 #include "takens/drivers/fake_device.hpp"
 #include "takens/drivers/frame_assembler.hpp"
-#include "takens/drivers/hid_descriptor.hpp"
-#include "takens/drivers/link.hpp"
+#include "takens/drivers/io/link.hpp"
+#include "takens/drivers/proto/hid_descriptor.hpp"
+#include "takens/drivers/proto/suit_sites.hpp"
+#include "takens/drivers/proto/witmotion_time.hpp"
+#include "takens/drivers/proto/xbus.hpp"
 #include "takens/drivers/reconnect.hpp"
 #include "takens/drivers/sample_source.hpp"
 #include "takens/drivers/spec.hpp"
-#include "takens/drivers/suit_sites.hpp"
-#include "takens/drivers/witmotion_time.hpp"
 #include "test_util.hpp"
 
 namespace td = takens::drivers;
@@ -300,6 +301,22 @@ TEST(ReconnectPolicy, DoublesToTheCapAndResetsOnConnection) {
 
 // --- link identity -----------------------------------------------------------------------
 
+// Issue 13.9: the first identity given is the device's; after a reopening another one, or none
+// where there was one, is refused (session.cpp: an MTi's DeviceID, a suit hub's serial).
+TEST(IdentityCheck, TheFirstIsKeptAndLaterOnesAreJudgedAgainstIt) {
+  using V = td::IdentityCheck::Verdict;
+  td::IdentityCheck c;
+  EXPECT_EQ(c.check(""), V::kUnknown);  // an MTi that answered nothing: nothing to check yet
+  EXPECT_EQ(c.first(), "");
+  EXPECT_EQ(c.check("0370AA01"), V::kFirst);
+  EXPECT_EQ(c.first(), "0370AA01");
+  EXPECT_EQ(c.check("0370AA01"), V::kSame);
+  EXPECT_EQ(c.check("0370BB02"), V::kOther);
+  EXPECT_EQ(c.check(""), V::kUnproven);
+  EXPECT_EQ(c.first(), "0370AA01");  // never replaced
+  EXPECT_EQ(c.check("0370AA01"), V::kSame);
+}
+
 TEST(LinkIdentity, SameDeviceWhereTheFieldsAgree) {
   const td::LinkIdentity a{"1-2", "A1B2"}, b{"1-2", "ZZZZ"}, c{"1-3", "A1B2"}, none{};
   EXPECT_TRUE(td::same_device(a, a));
@@ -331,6 +348,40 @@ TEST(LinkIdentity, ATtyUsbAdapterIsFoundInSysfs) {
   // A pty (no sysfs device): nothing known.
   std::ofstream(root / "dev/pts7") << "";
   EXPECT_FALSE(td::tty_usb_identity((root / "dev/pts7").string(), (root / "sys").string()).known());
+  fs::remove_all(root);
+}
+
+// A hidraw node of a USB HID sensor (below the interface, its HID device, then hidraw/hidraw3)
+// and a USB device named by its port path (a suit hub, hidapi's usb: paths) have theirs too.
+TEST(LinkIdentity, AHidrawNodeAndAUsbPortAreFoundInSysfs) {
+  namespace fs = std::filesystem;
+  const fs::path root = fs::path(testing::TempDir()) / ("sysfs_hid_" + std::to_string(getpid()));
+  fs::remove_all(root);
+  const fs::path usb = root / "sys/devices/pci0000:00/usb3/3-1.4";
+  const fs::path hid = usb / "3-1.4:1.0/0003:1022:0001.0007";
+  fs::create_directories(hid / "hidraw/hidraw3");
+  std::ofstream(usb / "busnum") << "3\n";
+  std::ofstream(usb / "devpath") << "1.4\n";
+  std::ofstream(usb / "serial") << "SH-0042\n";
+  fs::create_directories(root / "sys/class/hidraw/hidraw3");
+  fs::create_directory_symlink(hid, root / "sys/class/hidraw/hidraw3/device");
+  fs::create_directories(root / "sys/bus/usb/devices");
+  fs::create_directory_symlink(usb, root / "sys/bus/usb/devices/3-1.4");
+  fs::create_directories(root / "dev");
+  std::ofstream(root / "dev/hidraw3") << "";
+  const auto id =
+      td::device_usb_identity((root / "dev/hidraw3").string(), "hidraw", (root / "sys").string());
+  EXPECT_EQ(id.usb_port_path, "3-1.4");
+  EXPECT_EQ(id.usb_serial, "SH-0042");
+  EXPECT_EQ(id.text(), "USB 3-1.4 serial SH-0042");
+  const auto port = td::usb_port_identity("3-1.4", (root / "sys").string());
+  EXPECT_EQ(port.usb_port_path, "3-1.4");
+  EXPECT_EQ(port.usb_serial, "SH-0042");
+  // Another hidraw node that sysfs does not put on USB (an I2C sensor hub): nothing known.
+  std::ofstream(root / "dev/hidraw4") << "";
+  EXPECT_FALSE(
+      td::device_usb_identity((root / "dev/hidraw4").string(), "hidraw", (root / "sys").string())
+          .known());
   fs::remove_all(root);
 }
 
@@ -616,6 +667,40 @@ TEST(SampleSource, XbusFreeAccelerationOnlyIsRefusedNotRecorded) {
   ASSERT_TRUE(why.has_value());
   EXPECT_NE(why->find("Acceleration"), std::string::npos) << *why;
   EXPECT_FALSE(src.take_refusal().has_value());  // said once
+}
+
+// Issue 13.9: each fake MTi port answers ReqDID with its own DeviceID, in config mode only (the
+// session asks for it after GoToConfig), so that a test can put another MTi at the same name.
+TEST(FakeEncoder, XbusPortsAnswerReqDidWithTheirDeviceIdInConfigMode) {
+  td::FakeDeviceSettings fs;
+  fs.protocol = td::Protocol::kXbus;
+  fs.sites = {"Root", "Head"};
+  fs.xbus_device_id = 0x0370AA00;
+  td::FakeEncoder enc(fs);
+  auto answers = [&](std::size_t port, std::span<const std::uint8_t> req) {
+    enc.bytes(port).clear();
+    enc.host_bytes(port, req);
+    td::xbus::Decoder dec;
+    std::span<const std::uint8_t> in(enc.bytes(port));
+    std::vector<std::pair<std::uint8_t, std::string>> got;
+    while (auto m = dec.next(in)) {
+      const auto id = td::xbus::device_id(*m);
+      got.push_back({m->mid, id ? std::string(td::xbus::device_id_text(*id).data()) : ""});
+    }
+    return got;
+  };
+  const auto rdid = td::xbus::req_did();
+  // Measuring: ReqDID is not answered with a DeviceID (an Error).
+  auto a = answers(0, rdid);
+  ASSERT_EQ(a.size(), 1u);
+  EXPECT_EQ(a[0].first, 0x42);
+  for (std::size_t p = 0; p < 2; ++p) {
+    answers(p, td::xbus::go_to_config());
+    a = answers(p, rdid);
+    ASSERT_EQ(a.size(), 1u);
+    EXPECT_EQ(a[0].first, 0x01);
+    EXPECT_EQ(a[0].second, p == 0 ? "0370AA00" : "0370AA01");
+  }
 }
 
 }  // namespace
