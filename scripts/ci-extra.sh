@@ -5,6 +5,7 @@
 # and a separate project built against that install.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+source scripts/ccache.sh
 # Packaging (issue 14; the full install is the CTest test package.install_downstream): the core
 # alone, configured with every other dependency hidden, installed into a fresh prefix, and
 # examples/downstream built against it with find_package(Takens CONFIG REQUIRED) and run. ~15 s.
@@ -20,7 +21,7 @@ cmake --build build-pkg-ci/downstream
 echo "downstream against the core-only install: $(build-pkg-ci/downstream/forecast)"
 
 # Debug (-O0): the sanitizers need no optimiser, and it compiles in half the time.
-cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DTAKENS_SANITIZE=ON \
+cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DTAKENS_SANITIZE=ON $TAKENS_LAUNCHER \
   -DTAKENS_BUILD_BENCH=OFF -DTAKENS_BUILD_DRIVERS=OFF
 cmake --build build-asan -j2 --target test_core test_anticipator test_robust_dmdd \
   test_robust_anticipator test_adaptive_anticipator test_sim test_sinks
@@ -31,7 +32,7 @@ ctest --test-dir build-asan -j2 --output-on-failure \
 # (arm-none-eabi, ExternalProject) and run under qemu-system-arm -M mps2-an386; firmware.qemu
 # compares its forecasts with the host float build and checks the instruction bar.
 TAKENS_FIRMWARE=1 bash scripts/setup.sh
-cmake -S . -B build-fw-ci -G Ninja -DTAKENS_BUILD_FIRMWARE=ON \
+cmake -S . -B build-fw-ci -G Ninja -DTAKENS_BUILD_FIRMWARE=ON $TAKENS_LAUNCHER \
   -DTAKENS_BUILD_BENCH=OFF -DTAKENS_BUILD_DRIVERS=OFF
 cmake --build build-fw-ci -j2 --target firmware
 ctest --test-dir build-fw-ci --output-on-failure -R '^firmware\.'

@@ -2,7 +2,7 @@
 # Installs every Debian package Takens needs. Idempotent; run as root (or with sudo) on Debian 12.
 set -euo pipefail
 packages=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git ccache
   libeigen3-dev libhdf5-dev libcli11-dev nlohmann-json3-dev
   libgtest-dev libgmock-dev googletest libbenchmark-dev
   libserialport-dev libhidapi-dev libusb-1.0-0-dev umockdev libumockdev-dev

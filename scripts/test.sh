@@ -4,6 +4,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release ${TAKENS_CMAKE_ARGS:-}
+source scripts/ccache.sh
+cmake -S . -B build -G Ninja -DCMAKE_BUILD_TYPE=Release $TAKENS_LAUNCHER ${TAKENS_CMAKE_ARGS:-}
 cmake --build build -j2
 ctest --test-dir build -j2 --output-on-failure --timeout 600

@@ -1,15 +1,20 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# The clone's paths for data_path.hpp, in one generated file rather than on every test's compile
+# line (see test_paths.cpp.in).
+configure_file(test_paths.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp @ONLY)
+add_library(takens_test_paths OBJECT ${CMAKE_CURRENT_BINARY_DIR}/test_paths.cpp)
+target_include_directories(takens_test_paths PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(takens_test_paths PRIVATE GTest::gtest)
+
 # takens_add_test(NAME SOURCES... [LIBS ...] [TEST_FILTER expr]): one GoogleTest binary, its
 # tests registered in CTest (TEST_FILTER: only those matching the GoogleTest filter).
 function(takens_add_test name)
   cmake_parse_arguments(ARG "" "TEST_FILTER" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
-  target_link_libraries(${name} PRIVATE GTest::gtest_main takens_warnings ${ARG_LIBS})
-  target_compile_definitions(${name} PRIVATE
-    TAKENS_SHARED_DATA="${TAKENS_SHARED_DATA}"
-    TAKENS_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_link_libraries(${name} PRIVATE GTest::gtest_main takens_warnings takens_test_paths
+    ${ARG_LIBS})
   target_include_directories(${name} PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   set(filter "")
   if(ARG_TEST_FILTER)

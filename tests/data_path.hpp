@@ -7,11 +7,15 @@
 
 namespace takens::test {
 
-inline std::filesystem::path source_dir() { return TAKENS_SOURCE_DIR; }
+// Defined in the build's test_paths.cpp (from tests/test_paths.cpp.in).
+extern const char* const kSourceDir;
+extern const char* const kSharedData;
+
+inline std::filesystem::path source_dir() { return kSourceDir; }
 
 // The shared data folder, or an empty path when this clone has none.
 inline std::filesystem::path shared_data() {
-  std::filesystem::path p = TAKENS_SHARED_DATA;
+  std::filesystem::path p = kSharedData;
   return std::filesystem::is_directory(p) ? p : std::filesystem::path{};
 }
 

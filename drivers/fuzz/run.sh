@@ -10,7 +10,7 @@ root=$(cd "$(dirname "$0")/../.." && pwd)
 build=${2:-$root/build-fuzz}
 jobs=${TAKENS_FUZZ_JOBS:-1}
 cmake -S "$root" -B "$build" -DCMAKE_CXX_COMPILER=clang++ -DCMAKE_BUILD_TYPE=RelWithDebInfo \
-  -DTAKENS_BUILD_FUZZERS=ON -DTAKENS_BUILD_TESTS=OFF -DTAKENS_BUILD_BENCH=OFF >/dev/null
+  -DTAKENS_BUILD_FUZZERS=ON -DTAKENS_BUILD_TESTS=OFF -DTAKENS_BUILD_BENCH=OFF ${TAKENS_LAUNCHER:-} >/dev/null
 targets=(fuzz_witmotion fuzz_xbus fuzz_hid fuzz_suit)
 cmake --build "$build" --target "${targets[@]}" -j"$jobs"
 
