@@ -1,10 +1,11 @@
 # Takens::app: what the host tools do with motion and logs: the paper's evaluation (eval.hpp),
 # the streaming methods behind one interface (forecaster.hpp) and the replay of logs through them
-# (replay.hpp). Used by `takens eval`, `takens replay`, `takens anticipate`, the Python module.
+# (replay.hpp) over the stream runner that `takens anticipate` shares (stream_runner.hpp). Used by `takens eval`, `takens replay`, `takens anticipate`, the Python module.
 find_package(Threads REQUIRED)
 add_library(takens_app STATIC
   src/eval.cpp
   src/replay.cpp
+  src/stream_runner.cpp
 )
 add_library(takens::app ALIAS takens_app)
 add_library(Takens::app ALIAS takens_app)

@@ -1,7 +1,7 @@
 // takens_bench, replay: the parts of `takens replay` timed alone, for bench/replay_speed.sh.
 //
 //   replay_model/<method>: push one frame and forecast 20 frames ahead, every frame, through the
-//     Forecaster replay builds (its capacities, sim/replay.hpp), context 100, 80 delays, on the
+//     Forecaster replay builds (host capacities, app/forecaster.hpp), context 100, 80 delays, on the
 //     frames of the log in $TAKENS_BENCH_LOG (the bundled walk simulated, M5, without it): the
 //     model's share of a replay, per frame.
 //   log_parse: LogReader over the whole of that log, bytes per second (the parse rate).
@@ -52,8 +52,8 @@ void replay_model(benchmark::State& state, takens::app::StreamMethod method) {
   fs.context = kContext;
   fs.delays = kDelays;
   auto f =
-      takens::app::make_forecaster<takens::app::kReplayMaxChannels, takens::app::kReplayMaxContext,
-                                   takens::app::kReplayMaxColumns, takens::app::kReplayMaxHorizon>(
+      takens::app::make_forecaster<takens::app::kHostMaxChannels, takens::app::kHostMaxContext,
+                                   takens::app::kHostMaxColumns, takens::app::kHostMaxHorizon>(
           fs);
   Eigen::MatrixXd out(fs.channels, kHorizon);
   Eigen::Index k = 0;

@@ -92,11 +92,11 @@ py::tuple forecast_batch(const Array<double>& window, int horizon, int delays,
 
 // ---- streaming cores ------------------------------------------------------------------------
 
-// Capacities: the host tools' (sim/replay.hpp); the loops run over the runtime sizes.
-constexpr int kChannels = ta::kReplayMaxChannels;
-constexpr int kContext = ta::kReplayMaxContext;
-constexpr int kColumns = ta::kReplayMaxColumns;
-constexpr int kHorizon = ta::kReplayMaxHorizon;
+// Capacities: the host tools' (app/forecaster.hpp); the loops run over the runtime sizes.
+constexpr int kChannels = ta::kHostMaxChannels;
+constexpr int kContext = ta::kHostMaxContext;
+constexpr int kColumns = ta::kHostMaxColumns;
+constexpr int kHorizon = ta::kHostMaxHorizon;
 constexpr int kRobustColumns = kColumns * 3 / 2 + 1;  // as app::make_forecaster
 constexpr int kRobustContext = kContext > kRobustColumns ? kContext : kRobustColumns;
 

@@ -1,39 +1,29 @@
 // takens anticipate: live devices through a streaming anticipator, forecasts as they are made.
 //
-// Each frame of the context sites goes into the fixed-memory core of the method chosen
-// (takens/app/forecaster.hpp: the adaptive DMDd by default, adaptive_anticipator.hpp; the paper's
-// with --method paper, anticipator.hpp);
-// once it holds `context` frames, every frame gives a forecast `horizon` frames ahead of the
-// target sites. A frame with a context site missing restarts the window (as `takens replay`
-// does: nothing is filled in). The latency is measured from the arrival of the sample that
-// completed the frame (the last one the frame waited for) to the forecast being ready; the
-// frame age is from the frame's time (its samples' time on the host clock) to the same moment.
-// Every forecast goes to ForecastSinks::on_forecast (stdout, checked: a failed write is an
-// error, a closed pipe ends the command); another sink is one more call there.
+// The session's assembled frames go through app::StreamRunner (takens/app/stream_runner.hpp),
+// the loop `takens replay` runs on logs: the context sites mapped to channels, the fixed-memory
+// core of the method chosen (forecaster.hpp: the adaptive DMDd by default, the paper's with
+// --method paper) fed frame by frame; once it holds `context` frames, every frame gives a
+// forecast `horizon` frames ahead of the target sites, scored `horizon` frames later against
+// zero-order hold and constant velocity as replay scores it. A frame with a context site missing
+// (or a frame index skipped) restarts the window: nothing is filled in. The latency is measured
+// from the arrival of the sample that completed the frame (the last one the frame waited for) to
+// the forecast being ready; the frame age is from the frame's time (its samples' time on the host
+// clock) to the same moment. Every forecast goes to ForecastSinks::on_forecast (stdout, checked: a
+// failed write is an error, a closed pipe ends the command); another sink is one more call there.
 #include "commands.hpp"
 #include "live.hpp"
 
-#include "takens/app/forecaster.hpp"
+#include "takens/app/stream_runner.hpp"
 #include "takens/sim/motion.hpp"
 #include "takens/sinks/live_outputs.hpp"
 
 #include <algorithm>
 #include <cstdio>
-#include <deque>
 #include <memory>
 
 namespace takens::cli {
 namespace {
-
-// Capacities: the frame assembler's 32 sensors (M17F17 uses 51 of the 96 channels), windows up
-// to 1000 frames with up to 100 delay vectors (the robust core's largest model: 150), forecasts
-// up to 500 frames ahead (about 1.9 MB for the paper's core, 3 MB for the robust one, allocated
-// once).
-constexpr int kMaxSensors = static_cast<int>(drivers::kMaxSensors);
-constexpr int kMaxHorizon = 500;
-std::unique_ptr<app::Forecaster> make_core(const app::ForecasterSettings& s) {
-  return app::make_forecaster<3 * kMaxSensors, 1000, 100, kMaxHorizon>(s);
-}
 
 struct AnticipateArgs {
   std::vector<std::string> specs;
@@ -143,129 +133,94 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_option("--osc", a->osc, "HOST:PORT: each forecast as OSC messages over UDP");
   cmd->callback([a] {
     live::install_stop_signals();
-    if (!a->clamp && app::parse_stream_method(a->method) != app::StreamMethod::kPaper)
+    const app::StreamMethod method = app::parse_stream_method(a->method);
+    if (!a->clamp && method != app::StreamMethod::kPaper)
       throw sim::Failure("--no-clamp applies to --method paper (the robust method always clamps)");
-    const auto f = a->config.find_first_of("Ff");
-    if (a->config.size() < 4 || (a->config[0] != 'M' && a->config[0] != 'm') ||
-        f == std::string::npos)
-      throw sim::Failure("--config '" + a->config + "': expected M<n>F<k>, e.g. M5F5 or M5F1");
-    const auto context_sites = sim::site_names(sim::parse_site_set(a->config.substr(0, f)));
-    const auto target_sites = sim::site_names(sim::parse_site_set("M" + a->config.substr(f + 1)));
+    const app::SiteSelection config = app::parse_site_config(a->config);
+    if (a->horizon < 1 || a->horizon > app::kHostMaxHorizon)
+      throw sim::Failure("--horizon: 1 to " + std::to_string(app::kHostMaxHorizon));
 
     const auto session = live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
     const auto names = session->site_names([&](std::size_t i) {
-      return i < context_sites.size() ? context_sites[i] : "Sensor" + std::to_string(i + 1);
+      return i < config.sites.size() ? config.sites[i] : "Sensor" + std::to_string(i + 1);
     });
-    // Context channel c reads sensor sensor_of[c / 3], axis c % 3.
-    std::vector<std::size_t> sensor_of;
-    for (const auto& site : context_sites) {
-      auto it = std::find(names.begin(), names.end(), site);
-      if (it == names.end())
-        throw sim::Failure("--config " + a->config + ": no device for site " + site +
+    if (const std::string site = app::ChannelMap::missing(names, config.sites); !site.empty())
+      throw sim::Failure("--config " + a->config + ": no device for site " + site +
                          " (give SPEC=" + site + ")");
-      sensor_of.push_back(static_cast<std::size_t>(it - names.begin()));
-    }
+    const app::ChannelMap map(names, config.sites, "the devices");
     app::ForecasterSettings cc;
-    cc.method = app::parse_stream_method(a->method);
-    cc.channels = 3 * static_cast<int>(context_sites.size());
+    cc.method = method;
+    cc.channels = map.channels();
     cc.context = a->context;
     cc.delays = a->delays;
     cc.refit_period = a->refit;
     cc.clamp_unstable = a->clamp;
     cc.runaway_factor = 1000;  // a live forecast is never allowed to run away
-    for (const auto& t : target_sites) {
-      auto it = std::find(context_sites.begin(), context_sites.end(), t);
-      if (it == context_sites.end())
-        throw sim::Failure("--config " + a->config +
-                         ": forecast sites must be among the context sites");
-      const int base = 3 * static_cast<int>(it - context_sites.begin());
-      for (int ax = 0; ax < 3; ++ax) cc.targets.push_back(base + ax);
+    app::StreamRunner::Settings rs;
+    rs.sites = static_cast<int>(config.sites.size());
+    rs.context = a->context;
+    rs.targets_only = true;  // the core forecasts the target channels only
+    for (const auto& t : config.targets) {
+      const auto site = std::find(config.sites.begin(), config.sites.end(), t);
+      rs.targets.push_back(static_cast<int>(site - config.sites.begin()));
+      for (int ax = 0; ax < 3; ++ax) cc.targets.push_back(3 * rs.targets.back() + ax);
     }
-    if (a->horizon < 1 || a->horizon > kMaxHorizon)
-      throw sim::Failure("--horizon: 1 to " + std::to_string(kMaxHorizon));
-    const std::unique_ptr<app::Forecaster> core = make_core(cc);
+    std::vector<std::unique_ptr<Forecaster>> cores;
+    cores.push_back(app::make_host_forecaster(cc));
+    app::Scorer scorer({app::method_label(method)}, config.targets, {a->horizon});
+    app::StreamRunner runner(rs, std::move(cores), scorer);
     const std::string label =
-        cc.method == app::StreamMethod::kPaper ? "DMDd" : app::method_title(cc.method);
-    sinks::LiveOutputs outputs(a->serve, a->osc, target_sites, label, [&session] {
+        method == app::StreamMethod::kPaper ? "DMDd" : app::method_title(method);
+    sinks::LiveOutputs outputs(a->serve, a->osc, config.targets, label, [&session] {
       sinks::DevicesEvent e;
       for (const auto& d : session->devices())
         e.devices.push_back({d->spec().text, d->counters().connected, d->counters().disconnects,
                              d->counters().reconnects});
       return e;
     });
-    const int T = static_cast<int>(cc.targets.size());
-    std::vector<double> frame(static_cast<std::size_t>(cc.channels));
-    std::vector<double> out(static_cast<std::size_t>(T * a->horizon));
+    const double channels = 3.0 * static_cast<double>(config.targets.size());
+    std::vector<double> frame(static_cast<std::size_t>(map.channels()));
     const double period_s = static_cast<double>(session->period_us()) * 1e-6;
-    ForecastSinks sinks(target_sites, a->output == "csv");
+    ForecastSinks sinks(config.targets, a->output == "csv");
     bool output_closed = !sinks.start();
     std::vector<double> latencies, ages;
-    // Live score: each forecast against the frame it forecast, when that frame comes (and the
-    // window did not restart in between), with zero-order hold alongside.
-    struct Pending {
-      std::uint64_t index;
-      std::vector<double> forecast, hold;
-    };
-    std::deque<Pending> pending;
-    double se_dmdd = 0, se_hold = 0;
-    std::uint64_t scored = 0;
-    std::uint64_t gaps = 0, held = 0, refits = 0;
+    std::uint64_t next_index = 0;
     const std::uint64_t start = drivers::host_now_us();
     session->run(
         [&](const drivers::Frame& fr, std::uint64_t arrival_us) {
-          for (std::size_t c = 0; c < frame.size(); ++c) {
-            const std::size_t s = sensor_of[c / 3];
-            if (!fr.present[s]) {
-              refits += core->refits();
-              core->reset();
-              pending.clear();
-              ++gaps;
-              return;
-            }
-            frame[c] = fr.accel_mps2[s][c % 3];
-          }
-          while (!pending.empty() &&
-                 pending.front().index + static_cast<std::uint64_t>(a->horizon) <= fr.index) {
-            const Pending& p = pending.front();
-            if (p.index + static_cast<std::uint64_t>(a->horizon) == fr.index) {
-              for (int k = 0; k < T; ++k) {
-                const double truth =
-                    frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
-                se_dmdd += (p.forecast[static_cast<std::size_t>(k)] - truth) *
-                           (p.forecast[static_cast<std::size_t>(k)] - truth);
-                se_hold += (p.hold[static_cast<std::size_t>(k)] - truth) *
-                           (p.hold[static_cast<std::size_t>(k)] - truth);
-              }
-              ++scored;
-            }
-            pending.pop_front();
-          }
-          if (core->push(frame.data()) != Status::kOk) return;
-          const Status st = core->forecast(a->horizon, out.data());
+          const double t = static_cast<double>(fr.index) * period_s;
+          // A frame index skipped is a gap, as a missing sample is (nothing is filled in).
+          if (fr.index != next_index && next_index > 0)
+            runner.push(nullptr, false, t, static_cast<std::int64_t>(next_index));
+          next_index = fr.index + 1;
+          const bool whole = map.gather(
+              [&](std::size_t s) { return fr.present[s]; },
+              [&](std::size_t s) -> const std::array<double, 3>& { return fr.accel_mps2[s]; },
+              frame.data());
+          const app::OriginForecast* f =
+              runner.push(frame.data(), whole, t, static_cast<std::int64_t>(fr.index));
+          if (f == nullptr) return;
           const std::uint64_t done = drivers::host_now_us();
-          held += st == Status::kOk ? 0 : 1;
           const double latency = static_cast<double>(done - std::min(arrival_us, done));
           const double age = static_cast<double>(static_cast<std::int64_t>(done) -
                                                  static_cast<std::int64_t>(fr.time_us));
           latencies.push_back(latency);
           ages.push_back(age);
-          const double t = static_cast<double>(fr.index) * period_s;
-          const double* last = &out[static_cast<std::size_t>((a->horizon - 1) * T)];
-          Pending pf{fr.index, std::vector<double>(last, last + T),
-                     std::vector<double>(static_cast<std::size_t>(T))};
-          for (int k = 0; k < T; ++k)
-            pf.hold[static_cast<std::size_t>(k)] =
-                frame[static_cast<std::size_t>(cc.targets[static_cast<std::size_t>(k)])];
-          pending.push_back(std::move(pf));
-          outputs.forecast(t, t + a->horizon * period_s, last, pending.back().hold.data(), se_dmdd,
-                           se_hold, scored, latency, st != Status::kOk);
+          const double* forecast = f->forecasts[0].col(a->horizon - 1).data();
+          const double* measured = f->forecasts[1].col(a->horizon - 1).data();  // held
+          const std::int64_t n = scorer.scored();
+          const double se = n > 0 ? static_cast<double>(n) * channels : 0.0;
+          outputs.forecast(t, t + a->horizon * period_s, forecast, measured,
+                           n > 0 ? scorer.mean(0, config.targets.size(), 0) * se : 0.0,
+                           n > 0 ? scorer.mean(1, config.targets.size(), 0) * se : 0.0,
+                           static_cast<std::uint64_t>(n), latency, f->held[0] != 0);
           LiveForecast lf;
           lf.t_s = t;
           lf.forecast_t_s = t + a->horizon * period_s;
           lf.latency_us = latency;
           lf.frame_age_us = age;
-          lf.held = st != Status::kOk;
-          lf.accel_mps2 = last;
+          lf.held = f->held[0] != 0;
+          lf.accel_mps2 = forecast;
           if (!sinks.on_forecast(lf, done)) output_closed = true;
         },
         [&] {
@@ -274,23 +229,24 @@ void add_anticipate_command(CLI::App& app) {
                   static_cast<double>(drivers::host_now_us() - start) >= a->seconds * 1e6);
         },
         {});
-    if (scored > 0) {
-      const double n = static_cast<double>(scored) * static_cast<double>(T);
+    const std::size_t all = config.targets.size();
+    if (scorer.scored() > 0)
       std::fprintf(stderr,
-                   "takens: live score over %llu forecasts %d frames ahead, mean squared error "
-                   "per channel, (m/s^2)^2: %s %.4g, zero-order hold %.4g\n",
-                   static_cast<unsigned long long>(scored), a->horizon, label.c_str(), se_dmdd / n,
-                   se_hold / n);
-    }
+                   "takens: live score over %lld forecasts %d frames ahead, mean squared error "
+                   "per channel over the %d frames, (m/s^2)^2: %s %.4g, zero-order hold %.4g, "
+                   "constant velocity %.4g (medians %.4g, %.4g, %.4g)\n",
+                   static_cast<long long>(scorer.scored()), a->horizon, a->horizon, label.c_str(),
+                   scorer.mean(0, all, 0), scorer.mean(1, all, 0), scorer.mean(2, all, 0),
+                   scorer.median(0, all, 0), scorer.median(1, all, 0), scorer.median(2, all, 0));
     std::fprintf(stderr,
                  "takens: %zu forecasts (%llu held the last frame), %llu window restarts for "
                  "missing samples, %llu refits; latency from sample arrival to forecast: median "
                  "%.0f us, 99th percentile %.0f us, max %.0f us; frame age at forecast: median "
                  "%.0f us; %llu checksum errors, %llu reconnects\n",
-                 latencies.size(), static_cast<unsigned long long>(held),
-                 static_cast<unsigned long long>(gaps),
-                 static_cast<unsigned long long>(refits + core->refits()),
-                 percentile(latencies, 0.5), percentile(latencies, 0.99),
+                 latencies.size(), static_cast<unsigned long long>(runner.failed_fits()),
+                 static_cast<unsigned long long>(runner.gaps()),
+                 static_cast<unsigned long long>(runner.refits()), percentile(latencies, 0.5),
+                 percentile(latencies, 0.99),
                  latencies.empty() ? 0.0 : *std::max_element(latencies.begin(), latencies.end()),
                  percentile(ages, 0.5), static_cast<unsigned long long>(session->checksum_errors()),
                  static_cast<unsigned long long>(session->reconnects()));

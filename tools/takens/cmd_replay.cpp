@@ -4,8 +4,8 @@
 
 #include "output.hpp"
 
-#include "takens/sim/output_file.hpp"
 #include "takens/app/replay.hpp"
+#include "takens/sim/output_file.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -35,19 +35,6 @@ struct ReplayArgs {
   std::string format = "table";
   std::string method = "adaptive";
 };
-
-// "M5F1" -> context M5, targets RightHand (F1 = the right hand, F5 = the M5 sites, F17 = M17).
-void apply_config(const std::string& config, std::vector<std::string>& sites,
-                  std::vector<std::string>& targets) {
-  const auto f = config.find_first_of("Ff");
-  if (config.size() < 4 || (config[0] != 'M' && config[0] != 'm') || f == std::string::npos)
-    throw UsageError("--config '" + config + "': expected M<n>F<k>, e.g. M5F5 or M17F1");
-  sites = sim::site_names(sim::parse_site_set(config.substr(0, f)));
-  targets = sim::site_names(sim::parse_site_set("M" + config.substr(f + 1)));
-  for (const auto& t : targets)
-    if (std::find(sites.begin(), sites.end(), t) == sites.end())
-      throw UsageError("--config '" + config + "': forecast sites must be among the context sites");
-}
 
 std::string fmt(double v) {
   std::ostringstream s;
@@ -145,7 +132,7 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("--sites", a->sites, "context sites (M1/M5/M17 or names); default: the log's");
   cmd->add_option("--targets", a->targets, "forecast sites; default: the context sites");
   cmd->add_option("--context", a->context, "frames the model sees")
-      ->check(CLI::Range(3, app::kReplayMaxContext))
+      ->check(CLI::Range(3, app::kHostMaxContext))
       ->capture_default_str();
   cmd->add_option("--delays", a->delays, "delays d")
       ->check(CLI::NonNegativeNumber)
@@ -170,12 +157,20 @@ void add_replay_command(CLI::App& app) {
       ->capture_default_str();
   cmd->callback([a] {
     app::ReplaySettings o;
-    if (!a->config.empty()) apply_config(a->config, o.sites, o.targets);
+    if (!a->config.empty()) {
+      try {
+        const app::SiteSelection c = app::parse_site_config(a->config);
+        o.sites = c.sites;
+        o.targets = c.targets;
+      } catch (const sim::Failure& e) {
+        throw UsageError(e.what());
+      }
+    }
     if (!a->sites.empty()) o.sites = parse_sites(a->sites);
     if (!a->targets.empty()) o.targets = parse_sites(a->targets);
     o.context = a->context;
     o.delays = a->delays;
-    o.horizons = parse_horizons(a->horizons, app::kReplayMaxHorizon);
+    o.horizons = parse_horizons(a->horizons, app::kHostMaxHorizon);
     o.stride = a->stride;
     o.realtime = a->realtime;
     o.warn = [](const std::string& w) { std::cerr << "takens: warning: " << w << "\n"; };
@@ -186,10 +181,7 @@ void add_replay_command(CLI::App& app) {
                    app::StreamMethod::kPaper};
     else
       o.methods = {app::parse_stream_method(a->method)};
-    std::vector<std::string> methods;  // the labels of ReplayResult::methods, for the sink
-    for (app::StreamMethod m : o.methods) methods.push_back(app::method_label(m));
-    methods.push_back("zero");
-    methods.push_back("cv");
+    std::vector<std::string> methods;  // ReplayResult::methods, for the sink
     const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
 
     // Outputs: never one of the logs, never each other; written whole or not at all.
@@ -218,6 +210,7 @@ void add_replay_command(CLI::App& app) {
     std::string plot_site;
     o.on_start = [&](const app::ReplayResult& r) {
       targets = r.targets;
+      methods = r.methods;
       rate_hz = r.rate_hz;
       if (!png) return;
       plot_site = a->plot_site.empty() ? targets.front() : a->plot_site;

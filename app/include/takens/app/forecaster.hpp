@@ -1,18 +1,20 @@
-// Forecaster: one streaming method behind one interface, for the host tools that let the user
-// choose (`takens replay --method`, `takens anticipate --method`).
+// The host's streaming methods: their names, and make_forecaster(), which builds one behind the
+// Forecaster interface (lib: takens/stream/forecaster.hpp) for the host tools that let the user
+// choose (`takens replay --method`, `takens anticipate --method`, the Python module).
 //
 // Three methods: `adaptive` (the default: adaptive_anticipator.hpp, issue 11: the robust model
 // told when to hold), `robust` (robust_anticipator.hpp, issue 6) and `paper` (the published
 // DMDd: anticipator.hpp, unchanged). All are fixed-capacity cores; make_forecaster()
 // builds one on the heap (a few MB for the host's capacities) and turns a configuration it
-// cannot take into an sim::Failure that names the capacity. A virtual call per frame costs nothing
+// cannot take into a sim::Failure that names the capacity. A virtual call per frame costs nothing
 // next to the model's work; the firmware uses the cores directly.
 #pragma once
 
+#include "takens/sim/motion.hpp"
 #include "takens/stream/adaptive_anticipator.hpp"
 #include "takens/stream/anticipator.hpp"
+#include "takens/stream/forecaster.hpp"
 #include "takens/stream/robust_anticipator.hpp"
-#include "takens/sim/motion.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -72,33 +74,7 @@ struct ForecasterSettings {
   bool range_clip = true;
 };
 
-class Forecaster {
- public:
-  virtual ~Forecaster() = default;
-  virtual Status push(const double* frame) = 0;
-  // out: targets x h, column-major, as the cores write it.
-  virtual Status forecast(int h, double* out) = 0;
-  virtual void reset() = 0;
-  virtual int max_horizon() const = 0;
-  virtual std::uint64_t refits() const = 0;  // models fitted since the last reset
-};
-
 namespace detail {
-
-template <typename Core>
-class CoreForecaster final : public Forecaster {
- public:
-  Status configure(const typename Core::Settings& c) { return core_.configure(c); }
-  Status push(const double* frame) override { return core_.push(frame); }
-  Status forecast(int h, double* out) override { return core_.forecast(h, out); }
-  void reset() override { core_.reset(); }
-  int max_horizon() const override { return Core::max_horizon; }
-  std::uint64_t refits() const override { return core_.stats().refits; }
-  const Core& core() const { return core_; }
-
- private:
-  Core core_;
-};
 
 template <typename Core>
 std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core::Settings cfg,
@@ -108,19 +84,19 @@ std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core
   cfg.delays = s.delays;
   cfg.refit_period = s.refit_period;
   if (s.targets.size() > static_cast<std::size_t>(Core::max_targets))
-    throw sim::Failure("too many forecast channels (" + std::to_string(s.targets.size()) + "; capacity " +
-                std::to_string(Core::max_targets) + ")");
+    throw sim::Failure("too many forecast channels (" + std::to_string(s.targets.size()) +
+                       "; capacity " + std::to_string(Core::max_targets) + ")");
   cfg.target_count = s.targets.empty() ? -1 : static_cast<int>(s.targets.size());
   for (std::size_t i = 0; i < s.targets.size(); ++i) cfg.targets[i] = s.targets[i];
   auto f = std::make_unique<CoreForecaster<Core>>();
   if (const Status st = f->configure(cfg); st != Status::kOk)
-    throw sim::Failure(std::string("the ") + method_label(s.method) + " anticipator cannot take context " +
-                std::to_string(s.context) + ", delays " + std::to_string(s.delays) + ", " +
-                std::to_string(s.channels) + " channels: " + to_string(st) +
-                " (capacity: " + std::to_string(Core::max_channels) + " channels, context " +
-                std::to_string(Core::max_context) + ", " + columns_note + " " +
-                std::to_string(Core::max_columns) + ", horizon " +
-                std::to_string(Core::max_horizon) + ")");
+    throw sim::Failure(
+        std::string("the ") + method_label(s.method) + " anticipator cannot take context " +
+        std::to_string(s.context) + ", delays " + std::to_string(s.delays) + ", " +
+        std::to_string(s.channels) + " channels: " + to_string(st) +
+        " (capacity: " + std::to_string(Core::max_channels) + " channels, context " +
+        std::to_string(Core::max_context) + ", " + columns_note + " " +
+        std::to_string(Core::max_columns) + ", horizon " + std::to_string(Core::max_horizon) + ")");
   return f;
 }
 
@@ -149,6 +125,20 @@ std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
   }
   using Core = RobustAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;
   return detail::make_core<Core>(s, typename Core::Settings{}, "3 (context - delays) / 2");
+}
+
+// The host's capacities, defined here once for every host tool (replay, anticipate, the Python
+// module): 32 sensors (96 channels: as many as the frame assembler and `record` take), windows up
+// to 1000 frames (10 s at 100 Hz) with up to 160 delay vectors (the robust core's largest model:
+// 241), forecasts up to 500 frames ahead. The cores' loops run over the runtime sizes; the
+// memory is allocated once per forecaster (README "Speed" has the figure).
+inline constexpr int kHostMaxChannels = 96;
+inline constexpr int kHostMaxContext = 1000;
+inline constexpr int kHostMaxColumns = 160;  // context - delays
+inline constexpr int kHostMaxHorizon = 500;
+
+inline std::unique_ptr<Forecaster> make_host_forecaster(const ForecasterSettings& s) {
+  return make_forecaster<kHostMaxChannels, kHostMaxContext, kHostMaxColumns, kHostMaxHorizon>(s);
 }
 
 }  // namespace takens::app

@@ -1,8 +1,9 @@
 // Replay: a recorded accelerometer log streamed through the anticipator as live sensors would be.
 //
-// Rows are read one at a time (sim::LogReader). Every frame goes to the streaming anticipators of
-// the methods asked for (forecaster.hpp: the robust DMDd by default, the paper's DMDd with
-// `paper`; both refit every frame); at each forecast
+// Rows are read one at a time (sim::LogReader), mapped to the context sites and handed to a
+// StreamRunner (stream_runner.hpp: the loop `takens anticipate` runs too). Every frame goes to
+// the streaming anticipators of the methods asked for (forecaster.hpp: the adaptive DMDd by
+// default; each refits every frame, at the host's capacities kHostMax*); at each forecast
 // origin (every `stride` frames from frame `context` on) each method forecasts the next
 // max(horizons) frames, and the forecast waits in a queue until the log has delivered those
 // frames, then is scored: per target site, the mean squared error over its three axes and the
@@ -17,7 +18,7 @@
 // MedianHistogram::kRelativeError (0.049 %) of the exact ones (median_histogram.hpp).
 #pragma once
 
-#include "takens/app/forecaster.hpp"
+#include "takens/app/stream_runner.hpp"
 #include "takens/sim/log.hpp"
 
 #include <cstdint>
@@ -27,11 +28,6 @@
 
 namespace takens::app {
 
-// Capacities of the anticipator replay runs (lib/anticipator.hpp is fixed-capacity).
-inline constexpr int kReplayMaxChannels = 96;  // 32 sensors, as many as record writes
-inline constexpr int kReplayMaxContext = 400;
-inline constexpr int kReplayMaxColumns = 160;  // context - delays (the robust core: 3/2 of it)
-inline constexpr int kReplayMaxHorizon = 200;
 // --realtime: a step between rows longer than this is said (ReplaySettings::warn) and not slept.
 inline constexpr double kRealtimeMaxJumpS = 10.0;
 
@@ -57,32 +53,12 @@ struct ReplaySettings {
   std::function<void(const std::string&)> warn;
 };
 
-// One forecast origin's forecasts, handed to a sink (for --predictions and --plot).
-struct OriginForecast {
-  int log = 0;             // index of the log
-  double t_s = 0.0;        // timestamp of the origin frame
-  std::int64_t frame = 0;  // row index of the origin in its log
-  // per method (ReplayResult::methods): targets x 3 x max horizon, column h-1 = h frames ahead
-  std::vector<Eigen::MatrixXd> forecasts;
-  Eigen::MatrixXd truth;  // the same shape: what the log held
-};
-
-struct ReplayRow {
-  std::string method;  // robust, dmdd (the paper's), zero, cv
-  std::string site;    // a target site, or "all" (every target channel)
-  std::size_t origins = 0;
-  std::vector<double> mean, median;  // per horizon
-  // Per horizon, the largest ratio over origins of this method's error to zero-order hold's on
-  // the same origin (origins where holding is exact are left out): how badly it can fail.
-  std::vector<double> worst_vs_zero;
-};
-
 struct ReplayResult {
   std::vector<std::string> methods;  // the streaming methods' labels, then "zero", "cv"
   std::vector<std::string> targets;
-  double rate_hz = 0.0;         // the first log's
-  std::vector<ReplayRow> rows;  // method-major, sites in target order, then "all"
-  std::int64_t frames = 0;      // rows read over all logs
+  double rate_hz = 0.0;        // the first log's
+  std::vector<ScoreRow> rows;  // method-major, sites in target order, then "all"
+  std::int64_t frames = 0;     // rows read over all logs
   std::int64_t origins_scored = 0;
   std::int64_t origins_dropped_future = 0;  // not scored: a dropped sample in their future
   std::int64_t gaps = 0;                    // frames with a dropped context site (stream restarts)

@@ -35,8 +35,8 @@ std::string write_sine_log(const std::string& name, int n, const std::vector<int
   return path;
 }
 
-const takens::app::ReplayRow& row(const takens::app::ReplayResult& r, const std::string& method,
-                                  const std::string& site) {
+const takens::app::ScoreRow& row(const takens::app::ReplayResult& r, const std::string& method,
+                                 const std::string& site) {
   for (const auto& x : r.rows)
     if (x.method == method && x.site == site) return x;
   throw std::runtime_error("no row");
