@@ -16,7 +16,9 @@ SiteSelection parse_site_config(const std::string& config) {
     throw sim::Failure("--config '" + config + "': expected M<n>F<k>, e.g. M5F5 or M17F1");
   SiteSelection s;
   s.sites = sim::site_names(sim::parse_site_set(config.substr(0, f)));
-  s.targets = sim::site_names(sim::parse_site_set("M" + config.substr(f + 1)));
+  std::string forecast_set = "M";  // F<k> names the sites of M<k>
+  forecast_set.append(config, f + 1);
+  s.targets = sim::site_names(sim::parse_site_set(forecast_set));
   for (const auto& t : s.targets)
     if (std::find(s.sites.begin(), s.sites.end(), t) == s.sites.end())
       throw sim::Failure("--config '" + config +
