@@ -1,12 +1,13 @@
 #include "takens/app/eval.hpp"
 
+#include "takens/batch/adaptive_dmdd.hpp"
 #include "takens/batch/baselines.hpp"
 #include "takens/batch/dmd_snapshots.hpp"
-#include "takens/batch/adaptive_dmdd.hpp"
 #include "takens/batch/robust_dmdd.hpp"
 #include "takens/sim/h36m.hpp"
 
 #include <algorithm>
+#include <array>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -122,10 +123,24 @@ double PowerSpectrumKl::value() const {
 // --- the protocol -----------------------------------------------------------------------------
 namespace {
 
+using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+
+// A take's signal in the file's layout (row-major channels x frames). A few slots are reused in
+// turn: the reader fills a slot once its windows are all done, so buffers keep their pages and
+// the memory held is that of a few takes, not of the whole folder.
+struct TakeSlot {
+  std::vector<double> raw;      // the 51 rows as read
+  std::vector<double> derived;  // other sites, or accelerations: the signal; else unused
+  const double* signal = nullptr;
+  Eigen::Index channels = 0, frames = 0;
+  std::size_t pending = 0;  // windows of this take not yet done (guarded by the queue's mutex)
+};
+constexpr std::size_t kTakeSlots = 4;
+
 struct Window {
-  int action;                   // index into the action list
-  const Eigen::MatrixXd* take;  // the take's signal (all channels of `sites`)
-  Eigen::Index start;           // first frame of the chunk
+  int action;          // index into the action list
+  std::size_t slot;    // the take's slot
+  Eigen::Index start;  // first frame of the chunk
 };
 
 struct WindowResult {
@@ -135,17 +150,11 @@ struct WindowResult {
   Eigen::MatrixXd truth, predicted;  // pskl only: targets x max horizon
 };
 
-Eigen::MatrixXd second_difference(const Eigen::MatrixXd& x) {
-  if (x.cols() < 3) return Eigen::MatrixXd(x.rows(), 0);
-  const auto n = x.cols();
-  return x.rightCols(n - 2) - 2.0 * x.middleCols(1, n - 2) + x.leftCols(n - 2);
-}
-
-WindowResult run_window(const Window& w, const EvalSettings& o,
+// x: the window's chunk (channels x chunk frames), the context from its first frame.
+WindowResult run_window(const Eigen::MatrixXd& x, const EvalSettings& o,
                         const std::vector<int>& target_rows) {
   WindowResult res;
-  const Eigen::MatrixXd& x = *w.take;
-  const auto input = x.middleCols(w.start, o.context);
+  const auto input = x.middleCols(0, o.context);
   if (o.reconstruct) {
     DmdModel<double> model;
     const Status st = fit_dmd(input, o.delays, o.dmd, model);
@@ -196,7 +205,7 @@ WindowResult run_window(const Window& w, const EvalSettings& o,
     case Method::kDmdd: {
       DmdModel<double> model;
       Status st = o.solver == Solver::kSvd ? fit_dmd(input, o.delays, o.dmd, model)
-                                          : fit_dmd_snapshots(input, o.delays, o.dmd, model);
+                                           : fit_dmd_snapshots(input, o.delays, o.dmd, model);
       if (o.solver == Solver::kAutomatic &&
           (st != Status::kOk ||
            model.singular(model.rank - 1) * kSnapshotsMaxCondition < model.singular(0)))
@@ -210,7 +219,7 @@ WindowResult run_window(const Window& w, const EvalSettings& o,
       break;
     }
   }
-  const Eigen::MatrixXd truth = x.middleCols(w.start + o.context, hmax)(target_rows, Eigen::all);
+  const Eigen::MatrixXd truth = x.middleCols(o.context, hmax)(target_rows, Eigen::all);
   const Eigen::MatrixXd p = pred(target_rows, Eigen::all);
   const Eigen::MatrixXd hold = forecast_zero_order_hold(input, hmax)(target_rows, Eigen::all);
   for (int h : o.horizons) {
@@ -234,61 +243,82 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   if (o.horizons.empty()) throw sim::Failure("no horizons given");
   for (int h : o.horizons)
     if (h < 1 || h > o.chunk_extra)
-      throw sim::Failure("horizon " + std::to_string(h) + " outside 1.." + std::to_string(o.chunk_extra));
+      throw sim::Failure("horizon " + std::to_string(h) + " outside 1.." +
+                         std::to_string(o.chunk_extra));
   const bool robust_family = o.method == Method::kRobust || o.method == Method::kAdaptive;
   if (robust_family && o.delays < 1) throw sim::Failure("--delays must be 1 or more");
   if (o.method == Method::kDmdd || robust_family || o.reconstruct) {
     if (o.delays < 0) throw sim::Failure("--delays must be 0 or more");
     if (delay_columns(o.context, o.delays) < 3)
       throw sim::Failure(std::to_string(o.delays) + " delays do not fit a context of " +
-                  std::to_string(o.context) + " frames (at most " + std::to_string(o.context - 3) +
-                  ")");
+                         std::to_string(o.context) + " frames (at most " +
+                         std::to_string(o.context - 3) + ")");
   }
   const std::vector<std::string>& targets = o.targets.empty() ? o.sites : o.targets;
   // Targets are scored from the context sites' rows: every target must be a context site.
   std::vector<int> target_rows;
   for (const auto& t : targets) {
     auto it = std::find(o.sites.begin(), o.sites.end(), t);
-    if (it == o.sites.end()) throw sim::Failure("target '" + t + "' is not one of the context sites");
+    if (it == o.sites.end())
+      throw sim::Failure("target '" + t + "' is not one of the context sites");
     const int j = static_cast<int>(it - o.sites.begin());
     for (int k = 0; k < 3; ++k) target_rows.push_back(3 * j + k);
   }
 
+  // The signal's rows among the 51 read: all of them, in order, for the default sites.
+  const bool all_sites = o.sites == sim::h36m_joint_names();
+  std::vector<int> site_rows;
+  if (!all_sites) {
+    sim::Motion names_only;
+    names_only.joint_names = sim::h36m_joint_names();
+    site_rows = sim::rows_of(names_only, o.sites);
+  }
+  const bool acceleration = o.signal == Signal::kAcceleration;
+
   // Workers start at once and take windows as the takes are read (one take at a time, on this
-  // thread): reading overlaps the fits. Deques keep the takes and results where they are while
-  // more are appended.
+  // thread, into a free slot): reading overlaps the fits. A worker copies its window into a
+  // buffer of its own (column-major, a frame per column, as the fits take it). Deques keep the
+  // windows and results where they are while more are appended.
   const int chunk = o.reconstruct ? o.context : o.context + o.chunk_extra;
   std::vector<std::string> actions;
-  std::deque<Eigen::MatrixXd> takes;
+  std::array<TakeSlot, kTakeSlots> slots;
   std::deque<Window> windows;
   std::deque<WindowResult> results;
-  std::mutex mutex;  // guards windows, results, next, reading_done (elements stay in place)
-  std::condition_variable more;
+  std::mutex mutex;  // guards windows, results, next, reading_done, slots' pending
+  std::condition_variable more, freed;
   std::size_t next = 0;
   bool reading_done = false;
   std::atomic<std::size_t> done{0};
   std::mutex progress_mutex;
   const auto loop_start = std::chrono::steady_clock::now();
+  // Runs the next queued window (the lock held on entry and on return, released while it runs);
+  // false when none is queued.
+  auto run_one = [&](std::unique_lock<std::mutex>& lock) -> bool {
+    if (next >= windows.size()) return false;
+    const std::size_t i = next++;
+    const Window w = windows[i];
+    WindowResult& res = results[i];
+    const std::size_t total = reading_done ? windows.size() : 0;
+    lock.unlock();
+    thread_local Eigen::MatrixXd x;
+    const TakeSlot& take = slots[w.slot];
+    x = Eigen::Map<const RowMajor>(take.signal, take.channels, take.frames)
+            .middleCols(w.start, chunk);
+    res = run_window(x, o, target_rows);
+    const std::size_t d = done.fetch_add(1) + 1;
+    if (o.progress && total > 0 && (d % 16 == 0 || d == total)) {
+      std::lock_guard progress_lock(progress_mutex);
+      o.progress(d, total);
+    }
+    lock.lock();
+    if (--slots[w.slot].pending == 0) freed.notify_all();
+    return true;
+  };
   auto worker = [&] {
+    std::unique_lock lock(mutex);
     for (;;) {
-      const Window* w = nullptr;
-      WindowResult* res = nullptr;
-      std::size_t total = 0;
-      {
-        std::unique_lock lock(mutex);
-        more.wait(lock, [&] { return next < windows.size() || reading_done; });
-        if (next >= windows.size()) return;
-        w = &windows[next];
-        res = &results[next];
-        ++next;
-        total = reading_done ? windows.size() : 0;
-      }
-      *res = run_window(*w, o, target_rows);
-      const std::size_t d = done.fetch_add(1) + 1;
-      if (o.progress && total > 0 && (d % 16 == 0 || d == total)) {
-        std::lock_guard lock(progress_mutex);
-        o.progress(d, total);
-      }
+      more.wait(lock, [&] { return next < windows.size() || reading_done; });
+      if (!run_one(lock)) return;
     }
   };
   const unsigned hw = std::max(1u, std::thread::hardware_concurrency());
@@ -303,20 +333,45 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   };
   try {
     for (unsigned t = 1; t < n_threads; ++t) pool.emplace_back(worker);
-    for (const auto& f : files) {
-      sim::Motion m = sim::read_h36m(f);
-      Eigen::MatrixXd sig =
-          o.sites == sim::h36m_joint_names() ? std::move(m.positions) : select(m, o.sites).positions;
-      if (o.signal == Signal::kAcceleration) sig = second_difference(sig);
-      const std::string a = sim::h36m_action(f);
+    for (std::size_t file = 0; file < files.size(); ++file) {
+      TakeSlot& take = slots[file % kTakeSlots];
+      {
+        // The slot's last take must be done: meanwhile this thread runs windows too.
+        std::unique_lock lock(mutex);
+        while (take.pending > 0)
+          if (!run_one(lock)) freed.wait(lock);
+      }
+      const auto n = static_cast<Eigen::Index>(sim::read_h36m_rows(files[file], take.raw));
+      const Eigen::Map<const RowMajor> raw(take.raw.data(), 51, n);
+      if (all_sites && !acceleration) {
+        take.signal = take.raw.data();
+        take.channels = raw.rows();
+        take.frames = n;
+      } else {
+        take.channels = all_sites ? raw.rows() : static_cast<Eigen::Index>(site_rows.size());
+        take.frames = acceleration ? std::max<Eigen::Index>(n - 2, 0) : n;
+        take.derived.resize(static_cast<std::size_t>(take.channels * take.frames));
+        Eigen::Map<RowMajor> sig(take.derived.data(), take.channels, take.frames);
+        auto second_difference = [&](const auto& v) {
+          if (n >= 3) sig = v.rightCols(n - 2) - 2.0 * v.middleCols(1, n - 2) + v.leftCols(n - 2);
+        };
+        if (all_sites)
+          second_difference(raw);
+        else if (acceleration)
+          second_difference(raw(site_rows, Eigen::all));
+        else
+          sig = raw(site_rows, Eigen::all);
+        take.signal = take.derived.data();
+      }
+      const std::string a = sim::h36m_action(files[file]);
       auto it = std::find(actions.begin(), actions.end(), a);
       const int action = static_cast<int>(it - actions.begin());
       if (it == actions.end()) actions.push_back(a);
       std::lock_guard lock(mutex);
-      takes.push_back(std::move(sig));
-      for (Eigen::Index s0 = 0; s0 + chunk <= takes.back().cols(); s0 += chunk) {
-        windows.push_back({action, &takes.back(), s0});
+      for (Eigen::Index s0 = 0; s0 + chunk <= take.frames; s0 += chunk) {
+        windows.push_back({action, file % kTakeSlots, s0});
         results.emplace_back();
+        ++take.pending;
       }
       more.notify_all();
     }
@@ -328,7 +383,8 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
   finish();
   if (windows.empty()) {
     for (auto& t : pool) t.join();
-    throw sim::Failure("no take is long enough for one chunk of " + std::to_string(chunk) + " frames");
+    throw sim::Failure("no take is long enough for one chunk of " + std::to_string(chunk) +
+                       " frames");
   }
   worker();
   for (auto& t : pool) t.join();

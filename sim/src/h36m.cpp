@@ -3,6 +3,7 @@
 #include "hdf5_lazy.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <memory>
 
 namespace takens::sim {
@@ -45,7 +46,7 @@ std::string h36m_action(const std::filesystem::path& file) {
   return name.substr(0, name.find_first_of(" ."));
 }
 
-Motion read_h36m(const std::filesystem::path& file) {
+std::size_t read_h36m_rows(const std::filesystem::path& file, std::vector<double>& rows) {
   const std::string where = file.string() + ": ";
   if (!std::filesystem::exists(file)) throw Failure(where + "no such file");
   QuietHdf5 quiet;
@@ -65,42 +66,49 @@ Motion read_h36m(const std::filesystem::path& file) {
   hsize_t dims[2] = {0, 0};
   h5.H5Sget_simple_extent_dims(space.id, dims, nullptr);
   if (dims[0] != 3 * kAllJoints)
-    throw Failure(where + "dataset '" + kDataset + "' has shape (" + std::to_string(dims[0]) + ", " +
-                std::to_string(dims[1]) + "), expected (96, frames)");
-  const auto frames = static_cast<Eigen::Index>(dims[1]);
-  const auto kept = static_cast<Eigen::Index>(3 * h36m_joint_ids().size());
+    throw Failure(where + "dataset '" + kDataset + "' has shape (" + std::to_string(dims[0]) +
+                  ", " + std::to_string(dims[1]) + "), expected (96, frames)");
+  const auto frames = static_cast<std::size_t>(dims[1]);
+  const std::size_t kept = 3 * h36m_joint_ids().size();
+  rows.resize(kept * frames);
+  if (frames == 0) return 0;
   // One read of the rows of the 17 joints kept (their runs of consecutive joints as one
-  // hyperslab selection), into a row-major (51, N) buffer: the file's layout. HDF5 cannot
-  // transpose, so one copy makes the column-major 51 x N of Motion (one frame per column).
-  // (The buffer is kept from one take to the next: fresh pages cost a fault each.)
-  thread_local Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> rows;
-  rows.resize(kept, frames);
-  if (frames > 0) {
-    H5Handle file_space{h5.H5Dget_space(ds.id), h5.H5Sclose};
-    const auto& ids = h36m_joint_ids();
-    bool first = true;
-    for (std::size_t j = 0; j < ids.size();) {
-      std::size_t run = 1;
-      while (j + run < ids.size() && ids[j + run] == ids[j] + static_cast<int>(run)) ++run;
-      const hsize_t start[2] = {3 * static_cast<hsize_t>(ids[j]), 0};
-      const hsize_t count[2] = {3 * static_cast<hsize_t>(run), dims[1]};
-      if (h5.H5Sselect_hyperslab(file_space.id, first ? H5S_SELECT_SET : H5S_SELECT_OR, start,
-                                 nullptr, count, nullptr) < 0)
-        throw Failure(where + "cannot select the joints of dataset '" + kDataset + "'");
-      first = false;
-      j += run;
-    }
-    const hsize_t mem_dims[2] = {static_cast<hsize_t>(kept), dims[1]};
-    H5Handle mem_space{h5.H5Screate_simple(2, mem_dims, nullptr), h5.H5Sclose};
-    if (h5.H5Dread(ds.id, h5.native_double(), mem_space.id, file_space.id, H5P_DEFAULT,
-                   rows.data()) < 0)
-      throw Failure(where + "cannot read dataset '" + kDataset + "' (corrupt?)");
+  // hyperslab selection), into the row-major (51, N) buffer: the file's layout.
+  H5Handle file_space{h5.H5Dget_space(ds.id), h5.H5Sclose};
+  const auto& ids = h36m_joint_ids();
+  bool first = true;
+  for (std::size_t j = 0; j < ids.size();) {
+    std::size_t run = 1;
+    while (j + run < ids.size() && ids[j + run] == ids[j] + static_cast<int>(run)) ++run;
+    const hsize_t start[2] = {3 * static_cast<hsize_t>(ids[j]), 0};
+    const hsize_t count[2] = {3 * static_cast<hsize_t>(run), dims[1]};
+    if (h5.H5Sselect_hyperslab(file_space.id, first ? H5S_SELECT_SET : H5S_SELECT_OR, start,
+                               nullptr, count, nullptr) < 0)
+      throw Failure(where + "cannot select the joints of dataset '" + kDataset + "'");
+    first = false;
+    j += run;
   }
+  const hsize_t mem_dims[2] = {static_cast<hsize_t>(kept), dims[1]};
+  H5Handle mem_space{h5.H5Screate_simple(2, mem_dims, nullptr), h5.H5Sclose};
+  if (h5.H5Dread(ds.id, h5.native_double(), mem_space.id, file_space.id, H5P_DEFAULT, rows.data()) <
+      0)
+    throw Failure(where + "cannot read dataset '" + kDataset + "' (corrupt?)");
+  for (double v : rows)
+    if (!std::isfinite(v)) throw Failure(where + "dataset holds NaN or infinite values");
+  return frames;
+}
 
+Motion read_h36m(const std::filesystem::path& file) {
+  // (The buffer is kept from one take to the next: fresh pages cost a fault each.)
+  thread_local std::vector<double> rows;
+  const std::size_t frames = read_h36m_rows(file, rows);
+  const auto kept = static_cast<Eigen::Index>(3 * h36m_joint_ids().size());
   Motion m;
   m.joint_names = h36m_joint_names();
-  m.positions = rows;  // the one transposing copy
-  if (!m.positions.allFinite()) throw Failure(where + "dataset holds NaN or infinite values");
+  // HDF5 cannot transpose: one copy makes the column-major 51 x N of Motion (a frame per column).
+  m.positions =
+      Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
+          rows.data(), kept, static_cast<Eigen::Index>(frames));
   m.rate_hz = kRateHz;
   m.unit = std::string("mm");
   m.up_axis = std::string("z");  // (a std::string, not a literal: GCC 12 warns falsely otherwise)

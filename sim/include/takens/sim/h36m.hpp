@@ -5,10 +5,12 @@
 // 17 joints of PROTOCOL.md in its order (m = 51 rows) and names them with h36m_joint_names().
 // Cost: one HDF5 read of the 51 rows kept (51 N doubles, the other 45 rows are not read) and one
 // transposing copy into the column-major positions; the file is closed before it returns.
+// read_h36m_rows() is the same read without the copy, into a buffer the caller keeps and reuses.
 #pragma once
 
 #include "takens/sim/motion.hpp"
 
+#include <cstddef>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -21,6 +23,11 @@ const std::vector<int>& h36m_joint_ids();
 // Reads one take. Throws Failure ("<file>: <what>") for a missing or corrupt file, a missing
 // dataset, or a shape other than (96, N).
 Motion read_h36m(const std::filesystem::path& file);
+
+// Reads the same 51 rows with one HDF5 read straight into `rows`, in the file's layout: row-major
+// 51 x N (one coordinate per row, N frames), resized to 51 N doubles (its capacity is kept, so a
+// buffer reused from take to take costs no fresh pages). Returns N. Throws as read_h36m() does.
+std::size_t read_h36m_rows(const std::filesystem::path& file, std::vector<double>& rows);
 
 // The action of a take: the file name up to the first space or dot ("Walking 1.h5" -> Walking).
 std::string h36m_action(const std::filesystem::path& file);
