@@ -129,8 +129,8 @@ using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::Ro
 // turn: the reader fills a slot once its windows are all done, so buffers keep their pages and
 // the memory held is that of a few takes, not of the whole folder.
 struct TakeSlot {
-  std::vector<double> raw;      // the 51 rows as read
-  std::vector<double> derived;  // other sites, or accelerations: the signal; else unused
+  sim::RowBuffer raw;      // the 51 rows as read
+  sim::RowBuffer derived;  // other sites, or accelerations: the signal; else unused
   const double* signal = nullptr;
   Eigen::Index channels = 0, frames = 0;
   std::size_t pending = 0;  // windows of this take not yet done (guarded by the queue's mutex)

@@ -3,8 +3,11 @@
 #include "hdf5_lazy.hpp"
 
 #include <algorithm>
-#include <cmath>
+#include <cstdlib>
 #include <memory>
+#include <new>
+
+#include <sys/mman.h>
 
 namespace takens::sim {
 namespace {
@@ -46,7 +49,25 @@ std::string h36m_action(const std::filesystem::path& file) {
   return name.substr(0, name.find_first_of(" ."));
 }
 
-std::size_t read_h36m_rows(const std::filesystem::path& file, std::vector<double>& rows) {
+void RowBuffer::Free::operator()(double* p) const {
+  std::free(p);
+}
+
+void RowBuffer::resize(std::size_t n) {
+  if (n > capacity_) {
+    constexpr std::size_t kHugePage = std::size_t{2} << 20;
+    const std::size_t bytes = (n * sizeof(double) + kHugePage - 1) / kHugePage * kHugePage;
+    void* p = std::aligned_alloc(kHugePage, bytes);
+    if (!p) throw std::bad_alloc();
+    // Only a request: without transparent huge pages the memory is the same, in 4 KiB pages.
+    ::madvise(p, bytes, MADV_HUGEPAGE);
+    data_.reset(static_cast<double*>(p));
+    capacity_ = bytes / sizeof(double);
+  }
+  size_ = n;
+}
+
+std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows) {
   const std::string where = file.string() + ": ";
   if (!std::filesystem::exists(file)) throw Failure(where + "no such file");
   QuietHdf5 quiet;
@@ -93,14 +114,15 @@ std::size_t read_h36m_rows(const std::filesystem::path& file, std::vector<double
   if (h5.H5Dread(ds.id, h5.native_double(), mem_space.id, file_space.id, H5P_DEFAULT, rows.data()) <
       0)
     throw Failure(where + "cannot read dataset '" + kDataset + "' (corrupt?)");
-  for (double v : rows)
-    if (!std::isfinite(v)) throw Failure(where + "dataset holds NaN or infinite values");
+  if (!Eigen::Map<const Eigen::ArrayXd>(rows.data(), static_cast<Eigen::Index>(rows.size()))
+           .allFinite())
+    throw Failure(where + "dataset holds NaN or infinite values");
   return frames;
 }
 
 Motion read_h36m(const std::filesystem::path& file) {
   // (The buffer is kept from one take to the next: fresh pages cost a fault each.)
-  thread_local std::vector<double> rows;
+  thread_local RowBuffer rows;
   const std::size_t frames = read_h36m_rows(file, rows);
   const auto kept = static_cast<Eigen::Index>(3 * h36m_joint_ids().size());
   Motion m;

@@ -12,6 +12,7 @@
 
 #include <cstddef>
 #include <filesystem>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -24,10 +25,29 @@ const std::vector<int>& h36m_joint_ids();
 // dataset, or a shape other than (96, N).
 Motion read_h36m(const std::filesystem::path& file);
 
+// Doubles kept from one read to the next: grown, never shrunk, never zeroed (contents are not
+// kept when it grows). Its memory comes in 2 MiB-aligned blocks the kernel is asked (madvise) to
+// back with huge pages: every fresh 4 KiB page costs a page fault, and on a virtual machine a
+// fault can cost tens of microseconds, more than reading the page's data.
+class RowBuffer {
+ public:
+  double* data() { return data_.get(); }
+  const double* data() const { return data_.get(); }
+  std::size_t size() const { return size_; }
+  void resize(std::size_t n);  // throws std::bad_alloc when memory runs out
+
+ private:
+  struct Free {
+    void operator()(double* p) const;
+  };
+  std::unique_ptr<double[], Free> data_;
+  std::size_t size_ = 0, capacity_ = 0;
+};
+
 // Reads the same 51 rows with one HDF5 read straight into `rows`, in the file's layout: row-major
-// 51 x N (one coordinate per row, N frames), resized to 51 N doubles (its capacity is kept, so a
-// buffer reused from take to take costs no fresh pages). Returns N. Throws as read_h36m() does.
-std::size_t read_h36m_rows(const std::filesystem::path& file, std::vector<double>& rows);
+// 51 x N (one coordinate per row, N frames), resized to 51 N doubles; a buffer reused from take
+// to take costs no fresh pages. Returns N. Throws as read_h36m() does.
+std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows);
 
 // The action of a take: the file name up to the first space or dot ("Walking 1.h5" -> Walking).
 std::string h36m_action(const std::filesystem::path& file);
