@@ -72,10 +72,11 @@ std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows) {
   if (!std::filesystem::exists(file)) throw Failure(where + "no such file");
   QuietHdf5 quiet;
   const hdf5::Api& h5 = quiet.h5;
-  if (h5.H5Fis_hdf5(file.c_str()) <= 0) throw Failure(where + "not an HDF5 file");
   H5Handle f{h5.H5Fopen(file.c_str(), 0x0000u /* H5F_ACC_RDONLY, whose macro calls H5check() */,
                         H5P_DEFAULT),
              h5.H5Fclose};
+  // Asked only on failure: H5Fis_hdf5 opens the file once more (a tenth of a take's read time).
+  if (f.id < 0 && h5.H5Fis_hdf5(file.c_str()) <= 0) throw Failure(where + "not an HDF5 file");
   if (f.id < 0) throw Failure(where + "cannot open as HDF5 (corrupt?)");
   if (h5.H5Lexists(f.id, kDataset, H5P_DEFAULT) <= 0)
     throw Failure(where + "no dataset '" + kDataset + "'");
