@@ -47,4 +47,28 @@ TEST(PaperTable4, Dmdd80ReproducesEveryPublishedCellWithinOnePercent) {
   EXPECT_EQ(windows, 565u);
 }
 
+// One thread reads every take and runs every window itself (more takes than the reader's slots);
+// two overlap reading and fitting. Other sites and accelerations take the derived-signal path.
+TEST(PaperTable4, EvalGivesTheSameResultsOnOneThreadAsOnTwo) {
+  TAKENS_REQUIRE_SHARED("h36m/S5");
+  const auto files = takens::app::h5_files_in(takens::test::shared_data() / "h36m/S5");
+  for (const auto signal : {takens::app::Signal::kPosition, takens::app::Signal::kAcceleration}) {
+    takens::app::EvalSettings o;
+    o.method = takens::app::Method::kCv;
+    o.signal = signal;
+    o.sites = takens::sim::site_names(takens::sim::SiteSet::kM5);
+    o.threads = 1;
+    const auto one = takens::app::evaluate(files, o);
+    o.threads = 2;
+    const auto two = takens::app::evaluate(files, o);
+    ASSERT_EQ(one.size(), 14u);
+    ASSERT_EQ(two.size(), one.size());
+    for (std::size_t a = 0; a < one.size(); ++a) {
+      EXPECT_EQ(one[a].action, two[a].action);
+      EXPECT_EQ(one[a].windows, two[a].windows);
+      EXPECT_EQ(one[a].errors, two[a].errors) << one[a].action;  // bit for bit
+    }
+  }
+}
+
 }  // namespace

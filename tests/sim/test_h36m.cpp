@@ -51,6 +51,26 @@ TEST(H36mRealData, ReadsWalkingAsSeventeenJointsInMillimetres) {
   EXPECT_EQ(m5.positions.row(0), m.positions.row(3 * m.joint_index("RightHand")));
 }
 
+TEST(H36mRealData, RowsReadIntoOneReusedBufferAreTheMotionTransposed) {
+  TAKENS_REQUIRE_SHARED("h36m/S5");
+  const auto dir = takens::test::shared_data() / "h36m/S5";
+  using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+  takens::sim::RowBuffer rows;
+  const double* first = nullptr;
+  // A long take, a shorter one into the same memory, the long one again.
+  for (const char* name : {"Walking 1.h5", "Walking.h5", "Walking 1.h5"}) {
+    const std::size_t n = takens::sim::read_h36m_rows(dir / name, rows);
+    if (!first) first = rows.data();
+    const auto m = takens::sim::read_h36m(dir / name);
+    ASSERT_EQ(static_cast<Eigen::Index>(n), m.frames()) << name;
+    ASSERT_EQ(rows.size(), 51 * n) << name;
+    EXPECT_EQ(rows.data(), first) << name << ": the buffer was not reused";
+    const Eigen::Map<const RowMajor> r(rows.data(), 51, static_cast<Eigen::Index>(n));
+    EXPECT_TRUE(r == m.positions) << name;  // bit for bit
+  }
+  EXPECT_THROW(takens::sim::read_h36m_rows("/nonexistent/x.h5", rows), takens::sim::Failure);
+}
+
 }  // namespace
 
 #include <hdf5.h>
