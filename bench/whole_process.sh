@@ -72,7 +72,7 @@ frames=$(grep -vc '^[#t]' "$work/hour.csv")
 mb=$(awk -v b="$(stat -c %s "$work/hour.csv")" 'BEGIN { printf "%.1f", b / 1e6 }')
 method=${REPLAY_METHOD:-adaptive}
 read -r w_replay c_replay < <(measure "$takens" replay "$work/hour.csv" --method "$method" --format csv)
-json=$(TAKENS_BENCH_LOG="$work/hour.csv" "$bench" --benchmark_filter="replay_model/$method\$|log_parse" \
+json=$(TAKENS_BENCH_LOG="$work/hour.csv" "$bench" --benchmark_filter="replay_model/$method|log_parse" \
        --benchmark_min_time=2 --benchmark_format=json 2>/dev/null)
 field() {  # field() NAME_PREFIX KEY: a number from the benchmark's JSON
   echo "$json" | /usr/bin/python3 -c "import json,sys; print([x for x in json.load(sys.stdin)['benchmarks'] if x['name'].startswith('$1')][0]['$2'])"
