@@ -6,7 +6,8 @@
 // squared differences over all target observables and all h predicted frames (eq. 7), and an
 // action's error the mean over its chunks, every take of the action pooled. Windows are
 // independent and run on `threads` threads, which start on the first take's windows while the
-// next takes are read. Cost: one DMDd fit per chunk (see dmd.hpp).
+// next takes are read. Cost: one DMDd fit per chunk (see dmd.hpp); each take read once, with
+// one HDF5 read, into one of four buffers reused in turn (memory: four takes, not the folder).
 #pragma once
 
 #include "takens/batch/dmd.hpp"
@@ -80,7 +81,7 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
 std::vector<std::filesystem::path> h5_files_in(const std::filesystem::path& dir);
 
 // Power-spectrum KL divergence (Hernandez, Gall, Moreno-Noguer, ICCV 2019) between a set of
-// ground-truth and predicted sequences: see protocol.cpp for the exact definition used.
+// ground-truth and predicted sequences: see eval.cpp for the exact definition used.
 class PowerSpectrumKl {
  public:
   PowerSpectrumKl(int channels, int length);
