@@ -24,8 +24,9 @@
 #pragma once
 
 #include "takens/adaptive_rules.hpp"
-#include "takens/stream/robust_anticipator.hpp"
+#include "takens/defaults.hpp"
 #include "takens/status.hpp"
+#include "takens/stream/robust_anticipator.hpp"
 
 #include <algorithm>
 #include <array>
@@ -52,8 +53,9 @@ class AdaptiveAnticipator {
 
   // The robust core's settings, and the two decisions (both on: the default).
   struct Settings : Robust::Settings {
-    bool range_clip = true;    // clip each target to its range over the context (off: positions)
-    bool still_shrink = true;  // scale the displacement by the stillness weight
+    // Clip each target to its range over the context (off: positions); defaults.hpp.
+    bool range_clip = defaults::kRangeClip;
+    bool still_shrink = defaults::kStillShrink;  // scale the displacement by the stillness weight
   };
 
   struct Stats : Robust::Stats {

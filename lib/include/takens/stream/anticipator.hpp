@@ -60,10 +60,12 @@
 // ~1.9k); a float-float Accum type would keep the precision on the FPU (not done here).
 #pragma once
 
-#include "takens/stream/ar_clamp.hpp"
+#include "takens/defaults.hpp"
 #include "takens/small_cholesky.hpp"
-#include "takens/small_complex.hpp"
 #include "takens/status.hpp"
+#include "takens/stream/ar_model.hpp"
+#include "takens/stream/delay_gram.hpp"
+#include "takens/stream/guards.hpp"
 
 #include <array>
 #include <cmath>
@@ -97,15 +99,16 @@ class Anticipator {
     // Channels forecast, indices into the frame; target_count < 0: every channel, in order.
     int target_count = -1;
     std::array<int, MaxTargets> targets{};
-    int refit_period = 1;        // frames between refits (1: every frame)
-    bool clamp_unstable = true;  // move |lambda| > 1 onto the unit circle (off for the paper)
-    int max_rank = 0;            // 0: the numerical rank; k > 0: at most k modes (truncated form)
+    int refit_period = 1;  // frames between refits (1: every frame)
+    // Move |lambda| > 1 onto the unit circle (off for the paper's reproduction; defaults.hpp).
+    bool clamp_unstable = defaults::kPaperClampStream;
+    int max_rank = 0;  // 0: the numerical rank; k > 0: at most k modes (truncated form)
     // Relative Cholesky-pivot / eigenvalue threshold on G_XX (sigma^2 ratio); negative: 1e4 eps
     // of Accum (2e-12 in double: sigma ratio ~1.5e-6, Human3.6M needs ~3e-5).
     Accum rank_tolerance = Accum(-1);
     // A forecast moving further than this times the window's span (plus 1e-6 of its magnitude)
     // from the last frame is replaced by holding it. 0: only NaN/inf are guarded.
-    Scalar runaway_factor = Scalar(1000);
+    Scalar runaway_factor = Scalar(defaults::kRunawayFactor);
   };
 
   struct Stats {
@@ -132,10 +135,7 @@ class Anticipator {
     config_status_ = check(config);
     if (config_status_ != Status::kOk) return config_status_;
     cfg_ = config;
-    if (cfg_.target_count < 0) {
-      cfg_.target_count = cfg_.channels;
-      for (int i = 0; i < cfg_.channels; ++i) cfg_.targets[static_cast<std::size_t>(i)] = i;
-    }
+    detail::resolve_targets(cfg_);
     m_ = cfg_.channels;
     n_ = cfg_.context;
     d_ = cfg_.delays;
@@ -143,8 +143,9 @@ class Anticipator {
     p_ = c_ - 1;
     mt_ = cfg_.target_count;
     tol_ = cfg_.rank_tolerance >= Accum(0) ? cfg_.rank_tolerance
-                                           : Accum(1e4) * std::numeric_limits<Accum>::epsilon();
+                                           : defaults::stream_rank_tolerance<Accum>();
     z_.fill(Scalar(0));  // the recurrence runs over every MaxTargets lane
+    rings_.configure(m_, 1, &c_, &d_);
     configured_ = true;
     reset();
     return Status::kOk;
@@ -152,14 +153,11 @@ class Anticipator {
 
   // Forgets every frame and the model; keeps the configuration. Statistics restart.
   void reset() {
-    held_ = 0;
-    fhead_ = c_ - 1;  // the first push lands in slot 0
-    bhead_ = d_;
-    ghead_ = c_ - 1;
+    rings_.reset();
     since_refit_ = 0;
     model_ = Model::none;
     rank_ = 0;
-    clamp_.reset();
+    ar_.reset();
     stats_ = Stats{};
   }
 
@@ -168,14 +166,14 @@ class Anticipator {
   const Stats& stats() const { return stats_; }
   // Frames held, up to the context.
   int frames_held() const {
-    return held_ < static_cast<std::uint64_t>(n_) ? static_cast<int>(held_) : n_;
+    return held() < static_cast<std::uint64_t>(n_) ? static_cast<int>(held()) : n_;
   }
-  bool ready() const { return configured_ && held_ >= static_cast<std::uint64_t>(n_); }
+  bool ready() const { return configured_ && held() >= static_cast<std::uint64_t>(n_); }
   // Modes of the current model (p when the companion form holds, 0 without a model).
   int rank() const { return rank_; }
   bool truncated() const { return model_ == Model::truncated; }
   // Eigenvalues clamped by the last refit.
-  int clamped_modes() const { return clamp_.unstable_count(); }
+  int clamped_modes() const { return ar_.unstable_count(); }
 
   // The same with sizes checked: `frame` must hold exactly `channels` values, `out` at least
   // h x target_count (else bad_argument, nothing changed). The raw-pointer forms stay for the
@@ -198,39 +196,11 @@ class Anticipator {
   // not_ready while fewer than `context` frames are held. Refit outcomes show in stats().
   Status push(const Scalar* frame) {
     if (!configured_ || frame == nullptr) return Status::kBadArgument;
-    for (int i = 0; i < m_; ++i)
-      if (!std::isfinite(frame[i])) {
-        ++stats_.rejected_frames;
-        return Status::kNonFiniteInput;
-      }
-    const std::uint64_t a = held_;  // absolute index of this frame
-    fhead_ = fhead_ + 1 == c_ ? 0 : fhead_ + 1;
-    bhead_ = bhead_ + 1 == d_ + 1 ? 0 : bhead_ + 1;
-    Scalar* slot = frame_back(0);
-    for (int i = 0; i < m_; ++i) slot[i] = frame[i];
-    // Frame inner products with the c-1 frames before it.
-    Accum* brow = band_back(0);
-    const int lags = a < static_cast<std::uint64_t>(c_) ? static_cast<int>(a) + 1 : c_;
-    for (int k = 0; k < lags; ++k) {
-      const Scalar* older = frame_back(k);
-      Accum s = 0;
-      for (int i = 0; i < m_; ++i) s += static_cast<Accum>(slot[i]) * static_cast<Accum>(older[i]);
-      brow[k] = s;
+    if (!detail::finite_frame(frame, m_)) {
+      ++stats_.rejected_frames;
+      return Status::kNonFiniteInput;
     }
-    // Delay-vector inner products <h_a, h_{a-k}> once h_a (frames a-d..a) exists.
-    if (a >= static_cast<std::uint64_t>(d_)) {
-      ghead_ = ghead_ + 1 == c_ ? 0 : ghead_ + 1;
-      const std::uint64_t vectors = a - static_cast<std::uint64_t>(d_) + 1;
-      const int glags = vectors < static_cast<std::uint64_t>(c_) ? static_cast<int>(vectors) : c_;
-      std::array<Accum, MaxColumns> acc{};  // local: no aliasing with the band, vectorises
-      for (int l = 0; l <= d_; ++l) {
-        const Accum* b = band_back(l);
-        for (int k = 0; k < glags; ++k) acc[static_cast<std::size_t>(k)] += b[k];
-      }
-      Accum* grow = gram_back(0);
-      for (int k = 0; k < glags; ++k) grow[k] = acc[static_cast<std::size_t>(k)];
-    }
-    ++held_;
+    rings_.push(frame);  // the frame, its band row, the newest Gram row
     ++stats_.frames;
     if (!ready()) return Status::kNotReady;
     // The refit's outcome shows in stats() and in forecast()'s status.
@@ -245,7 +215,7 @@ class Anticipator {
     if (!ready()) return Status::kNotReady;
     since_refit_ = 0;
     ++stats_.refits;
-    clamp_.clear_unstable();
+    ar_.clear_unstable();
     const Status st = fit();
     if (st != Status::kOk) {
       model_ = Model::none;
@@ -263,7 +233,7 @@ class Anticipator {
   Status forecast(int h, Scalar* out) {
     if (!configured_ || out == nullptr || h < 1 || h > MaxHorizon) return Status::kBadArgument;
     ++stats_.forecasts;
-    if (held_ == 0) {
+    if (held() == 0) {
       for (int j = 0; j < h * mt_; ++j) out[j] = Scalar(0);
       ++stats_.fallback_forecasts;
       return Status::kNotReady;
@@ -289,56 +259,25 @@ class Anticipator {
  private:
   enum class Model : unsigned char { none, companion, truncated };
 
-  Status check(const Settings& c) const {
-    if (c.channels < 1 || c.context < 1 || c.delays < 0 || c.refit_period < 1 || c.max_rank < 0)
-      return Status::kBadArgument;
-    if (!(c.runaway_factor >= Scalar(0)) || !std::isfinite(c.runaway_factor) ||
-        !std::isfinite(c.rank_tolerance))
-      return Status::kBadArgument;
-    if (c.channels > MaxChannels || c.context > MaxContext) return Status::kCapacityExceeded;
-    if (c.context - c.delays < 3) return Status::kWindowTooShort;
-    if (c.context - c.delays > MaxColumns) return Status::kCapacityExceeded;
-    if (c.target_count > MaxTargets || (c.target_count < 0 && c.channels > MaxTargets))
-      return Status::kCapacityExceeded;
-    if (c.target_count == 0) return Status::kBadArgument;
-    for (int i = 0; i < c.target_count; ++i) {
-      const int t = c.targets[static_cast<std::size_t>(i)];
-      if (t < 0 || t >= c.channels) return Status::kBadArgument;
-    }
-    return Status::kOk;
+  static Status check(const Settings& c) {
+    return detail::check_settings<MaxChannels, MaxContext, MaxColumns, MaxTargets>(
+        c, 0, c.max_rank >= 0 && std::isfinite(c.rank_tolerance),
+        [&c] { return c.context - c.delays; });
   }
 
-  // --- rings ------------------------------------------------------------------------------
-  // Each ring keeps the slot of its newest row (heads move by one per push; no division).
-  static int back(int head, int j, int size) { return head - j < 0 ? head - j + size : head - j; }
-  // Frames: the newest c (the band needs c-1 older ones, the recurrence p); j frames back.
-  Scalar* frame_back(int j) {
-    return &frames_[static_cast<std::size_t>(back(fhead_, j, c_)) * MaxChannels];
-  }
-  const Scalar* frame_back(int j) const {
-    return &frames_[static_cast<std::size_t>(back(fhead_, j, c_)) * MaxChannels];
-  }
-  // Band row of the frame j back: <x_a, x_{a-k}>, k < c; the newest d+1 rows are kept.
-  Accum* band_back(int j) {
-    return &band_[static_cast<std::size_t>(back(bhead_, j, d_ + 1)) * MaxColumns];
-  }
-  // Gram row of the delay vector j back: <h_e, h_{e-k}>, k < c; the newest c rows are kept.
-  Accum* gram_back(int j) {
-    return &gram_[static_cast<std::size_t>(back(ghead_, j, c_)) * MaxColumns];
-  }
+  // --- the window ------------------------------------------------------------------------
+  std::uint64_t held() const { return rings_.count(); }  // frames accepted since reset
+  // The frame j back (0: the newest; j < c).
+  const Scalar* frame_back(int j) const { return rings_.vector_back(j); }
+  // Gram row of the delay vector j back: <h_e, h_{e-k}>, k < c.
+  const Accum* gram_back(int j) const { return rings_.gram_back(0, j); }
   // G(s, t), s <= t, of the window's delay vectors 0..c-1 (vector c-1 ends at the newest frame).
-  Accum gram(int s, int t) { return gram_back(p_ - t)[t - s]; }
+  Accum gram(int s, int t) const { return rings_.gram(0, s, t); }
   Accum& A(std::array<Accum, kMaxP * kMaxP>& M, int i, int j) {
     return M[static_cast<std::size_t>(i * kMaxP + j)];
   }
   // Target t of the newest p frames into rows 0..p-1 of z_ (oldest first).
-  void load_recent() {
-    for (int i = 0; i < p_; ++i) {
-      const Scalar* f = frame_back(p_ - 1 - i);
-      Scalar* dst = &z_[static_cast<std::size_t>(i * MaxTargets)];
-      for (int t = 0; t < mt_; ++t) dst[t] = f[cfg_.targets[static_cast<std::size_t>(t)]];
-    }
-  }
+  void load_recent() { rings_.load_recent(p_, mt_, cfg_.targets, z_.data(), MaxTargets); }
   Scalar recent(int i, int t) const { return z_[static_cast<std::size_t>(i * MaxTargets + t)]; }
 
   // --- fit --------------------------------------------------------------------------------
@@ -353,28 +292,19 @@ class Anticipator {
     if (!(dmax > Accum(0))) return Status::kRankZero;
     const Accum floor = tol_ * dmax;
     bool full = cfg_.max_rank == 0 || cfg_.max_rank >= p;
-    // In-place Cholesky G_XX = L L^T (small_cholesky.hpp).
+    // In-place Cholesky G_XX = L L^T (small_cholesky.hpp); k = G_XX^-1 g, g = X^T x_c.
     full = full && detail::cholesky_in_place(L_.data(), p, kMaxP, floor);
     if (!full) return fit_truncated(floor);
-    // k = G_XX^-1 g, g = X^T x_c.
     const Accum* newest = gram_back(0);  // g(i) = <h_i, h_p> = newest[p - i]
-    for (int i = 0; i < p; ++i) coef_[static_cast<std::size_t>(i)] = newest[p - i];
-    detail::cholesky_solve(L_.data(), p, kMaxP, coef_.data());
-    for (int i = 0; i < p; ++i) {
-      if (!std::isfinite(coef_[static_cast<std::size_t>(i)])) return Status::kRankZero;
-      coef_s_[static_cast<std::size_t>(i)] =
-          static_cast<Scalar>(coef_[static_cast<std::size_t>(i)]);
-    }
+    Accum* k = ar_.rhs();
+    for (int i = 0; i < p; ++i) k[i] = newest[p - i];
+    using Fit = typename detail::ArModel<Scalar, Accum, kMaxP>::Fit;
+    const Fit fit = ar_.solve_factored(L_.data(), p, cfg_.clamp_unstable, stats_.root_sweeps);
+    if (fit == Fit::kRootFailure) ++stats_.root_failures;
+    if (fit != Fit::kOk) return Status::kRankZero;
     model_ = Model::companion;
     rank_ = p;
-    if (cfg_.clamp_unstable && !clamp_.stable(coef_.data(), p)) {
-      if (!clamp_.find_roots(p, stats_.root_sweeps)) {
-        ++stats_.root_failures;
-        return Status::kRankZero;
-      }
-      clamp_.collect_unstable(coef_.data(), p);
-      if (clamp_.unstable_count() > 0) ++stats_.clamped_refits;
-    }
+    if (ar_.unstable_count() > 0) ++stats_.clamped_refits;
     return Status::kOk;
   }
 
@@ -482,30 +412,11 @@ class Anticipator {
   }
 
   // --- forecasts --------------------------------------------------------------------------
-  void hold(int h, Scalar* out) const {
-    const Scalar* last = frame_back(0);
-    for (int j = 0; j < h; ++j)
-      for (int t = 0; t < mt_; ++t)
-        out[j * mt_ + t] = last[cfg_.targets[static_cast<std::size_t>(t)]];
-  }
+  void hold(int h, Scalar* out) const { detail::hold(frame_back(0), cfg_.targets, mt_, h, out); }
 
   // AR(p) recurrence on the target channels, in Scalar; then the clamped modes' corrections.
   void forecast_companion(int h, Scalar* out) {
-    const int p = p_, mt = mt_;
-    for (int j = 0; j < h; ++j) {
-      // Local accumulator (no aliasing with z_) over all MaxTargets lanes (a compile-time trip
-      // count the compiler unrolls and vectorises; lanes past target_count stay zero).
-      std::array<Scalar, MaxTargets> acc{};
-      for (int i = 0; i < p; ++i) {
-        const Scalar k = coef_s_[static_cast<std::size_t>(i)];
-        const Scalar* src = &z_[static_cast<std::size_t>((j + i) * MaxTargets)];
-        for (std::size_t t = 0; t < MaxTargets; ++t) acc[t] += k * src[t];
-      }
-      Scalar* dst = &z_[static_cast<std::size_t>((p + j) * MaxTargets)];
-      for (int t = 0; t < mt; ++t) dst[t] = out[j * mt + t] = acc[static_cast<std::size_t>(t)];
-    }
-    clamp_.correct(
-        p, h, mt, [this](int i, int t) { return recent(i, t); }, out);
+    ar_.template forecast<MaxTargets>(h, mt_, z_.data(), out);
   }
 
   // Y K^h e_p with the truncated K, in Accum.
@@ -532,7 +443,6 @@ class Anticipator {
   // Finite, and (runaway_factor > 0) within runaway_factor spans of the last frame.
   bool plausible(int h, const Scalar* out) const {
     const int p = p_, mt = mt_;
-    const bool bounded = cfg_.runaway_factor > Scalar(0);
     for (int t = 0; t < mt; ++t) {
       const Scalar l = recent(p - 1, t);
       Scalar lo = l, hi = l;
@@ -541,13 +451,7 @@ class Anticipator {
         lo = v < lo ? v : lo;
         hi = v > hi ? v : hi;
       }
-      const Scalar limit = cfg_.runaway_factor * ((hi - lo) + Scalar(1e-6) * std::abs(l)) +
-                           std::numeric_limits<Scalar>::min();
-      for (int j = 0; j < h; ++j) {
-        const Scalar v = out[j * mt + t];
-        if (!std::isfinite(v)) return false;
-        if (bounded && !(std::abs(v - l) <= limit)) return false;
-      }
+      if (!detail::plausible(out, h, mt, t, l, hi - lo, cfg_.runaway_factor)) return false;
     }
     return true;
   }
@@ -558,20 +462,15 @@ class Anticipator {
   bool configured_ = false;
   int m_ = 0, n_ = 0, d_ = 0, c_ = 0, p_ = 0, mt_ = 0;
   Accum tol_ = 0;
-  std::uint64_t held_ = 0;  // frames accepted since reset (absolute index of the next one)
-  int fhead_ = 0, bhead_ = 0, ghead_ = 0;  // newest slots of the frame, band and Gram rings
   int since_refit_ = 0;
   Model model_ = Model::none;
   int rank_ = 0;
   Stats stats_{};
 
-  std::array<Scalar, static_cast<std::size_t>(MaxColumns) * MaxChannels> frames_{};
-  std::array<Accum, static_cast<std::size_t>(MaxContext) * MaxColumns> band_{};
-  std::array<Accum, static_cast<std::size_t>(MaxColumns) * MaxColumns> gram_{};
-  std::array<Accum, kMaxP * kMaxP> L_{};  // Cholesky factor of G_XX (lower)
-  std::array<Accum, kMaxP> coef_{};       // k, the AR coefficients
-  std::array<Scalar, kMaxP> coef_s_{};    // k in Scalar for the recurrence
-  detail::ArClamp<Accum, kMaxP> clamp_;   // stability test, roots, unstable modes
+  // The newest c frames, their band of inner products, the delay-vector Gram (delay_gram.hpp).
+  detail::DelayGram<Scalar, Accum, MaxChannels, MaxContext, MaxColumns, 1> rings_;
+  std::array<Accum, kMaxP * kMaxP> L_{};      // Cholesky factor of G_XX (lower)
+  detail::ArModel<Scalar, Accum, kMaxP> ar_;  // k, its clamp and recurrence (ar_model.hpp)
   // Truncated form: eigen workspace, eigenvectors, K = X^+ Y.
   std::array<Accum, kMaxP * kMaxP> E_{}, V_{}, K_{};
   std::array<Scalar, static_cast<std::size_t>(kMaxP + MaxHorizon) * MaxTargets> z_{};

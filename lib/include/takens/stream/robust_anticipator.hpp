@@ -38,9 +38,11 @@
 // double by default all the same (a product of floats is exact in double).
 #pragma once
 
-#include "takens/stream/ar_clamp.hpp"
-#include "takens/small_cholesky.hpp"
+#include "takens/defaults.hpp"
 #include "takens/status.hpp"
+#include "takens/stream/ar_model.hpp"
+#include "takens/stream/delay_gram.hpp"
+#include "takens/stream/guards.hpp"
 
 #include <array>
 #include <cmath>
@@ -76,15 +78,16 @@ class RobustAnticipator {
     // Channels forecast, indices into the frame; target_count < 0: every channel, in order.
     int target_count = -1;
     std::array<int, MaxTargets> targets{};
-    int refit_period = 1;        // frames between refits (1: every frame)
-    bool clamp_unstable = true;  // move |lambda| > 1 onto the unit circle
-    bool bag = true;             // average the c/2, c, 3c/2 models (false: the c model only)
-    bool forward_backward = true;
-    Accum ridge = Accum(1e-3);  // Tikhonov weight relative to trace / p; 0: plain LS
+    int refit_period = 1;  // frames between refits (1: every frame)
+    // Move |lambda| > 1 onto the unit circle. The defaults: defaults.hpp.
+    bool clamp_unstable = defaults::kRobustClamp;
+    bool bag = defaults::kBag;  // average the c/2, c, 3c/2 models (false: the c model only)
+    bool forward_backward = defaults::kForwardBackward;
+    Accum ridge = Accum(defaults::kRidge);  // Tikhonov weight relative to trace / p; 0: plain LS
     // A forecast moving further from the newest frame than this times the path the target
     // travelled in the largest model's window (plus 1e-6 of its magnitude) is replaced by
     // holding. 0: only NaN/inf are guarded.
-    Scalar runaway_factor = Scalar(1000);
+    Scalar runaway_factor = Scalar(defaults::kRunawayFactor);
   };
 
   struct Stats {
@@ -113,17 +116,15 @@ class RobustAnticipator {
     config_status_ = check(config);
     if (config_status_ != Status::kOk) return config_status_;
     cfg_ = config;
-    if (cfg_.target_count < 0) {
-      cfg_.target_count = cfg_.channels;
-      for (int i = 0; i < cfg_.channels; ++i) cfg_.targets[idx(i)] = i;
-    }
+    detail::resolve_targets(cfg_);
     m_ = cfg_.channels;
     n_ = cfg_.context;
     mt_ = cfg_.target_count;
     layout(cfg_, columns_, models_);
-    const int big = models_ - 1;  // models_ ordered by columns, ascending
-    cmax_ = columns_[idx(big)];
-    dmax_ = (n_ - 1) - columns_[0];
+    std::array<int, kMaxModels> delays{};  // of the differences: n - 1 - c_j, descending
+    for (int j = 0; j < models_; ++j) delays[idx(j)] = (n_ - 1) - columns_[idx(j)];
+    rings_.configure(m_, models_, columns_.data(), delays.data());
+    cmax_ = rings_.max_columns();
     z_.fill(Scalar(0));
     configured_ = true;
     reset();
@@ -133,12 +134,10 @@ class RobustAnticipator {
   // Forgets every frame and the models; keeps the configuration. Statistics restart.
   void reset() {
     held_ = 0;
-    dhead_ = cmax_ - 1;  // the first difference lands in slot 0
-    bhead_ = dmax_;
+    rings_.reset();
     for (int j = 0; j < models_; ++j) {
-      model_[idx(j)] = ModelState{};
-      model_[idx(j)].ghead = columns_[idx(j)] - 1;
-      clamp_[idx(j)].reset();
+      kind_[idx(j)] = Kind::none;
+      ar_[idx(j)].reset();
     }
     since_refit_ = 0;
     fitted_ = false;
@@ -158,16 +157,16 @@ class RobustAnticipator {
   // Models of the last refit that forecast (fitted, or still), and those with a clamped root.
   int usable_models() const {
     int k = 0;
-    for (int j = 0; j < models_; ++j) k += model_[idx(j)].kind != Kind::none ? 1 : 0;
+    for (int j = 0; j < models_; ++j) k += kind_[idx(j)] != Kind::none ? 1 : 0;
     return k;
   }
   int clamped_modes() const {
     int k = 0;
-    for (int j = 0; j < models_; ++j) k += clamp_[idx(j)].unstable_count();
+    for (int j = 0; j < models_; ++j) k += ar_[idx(j)].unstable_count();
     return k;
   }
   // The AR coefficients of model j (p_j of them, oldest lag first), for inspection.
-  const Accum* coefficients(int j) const { return model_[idx(j)].coef.data(); }
+  const Accum* coefficients(int j) const { return ar_[idx(j)].coefficients(); }
 
   // The same with sizes checked: `frame` must hold exactly `channels` values, `out` at least
   // h x target_count (else bad_argument, nothing changed). The raw-pointer forms stay for the
@@ -189,53 +188,23 @@ class RobustAnticipator {
   // ok, or not_ready while fewer than `context` frames are held.
   Status push(const Scalar* frame) {
     if (!configured_ || frame == nullptr) return Status::kBadArgument;
-    for (int i = 0; i < m_; ++i)
-      if (!std::isfinite(frame[i])) {
-        ++stats_.rejected_frames;
-        return Status::kNonFiniteInput;
-      }
+    if (!detail::finite_frame(frame, m_)) {
+      ++stats_.rejected_frames;
+      return Status::kNonFiniteInput;
+    }
     ++stats_.frames;
     if (held_ == 0) {  // no difference yet
       for (int i = 0; i < m_; ++i) last_[idx(i)] = frame[i];
       ++held_;
       return ready() ? Status::kOk : Status::kNotReady;
     }
-    const std::uint64_t a = held_ - 1;  // absolute index of this difference
-    dhead_ = dhead_ + 1 == cmax_ ? 0 : dhead_ + 1;
-    bhead_ = bhead_ + 1 == dmax_ + 1 ? 0 : bhead_ + 1;
-    Scalar* u = diff_back(0);
+    // The difference, its band row, each model's newest Gram row (delay_gram.hpp).
+    std::array<Scalar, MaxChannels> u{};
     for (int i = 0; i < m_; ++i) {
-      u[i] = frame[i] - last_[idx(i)];
+      u[idx(i)] = frame[i] - last_[idx(i)];
       last_[idx(i)] = frame[i];
     }
-    // Inner products with the cmax - 1 differences before it.
-    Accum* brow = band_back(0);
-    const int lags = a < static_cast<std::uint64_t>(cmax_) ? static_cast<int>(a) + 1 : cmax_;
-    for (int k = 0; k < lags; ++k) {
-      const Scalar* older = diff_back(k);
-      Accum s = 0;
-      for (int i = 0; i < m_; ++i) s += static_cast<Accum>(u[i]) * static_cast<Accum>(older[i]);
-      brow[k] = s;
-    }
-    // Each model's newest delay-vector row, once its vector (d_j + 1 differences) exists; the
-    // models from the fewest delays (most columns) up share one running sum over the band.
-    std::array<Accum, MaxColumns> acc{};
-    int l = 0;
-    for (int j = models_ - 1; j >= 0; --j) {
-      ModelState& md = model_[idx(j)];
-      const int c = columns_[idx(j)];
-      const int d = (n_ - 1) - c;
-      if (a < static_cast<std::uint64_t>(d)) break;  // models with more delays are not ready either
-      const std::uint64_t vectors = a - static_cast<std::uint64_t>(d) + 1;
-      const int glags = vectors < static_cast<std::uint64_t>(c) ? static_cast<int>(vectors) : c;
-      for (; l <= d; ++l) {
-        const Accum* b = band_back(l);
-        for (int k = 0; k < glags; ++k) acc[idx(k)] += b[k];
-      }
-      md.ghead = md.ghead + 1 == c ? 0 : md.ghead + 1;
-      Accum* grow = gram_back(j, 0);
-      for (int k = 0; k < glags; ++k) grow[k] = acc[idx(k)];
-    }
+    rings_.push(u.data());
     ++held_;
     if (!ready()) return Status::kNotReady;
     // The refit's outcome shows in stats() and in forecast()'s status.
@@ -277,26 +246,12 @@ class RobustAnticipator {
     for (int j = 0; j < h * mt; ++j) vel_[idx(j)] = Scalar(0);
     int count = 0;
     for (int m = 0; m < models_; ++m) {
-      const ModelState& md = model_[idx(m)];
-      if (md.kind == Kind::none) continue;
+      if (kind_[idx(m)] == Kind::none) continue;
       ++count;
-      if (md.kind == Kind::still) continue;  // zero velocity
+      if (kind_[idx(m)] == Kind::still) continue;  // zero velocity
       const int p = columns_[idx(m)] - 1;
-      load_recent(p);
-      for (int j = 0; j < h; ++j) {
-        // Local accumulator over all MaxTargets lanes (a compile-time trip count the compiler
-        // unrolls and vectorises; lanes past target_count stay zero).
-        std::array<Scalar, MaxTargets> s{};
-        for (int i = 0; i < p; ++i) {
-          const Scalar k = md.coef_s[idx(i)];
-          const Scalar* src = &z_[idx((j + i) * MaxTargets)];
-          for (std::size_t t = 0; t < MaxTargets; ++t) s[t] += k * src[t];
-        }
-        Scalar* dst = &z_[idx((p + j) * MaxTargets)];
-        for (int t = 0; t < mt; ++t) dst[t] = step_[idx(j * mt + t)] = s[idx(t)];
-      }
-      clamp_[idx(m)].correct(
-          p, h, mt, [this](int i, int t) { return recent(i, t); }, step_.data());
+      rings_.load_recent(p, mt, cfg_.targets, z_.data(), MaxTargets);
+      ar_[idx(m)].template forecast<MaxTargets>(h, mt, z_.data(), step_.data());
       for (int j = 0; j < h * mt; ++j) vel_[idx(j)] += step_[idx(j)];
     }
     const Scalar inv = Scalar(1) / static_cast<Scalar>(count);
@@ -317,13 +272,7 @@ class RobustAnticipator {
 
  private:
   enum class Kind : unsigned char { none, fitted, still };
-  struct ModelState {
-    Kind kind = Kind::none;
-    int ghead = 0;  // newest slot of this model's Gram ring
-    std::array<Accum, kMaxP> coef{};
-    std::array<Scalar, kMaxP> coef_s{};
-    std::array<Accum, static_cast<std::size_t>(MaxColumns) * MaxColumns> gram{};
-  };
+  using Model = detail::ArModel<Scalar, Accum, kMaxP>;
 
   static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
 
@@ -343,61 +292,28 @@ class RobustAnticipator {
     }
   }
 
-  Status check(const Settings& c) const {
-    if (c.channels < 1 || c.context < 1 || c.delays < 1 || c.refit_period < 1)
-      return Status::kBadArgument;
-    if (!(c.runaway_factor >= Scalar(0)) || !std::isfinite(c.runaway_factor) ||
-        !(c.ridge >= Accum(0)) || !std::isfinite(c.ridge))
-      return Status::kBadArgument;
-    if (c.channels > MaxChannels || c.context > MaxContext) return Status::kCapacityExceeded;
-    if (c.context - c.delays < 3) return Status::kWindowTooShort;
-    std::array<int, kMaxModels> cols{};
-    int count = 0;
-    layout(c, cols, count);
-    if (cols[idx(count - 1)] > MaxColumns) return Status::kCapacityExceeded;
-    if (c.target_count > MaxTargets || (c.target_count < 0 && c.channels > MaxTargets))
-      return Status::kCapacityExceeded;
-    if (c.target_count == 0) return Status::kBadArgument;
-    for (int i = 0; i < c.target_count; ++i) {
-      const int t = c.targets[idx(i)];
-      if (t < 0 || t >= c.channels) return Status::kBadArgument;
-    }
-    return Status::kOk;
+  static Status check(const Settings& c) {
+    return detail::check_settings<MaxChannels, MaxContext, MaxColumns, MaxTargets>(
+        c, 1, c.ridge >= Accum(0) && std::isfinite(c.ridge), [&c] {
+          std::array<int, kMaxModels> cols{};
+          int count = 0;
+          layout(c, cols, count);
+          return cols[idx(count - 1)];
+        });
   }
 
-  // --- rings ------------------------------------------------------------------------------
-  static int back(int head, int j, int size) { return head - j < 0 ? head - j + size : head - j; }
-  // The difference j back (0: the newest); the newest cmax are kept.
-  Scalar* diff_back(int j) { return &diffs_[idx(back(dhead_, j, cmax_)) * MaxChannels]; }
-  const Scalar* diff_back(int j) const {
-    return &diffs_[idx(back(dhead_, j, cmax_)) * MaxChannels];
-  }
-  // Band row of the difference j back: <u_a, u_{a-k}>, k < cmax; the newest dmax + 1 kept.
-  Accum* band_back(int j) { return &band_[idx(back(bhead_, j, dmax_ + 1)) * MaxColumns]; }
-  // Model m's Gram row of the delay vector j back: <h_e, h_{e-k}>, k < c_m.
-  Accum* gram_back(int m, int j) {
-    ModelState& md = model_[idx(m)];
-    return &md.gram[idx(back(md.ghead, j, columns_[idx(m)])) * MaxColumns];
-  }
+  // --- the window ------------------------------------------------------------------------
+  // The difference j back (0: the newest; j < cmax).
+  const Scalar* diff_back(int j) const { return rings_.vector_back(j); }
   // G(s, t), s <= t, of model m's delay vectors 0..c-1 (vector c-1 ends at the newest one).
-  Accum gram(int m, int s, int t) { return gram_back(m, columns_[idx(m)] - 1 - t)[t - s]; }
+  Accum gram(int m, int s, int t) const { return rings_.gram(m, s, t); }
   Accum& L(int i, int j) { return chol_[idx(i * kMaxP + j)]; }
-
-  // The newest p differences of the targets into rows 0..p-1 of z_ (oldest first).
-  void load_recent(int p) {
-    for (int i = 0; i < p; ++i) {
-      const Scalar* u = diff_back(p - 1 - i);
-      Scalar* dst = &z_[idx(i * MaxTargets)];
-      for (int t = 0; t < mt_; ++t) dst[t] = u[cfg_.targets[idx(t)]];
-    }
-  }
-  Scalar recent(int i, int t) const { return z_[idx(i * MaxTargets + t)]; }
 
   // --- fit --------------------------------------------------------------------------------
   void fit(int m) {
-    ModelState& md = model_[idx(m)];
-    md.kind = Kind::none;
-    clamp_[idx(m)].clear_unstable();
+    Model& md = ar_[idx(m)];
+    kind_[idx(m)] = Kind::none;
+    md.clear_unstable();
     const int c = columns_[idx(m)];
     const int p = c - 1;
     // Lower triangle of the forward-backward normal matrix and its right-hand side:
@@ -412,45 +328,32 @@ class RobustAnticipator {
       trace += L(t, t);
       Accum r = gram(m, t, p);
       if (cfg_.forward_backward) r += gram(m, 0, p - t);
-      md.coef[idx(t)] = r;
+      md.rhs()[t] = r;
     }
     if (!(trace > Accum(0))) {  // no motion in the window: zero velocity
-      md.kind = Kind::still;
+      kind_[idx(m)] = Kind::still;
       ++stats_.still_models;
       return;
     }
     const Accum shift = cfg_.ridge * trace / static_cast<Accum>(p);
     for (int t = 0; t < p; ++t) L(t, t) += shift;
-    // In-place Cholesky, then L L^T k = r (in coef; small_cholesky.hpp).
-    if (!detail::cholesky_in_place(chol_.data(), p, kMaxP, Accum(0))) {
+    // In-place Cholesky, then L L^T k = r, the stability test and the clamp (ar_model.hpp).
+    const typename Model::Fit fit =
+        md.solve(chol_.data(), p, Accum(0), cfg_.clamp_unstable, stats_.root_sweeps);
+    if (fit == Model::Fit::kRootFailure) {
+      ++stats_.root_failures;
+      return;
+    }
+    if (fit != Model::Fit::kOk) {
       ++stats_.failed_models;
       return;
     }
-    detail::cholesky_solve(chol_.data(), p, kMaxP, md.coef.data());
-    for (int i = 0; i < p; ++i) {
-      if (!std::isfinite(md.coef[idx(i)])) {
-        ++stats_.failed_models;
-        return;
-      }
-      md.coef_s[idx(i)] = static_cast<Scalar>(md.coef[idx(i)]);
-    }
-    detail::ArClamp<Accum, kMaxP>& cl = clamp_[idx(m)];
-    if (cfg_.clamp_unstable && !cl.stable(md.coef.data(), p)) {
-      if (!cl.find_roots(p, stats_.root_sweeps)) {
-        ++stats_.root_failures;
-        return;
-      }
-      cl.collect_unstable(md.coef.data(), p);
-      if (cl.unstable_count() > 0) ++stats_.clamped_models;
-    }
-    md.kind = Kind::fitted;
+    if (md.unstable_count() > 0) ++stats_.clamped_models;
+    kind_[idx(m)] = Kind::fitted;
   }
 
   // --- forecasts --------------------------------------------------------------------------
-  void hold(int h, Scalar* out) const {
-    for (int j = 0; j < h; ++j)
-      for (int t = 0; t < mt_; ++t) out[j * mt_ + t] = last_[idx(cfg_.targets[idx(t)])];
-  }
+  void hold(int h, Scalar* out) const { detail::hold(last_.data(), cfg_.targets, mt_, h, out); }
 
   // Finite, and (runaway_factor > 0) within runaway_factor times the target's recent path.
   bool plausible(int h, const Scalar* out) const {
@@ -461,13 +364,7 @@ class RobustAnticipator {
       const Scalar l = last_[idx(ch)];
       Scalar path = 0;
       for (int i = 0; bounded && i < span; ++i) path += std::abs(diff_back(i)[ch]);
-      const Scalar limit = cfg_.runaway_factor * (path + Scalar(1e-6) * std::abs(l)) +
-                           std::numeric_limits<Scalar>::min();
-      for (int j = 0; j < h; ++j) {
-        const Scalar v = out[j * mt_ + t];
-        if (!std::isfinite(v)) return false;
-        if (bounded && !(std::abs(v - l) <= limit)) return false;
-      }
+      if (!detail::plausible(out, h, mt_, t, l, path, cfg_.runaway_factor)) return false;
     }
     return true;
   }
@@ -477,19 +374,18 @@ class RobustAnticipator {
   Status config_status_ = Status::kBadArgument;  // not configured yet
   bool configured_ = false;
   int m_ = 0, n_ = 0, mt_ = 0;
-  int models_ = 0, cmax_ = 3, dmax_ = 0;
+  int models_ = 0, cmax_ = 3;
   std::array<int, kMaxModels> columns_{};
   std::uint64_t held_ = 0;  // frames accepted since reset
-  int dhead_ = 0, bhead_ = 0;
   int since_refit_ = 0;
   bool fitted_ = false;  // the last refit left at least one usable model
   Stats stats_{};
 
   std::array<Scalar, MaxChannels> last_{};  // the newest frame
-  std::array<Scalar, static_cast<std::size_t>(MaxColumns) * MaxChannels> diffs_{};
-  std::array<Accum, static_cast<std::size_t>(MaxContext) * MaxColumns> band_{};
-  std::array<ModelState, kMaxModels> model_{};
-  std::array<detail::ArClamp<Accum, kMaxP>, kMaxModels> clamp_{};
+  // The newest cmax differences, their band, each model's delay-vector Gram (delay_gram.hpp).
+  detail::DelayGram<Scalar, Accum, MaxChannels, MaxContext, MaxColumns, kMaxModels> rings_;
+  std::array<Kind, kMaxModels> kind_{};
+  std::array<Model, kMaxModels> ar_{};  // k, its clamp and recurrence (ar_model.hpp)
   std::array<Accum, static_cast<std::size_t>(kMaxP) * kMaxP> chol_{};  // one model's factor
   std::array<Scalar, static_cast<std::size_t>(kMaxP + MaxHorizon) * MaxTargets> z_{};
   std::array<Scalar, static_cast<std::size_t>(MaxHorizon) * MaxTargets> step_{}, vel_{};

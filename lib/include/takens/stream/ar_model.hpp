@@ -1,21 +1,28 @@
-// ArClamp: the stability test and the unit-circle clamp of one AR(p) / companion-form model.
+// ArModel: one AR(p) / companion-form model of a streaming DMDd core: its fit from a normal
+// matrix, its stability test and unit-circle clamp, and its forecast recurrence.
 //
 // A DMDd model with its amplitudes on the newest delay vector is the recurrence
 // x_{n+1} = sum_i k_i x_{n+1-p-1+i}, i = 1..p (anticipator.hpp); its eigenvalues are the roots
-// of z^p - sum_i k_i z^(i-1). stable() runs the Schur-Cohn step-down test (~p^2/2 MACs): are
-// all roots strictly inside the unit circle? Only when not, find_roots() finds them
-// (Aberth-Ehrlich, warm-started from the previous model's roots, a few p^2 complex operations
-// per sweep) and collect_unstable() keeps, for each root with |lambda| > 1, its eigenvector
-// scaled by its amplitude (from the companion's closed-form eigenvectors; left:
-// [1, lambda, .., lambda^(p-1)]). correct() then adds (lambda'^h - lambda^h) times each such
-// mode to a forecast the plain recurrence made, lambda' = lambda / |lambda|: exactly what a
-// batch clamp of Theta L^h b does. Shared by the paper's streaming core (anticipator.hpp) and
-// the robust one (robust_anticipator.hpp).
+// of z^p - sum_i k_i z^(i-1). ArModel::solve() takes the p x p normal matrix and right-hand side
+// the core built from its Gram (delay_gram.hpp), factors it (Cholesky, small_cholesky.hpp),
+// solves for k and, when asked, clamps: ArClamp::stable() runs the Schur-Cohn step-down test;
+// only when it fails, find_roots() finds the roots (Aberth-Ehrlich, warm-started from the
+// previous model's roots) and collect_unstable() keeps, for each root with |lambda| > 1, its
+// eigenvector scaled by its amplitude (from the companion's closed-form eigenvectors; left:
+// [1, lambda, .., lambda^(p-1)]). ArModel::forecast() runs the recurrence on the target
+// channels and ArClamp::correct() adds (lambda'^h - lambda^h) times each such mode,
+// lambda' = lambda / |lambda|: exactly what a batch clamp of Theta L^h b does. Composed by the
+// paper's streaming core (anticipator.hpp) and the robust one (robust_anticipator.hpp).
 //
-// Memory: MaxP^2 complex values for the unstable modes' eigenvectors, MaxP roots; fixed, no
-// allocation, no exceptions.
+// What it costs. solve(): p^3 / 6 + p^2 MACs (factor and two triangular solves) and ~p^2 / 2
+// for the stability test, in Accum; when that fails, a few p^2 complex operations per Aberth
+// sweep. forecast(h): h p MaxTargets MACs in Scalar, plus h p per clamped mode and target.
+// Memory (fixed): 2 MaxP Accums + MaxP Scalars for k, MaxP + 1 Accums for the polynomial,
+// MaxP (MaxP + 2) complex values for the roots and the unstable modes; no allocation, no
+// exceptions.
 #pragma once
 
+#include "takens/small_cholesky.hpp"
 #include "takens/small_complex.hpp"
 
 #include <array>
@@ -187,6 +194,80 @@ class ArClamp {
   int unstable_count_ = 0;
   std::array<Complex, MaxP> unstable_lambda_{};
   std::array<std::array<Complex, MaxP>, MaxP> unstable_q_{};  // amplitude-scaled q
+};
+
+// The coefficients k of one AR(p) model, their fit and their forecast.
+template <typename Scalar, typename Accum, int MaxP>
+class ArModel {
+ public:
+  // Why solve() gave no model.
+  enum class Fit : unsigned char { kOk, kFactorFailed, kNotFinite, kRootFailure };
+
+  // Forgets the model, the warm start and the unstable modes (a new stream).
+  void reset() {
+    clamp_.reset();
+    p_ = 0;
+  }
+  // Forgets the unstable modes of the previous fit (keeps the warm start).
+  void clear_unstable() { clamp_.clear_unstable(); }
+  int unstable_count() const { return clamp_.unstable_count(); }
+  int order() const { return p_; }
+  // k (p values, oldest lag first) after solve(); the right-hand side before it.
+  Accum* rhs() { return coef_.data(); }
+  const Accum* coefficients() const { return coef_.data(); }
+
+  // Factors `normal` (p x p lower triangle, leading dimension MaxP, overwritten by its
+  // Cholesky factor; pivots <= floor fail), solves normal k = rhs() in place, and with
+  // `clamp_unstable` tests k's stability and prepares the clamp. Adds the Aberth sweeps to
+  // `sweeps`. Factor only (solve_factored() for the rest) when the caller needs to know first.
+  Fit solve(Accum* normal, int p, Accum floor, bool clamp_unstable, std::uint64_t& sweeps) {
+    if (!cholesky_in_place(normal, p, MaxP, floor)) return Fit::kFactorFailed;
+    return solve_factored(normal, p, clamp_unstable, sweeps);
+  }
+  Fit solve_factored(const Accum* factor, int p, bool clamp_unstable, std::uint64_t& sweeps) {
+    cholesky_solve(factor, p, MaxP, coef_.data());
+    for (int i = 0; i < p; ++i) {
+      if (!std::isfinite(coef_[idx(i)])) return Fit::kNotFinite;
+      coef_s_[idx(i)] = static_cast<Scalar>(coef_[idx(i)]);
+    }
+    p_ = p;
+    if (clamp_unstable && !clamp_.stable(coef_.data(), p)) {
+      if (!clamp_.find_roots(p, sweeps)) return Fit::kRootFailure;
+      clamp_.collect_unstable(coef_.data(), p);
+    }
+    return Fit::kOk;
+  }
+
+  // The recurrence on mt <= Lanes target channels, in Scalar: z holds the newest p values of
+  // each target in rows 0..p-1 (row stride Lanes, oldest first, lanes past mt zero); rows
+  // p..p+h-1 receive the forecast, and out[j * mt + t] (steps j < h) too, the clamped modes'
+  // corrections added.
+  template <int Lanes>
+  void forecast(int h, int mt, Scalar* z, Scalar* out) const {
+    const int p = p_;
+    for (int j = 0; j < h; ++j) {
+      // Local accumulator (no aliasing with z) over all Lanes (a compile-time trip count the
+      // compiler unrolls and vectorises; lanes past mt stay zero).
+      std::array<Scalar, Lanes> acc{};
+      for (int i = 0; i < p; ++i) {
+        const Scalar k = coef_s_[idx(i)];
+        const Scalar* src = &z[idx((j + i) * Lanes)];
+        for (std::size_t t = 0; t < Lanes; ++t) acc[t] += k * src[t];
+      }
+      Scalar* dst = &z[idx((p + j) * Lanes)];
+      for (int t = 0; t < mt; ++t) dst[t] = out[j * mt + t] = acc[idx(t)];
+    }
+    clamp_.correct(
+        p, h, mt, [z](int i, int t) { return z[idx(i * Lanes + t)]; }, out);
+  }
+
+ private:
+  static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
+
+  int p_ = 0;
+  std::array<Accum, MaxP> coef_{};     // k
+  std::array<Scalar, MaxP> coef_s_{};  // k in Scalar for the recurrence
+  ArClamp<Accum, MaxP> clamp_;         // stability test, roots, unstable modes
 };
 
 }  // namespace takens::detail
