@@ -106,11 +106,11 @@ TEST(Dmd, FixedRankAndClamping) {
   const std::vector<std::complex<double>> z = {std::polar(1.05, 0.3), std::polar(0.9, 0.9)};
   const Eigen::MatrixXd w = damped_sinusoids(40, z);
   DmdSettings<double> o;
-  o.fixed_rank = 2;
+  o.max_rank = 2;
   DmdModel<double> model;
   ASSERT_EQ(takens::fit_dmd(w, 4, o, model), Status::kOk);
   EXPECT_EQ(model.rank, 2);
-  o.fixed_rank = 0;
+  o.max_rank = 0;
   o.clamp_unstable = true;
   ASSERT_EQ(takens::fit_dmd(w, 4, o, model), Status::kOk);
   for (int i = 0; i < model.rank; ++i) EXPECT_LE(std::abs(model.eigenvalues(i)), 1.0 + 1e-12);

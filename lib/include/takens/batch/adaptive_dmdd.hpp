@@ -28,6 +28,7 @@
 
 #include "takens/adaptive_rules.hpp"
 #include "takens/batch/robust_dmdd.hpp"
+#include "takens/defaults.hpp"
 
 #include <Eigen/Core>
 
@@ -39,9 +40,9 @@ namespace takens {
 
 template <typename Scalar>
 struct AdaptiveDmddSettings {
-  RobustDmddSettings<Scalar> robust{};  // the model (delays, ridge, bag, ...)
-  bool range_clip = true;              // decision 1 (off for positions)
-  bool still_shrink = true;            // decision 2
+  RobustDmddSettings<Scalar> robust{};         // the model (delays, ridge, bag, ...)
+  bool range_clip = defaults::kRangeClip;      // decision 1 (off for positions)
+  bool still_shrink = defaults::kStillShrink;  // decision 2
 };
 
 struct AdaptiveDmddInfo {

@@ -15,6 +15,7 @@
 #pragma once
 
 #include "takens/batch/delay_embedding.hpp"
+#include "takens/defaults.hpp"
 #include "takens/status.hpp"
 
 #include <Eigen/Core>
@@ -37,14 +38,14 @@ enum class AmplitudeFit {
 template <typename Scalar>
 struct DmdSettings {
   // 0: numerical rank from the tolerance below; k > 0: at most k modes (the k largest
-  // singular values that pass the tolerance).
-  int fixed_rank = 0;
+  // singular values that pass the tolerance). The same knob as Anticipator::Settings::max_rank.
+  int max_rank = 0;
   // Singular values <= rank_tolerance * s_max are dropped. Negative: max(rows, cols) * eps,
-  // numpy's matrix_rank default and PROTOCOL.md's.
+  // numpy's matrix_rank default and PROTOCOL.md's (defaults::batch_rank_tolerance).
   Scalar rank_tolerance = Scalar(-1);
   AmplitudeFit amplitudes = AmplitudeFit::kSecondColumn;
   // Scale eigenvalues with |l| > 1 back onto the unit circle. Off for the paper's reproduction.
-  bool clamp_unstable = false;
+  bool clamp_unstable = defaults::kPaperClampReproduction;
 };
 
 template <typename Scalar>
@@ -89,6 +90,71 @@ struct DmdModel {
   }
 };
 
+namespace detail {
+
+// The steps fit_dmd() and fit_dmd_snapshots() share.
+
+// bad_argument (negative delays, empty window), window_too_short (fewer than 3 delay vectors),
+// non_finite_input (NaN/inf), else ok.
+template <typename Derived>
+Status check_window(const Eigen::MatrixBase<Derived>& window, int delays) {
+  if (delays < 0 || window.rows() == 0 || window.cols() == 0) return Status::kBadArgument;
+  if (delay_columns(static_cast<int>(window.cols()), delays) < 3) return Status::kWindowTooShort;
+  if (!window.allFinite()) return Status::kNonFiniteInput;
+  return Status::kOk;
+}
+
+// The rank cut: how many of the descending singular values pass the tolerance (negative:
+// defaults::batch_rank_tolerance(rows, cols) of the rows x cols X), at most max_rank (> 0);
+// 0 when none does.
+template <typename Scalar>
+int rank_cut(const Eigen::Matrix<Scalar, Eigen::Dynamic, 1>& singular, long rows, long cols,
+             const DmdSettings<Scalar>& options) {
+  const Scalar s_max = singular.size() ? singular(0) : Scalar(0);
+  const Scalar rel_tol = options.rank_tolerance >= 0
+                             ? options.rank_tolerance
+                             : defaults::batch_rank_tolerance<Scalar>(rows, cols);
+  int r = 0;
+  while (r < singular.size() && singular(r) > rel_tol * s_max) ++r;
+  if (options.max_rank > 0) r = std::min(r, options.max_rank);
+  return s_max > 0 ? r : 0;
+}
+
+// The eigen step: eigenpairs (lambda, W) of the r x r S~, those with lambda = 0 left out (a zero
+// eigenvalue has no mode Theta_i = Y V S^-1 w_i / l_i). Returns how many are kept (0: none, or
+// the eigensolver failed).
+template <typename Scalar>
+int eigen_step(const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>& S_tilde,
+               typename DmdModel<Scalar>::ComplexVector& lambda,
+               typename DmdModel<Scalar>::ComplexMatrix& W) {
+  using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+  Eigen::EigenSolver<Matrix> eig(S_tilde, true);
+  if (eig.info() != Eigen::Success) return 0;
+  lambda = eig.eigenvalues();
+  W = eig.eigenvectors();
+  const int r = static_cast<int>(lambda.size());
+  int kept = 0;
+  for (int i = 0; i < r; ++i) {
+    if (lambda(i) == std::complex<Scalar>(0)) continue;
+    lambda(kept) = lambda(i);
+    W.col(kept) = W.col(i);
+    ++kept;
+  }
+  if (kept == 0) return 0;
+  lambda.conservativeResize(kept);
+  W.conservativeResize(Eigen::NoChange, kept);
+  return kept;
+}
+
+// Eigenvalues with |l| > 1 scaled back onto the unit circle (options.clamp_unstable).
+template <typename Scalar>
+void clamp_unstable(typename DmdModel<Scalar>::ComplexVector& lambda) {
+  for (Eigen::Index i = 0; i < lambda.size(); ++i)
+    if (std::abs(lambda(i)) > Scalar(1)) lambda(i) /= std::abs(lambda(i));
+}
+
+}  // namespace detail
+
 // Fits the model of `window` (m x n, one frame per column) with `delays` delays.
 // Returns window_too_short when n - delays < 3 (X and Y need two columns), bad_argument for
 // negative delays or an empty window, non_finite_input for NaN/inf, rank_zero when no
@@ -102,9 +168,7 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
   using ComplexVector = typename DmdModel<Scalar>::ComplexVector;
 
   model = DmdModel<Scalar>{};
-  if (delays < 0 || window.rows() == 0 || window.cols() == 0) return Status::kBadArgument;
-  if (delay_columns(static_cast<int>(window.cols()), delays) < 3) return Status::kWindowTooShort;
-  if (!window.allFinite()) return Status::kNonFiniteInput;
+  if (const Status st = detail::check_window(window, delays); st != Status::kOk) return st;
 
   model.channels = static_cast<int>(window.rows());
   model.delays = delays;
@@ -119,37 +183,18 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
   Eigen::JacobiSVD<Matrix, Eigen::ColPivHouseholderQRPreconditioner> svd(
       X, Eigen::ComputeThinU | Eigen::ComputeThinV);
   model.singular = svd.singularValues();
-  const Scalar s_max = model.singular.size() ? model.singular(0) : Scalar(0);
-  const Scalar rel_tol = options.rank_tolerance >= 0
-                             ? options.rank_tolerance
-                             : static_cast<Scalar>(std::max(X.rows(), X.cols())) *
-                                   std::numeric_limits<Scalar>::epsilon();
-  int r = 0;
-  while (r < model.singular.size() && model.singular(r) > rel_tol * s_max) ++r;
-  if (options.fixed_rank > 0) r = std::min(r, options.fixed_rank);
-  if (r == 0 || !(s_max > 0)) return Status::kRankZero;
+  const int r = detail::rank_cut(model.singular, X.rows(), X.cols(), options);
+  if (r == 0) return Status::kRankZero;
 
   const Matrix U = svd.matrixU().leftCols(r);
   const Matrix V = svd.matrixV().leftCols(r);
   const Matrix YVSinv = (Y * V) * model.singular.head(r).cwiseInverse().asDiagonal();
   const Matrix S_tilde = U.transpose() * YVSinv;
 
-  Eigen::EigenSolver<Matrix> eig(S_tilde, true);
-  if (eig.info() != Eigen::Success) return Status::kRankZero;
-  ComplexVector lambda = eig.eigenvalues();
-  ComplexMatrix W = eig.eigenvectors();
-
-  // Keep l_i != 0: a zero eigenvalue has no mode Theta_i = Y V S^-1 w_i / l_i.
-  int kept = 0;
-  for (int i = 0; i < r; ++i) {
-    if (lambda(i) == Complex(0)) continue;
-    lambda(kept) = lambda(i);
-    W.col(kept) = W.col(i);
-    ++kept;
-  }
+  ComplexVector lambda;
+  ComplexMatrix W;
+  const int kept = detail::eigen_step(S_tilde, lambda, W);
   if (kept == 0) return Status::kRankZero;
-  lambda.conservativeResize(kept);
-  W.conservativeResize(Eigen::NoChange, kept);
 
   ComplexMatrix theta = YVSinv.template cast<Complex>() * W;
   for (int i = 0; i < kept; ++i) theta.col(i) /= lambda(i);
@@ -159,9 +204,7 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
   const ComplexVector target = H.col(model.anchor - 1).template cast<Complex>();
   model.amplitudes = theta.completeOrthogonalDecomposition().solve(target);
 
-  if (options.clamp_unstable)
-    for (int i = 0; i < kept; ++i)
-      if (std::abs(lambda(i)) > Scalar(1)) lambda(i) /= std::abs(lambda(i));
+  if (options.clamp_unstable) detail::clamp_unstable<Scalar>(lambda);
 
   model.eigenvalues = std::move(lambda);
   model.newest_modes = theta.bottomRows(model.channels);

@@ -32,11 +32,9 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
   using ComplexVector = typename DmdModel<Scalar>::ComplexVector;
 
   model = DmdModel<Scalar>{};
-  if (delays < 0 || window.rows() == 0 || window.cols() == 0) return Status::kBadArgument;
+  if (const Status st = detail::check_window(window, delays); st != Status::kOk) return st;
   const int n = static_cast<int>(window.cols());
   const int c = delay_columns(n, delays);
-  if (c < 3) return Status::kWindowTooShort;
-  if (!window.allFinite()) return Status::kNonFiniteInput;
   const int m = static_cast<int>(window.rows());
   model.channels = m;
   model.delays = delays;
@@ -52,35 +50,19 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
   const Vector s2 = sym.eigenvalues().reverse();
   const Matrix Vall = sym.eigenvectors().rowwise().reverse();
   model.singular = s2.cwiseMax(Scalar(0)).cwiseSqrt();
-  const Scalar s_max = model.singular(0);
-  const Scalar rel_tol = options.rank_tolerance >= 0
-                             ? options.rank_tolerance
-                             : static_cast<Scalar>(std::max((delays + 1) * m, cx)) *
-                                   std::numeric_limits<Scalar>::epsilon();
-  int r = 0;
-  while (r < cx && model.singular(r) > rel_tol * s_max) ++r;
-  if (options.fixed_rank > 0) r = std::min(r, options.fixed_rank);
-  if (r == 0 || !(s_max > 0)) return Status::kRankZero;
+  // X is (d+1) m x cx, as fit_dmd()'s.
+  const int r = detail::rank_cut(model.singular, (delays + 1) * m, cx, options);
+  if (r == 0) return Status::kRankZero;
 
   const Matrix V = Vall.leftCols(r);
   const Vector s_inv = model.singular.head(r).cwiseInverse();
   const Matrix VS = V * s_inv.asDiagonal();  // V S^-1, cx x r
   const Matrix S_tilde = VS.transpose() * G.block(0, 1, cx, cx) * VS;
 
-  Eigen::EigenSolver<Matrix> eig(S_tilde, true);
-  if (eig.info() != Eigen::Success) return Status::kRankZero;
-  ComplexVector lambda = eig.eigenvalues();
-  ComplexMatrix W = eig.eigenvectors();
-  int kept = 0;
-  for (int i = 0; i < r; ++i) {
-    if (lambda(i) == Complex(0)) continue;
-    lambda(kept) = lambda(i);
-    W.col(kept) = W.col(i);
-    ++kept;
-  }
+  ComplexVector lambda;
+  ComplexMatrix W;
+  const int kept = detail::eigen_step(S_tilde, lambda, W);
   if (kept == 0) return Status::kRankZero;
-  lambda.conservativeResize(kept);
-  W.conservativeResize(Eigen::NoChange, kept);
 
   // Amplitudes: Theta = B W L^-1 with B = Y V S^-1, so Theta^+ x = L W^-1 B^+ x, and
   // B^+ x = (B^T B)^-1 B^T x with B^T B = VS^T G_YY VS and B^T x = VS^T Y^T x.
@@ -97,9 +79,7 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
   ComplexMatrix newest = Bnewest.template cast<Complex>() * W;
   for (int i = 0; i < kept; ++i) newest.col(i) /= lambda(i);
 
-  if (options.clamp_unstable)
-    for (int i = 0; i < kept; ++i)
-      if (std::abs(lambda(i)) > Scalar(1)) lambda(i) /= std::abs(lambda(i));
+  if (options.clamp_unstable) detail::clamp_unstable<Scalar>(lambda);
 
   model.eigenvalues = std::move(lambda);
   model.newest_modes = std::move(newest);

@@ -41,6 +41,7 @@
 #pragma once
 
 #include "takens/batch/delay_embedding.hpp"
+#include "takens/defaults.hpp"
 #include "takens/status.hpp"
 
 #include <Eigen/Cholesky>
@@ -56,14 +57,15 @@ namespace takens {
 
 template <typename Scalar>
 struct RobustDmddSettings {
-  int delays = 80;              // d, as the paper's: sets the middle model's columns c = n - d
-  Scalar ridge = Scalar(1e-3);  // Tikhonov weight relative to trace(G_XX) / p; 0: plain LS
-  bool clamp_unstable = true;   // |lambda| > 1 onto the unit circle
-  bool bag = true;              // average the models with c/2, c, 3c/2 columns (else c only)
-  bool differences = true;      // model frame differences (false: the frames, as the paper)
+  // The defaults: defaults.hpp (shared with RobustAnticipator::Settings).
+  int delays = defaults::kDelays;  // d, as the paper's: sets the middle model's columns c = n - d
+  Scalar ridge = Scalar(defaults::kRidge);  // Tikhonov weight relative to trace(G_XX) / p; 0: LS
+  bool clamp_unstable = defaults::kRobustClamp;  // |lambda| > 1 onto the unit circle
+  bool bag = defaults::kBag;  // average the models with c/2, c, 3c/2 columns (else c only)
+  bool differences = true;    // model frame differences (false: the frames, as the paper)
   // Forward-backward least squares: k must also predict each delay vector from the p after it,
   // reversed in time (Marple's modified covariance method; fbDMD's idea against noise bias).
-  bool forward_backward = true;
+  bool forward_backward = defaults::kForwardBackward;
 };
 
 struct RobustDmddInfo {
