@@ -37,6 +37,8 @@ takens_add_test(test_anticipator SOURCES core/test_anticipator.cpp LIBS takens::
 takens_add_test(test_no_alloc SOURCES core/test_no_alloc.cpp LIBS takens::core)
 # The sized cores and the span overloads (issue 14).
 takens_add_test(test_sized SOURCES core/test_sized.cpp LIBS takens::core)
+# The contract every streaming core keeps, one typed suite over all of them (issue 12).
+takens_add_test(test_stream_contract SOURCES core/test_stream_contract.cpp LIBS takens::core)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
 takens_add_test(test_stream_equivalence SOURCES paper/test_stream_equivalence.cpp LIBS takens::sim)
 # The core without exceptions, RTTI or iostream, as the firmware builds it.

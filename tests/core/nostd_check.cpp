@@ -36,7 +36,8 @@ int main() {
   cfg.targets = {0, 1, 2};
   if (core.configure(cfg) != takens::Status::kOk) return 1;
   auto value = [](int ch, int k) {
-    return static_cast<float>(std::sin(0.11 * k + 0.3 * ch) + 0.5 * std::cos(0.037 * k * (1 + ch % 3)));
+    return static_cast<float>(std::sin(0.11 * k + 0.3 * ch) +
+                              0.5 * std::cos(0.037 * k * (1 + ch % 3)));
   };
   float frame[15];
   for (int k = 0; k < 300; ++k) {
@@ -48,10 +49,12 @@ int main() {
   if (core.forecast(20, out) != takens::Status::kOk) return 2;
   float worst = 0;
   for (int j = 0; j < 20; ++j)
-    for (int t = 0; t < 3; ++t) worst = std::fmax(worst, std::fabs(out[j * 3 + t] - value(t, 300 + j)));
+    for (int t = 0; t < 3; ++t)
+      worst = std::fmax(worst, std::fabs(out[j * 3 + t] - value(t, 300 + j)));
   if (!(worst < 1e-3f)) return 3;
   frame[4] = NAN;
-  if (core.push(frame) != takens::Status::kNonFiniteInput || core.stats().rejected_frames != 1) return 4;
+  if (core.push(frame) != takens::Status::kNonFiniteInput || core.stats().rejected_frames != 1)
+    return 4;
   // The adaptive core on the same motion: a smooth two-tone keeps most of the model (phi near
   // 1), forecasts are finite and inside the context's range.
   Adaptive::Settings acfg;

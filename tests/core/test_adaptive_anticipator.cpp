@@ -3,6 +3,8 @@
 // then the range and the stillness weight computed by naive loops over the same frames) at
 // every origin of sliding streams with gaps; the two decisions on inputs made to need them; bad
 // input.
+// The contract every streaming core keeps (not ready, NaN frames, reset, gaps, finite forecasts,
+// capacities, the batch reference, no allocation) is tests/core/test_stream_contract.cpp.
 #include "takens/stream/adaptive_anticipator.hpp"
 
 #include "takens/batch/adaptive_dmdd.hpp"
@@ -241,82 +243,6 @@ TEST(AdaptiveAnticipatorTest, NonFiniteFramesAreRejectedAndLeaveTheStateAsItWas)
   EXPECT_GT(b->stats().rejected_frames, 0u);
   EXPECT_EQ(a->stats().rejected_frames, 0u);
   EXPECT_EQ(b->stats().frames, a->stats().frames);
-}
-
-TEST(AdaptiveAnticipatorTest, ResetForgetsEverything) {
-  const Matrix w = segments(4, 200, 17);
-  Stream<double>::Settings cfg;
-  cfg.channels = 4;
-  cfg.context = 60;
-  cfg.delays = 40;
-  auto a = std::make_unique<Stream<double>>(cfg);
-  auto b = std::make_unique<Stream<double>>(cfg);
-  for (Eigen::Index t = 0; t < 130; ++t) (void)a->push(w.col(t).data());
-  a->reset();
-  EXPECT_FALSE(a->ready());
-  EXPECT_EQ(a->stats().frames, 0u);
-  for (Eigen::Index t = 130; t < 200; ++t) {
-    (void)a->push(w.col(t).data());
-    (void)b->push(w.col(t).data());
-  }
-  Matrix fa(4, 10), fb(4, 10);
-  ASSERT_EQ(a->forecast(10, fa.data()), Status::kOk);
-  ASSERT_EQ(b->forecast(10, fb.data()), Status::kOk);
-  EXPECT_EQ((fa - fb).cwiseAbs().maxCoeff(), 0.0);
-}
-
-TEST(AdaptiveAnticipatorTest, BadConfigurationsAndCallsSayWhy) {
-  Stream<double> s;
-  double frame[2] = {0, 0}, out[60];
-  EXPECT_EQ(s.push(frame), Status::kBadArgument);  // not configured
-  EXPECT_EQ(s.forecast(1, out), Status::kBadArgument);
-  Stream<double>::Settings cfg;
-  cfg.channels = 2;
-  cfg.context = 60;
-  cfg.delays = 58;  // c = 2 < 3
-  EXPECT_EQ(s.configure(cfg), Status::kWindowTooShort);
-  cfg.delays = 40;
-  cfg.channels = 9;  // capacity 8
-  EXPECT_EQ(s.configure(cfg), Status::kCapacityExceeded);
-  cfg.channels = 2;
-  ASSERT_EQ(s.configure(cfg), Status::kOk);
-  EXPECT_EQ(s.push(nullptr), Status::kBadArgument);
-  EXPECT_EQ(s.forecast(0, out), Status::kBadArgument);
-  EXPECT_EQ(s.forecast(31, out), Status::kBadArgument);
-  EXPECT_EQ(s.forecast(1, out), Status::kNotReady);  // no frame yet: zeros
-  EXPECT_EQ(out[0], 0.0);
-  EXPECT_EQ(s.push(frame), Status::kNotReady);
-  EXPECT_EQ(s.forecast(2, out), Status::kFallbackHold);  // not ready: holds
-  EXPECT_EQ(out[0], 0.0);
-}
-
-// Never NaN or infinity out, whatever comes in (huge, tiny, constant, alternating frames).
-TEST(AdaptiveAnticipatorTest, HostileFramesNeverGiveANonFiniteForecast) {
-  Stream<float>::Settings cfg;
-  cfg.channels = 3;
-  cfg.context = 40;
-  cfg.delays = 30;
-  Stream<float> s(cfg);
-  std::mt19937 rng(1);
-  std::uniform_real_distribution<float> u(-1, 1);
-  float out[3 * 30];
-  for (int k = 0; k < 2000; ++k) {
-    float f[3];
-    for (float& v : f) {
-      v = u(rng);
-      if (k % 300 < 50)
-        v *= 1e30f;
-      else if (k % 300 < 100)
-        v = 1.0f;
-      else if (k % 300 < 150)
-        v *= 1e-30f;
-      else if (k % 300 < 200)
-        v = (k % 2 ? 1e20f : -1e20f);
-    }
-    (void)s.push(f);
-    (void)s.forecast(30, out);
-    for (float v : out) ASSERT_TRUE(std::isfinite(v)) << "frame " << k;
-  }
 }
 
 }  // namespace

@@ -1,8 +1,10 @@
 // The streaming anticipator: configuration checks, the fallback and rejection paths, exact
 // forecasts of noise-free signals, degenerate and badly scaled windows, agreement with the
 // batch DMDd, clamping and the runaway guard. Typed over float and double.
-#include "takens/stream/anticipator.hpp"
+// The contract every streaming core keeps (not ready, NaN frames, reset, gaps, finite forecasts,
+// capacities, the batch reference, no allocation) is tests/core/test_stream_contract.cpp.
 #include "takens/batch/dmd.hpp"
+#include "takens/stream/anticipator.hpp"
 
 #include <gtest/gtest.h>
 
@@ -16,11 +18,11 @@ namespace {
 
 using takens::Status;
 
-constexpr int kM = 6;        // channels
-constexpr int kN = 64;       // context
-constexpr int kD = 44;       // delays: c = 20 delay vectors, p = 19
+constexpr int kM = 6;   // channels
+constexpr int kN = 64;  // context
+constexpr int kD = 44;  // delays: c = 20 delay vectors, p = 19
 constexpr int kP = kN - kD - 1;
-constexpr int kH = 32;       // horizon capacity
+constexpr int kH = 32;  // horizon capacity
 
 template <typename T>
 using Core = takens::Anticipator<T, kM, kN, kN - kD, kH>;
@@ -29,8 +31,8 @@ template <typename T>
 struct Tol;
 template <>
 struct Tol<double> {
-  static constexpr double exact = 1e-9;   // noise-free forecasts, relative
-  static constexpr double batch = 1e-8;   // against the batch DMDd
+  static constexpr double exact = 1e-9;  // noise-free forecasts, relative
+  static constexpr double batch = 1e-8;  // against the batch DMDd
 };
 template <>
 struct Tol<float> {
@@ -101,80 +103,49 @@ TYPED_TEST(AnticipatorTest, ConfigurationIsCheckedAgainstTheCapacities) {
   EXPECT_EQ(a.forecast(4, out), Status::kBadArgument);
   auto c = config<T>();
   EXPECT_EQ(a.configure(c), Status::kOk);
-  c = config<T>(); c.channels = 0;
+  c = config<T>();
+  c.channels = 0;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
   EXPECT_EQ(a.push(frame), Status::kBadArgument);  // a failed configure leaves it unusable
-  c = config<T>(); c.channels = kM + 1;
+  c = config<T>();
+  c.channels = kM + 1;
   EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
-  c = config<T>(); c.context = kN + 1;
+  c = config<T>();
+  c.context = kN + 1;
   EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
-  c = config<T>(); c.delays = kN - 2;
+  c = config<T>();
+  c.delays = kN - 2;
   EXPECT_EQ(a.configure(c), Status::kWindowTooShort);
-  c = config<T>(); c.delays = kD - 1;  // 21 delay vectors > MaxColumns
+  c = config<T>();
+  c.delays = kD - 1;  // 21 delay vectors > MaxColumns
   EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
-  c = config<T>(); c.delays = -1;
+  c = config<T>();
+  c.delays = -1;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
-  c = config<T>(); c.target_count = 2; c.targets[0] = 1; c.targets[1] = kM;
+  c = config<T>();
+  c.target_count = 2;
+  c.targets[0] = 1;
+  c.targets[1] = kM;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
-  c = config<T>(); c.target_count = 0;
+  c = config<T>();
+  c.target_count = 0;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
-  c = config<T>(); c.refit_period = 0;
+  c = config<T>();
+  c.refit_period = 0;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
-  c = config<T>(); c.runaway_factor = T(-1);
+  c = config<T>();
+  c.runaway_factor = T(-1);
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
   using Small = takens::Anticipator<T, kM, kN, kN - kD, kH, 2>;
   typename Small::Settings s;
-  s.channels = kM; s.context = kN; s.delays = kD;  // all 6 channels as targets: too many
+  s.channels = kM;
+  s.context = kN;
+  s.delays = kD;  // all 6 channels as targets: too many
   Small small;
   EXPECT_EQ(small.configure(s), Status::kCapacityExceeded);
-  s.target_count = 2; s.targets = {4, 1};
+  s.target_count = 2;
+  s.targets = {4, 1};
   EXPECT_EQ(small.configure(s), Status::kOk);
-}
-
-TYPED_TEST(AnticipatorTest, HoldsTheLastFrameUntilTheContextIsFull) {
-  using T = TypeParam;
-  Core<T> a(config<T>());
-  T out[kM * 3];
-  EXPECT_EQ(a.forecast(3, out), Status::kNotReady);  // nothing to hold yet: zeros
-  for (T v : out) EXPECT_EQ(v, T(0));
-  T frame[kM];
-  for (int k = 0; k < kN - 1; ++k) {
-    for (int ch = 0; ch < kM; ++ch) frame[ch] = T(std::sin(0.2 * k + ch));
-    EXPECT_EQ(a.push(frame), Status::kNotReady);
-  }
-  EXPECT_FALSE(a.ready());
-  EXPECT_EQ(a.frames_held(), kN - 1);
-  EXPECT_EQ(a.forecast(3, out), Status::kFallbackHold);
-  for (int j = 0; j < 3; ++j)
-    for (int ch = 0; ch < kM; ++ch) EXPECT_EQ(out[j * kM + ch], frame[ch]);
-  EXPECT_EQ(a.stats().fallback_forecasts, 2u);
-  EXPECT_EQ(a.forecast(0, out), Status::kBadArgument);
-  EXPECT_EQ(a.forecast(kH + 1, out), Status::kBadArgument);
-  EXPECT_EQ(a.push(frame), Status::kOk);
-  EXPECT_TRUE(a.ready());
-  EXPECT_EQ(a.stats().refits, 1u);
-}
-
-TYPED_TEST(AnticipatorTest, RejectsNonFiniteFramesAndLeavesTheStateUnchanged) {
-  using T = TypeParam;
-  const Signal f = [](int ch, int k) { return 10.0 * std::sin(0.17 * k + ch) + 0.5 * k; };
-  auto a = stream<T>(f, 150);
-  std::array<T, kM * 10> before{}, after{};
-  ASSERT_EQ(a->forecast(10, before.data()), Status::kOk);
-  const auto stats = a->stats();
-  T frame[kM];
-  for (int ch = 0; ch < kM; ++ch) frame[ch] = T(1);
-  frame[3] = std::numeric_limits<T>::quiet_NaN();
-  EXPECT_EQ(a->push(frame), Status::kNonFiniteInput);
-  frame[3] = T(1);
-  frame[0] = -std::numeric_limits<T>::infinity();
-  EXPECT_EQ(a->push(frame), Status::kNonFiniteInput);
-  EXPECT_EQ(a->push(nullptr), Status::kBadArgument);
-  EXPECT_EQ(a->stats().rejected_frames, 2u);
-  EXPECT_EQ(a->stats().frames, stats.frames);
-  EXPECT_EQ(a->stats().refits, stats.refits);
-  ASSERT_EQ(a->forecast(10, after.data()), Status::kOk);
-  EXPECT_EQ(before, after);  // bit for bit
 }
 
 // A constant plus three sinusoids: exactly p = 7 modes, so X has full column rank and the

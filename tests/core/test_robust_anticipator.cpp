@@ -1,5 +1,7 @@
 // The streaming robust DMDd (robust_anticipator.hpp) against the batch one (robust_dmdd.hpp):
 // the same forecasts at every origin of a sliding stream, and its handling of bad input.
+// The contract every streaming core keeps (not ready, NaN frames, reset, gaps, finite forecasts,
+// capacities, the batch reference, no allocation) is tests/core/test_stream_contract.cpp.
 #include "takens/stream/robust_anticipator.hpp"
 
 #include "takens/batch/robust_dmdd.hpp"
@@ -152,52 +154,6 @@ TEST(RobustAnticipatorTest, TargetsAreTheChosenChannelsOfTheFullForecast) {
   EXPECT_LT((fb.row(1) - fa.row(1)).cwiseAbs().maxCoeff(), 1e-12);
 }
 
-TEST(RobustAnticipatorTest, NonFiniteFramesAreRefusedAndChangeNothing) {
-  const Matrix w = signal(3, 100, 1.0, 0.02, 5);
-  Stream<double>::Settings cfg;
-  cfg.channels = 3;
-  cfg.context = 60;
-  cfg.delays = 40;
-  Stream<double> clean(cfg), dirty(cfg);
-  Eigen::Vector3d bad(1.0, std::numeric_limits<double>::quiet_NaN(), 2.0);
-  for (Eigen::Index t = 0; t < w.cols(); ++t) {
-    ASSERT_NE(clean.push(w.col(t).data()), Status::kNonFiniteInput);
-    if (t == 70) {
-      EXPECT_EQ(dirty.push(bad.data()), Status::kNonFiniteInput);
-      bad(1) = std::numeric_limits<double>::infinity();
-      EXPECT_EQ(dirty.push(bad.data()), Status::kNonFiniteInput);
-    }
-    ASSERT_NE(dirty.push(w.col(t).data()), Status::kNonFiniteInput);
-  }
-  EXPECT_EQ(dirty.stats().rejected_frames, 2u);
-  EXPECT_EQ(dirty.stats().frames, clean.stats().frames);
-  Matrix a(3, 20), b(3, 20);
-  ASSERT_EQ(clean.forecast(20, a.data()), Status::kOk);
-  ASSERT_EQ(dirty.forecast(20, b.data()), Status::kOk);
-  EXPECT_EQ(a, b);
-}
-
-TEST(RobustAnticipatorTest, BeforeTheContextItHoldsAndBeforeAnyFrameItWritesZeros) {
-  Stream<double>::Settings cfg;
-  cfg.channels = 2;
-  cfg.context = 30;
-  cfg.delays = 20;
-  Stream<double> s(cfg);
-  Matrix out(2, 4);
-  out.setConstant(7);
-  EXPECT_EQ(s.forecast(4, out.data()), Status::kNotReady);
-  EXPECT_EQ(out.cwiseAbs().maxCoeff(), 0.0);
-  const double frame[2] = {1.5, -2.0};
-  EXPECT_EQ(s.push(frame), Status::kNotReady);
-  EXPECT_EQ(s.forecast(4, out.data()), Status::kFallbackHold);
-  for (int j = 0; j < 4; ++j) {
-    EXPECT_EQ(out(0, j), 1.5);
-    EXPECT_EQ(out(1, j), -2.0);
-  }
-  EXPECT_EQ(s.forecast(0, out.data()), Status::kBadArgument);
-  EXPECT_EQ(s.forecast(31, out.data()), Status::kBadArgument);
-}
-
 TEST(RobustAnticipatorTest, AStillWindowForecastsItsLastFrameExactly) {
   Stream<double>::Settings cfg;
   cfg.channels = 3;
@@ -212,25 +168,6 @@ TEST(RobustAnticipatorTest, AStillWindowForecastsItsLastFrameExactly) {
     for (int i = 0; i < 3; ++i) EXPECT_EQ(out(i, j), frame[i]);
   EXPECT_GT(s.stats().still_models, 0u);
   EXPECT_EQ(s.stats().failed_models, 0u);
-}
-
-TEST(RobustAnticipatorTest, ResetStartsOverAndGivesTheSameForecasts) {
-  const Matrix w = signal(3, 90, 1.0, 0.05, 9);
-  Stream<double>::Settings cfg;
-  cfg.channels = 3;
-  cfg.context = 60;
-  cfg.delays = 40;
-  Stream<double> s(cfg);
-  Matrix a(3, 20), b(3, 20);
-  for (Eigen::Index t = 0; t < w.cols(); ++t)
-    ASSERT_NE(s.push(w.col(t).data()), Status::kNonFiniteInput);
-  ASSERT_EQ(s.forecast(20, a.data()), Status::kOk);
-  s.reset();
-  EXPECT_FALSE(s.ready());
-  for (Eigen::Index t = 30; t < w.cols(); ++t)  // the same last window
-    ASSERT_NE(s.push(w.col(t).data()), Status::kNonFiniteInput);
-  ASSERT_EQ(s.forecast(20, b.data()), Status::kOk);
-  EXPECT_LT((a - b).cwiseAbs().maxCoeff(), 1e-9 * w.cwiseAbs().maxCoeff());
 }
 
 TEST(RobustAnticipatorTest, RefitPeriodKeepsTheModelBetweenRefits) {

@@ -7,7 +7,8 @@
 // decomposition of X^T X gives V and S^2, S~ = S^-1 V^T X^T Y V S^-1, the amplitudes come from
 // the normal equations of B = Y V S^-1 (B^T B b = B^T x~), and only the newest block of the
 // modes, Y_newest V S^-1 W L^-1 (m x r), is formed. Cost O(n c m + c^2 d + c^3) against
-// fit_dmd's O((d+1) m c^2): about 30x less for Human3.6M at 80 delays.
+// fit_dmd's O((d+1) m c^2). The rank cut, the eigen step and the clamp are fit_dmd()'s
+// (dmd.hpp, namespace detail).
 //
 // What it costs in accuracy: the Gram squares the condition number, so singular values below
 // about sqrt(eps) s_max are noise. In double on Human3.6M windows (smallest singular values

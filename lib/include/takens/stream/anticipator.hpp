@@ -1,10 +1,11 @@
-// Anticipator: the fixed-memory streaming DMDd forecaster a wearable runs at every frame.
+// Anticipator: the fixed-memory streaming DMDd forecaster (the paper's method) a wearable runs
+// at every frame.
 //
 // push(frame) takes the newest frame of the m context channels; once `context` (n) frames are
 // held it refits, every `refit_period` frames, the exact-DMD model of the latest window with d
 // delays; forecast(h, out) writes the next h frames of the F target channels. Capacity is fixed
-// by the template parameters, sizes are checked by configure(), nothing is allocated after
-// construction (state = sizeof), no exceptions, no RTTI, no iostream.
+// by the template parameters, sizes are checked by configure() (guards.hpp), nothing is
+// allocated after construction (state = sizeof), no exceptions, no RTTI, no iostream.
 //
 // How (c = n - d delay vectors, p = c - 1): the model is never formed from the explicit
 // (d+1)m x c delay matrix H. When X = H[:, 0..p-1] has full column rank, exact DMD with its
@@ -13,24 +14,18 @@
 // X^+ y_i = e_{i+1}); so the newest frame h steps ahead is the AR(p) recurrence
 // x_{n+h} = sum_i k_i x_{n+h-p-1+i} run on the target channels only. (The batch's
 // second-column fit gives the same forecasts then: K^(p-1) e_1 = e_p.) The Gram G = H^T H is
-// kept incrementally: a ring of frame inner products <x_a, x_{a-k}> (k < c: c m MACs per
-// frame) and a ring of delay-vector inner products <h_e, h_{e-k}>, each a fresh exact sum of
-// d+1 of them (c (d+1) adds per frame, no add/subtract recurrence, so nothing drifts).
-// Refit: Cholesky of the p x p G_XX and two triangular solves (p^3/6 + p^2 MACs).
+// kept incrementally by delay_gram.hpp (the frame ring, the band of frame inner products, the
+// delay-vector Gram rows as fresh exact sums: nothing drifts); the fit, the clamp and the
+// recurrence are ar_model.hpp's. What is this file's own: the rank decision and the truncated
+// form below, and the runaway guard's scale (the window's span).
 //
-// Precision: the Gram squares the condition number (uncentred Human3.6M windows have
-// sigma_min/sigma_max ~ 3e-5, G_XX ~ 1e-9, below float's 6e-8), so the inner products, the
-// Gram and the solve run in `Accum` (double by default) whatever Scalar is. A product of two
-// floats is exact in double, so float frames lose nothing there; frames (mm, ~1000 mm world
-// offsets) are stored and the AR forecast run in Scalar. Measured on Human3.6M S5, M17,
-// context 100, d = 80, h = 20 (Table 4): all-double 1338.10 mm^2 mean over actions, float
-// frames + double Gram 1338.07 (streaming = batch to 1.2e-8 relative in double, 6e-5 in
-// float); the alternatives measured: the Gram in float fails (on 507 of 565 windows
-// Cholesky breaks or the forecast overflows) and still does after subtracting a reference frame
-// (first, newest or mean frame of the window: 89..231 failures) or with a 1e-6 ridge; subtracting a
-// reference frame in double changes the model (the constant becomes exact, no longer a
-// lambda ~ 1 mode) and costs +2.6 % (first frame) to +32 % (window mean) error; the batch SVD
-// in float with its eps rank cut gives 2482 (+85 %).
+// Precision: the Gram squares the condition number (uncentred Human3.6M windows reach
+// sigma_min/sigma_max ~ 3e-5, so G_XX ratios ~ 1e-9, below float's 6e-8), so the inner
+// products, the Gram and the solve run in `Accum` (double by default) whatever Scalar is. A
+// product of two floats is exact in double, so float frames lose nothing there; frames are
+// stored and the AR forecast run in Scalar. The alternatives tried (the Gram in float, a
+// reference frame subtracted, a ridge) and what float frames cost: README, "The streaming
+// anticipator".
 //
 // Degenerate windows: when a Cholesky pivot of G_XX falls below rank_tolerance times its
 // largest diagonal (or max_rank < p asks for fewer modes) the model is the truncated snapshots
@@ -38,26 +33,22 @@
 // flops), forecast as Y K^h e_p: minimum-norm least squares, which forecasts a constant window
 // as that constant. An all-zero window has rank 0: forecasts hold the last frame.
 //
-// Unstable modes (clamp_unstable, default on): the Schur-Cohn step-down test on the AR
-// polynomial (~p^2/2 MACs) says whether any eigenvalue has |lambda| >= 1. Only then are the
-// roots found (Aberth-Ehrlich, warm-started from the previous roots, a few p^2 complex
-// operations per sweep) and each root with |lambda| > 1 moved to lambda/|lambda| by adding
-// (lambda'^h - lambda^h) times its mode, from the companion's closed-form eigenvectors (left:
-// [1, lambda, .., lambda^(p-1)]): exactly what the batch's clamp does to Theta L^h b
-// (detail::ArClamp, ar_clamp.hpp, shared with robust_anticipator.hpp).
-// A forecast that is not finite, or (runaway_factor > 0) moves further from the last frame
-// than runaway_factor times the window's span, is replaced by holding the last frame.
+// Unstable modes (clamp_unstable, default on; defaults.hpp): the Schur-Cohn test on the AR
+// polynomial says whether any eigenvalue has |lambda| >= 1; only then are the roots found and
+// each root with |lambda| > 1 moved to lambda/|lambda| (ar_model.hpp): exactly what the batch's
+// clamp does to Theta L^h b. A forecast that is not finite, or (runaway_factor > 0) moves
+// further from the last frame than runaway_factor times the window's span, is replaced by
+// holding the last frame.
 //
-// Cost per frame (M5F5: m = 15, F = 3 x 5 = 15 channels, n = 100, d = 80, p = 19): push
-// c m = 300 MACs + c (d+1) = 1620 adds in Accum; refit p^3/6 + p^2 ~ 1.5k MACs + ~200 for the
-// stability test; forecast(20) F p h = 5.7k MACs in Scalar. On the ~14 % of frames of a
-// Human3.6M M5 Walking stream whose model has a root with |lambda| >= 1, ~4 warm-started
-// Aberth sweeps (~1.5k complex operations each). Measured (bench_stream, x86-64, loaded
-// shared machine, CPU time): 4.3 us per frame for M5F5 float against 312 us for the naive
-// BDCSVD refit (72x); 2.8 us M1F1, 5.6 us M17F17. State (sizeof) for M5F5 float 41 KiB, of
-// which the band ring (MaxContext x MaxColumns Accum) is 16 KiB. On a Cortex-M4F Accum =
-// double is soft-float: ~3.6k double operations per frame for M5F5 (refit_period > 1 leaves
-// ~1.9k); a float-float Accum type would keep the precision on the FPU (not done here).
+// What it costs, per frame: push c m MACs + c (d+1) adds in Accum; refit p^3/6 + p^2 MACs
+// (Cholesky and two solves) + ~p^2/2 for the stability test, and a few p^2 complex operations
+// per Aberth sweep on the frames whose model has a root with |lambda| >= 1; forecast(h)
+// F p h MACs in Scalar; the truncated form, on rank-deficient windows only, ~10 p^3. Memory
+// (sizeof): c MaxChannels Scalars of frames, MaxContext MaxColumns + MaxColumns^2 Accums of
+// band and Gram, 4 (MaxColumns - 1)^2 Accums of Cholesky and eigen workspace, the AR model
+// (ar_model.hpp) and (MaxColumns - 1 + MaxHorizon) MaxTargets Scalars for the recurrence. On a
+// Cortex-M4F Accum = double is soft-float. Measured times and sizes: README ("The streaming
+// anticipator", "Firmware") and bench/bench_stream.cpp.
 #pragma once
 
 #include "takens/defaults.hpp"

@@ -7,8 +7,11 @@
 // count), each fitted by forward-backward ridge least squares and clamped to the unit circle;
 // their velocity forecasts are averaged and integrated from the newest frame. Why each part is
 // there, with the measurements: docs/beyond-the-paper.md. The paper's method, unchanged, is
-// anticipator.hpp; this class shares its structure (see there for the AR/companion argument)
-// and its stability test and clamp (ar_clamp.hpp).
+// anticipator.hpp; this class composes the same pieces (see there for the AR/companion
+// argument): the rings and the incremental Gram (delay_gram.hpp), the fit, stability test, clamp
+// and recurrence (ar_model.hpp), the settings check and the forecast guard (guards.hpp). What is
+// its own: the bag's layout, the forward-backward ridge normal matrix, the averaging and the
+// integration from the newest frame, and the guard's scale (the path the target travelled).
 //
 // How (per model j: c_j columns, p_j = c_j - 1 AR coefficients, d_j = n - 1 - c_j delays):
 //  - push: one difference into a ring of the newest max c_j; its inner products with the
@@ -19,19 +22,21 @@
 //  - refit: per model the normal matrix G_XX + J G_XX' J (J reverses the order: the same k
 //    predicts the oldest vector from the p after it, time reversed) plus ridge * trace / p on
 //    its diagonal, its Cholesky and two triangular solves; the Schur-Cohn test, and only when
-//    it fails the roots and the clamp (ar_clamp.hpp).
+//    it fails the roots and the clamp (ar_model.hpp).
 //  - forecast: per model the AR recurrence on the target channels' differences (plus the
 //    clamped modes' corrections), averaged, summed up from the newest frame.
 // A window without motion (trace 0) gives a zero-velocity model: the forecast holds. A model
 // whose solve fails is left out (counted); with none left the forecast holds.
 //
 // What it costs. Per frame: max c_j m MACs for the band, ~ sum_j c_j (d_j - d_{j+1}) adds for
-// the Grams, in Accum; per refit sum_j (p_j^3 / 6 + 2 p_j^2) MACs; per forecast of h steps
-// F h sum_j p_j MACs in Scalar. For M17 (m = F = 51), context 100, 80 delays (p = 9, 19, 29)
-// that is about 3x the paper's streaming core (bench/bench_stream.cpp measures both: README,
-// Speed). Memory: fixed by the template parameters (sizeof); MaxColumns must hold the
-// largest model's columns, round(3c/2). Nothing is allocated after construction, no
-// exceptions, no RTTI, no iostream.
+// the Grams, in Accum (delay_gram.hpp); per refit sum_j (p_j^3 / 6 + 2 p_j^2) MACs (ar_model.hpp);
+// per forecast of h steps F h sum_j p_j MACs in Scalar. Memory (sizeof): MaxColumns MaxChannels
+// Scalars of differences, MaxContext MaxColumns + 3 MaxColumns^2 Accums of band and Grams,
+// (MaxColumns - 1)^2 Accums for one model's factor, three AR models (ar_model.hpp) and
+// (MaxColumns - 1 + 3 MaxHorizon) MaxTargets Scalars for the recurrences. MaxColumns must hold
+// the largest model's columns, round(3c/2). Nothing is allocated after construction, no
+// exceptions, no RTTI, no iostream. Measured times and sizes: README ("The robust anticipator")
+// and bench/bench_stream.cpp.
 //
 // Precision: the Gram of differences has no offset and the ridge bounds its condition number
 // (about p / ridge), so unlike the paper's uncentred Gram it is also usable in float; Accum is
