@@ -23,9 +23,9 @@ echo "downstream against the core-only install: $(build-pkg-ci/downstream/foreca
 cmake -S . -B build-asan -G Ninja -DCMAKE_BUILD_TYPE=Debug -DTAKENS_SANITIZE=ON \
   -DTAKENS_BUILD_BENCH=OFF -DTAKENS_BUILD_DRIVERS=OFF
 cmake --build build-asan -j2 --target test_core test_anticipator test_robust_dmdd \
-  test_robust_anticipator test_adaptive_anticipator test_sim test_sinks
+  test_robust_anticipator test_adaptive_anticipator test_stream_contract test_sim test_sinks
 ctest --test-dir build-asan -j2 --output-on-failure \
-  -R '^(Dmd|DelayEmbedding|Baselines|H36m|H36mRealData|Replay|.*AnticipatorTest|RobustDmdd|EventJson|EventServer)'
+  -R '^(Dmd|DelayEmbedding|Baselines|H36m|H36mRealData|Replay|.*AnticipatorTest|StreamContract.*|RobustDmdd|EventJson|EventServer)'
 
 # Firmware (firmware/, off in the README's build): the anticipator cross-built for a Cortex-M4F
 # (arm-none-eabi, ExternalProject) and run under qemu-system-arm -M mps2-an386; firmware.qemu

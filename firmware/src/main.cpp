@@ -171,7 +171,7 @@ extern "C" int takens_fw_main() {
   const std::uint32_t calib = calibration_ticks(kCalibLoops);
   Line().str("calib").kv("ticks", calib).kv("insns", 2ull * kCalibLoops).emit();
   for (const RunSpec& spec : kRuns) {
-    const bool ok = spec.method == Method::paper ? run<PaperCore>(spec) : run<AdaptiveCore>(spec);
+    const bool ok = spec.method == Method::kPaper ? run<PaperCore>(spec) : run<AdaptiveCore>(spec);
     if (!ok) return 1;
   }
   Line()

@@ -243,7 +243,7 @@ int main(int argc, char** argv) {
       ok = false;
       continue;
     }
-    ok = (spec.method == Method::paper ? check_run<PaperCore>(run, spec, per_tick, memory)
+    ok = (spec.method == Method::kPaper ? check_run<PaperCore>(run, spec, per_tick, memory)
                                        : check_run<AdaptiveCore>(run, spec, per_tick, memory)) &&
          ok;
   }

@@ -54,12 +54,12 @@ using AdaptiveCore = AdaptiveAnticipator<float, kChannels, kContext, kRobustColu
                                          kChannels, TAKENS_FW_ADAPTIVE_ACCUM>;
 inline constexpr int kOutputs = kChannels * kHorizon;
 
-enum class Method : int { paper = 0, adaptive = 1 };
+enum class Method : int { kPaper = 0, kAdaptive = 1 };
 inline const char* method_name(Method m) {
-  return m == Method::paper ? "paper" : "adaptive";
+  return m == Method::kPaper ? "paper" : "adaptive";
 }
 inline const char* accum_name(Method m) {
-  return m == Method::paper ? "double" : TAKENS_FW_ADAPTIVE_ACCUM_NAME;
+  return m == Method::kPaper ? "double" : TAKENS_FW_ADAPTIVE_ACCUM_NAME;
 }
 
 // The bars of issue 15, per frame that forecasts (half and all of a 10 ms frame at 64 MHz).
@@ -76,8 +76,8 @@ struct RunSpec {
 // 645k, double emulated) and every 4th frame (the smallest period under the average bar).
 inline constexpr RunSpec kRuns[] = {
     {Method::kAdaptive, 1, true, true},
-    {Method::paper, 1, false, false},
-    {Method::paper, 4, true, false},
+    {Method::kPaper, 1, false, false},
+    {Method::kPaper, 4, true, false},
 };
 inline constexpr int kRunCount = sizeof(kRuns) / sizeof(kRuns[0]);
 
