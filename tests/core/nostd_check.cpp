@@ -4,6 +4,7 @@
 // when the forecast is wrong, so a broken core cannot pass by merely compiling.
 #include "takens/stream/adaptive_anticipator.hpp"
 #include "takens/stream/anticipator.hpp"
+#include "takens/stream/forecaster.hpp"
 
 #if defined(__cpp_exceptions) || defined(__EXCEPTIONS)
 #error "nostd_check must be compiled with -fno-exceptions"
@@ -25,6 +26,8 @@ Core core;  // static storage: nothing on the heap, nothing large on the stack
 // The default method's core, M5F5 float.
 using Adaptive = takens::AdaptiveAnticipator<float, 15, 100, 30, 20>;
 Adaptive adaptive;
+// The Forecaster interface over a core held by value (double, as the host runs it).
+takens::CoreForecaster<takens::Anticipator<double, 15, 100, 20, 20, 3>> via_interface;
 }  // namespace
 
 int main() {
@@ -36,8 +39,7 @@ int main() {
   cfg.targets = {0, 1, 2};
   if (core.configure(cfg) != takens::Status::kOk) return 1;
   auto value = [](int ch, int k) {
-    return static_cast<float>(std::sin(0.11 * k + 0.3 * ch) +
-                              0.5 * std::cos(0.037 * k * (1 + ch % 3)));
+    return static_cast<float>(std::sin(0.11 * k + 0.3 * ch) + 0.5 * std::cos(0.037 * k * (1 + ch % 3)));
   };
   float frame[15];
   for (int k = 0; k < 300; ++k) {
@@ -49,12 +51,10 @@ int main() {
   if (core.forecast(20, out) != takens::Status::kOk) return 2;
   float worst = 0;
   for (int j = 0; j < 20; ++j)
-    for (int t = 0; t < 3; ++t)
-      worst = std::fmax(worst, std::fabs(out[j * 3 + t] - value(t, 300 + j)));
+    for (int t = 0; t < 3; ++t) worst = std::fmax(worst, std::fabs(out[j * 3 + t] - value(t, 300 + j)));
   if (!(worst < 1e-3f)) return 3;
   frame[4] = NAN;
-  if (core.push(frame) != takens::Status::kNonFiniteInput || core.stats().rejected_frames != 1)
-    return 4;
+  if (core.push(frame) != takens::Status::kNonFiniteInput || core.stats().rejected_frames != 1) return 4;
   // The adaptive core on the same motion: a smooth two-tone keeps most of the model (phi near
   // 1), forecasts are finite and inside the context's range.
   Adaptive::Settings acfg;
@@ -71,5 +71,26 @@ int main() {
   if (!(adaptive.stillness_weight() > 0.5)) return 7;
   for (float v : aout)
     if (!std::isfinite(v) || std::fabs(v) > 1.5f) return 8;
+  // Through the interface: the same forecast in double.
+  takens::Forecaster& f = via_interface;
+  takens::Anticipator<double, 15, 100, 20, 20, 3>::Settings dcfg;
+  dcfg.channels = 15;
+  dcfg.context = 100;
+  dcfg.delays = 80;
+  dcfg.target_count = 3;
+  dcfg.targets = {0, 1, 2};
+  if (via_interface.configure(dcfg) != takens::Status::kOk || f.max_horizon() != 20) return 9;
+  double dframe[15];
+  for (int k = 0; k < 300; ++k) {
+    for (int ch = 0; ch < 15; ++ch) dframe[ch] = value(ch, k);
+    (void)f.push(dframe);
+  }
+  double dout[3 * 20];
+  if (f.forecast(20, dout) != takens::Status::kOk || f.refits() == 0) return 10;
+  for (int j = 0; j < 20; ++j)
+    for (int t = 0; t < 3; ++t)
+      if (!(std::fabs(dout[j * 3 + t] - value(t, 300 + j)) < 1e-3)) return 11;
+  f.reset();
+  if (f.refits() != 0) return 12;
   return 0;
 }

@@ -3,8 +3,8 @@
 // batch DMDd, clamping and the runaway guard. Typed over float and double.
 // The contract every streaming core keeps (not ready, NaN frames, reset, gaps, finite forecasts,
 // capacities, the batch reference, no allocation) is tests/core/test_stream_contract.cpp.
-#include "takens/batch/dmd.hpp"
 #include "takens/stream/anticipator.hpp"
+#include "takens/batch/dmd.hpp"
 
 #include <gtest/gtest.h>
 
@@ -18,11 +18,11 @@ namespace {
 
 using takens::Status;
 
-constexpr int kM = 6;   // channels
-constexpr int kN = 64;  // context
-constexpr int kD = 44;  // delays: c = 20 delay vectors, p = 19
+constexpr int kM = 6;        // channels
+constexpr int kN = 64;       // context
+constexpr int kD = 44;       // delays: c = 20 delay vectors, p = 19
 constexpr int kP = kN - kD - 1;
-constexpr int kH = 32;  // horizon capacity
+constexpr int kH = 32;       // horizon capacity
 
 template <typename T>
 using Core = takens::Anticipator<T, kM, kN, kN - kD, kH>;
@@ -31,8 +31,8 @@ template <typename T>
 struct Tol;
 template <>
 struct Tol<double> {
-  static constexpr double exact = 1e-9;  // noise-free forecasts, relative
-  static constexpr double batch = 1e-8;  // against the batch DMDd
+  static constexpr double exact = 1e-9;   // noise-free forecasts, relative
+  static constexpr double batch = 1e-8;   // against the batch DMDd
 };
 template <>
 struct Tol<float> {
@@ -103,50 +103,37 @@ TYPED_TEST(AnticipatorTest, ConfigurationIsCheckedAgainstTheCapacities) {
   EXPECT_EQ(a.forecast(4, out), Status::kBadArgument);
   auto c = config<T>();
   EXPECT_EQ(a.configure(c), Status::kOk);
-  c = config<T>();
-  c.channels = 0;
+  c = config<T>(); c.channels = 0;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
   EXPECT_EQ(a.push(frame), Status::kBadArgument);  // a failed configure leaves it unusable
-  c = config<T>();
-  c.channels = kM + 1;
+  c = config<T>(); c.channels = kM + 1;
   EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
-  c = config<T>();
-  c.context = kN + 1;
+  c = config<T>(); c.context = kN + 1;
   EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
-  c = config<T>();
-  c.delays = kN - 2;
+  c = config<T>(); c.delays = kN - 2;
   EXPECT_EQ(a.configure(c), Status::kWindowTooShort);
-  c = config<T>();
-  c.delays = kD - 1;  // 21 delay vectors > MaxColumns
+  c = config<T>(); c.delays = kD - 1;  // 21 delay vectors > MaxColumns
   EXPECT_EQ(a.configure(c), Status::kCapacityExceeded);
-  c = config<T>();
-  c.delays = -1;
+  c = config<T>(); c.delays = -1;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
-  c = config<T>();
-  c.target_count = 2;
-  c.targets[0] = 1;
-  c.targets[1] = kM;
+  c = config<T>(); c.target_count = 2; c.targets[0] = 1; c.targets[1] = kM;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
-  c = config<T>();
-  c.target_count = 0;
+  c = config<T>(); c.target_count = 0;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
-  c = config<T>();
-  c.refit_period = 0;
+  c = config<T>(); c.refit_period = 0;
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
-  c = config<T>();
-  c.runaway_factor = T(-1);
+  c = config<T>(); c.runaway_factor = T(-1);
   EXPECT_EQ(a.configure(c), Status::kBadArgument);
   using Small = takens::Anticipator<T, kM, kN, kN - kD, kH, 2>;
   typename Small::Settings s;
-  s.channels = kM;
-  s.context = kN;
-  s.delays = kD;  // all 6 channels as targets: too many
+  s.channels = kM; s.context = kN; s.delays = kD;  // all 6 channels as targets: too many
   Small small;
   EXPECT_EQ(small.configure(s), Status::kCapacityExceeded);
-  s.target_count = 2;
-  s.targets = {4, 1};
+  s.target_count = 2; s.targets = {4, 1};
   EXPECT_EQ(small.configure(s), Status::kOk);
 }
+
+
 
 // A constant plus three sinusoids: exactly p = 7 modes, so X has full column rank and the
 // companion form is exact: forecasts to near machine precision (float: to its frames' rounding).

@@ -108,8 +108,7 @@ TEST(RobustDmdd, ContinuesANoiselessOscillationAndItsOffset) {
   o.ridge = 1e-3;
   ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, o, out), Status::kOk);
   const Matrix zoh = takens::forecast_zero_order_hold(w, 40);
-  EXPECT_LT((out - all.rightCols(40)).squaredNorm(),
-            1e-2 * (zoh - all.rightCols(40)).squaredNorm());
+  EXPECT_LT((out - all.rightCols(40)).squaredNorm(), 1e-2 * (zoh - all.rightCols(40)).squaredNorm());
 }
 
 TEST(RobustDmdd, ClampingKeepsAGrowingOscillationBounded) {
@@ -251,8 +250,7 @@ TEST(RobustDmdd, FloatAgreesWithDouble) {
   Matrix outd;
   Eigen::MatrixXf outf;
   ASSERT_EQ(takens::forecast_robust_dmdd(w, 40, od, outd), Status::kOk);
-  ASSERT_EQ(takens::forecast_robust_dmdd(Eigen::MatrixXf(w.cast<float>()), 40, of, outf),
-            Status::kOk);
+  ASSERT_EQ(takens::forecast_robust_dmdd(Eigen::MatrixXf(w.cast<float>()), 40, of, outf), Status::kOk);
   const Matrix zoh = takens::forecast_zero_order_hold(w, 40);
   EXPECT_LT((outf.cast<double>() - outd).norm(), 1e-3 * (outd - zoh).norm());
 }
