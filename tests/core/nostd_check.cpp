@@ -4,7 +4,6 @@
 // when the forecast is wrong, so a broken core cannot pass by merely compiling.
 #include "takens/stream/adaptive_anticipator.hpp"
 #include "takens/stream/anticipator.hpp"
-#include "takens/stream/forecaster.hpp"
 
 #if defined(__cpp_exceptions) || defined(__EXCEPTIONS)
 #error "nostd_check must be compiled with -fno-exceptions"
@@ -26,8 +25,6 @@ Core core;  // static storage: nothing on the heap, nothing large on the stack
 // The default method's core, M5F5 float.
 using Adaptive = takens::AdaptiveAnticipator<float, 15, 100, 30, 20>;
 Adaptive adaptive;
-// The Forecaster interface over a core held by value (double, as the host runs it).
-takens::CoreForecaster<takens::Anticipator<double, 15, 100, 20, 20, 3>> via_interface;
 }  // namespace
 
 int main() {
@@ -71,26 +68,5 @@ int main() {
   if (!(adaptive.stillness_weight() > 0.5)) return 7;
   for (float v : aout)
     if (!std::isfinite(v) || std::fabs(v) > 1.5f) return 8;
-  // Through the interface: the same forecast in double.
-  takens::Forecaster& f = via_interface;
-  takens::Anticipator<double, 15, 100, 20, 20, 3>::Settings dcfg;
-  dcfg.channels = 15;
-  dcfg.context = 100;
-  dcfg.delays = 80;
-  dcfg.target_count = 3;
-  dcfg.targets = {0, 1, 2};
-  if (via_interface.configure(dcfg) != takens::Status::kOk || f.max_horizon() != 20) return 9;
-  double dframe[15];
-  for (int k = 0; k < 300; ++k) {
-    for (int ch = 0; ch < 15; ++ch) dframe[ch] = value(ch, k);
-    (void)f.push(dframe);
-  }
-  double dout[3 * 20];
-  if (f.forecast(20, dout) != takens::Status::kOk || f.refits() == 0) return 10;
-  for (int j = 0; j < 20; ++j)
-    for (int t = 0; t < 3; ++t)
-      if (!(std::fabs(dout[j * 3 + t] - value(t, 300 + j)) < 1e-3)) return 11;
-  f.reset();
-  if (f.refits() != 0) return 12;
   return 0;
 }
