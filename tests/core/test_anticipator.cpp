@@ -1,6 +1,8 @@
 // The streaming anticipator: configuration checks, the fallback and rejection paths, exact
 // forecasts of noise-free signals, degenerate and badly scaled windows, agreement with the
 // batch DMDd, clamping and the runaway guard. Typed over float and double.
+// The contract every streaming core keeps (not ready, NaN frames, reset, gaps, finite forecasts,
+// capacities, the batch reference, no allocation) is tests/core/test_stream_contract.cpp.
 #include "takens/stream/anticipator.hpp"
 #include "takens/batch/dmd.hpp"
 
@@ -131,51 +133,7 @@ TYPED_TEST(AnticipatorTest, ConfigurationIsCheckedAgainstTheCapacities) {
   EXPECT_EQ(small.configure(s), Status::kOk);
 }
 
-TYPED_TEST(AnticipatorTest, HoldsTheLastFrameUntilTheContextIsFull) {
-  using T = TypeParam;
-  Core<T> a(config<T>());
-  T out[kM * 3];
-  EXPECT_EQ(a.forecast(3, out), Status::kNotReady);  // nothing to hold yet: zeros
-  for (T v : out) EXPECT_EQ(v, T(0));
-  T frame[kM];
-  for (int k = 0; k < kN - 1; ++k) {
-    for (int ch = 0; ch < kM; ++ch) frame[ch] = T(std::sin(0.2 * k + ch));
-    EXPECT_EQ(a.push(frame), Status::kNotReady);
-  }
-  EXPECT_FALSE(a.ready());
-  EXPECT_EQ(a.frames_held(), kN - 1);
-  EXPECT_EQ(a.forecast(3, out), Status::kFallbackHold);
-  for (int j = 0; j < 3; ++j)
-    for (int ch = 0; ch < kM; ++ch) EXPECT_EQ(out[j * kM + ch], frame[ch]);
-  EXPECT_EQ(a.stats().fallback_forecasts, 2u);
-  EXPECT_EQ(a.forecast(0, out), Status::kBadArgument);
-  EXPECT_EQ(a.forecast(kH + 1, out), Status::kBadArgument);
-  EXPECT_EQ(a.push(frame), Status::kOk);
-  EXPECT_TRUE(a.ready());
-  EXPECT_EQ(a.stats().refits, 1u);
-}
 
-TYPED_TEST(AnticipatorTest, RejectsNonFiniteFramesAndLeavesTheStateUnchanged) {
-  using T = TypeParam;
-  const Signal f = [](int ch, int k) { return 10.0 * std::sin(0.17 * k + ch) + 0.5 * k; };
-  auto a = stream<T>(f, 150);
-  std::array<T, kM * 10> before{}, after{};
-  ASSERT_EQ(a->forecast(10, before.data()), Status::kOk);
-  const auto stats = a->stats();
-  T frame[kM];
-  for (int ch = 0; ch < kM; ++ch) frame[ch] = T(1);
-  frame[3] = std::numeric_limits<T>::quiet_NaN();
-  EXPECT_EQ(a->push(frame), Status::kNonFiniteInput);
-  frame[3] = T(1);
-  frame[0] = -std::numeric_limits<T>::infinity();
-  EXPECT_EQ(a->push(frame), Status::kNonFiniteInput);
-  EXPECT_EQ(a->push(nullptr), Status::kBadArgument);
-  EXPECT_EQ(a->stats().rejected_frames, 2u);
-  EXPECT_EQ(a->stats().frames, stats.frames);
-  EXPECT_EQ(a->stats().refits, stats.refits);
-  ASSERT_EQ(a->forecast(10, after.data()), Status::kOk);
-  EXPECT_EQ(before, after);  // bit for bit
-}
 
 // A constant plus three sinusoids: exactly p = 7 modes, so X has full column rank and the
 // companion form is exact: forecasts to near machine precision (float: to its frames' rounding).

@@ -31,16 +31,15 @@
 // outside the unit circle, its eigenvectors and the modal response (O(p^3 + p^2 h)); then one
 // m x L x h product for the forecast. The three models cost about (1/8 + 1 + 27/8) = 4.5 times
 // the p^3 work of one DMDd of the same delays, the Gram about 3 times, the forecast 1.5 times
-// (L = 3c/2 against p = c - 1). Measured, batch, against fit_dmd_snapshots + forecast of the
-// paper's method: 1.4x (Human3.6M M17) to 1.8x (9 gait channels); a streaming prototype of the
-// per-frame work (bench/explore/stream_cost.cpp): 3.0x. The Gram of differences is well
+// (L = 3c/2 against p = c - 1); the measured ratios: README ("The robust anticipator"). The Gram of differences is well
 // conditioned (no offset, and the ridge bounds its condition number by about p / ridge), so
 // unlike the paper's uncentred Gram it survives the method of snapshots, and float. This batch
 // function allocates (Eigen dynamic matrices); its fixed-memory streaming form, equal to it to
-// rounding, is robust_anticipator.hpp (2.4x to 2.8x the paper's streaming core per frame).
+// rounding, is robust_anticipator.hpp.
 #pragma once
 
 #include "takens/batch/delay_embedding.hpp"
+#include "takens/defaults.hpp"
 #include "takens/status.hpp"
 
 #include <Eigen/Cholesky>
@@ -56,14 +55,15 @@ namespace takens {
 
 template <typename Scalar>
 struct RobustDmddSettings {
-  int delays = 80;              // d, as the paper's: sets the middle model's columns c = n - d
-  Scalar ridge = Scalar(1e-3);  // Tikhonov weight relative to trace(G_XX) / p; 0: plain LS
-  bool clamp_unstable = true;   // |lambda| > 1 onto the unit circle
-  bool bag = true;              // average the models with c/2, c, 3c/2 columns (else c only)
-  bool differences = true;      // model frame differences (false: the frames, as the paper)
+  // The defaults: defaults.hpp (shared with RobustAnticipator::Settings).
+  int delays = defaults::kDelays;  // d, as the paper's: sets the middle model's columns c = n - d
+  Scalar ridge = Scalar(defaults::kRidge);  // Tikhonov weight relative to trace(G_XX) / p; 0: LS
+  bool clamp_unstable = defaults::kRobustClamp;  // |lambda| > 1 onto the unit circle
+  bool bag = defaults::kBag;  // average the models with c/2, c, 3c/2 columns (else c only)
+  bool differences = true;    // model frame differences (false: the frames, as the paper)
   // Forward-backward least squares: k must also predict each delay vector from the p after it,
   // reversed in time (Marple's modified covariance method; fbDMD's idea against noise bias).
-  bool forward_backward = true;
+  bool forward_backward = defaults::kForwardBackward;
 };
 
 struct RobustDmddInfo {
