@@ -3,6 +3,8 @@
 //   batch_fit_forecast/<solver>/<scalar>: one window's DMDd fit and a 20-frame forecast, M17,
 //     context 100, 80 delays, on a real Human3.6M window when ../shared/data is present
 //     (synthetic multi-sine motion otherwise; the label says which).
+#include "paths.hpp"
+
 #include <benchmark/benchmark.h>
 
 #include "takens/batch/dmd.hpp"
@@ -26,7 +28,7 @@ struct BenchWindow {
 const BenchWindow& window_m17() {
   static const BenchWindow w = [] {
     const std::filesystem::path file =
-        std::filesystem::path(TAKENS_SHARED_DATA) / "h36m/S5/Walking.h5";
+        std::filesystem::path(takens::bench::kSharedData) / "h36m/S5/Walking.h5";
     if (std::filesystem::exists(file)) {
       const auto m = takens::sim::read_h36m(file);
       return BenchWindow{m.positions.middleCols(150, kContext), "h36m S5 Walking"};

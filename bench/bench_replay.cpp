@@ -1,16 +1,18 @@
 // takens_bench, replay: the parts of `takens replay` timed alone, for bench/replay_speed.sh.
 //
 //   replay_model/<method>: push one frame and forecast 20 frames ahead, every frame, through the
-//     Forecaster replay builds (host capacities, app/forecaster.hpp), context 100, 80 delays, on the
-//     frames of the log in $TAKENS_BENCH_LOG (the bundled walk simulated, M5, without it): the
+//     Forecaster replay builds (host capacities, app/forecaster.hpp), context 100, 80 delays, on
+//     the frames of the log in $TAKENS_BENCH_LOG (the bundled walk simulated, M5, without it): the
 //     model's share of a replay, per frame.
 //   log_parse: LogReader over the whole of that log, bytes per second (the parse rate).
+#include "paths.hpp"
+
 #include <benchmark/benchmark.h>
 
+#include "takens/app/replay.hpp"
 #include "takens/sim/accelerometer.hpp"
 #include "takens/sim/bvh.hpp"
 #include "takens/sim/log.hpp"
-#include "takens/app/replay.hpp"
 
 #include <cstdlib>
 #include <filesystem>
@@ -25,7 +27,8 @@ constexpr int kHorizon = 20;
 const std::string& bench_log() {
   static const std::string path = [] {
     if (const char* p = std::getenv("TAKENS_BENCH_LOG"); p && *p) return std::string(p);
-    const auto bvh = std::filesystem::path(TAKENS_SOURCE_DIR) / "data/samples/cmu_02_01_walk.bvh";
+    const auto bvh =
+        std::filesystem::path(takens::bench::kSourceDir) / "data/samples/cmu_02_01_walk.bvh";
     takens::sim::SimulateSettings so;
     so.rate_hz = 100;
     so.lowpass_hz = 10;
@@ -53,8 +56,7 @@ void replay_model(benchmark::State& state, takens::app::StreamMethod method) {
   fs.delays = kDelays;
   auto f =
       takens::app::make_forecaster<takens::app::kHostMaxChannels, takens::app::kHostMaxContext,
-                                   takens::app::kHostMaxColumns, takens::app::kHostMaxHorizon>(
-          fs);
+                                   takens::app::kHostMaxColumns, takens::app::kHostMaxHorizon>(fs);
   Eigen::MatrixXd out(fs.channels, kHorizon);
   Eigen::Index k = 0;
   for (; k < kContext; ++k) (void)f->push(log.accel.col(k).data());

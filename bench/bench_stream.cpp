@@ -18,13 +18,15 @@
 //     delay matrix; heap).
 // Configs (PROTOCOL.md sites): M1F1 = right hand (3 channels), M5F5 = hands, feet, root (15),
 // M17F17 = all 17 joints (51); F = M: every channel forecast.
+#include "paths.hpp"
+
 #include <benchmark/benchmark.h>
 
+#include "takens/batch/delay_embedding.hpp"
+#include "takens/sim/h36m.hpp"
 #include "takens/stream/adaptive_anticipator.hpp"
 #include "takens/stream/anticipator.hpp"
-#include "takens/batch/delay_embedding.hpp"
 #include "takens/stream/robust_anticipator.hpp"
-#include "takens/sim/h36m.hpp"
 
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
@@ -51,7 +53,7 @@ const Frames& frames_of(takens::sim::SiteSet set) {
   Frames& f = cache[static_cast<int>(set)];
   if (f.x.size()) return f;
   const std::filesystem::path file =
-      std::filesystem::path(TAKENS_SHARED_DATA) / "h36m/S5/Walking.h5";
+      std::filesystem::path(takens::bench::kSharedData) / "h36m/S5/Walking.h5";
   if (std::filesystem::exists(file)) {
     f.x = takens::sim::select(takens::sim::read_h36m(file), takens::sim::site_names(set)).positions;
     f.label = "h36m S5 Walking";
@@ -114,7 +116,7 @@ void robust_update(benchmark::State& state, takens::sim::SiteSet set) {
 template <typename Scalar, int M>
 void default_update(benchmark::State& state, takens::sim::SiteSet set) {
   run_core<takens::AdaptiveAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state,
-                                                                                          set);
+                                                                                         set);
 }
 
 template <typename Scalar, int M>

@@ -15,6 +15,7 @@
 #include "live.hpp"
 
 #include "takens/app/stream_runner.hpp"
+#include "takens/defaults.hpp"
 #include "takens/sim/motion.hpp"
 #include "takens/sinks/live_outputs.hpp"
 
@@ -29,10 +30,10 @@ struct AnticipateArgs {
   std::vector<std::string> specs;
   std::string config = "M5F5";
   int horizon = 20;
-  int context = 100;
-  int delays = 80;
+  int context = takens::defaults::kContext;
+  int delays = takens::defaults::kDelays;
   int refit = 1;
-  bool clamp = true;
+  bool clamp = takens::defaults::kPaperClampStream;
   std::string method = "adaptive";
   std::string output = "csv";
   double rate_hz = 100;
@@ -155,7 +156,7 @@ void add_anticipate_command(CLI::App& app) {
     cc.delays = a->delays;
     cc.refit_period = a->refit;
     cc.clamp_unstable = a->clamp;
-    cc.runaway_factor = 1000;  // a live forecast is never allowed to run away
+    cc.runaway_factor = takens::defaults::kRunawayFactor;  // a live forecast never runs away
     app::StreamRunner::Settings rs;
     rs.sites = static_cast<int>(config.sites.size());
     rs.context = a->context;

@@ -5,6 +5,7 @@
 #include "output.hpp"
 
 #include "takens/app/replay.hpp"
+#include "takens/defaults.hpp"
 #include "takens/sim/output_file.hpp"
 
 #include <nlohmann/json.hpp>
@@ -24,8 +25,8 @@ struct ReplayArgs {
   std::string config;
   std::string sites;
   std::string targets;
-  int context = 100;
-  int delays = 80;
+  int context = takens::defaults::kContext;
+  int delays = takens::defaults::kDelays;
   std::string horizons = "5,10,20";
   int stride = 1;
   bool realtime = false;

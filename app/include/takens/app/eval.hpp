@@ -11,6 +11,7 @@
 #pragma once
 
 #include "takens/batch/dmd.hpp"
+#include "takens/defaults.hpp"
 #include "takens/sim/motion.hpp"
 
 #include <cstddef>
@@ -41,8 +42,8 @@ Solver parse_solver(const std::string& name);  // "auto", "svd", "snapshots"
 const char* to_string(Method m);
 
 struct EvalSettings {
-  int context = 100;                     // frames the model sees
-  int delays = 80;                       // d
+  int context = defaults::kContext;      // frames the model sees
+  int delays = defaults::kDelays;        // d
   std::vector<int> horizons{5, 10, 20};  // frames (50 Hz: 0.1, 0.2, 0.4 s)
   int chunk_extra = 50;                  // chunk = context + chunk_extra frames
   Method method = Method::kDmdd;
@@ -53,7 +54,7 @@ struct EvalSettings {
   bool reconstruct = false;          // Table 3: reconstruction error of the context instead
   DmdSettings<double> dmd;
   Solver solver = Solver::kAutomatic;  // forecasts; reconstructions always use the SVD
-  int threads = 0;                    // 0: every hardware thread
+  int threads = 0;                     // 0: every hardware thread
   // Called now and then from a worker thread (serialised) with windows done and total.
   std::function<void(std::size_t done, std::size_t total)> progress;
   // When set: wall time from the workers' start to the last window done (the files are read

@@ -10,6 +10,7 @@
 // next to the model's work; the firmware uses the cores directly.
 #pragma once
 
+#include "takens/defaults.hpp"
 #include "takens/sim/motion.hpp"
 #include "takens/stream/adaptive_anticipator.hpp"
 #include "takens/stream/anticipator.hpp"
@@ -62,16 +63,17 @@ inline const char* method_title(StreamMethod m) {
 struct ForecasterSettings {
   StreamMethod method = kDefaultStreamMethod;
   int channels = 0;
-  int context = 100;
-  int delays = 80;
+  int context = defaults::kContext;
+  int delays = defaults::kDelays;
   std::vector<int> targets;  // channel indices; empty: every channel
   int refit_period = 1;
   // The paper's method only (the robust one always clamps and guards; see its header).
-  bool clamp_unstable = false;
+  // Off by default: a host replays the paper's method as published (defaults.hpp says why).
+  bool clamp_unstable = defaults::kPaperClampReproduction;
   double runaway_factor = 0.0;
   // The adaptive method only: clip each target to its range over the context (accelerations;
   // off for positions, which are not bounded so).
-  bool range_clip = true;
+  bool range_clip = defaults::kRangeClip;
 };
 
 namespace detail {
