@@ -210,7 +210,7 @@ const OriginForecast* StreamRunner::push(const double* frame, bool whole, double
     run_ = 0;
     return nullptr;
   }
-  for (auto& f : methods_) (void)f->push(x_.data());  // whole, finite frames: ok or not_ready
+  for (auto& f : methods_) (void)f->push(x_.data());  // whole, finite frames: ok or kNotReady
   ++run_;
   const OriginForecast* made = nullptr;
   if (run_ >= s_.context && (run_ - s_.context) % s_.stride == 0) {

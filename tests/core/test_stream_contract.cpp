@@ -167,7 +167,7 @@ TYPED_TEST(StreamContract, NotReadyBeforeTheContextThenReady) {
   using S = typename TestFixture::ScalarT;
   Core c;
   ASSERT_EQ(c.configure(TestFixture::settings()), Status::kOk);
-  // No frame yet: zeros and not_ready.
+  // No frame yet: zeros and kNotReady.
   const std::vector<S> none = TestFixture::forecast(c, 4, Status::kNotReady);
   for (S v : none) EXPECT_EQ(v, S(0));
   const Matrix w = TestFixture::signal(kN);

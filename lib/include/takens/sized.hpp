@@ -8,7 +8,7 @@
 //
 // The raw cores (anticipator.hpp, robust_anticipator.hpp) take capacities instead: MaxColumns is
 // context - delays for the paper's method and round(3 (context - delays) / 2) for the robust one
-// (its largest model), and a wrong one is found only at run time as capacity_exceeded. Here a
+// (its largest model), and a wrong one is found only at run time as kCapacityExceeded. Here a
 // size that cannot work (context - delays < 3, a horizon < 1, ...) is a static_assert, and the
 // default constructor configures the core with the sizes (every channel forecast when Targets
 // equals Channels, else the first Targets; change them through sized_config() and configure()).

@@ -94,8 +94,8 @@ namespace detail {
 
 // The steps fit_dmd() and fit_dmd_snapshots() share.
 
-// bad_argument (negative delays, empty window), window_too_short (fewer than 3 delay vectors),
-// non_finite_input (NaN/inf), else ok.
+// kBadArgument (negative delays, empty window), kWindowTooShort (fewer than 3 delay vectors),
+// kNonFiniteInput (NaN/inf), else ok.
 template <typename Derived>
 Status check_window(const Eigen::MatrixBase<Derived>& window, int delays) {
   if (delays < 0 || window.rows() == 0 || window.cols() == 0) return Status::kBadArgument;
@@ -156,8 +156,8 @@ void clamp_unstable(typename DmdModel<Scalar>::ComplexVector& lambda) {
 }  // namespace detail
 
 // Fits the model of `window` (m x n, one frame per column) with `delays` delays.
-// Returns window_too_short when n - delays < 3 (X and Y need two columns), bad_argument for
-// negative delays or an empty window, non_finite_input for NaN/inf, rank_zero when no
+// Returns kWindowTooShort when n - delays < 3 (X and Y need two columns), kBadArgument for
+// negative delays or an empty window, kNonFiniteInput for NaN/inf, kRankZero when no
 // singular value passes the tolerance (the model is then left empty).
 template <typename Scalar, typename Derived>
 Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,

@@ -247,8 +247,8 @@ Status robust_dmdd_filter(const Eigen::MatrixBase<Derived>& window, int horizon,
 }
 
 // Forecast of frames n+1 .. n+horizon of `window` (m x n, one frame per column) into `out`
-// (m x horizon). Returns bad_argument (horizon < 1, delays < 1 or an empty window),
-// window_too_short (the paper's model needs n - delays >= 3), non_finite_input; ok otherwise,
+// (m x horizon). Returns kBadArgument (horizon < 1, delays < 1 or an empty window),
+// kWindowTooShort (the paper's model needs n - delays >= 3), kNonFiniteInput; ok otherwise,
 // also when the forecast fell back to holding the last frame (info->held says so).
 template <typename Scalar, typename Derived>
 Status forecast_robust_dmdd(const Eigen::MatrixBase<Derived>& window, int horizon,

@@ -120,7 +120,7 @@ class Anticipator {
   explicit Anticipator(const Settings& config) { (void)configure(config); }  // see config_status()
 
   // Checks `config` against the capacities and resets the state. On failure the object stays
-  // unconfigured (push/forecast return bad_argument) and the reason is returned.
+  // unconfigured (push/forecast return kBadArgument) and the reason is returned.
   Status configure(const Settings& config) {
     configured_ = false;
     config_status_ = check(config);
@@ -167,7 +167,7 @@ class Anticipator {
   int clamped_modes() const { return ar_.unstable_count(); }
 
   // The same with sizes checked: `frame` must hold exactly `channels` values, `out` at least
-  // h x target_count (else bad_argument, nothing changed). The raw-pointer forms stay for the
+  // h x target_count (else kBadArgument, nothing changed). The raw-pointer forms stay for the
   // firmware's tables.
   Status push(std::span<const Scalar> frame) {
     if (!configured_ || frame.size() != static_cast<std::size_t>(cfg_.channels))
@@ -181,10 +181,10 @@ class Anticipator {
     return forecast(h, out.data());
   }
 
-  // Takes the newest frame (`channels` values). NaN/inf anywhere: non_finite_input, the
+  // Takes the newest frame (`channels` values). NaN/inf anywhere: kNonFiniteInput, the
   // frame is dropped and the state left as it was (only the counter moves). Refits when one is
-  // due (every refit_period frames; every frame while there is no valid model); returns ok, or
-  // not_ready while fewer than `context` frames are held. Refit outcomes show in stats().
+  // due (every refit_period frames; every frame while there is no valid model); returns kOk, or
+  // kNotReady while fewer than `context` frames are held. Refit outcomes show in stats().
   Status push(const Scalar* frame) {
     if (!configured_ || frame == nullptr) return Status::kBadArgument;
     if (!detail::finite_frame(frame, m_)) {
@@ -199,8 +199,8 @@ class Anticipator {
     return Status::kOk;
   }
 
-  // Fits the model of the current window now. ok; not_ready before `context` frames;
-  // rank_zero when the window holds no usable signal (forecasts then hold the last frame).
+  // Fits the model of the current window now. ok; kNotReady before `context` frames;
+  // kRankZero when the window holds no usable signal (forecasts then hold the last frame).
   Status refit() {
     if (!configured_) return Status::kBadArgument;
     if (!ready()) return Status::kNotReady;
@@ -218,8 +218,8 @@ class Anticipator {
 
   // Writes frames n+1..n+h of the target channels into out (target_count x h, column-major:
   // out[j * target_count + t] is target t at step j+1). 1 <= h <= MaxHorizon, else
-  // bad_argument and out untouched. Never writes NaN/inf: without a valid model, or when the
-  // model's forecast runs away, it holds the last frame and returns fallback_hold (not_ready
+  // kBadArgument and out untouched. Never writes NaN/inf: without a valid model, or when the
+  // model's forecast runs away, it holds the last frame and returns kFallbackHold (kNotReady
   // and zeros when no frame was ever pushed).
   Status forecast(int h, Scalar* out) {
     if (!configured_ || out == nullptr || h < 1 || h > MaxHorizon) return Status::kBadArgument;

@@ -17,7 +17,7 @@ namespace takens {
 class Forecaster {
  public:
   virtual ~Forecaster() = default;
-  // The newest frame (the core's `channels` values): the core's Status (not_ready while fewer
+  // The newest frame (the core's `channels` values): the core's Status (kNotReady while fewer
   // than `context` frames are held).
   virtual Status push(const double* frame) = 0;
   // out: targets x h, column-major, as the cores write it.

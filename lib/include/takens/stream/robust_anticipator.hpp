@@ -115,7 +115,7 @@ class RobustAnticipator {
   }  // see config_status()
 
   // Checks `config` against the capacities and resets the state. On failure the object stays
-  // unconfigured (push/forecast return bad_argument) and the reason is returned.
+  // unconfigured (push/forecast return kBadArgument) and the reason is returned.
   Status configure(const Settings& config) {
     configured_ = false;
     config_status_ = check(config);
@@ -174,7 +174,7 @@ class RobustAnticipator {
   const Accum* coefficients(int j) const { return ar_[idx(j)].coefficients(); }
 
   // The same with sizes checked: `frame` must hold exactly `channels` values, `out` at least
-  // h x target_count (else bad_argument, nothing changed). The raw-pointer forms stay for the
+  // h x target_count (else kBadArgument, nothing changed). The raw-pointer forms stay for the
   // firmware's tables.
   Status push(std::span<const Scalar> frame) {
     if (!configured_ || frame.size() != static_cast<std::size_t>(cfg_.channels))
@@ -188,9 +188,9 @@ class RobustAnticipator {
     return forecast(h, out.data());
   }
 
-  // Takes the newest frame (`channels` values). NaN/inf anywhere: non_finite_input, the frame
+  // Takes the newest frame (`channels` values). NaN/inf anywhere: kNonFiniteInput, the frame
   // is dropped and the state left as it was (only the counter moves). Refits when one is due;
-  // ok, or not_ready while fewer than `context` frames are held.
+  // ok, or kNotReady while fewer than `context` frames are held.
   Status push(const Scalar* frame) {
     if (!configured_ || frame == nullptr) return Status::kBadArgument;
     if (!detail::finite_frame(frame, m_)) {
@@ -217,8 +217,8 @@ class RobustAnticipator {
     return Status::kOk;
   }
 
-  // Fits every model of the current window now. ok; not_ready before `context` frames;
-  // rank_zero when no model could be fitted (forecasts then hold the last frame).
+  // Fits every model of the current window now. ok; kNotReady before `context` frames;
+  // kRankZero when no model could be fitted (forecasts then hold the last frame).
   Status refit() {
     if (!configured_) return Status::kBadArgument;
     if (!ready()) return Status::kNotReady;
@@ -230,9 +230,9 @@ class RobustAnticipator {
   }
 
   // Writes frames n+1..n+h of the target channels into out (target_count x h, column-major:
-  // out[j * target_count + t] is target t at step j+1). 1 <= h <= MaxHorizon, else bad_argument
+  // out[j * target_count + t] is target t at step j+1). 1 <= h <= MaxHorizon, else kBadArgument
   // and out untouched. Never writes NaN/inf: without a usable model, or when the forecast runs
-  // away, it holds the last frame and returns fallback_hold (not_ready and zeros when no frame
+  // away, it holds the last frame and returns kFallbackHold (kNotReady and zeros when no frame
   // was ever pushed).
   Status forecast(int h, Scalar* out) {
     if (!configured_ || out == nullptr || h < 1 || h > MaxHorizon) return Status::kBadArgument;
