@@ -124,9 +124,10 @@ bool run(const Log& log, Figures& f) {
     const takens::Status sd = device.push(xf.data());
     if (sd != fl.push(xf.data()) || sd != host.push(x)) return false;  // host gets the doubles
     if (!device.ready()) continue;
-    device.forecast(kHorizon, od.data());
-    fl.forecast(kHorizon, of.data());
-    host.forecast(kHorizon, oh.data());
+    // A held forecast (kFallbackHold) is a forecast too: the values are what is compared here.
+    (void)device.forecast(kHorizon, od.data());
+    (void)fl.forecast(kHorizon, of.data());
+    (void)host.forecast(kHorizon, oh.data());
     ++f.forecasts;
     double worst = 0;
     for (std::size_t i = 0; i < od.size(); ++i) {
