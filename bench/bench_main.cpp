@@ -2,12 +2,14 @@
 //
 //   batch_fit_forecast/<solver>/<scalar>: one window's DMDd fit and a 20-frame forecast, M17,
 //     context 100, 80 delays, on a real Human3.6M window when ../shared/data is present
-//     (synthetic multi-sine motion otherwise; the label says which).
+//     (synthetic multi-sine motion otherwise; the label says which). <solver>: svd (fit_dmd, the
+//     plain reference), snapshots (fit_dmd_snapshots), operator (DmdOperator, what eval runs).
 #include "paths.hpp"
 
 #include <benchmark/benchmark.h>
 
 #include "takens/batch/dmd.hpp"
+#include "takens/batch/dmd_operator.hpp"
 #include "takens/batch/dmd_snapshots.hpp"
 #include "takens/sim/h36m.hpp"
 
@@ -43,6 +45,24 @@ const BenchWindow& window_m17() {
   return w;
 }
 
+// The operator form (dmd_operator.hpp) as eval runs it: one object, its buffers kept.
+template <typename Scalar>
+void batch_fit_forecast_operator(benchmark::State& state) {
+  const BenchWindow& w = window_m17();
+  const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> frames = w.frames.cast<Scalar>();
+  takens::DmdSettings<Scalar> options;
+  takens::DmdOperator<Scalar> op;
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> f;
+  for (auto _ : state) {
+    takens::Status st = op.fit(frames, kDelays, options);
+    if (st == takens::Status::kOk) st = op.forecast(kHorizon, f);
+    if (st != takens::Status::kOk) state.SkipWithError(takens::to_string(st));
+    benchmark::DoNotOptimize(f.data());
+  }
+  state.SetLabel(w.label);
+  state.counters["rank"] = op.rank();
+}
+
 template <typename Scalar, bool Snapshots>
 void batch_fit_forecast(benchmark::State& state) {
   const BenchWindow& w = window_m17();
@@ -71,6 +91,12 @@ BENCHMARK(batch_fit_forecast<double, true>)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK(batch_fit_forecast<float, true>)
     ->Name("batch_fit_forecast/snapshots/float")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(batch_fit_forecast_operator<double>)
+    ->Name("batch_fit_forecast/operator/double")
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK(batch_fit_forecast_operator<float>)
+    ->Name("batch_fit_forecast/operator/float")
     ->Unit(benchmark::kMicrosecond);
 
 }  // namespace

@@ -24,7 +24,7 @@ function(takens_add_test name)
 endfunction()
 
 takens_add_test(test_core SOURCES core/test_delay_embedding.cpp core/test_dmd.cpp
-  core/test_baselines.cpp LIBS takens::core)
+  core/test_dmd_operator.cpp core/test_baselines.cpp LIBS takens::core)
 takens_add_test(test_sim SOURCES sim/test_h36m.cpp LIBS takens::app)
 # Replay and the stream runner it shares with `takens anticipate` (issue 12).
 takens_add_test(test_app SOURCES app/test_replay.cpp app/test_stream_runner.cpp LIBS takens::app)

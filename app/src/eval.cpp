@@ -2,7 +2,7 @@
 
 #include "takens/batch/adaptive_dmdd.hpp"
 #include "takens/batch/baselines.hpp"
-#include "takens/batch/dmd_snapshots.hpp"
+#include "takens/batch/dmd_operator.hpp"
 #include "takens/batch/robust_dmdd.hpp"
 #include "takens/sim/h36m.hpp"
 
@@ -203,16 +203,25 @@ WindowResult run_window(const Eigen::MatrixXd& x, const EvalSettings& o,
       break;
     }
     case Method::kDmdd: {
-      DmdModel<double> model;
-      Status st = o.solver == Solver::kSvd ? fit_dmd(input, o.delays, o.dmd, model)
-                                           : fit_dmd_snapshots(input, o.delays, o.dmd, model);
-      if (o.solver == Solver::kAutomatic &&
-          (st != Status::kOk ||
-           model.singular(model.rank - 1) * kSnapshotsMaxCondition < model.singular(0)))
+      // The snapshots in operator form (dmd_operator.hpp), its buffers kept per thread; the
+      // SVD where asked for, or where the Gram's squared condition leaves too few digits.
+      thread_local DmdOperator<double> snapshots;
+      Status st = Status::kNotReady;
+      if (o.solver != Solver::kSvd) {
+        st = snapshots.fit(input, o.delays, o.dmd);
+        if (st == Status::kOk) st = snapshots.forecast(hmax, pred);
+      }
+      const bool use_svd = o.solver == Solver::kSvd ||
+                           (o.solver == Solver::kAutomatic &&
+                            (st != Status::kOk ||
+                             snapshots.singular()(snapshots.rank() - 1) * kSnapshotsMaxCondition <
+                                 snapshots.singular()(0)));
+      if (use_svd) {
+        DmdModel<double> model;
         st = fit_dmd(input, o.delays, o.dmd, model);
-      if (st == Status::kOk) {
-        pred = forecast(model, hmax);
-      } else {
+        if (st == Status::kOk) pred = forecast(model, hmax);
+      }
+      if (st != Status::kOk) {
         res.failed = true;
         pred = forecast_zero_order_hold(input, hmax);
       }
@@ -302,8 +311,12 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
     lock.unlock();
     thread_local Eigen::MatrixXd x;
     const TakeSlot& take = slots[w.slot];
-    x = Eigen::Map<const RowMajor>(take.signal, take.channels, take.frames)
-            .middleCols(w.start, chunk);
+    // Row by row: each read is a run of contiguous frames, the writes stay in this buffer (a
+    // column-major copy reads 51 rows a frame at a time, a cache miss per row; 3x slower).
+    x.resize(take.channels, chunk);
+    for (Eigen::Index r = 0; r < take.channels; ++r)
+      x.row(r) =
+          Eigen::Map<const Eigen::RowVectorXd>(take.signal + r * take.frames + w.start, chunk);
     res = run_window(x, o, target_rows);
     const std::size_t d = done.fetch_add(1) + 1;
     if (o.progress && total > 0 && (d % 16 == 0 || d == total)) {

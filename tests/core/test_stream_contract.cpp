@@ -221,7 +221,6 @@ TYPED_TEST(StreamContract, NonFiniteFramesAreRejectedCountedAndChangeNothing) {
 
 TYPED_TEST(StreamContract, ResetStartsOverExactly) {
   using Core = typename TestFixture::CoreT;
-  using S = typename TestFixture::ScalarT;
   const Matrix w = TestFixture::signal(120);
   auto used = std::make_unique<Core>(), fresh = std::make_unique<Core>();
   ASSERT_EQ(used->configure(TestFixture::settings()), Status::kOk);

@@ -30,24 +30,32 @@ void delay_embed(const Eigen::MatrixBase<Derived>& window, int delays, Out& out)
 // (c = n - delays), without forming H: (H^T H)_ij = sum_{l=0..d} <x_{i+l}, x_{j+l}>, from the
 // band of frame inner products <x_a, x_{a+k}>, k < c. Cost O(n c m + c^2 d) instead of
 // O((d+1) m c^2). Requires 0 <= delays < n.
-template <typename Derived>
-Eigen::Matrix<typename Derived::Scalar, Eigen::Dynamic, Eigen::Dynamic> delay_gram(
-    const Eigen::MatrixBase<Derived>& window, int delays) {
-  using Scalar = typename Derived::Scalar;
-  using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
+// This form writes into `band` (n x c, the frame inner products) and `gram` (c x c), resized
+// only when the sizes change: a caller that keeps them allocates once per window size.
+template <typename Derived, typename Matrix>
+void delay_gram(const Eigen::MatrixBase<Derived>& window, int delays, Matrix& band, Matrix& gram) {
+  using Scalar = typename Matrix::Scalar;
   const int n = static_cast<int>(window.cols());
   const int c = delay_columns(n, delays);
-  Matrix band = Matrix::Zero(n, c);
+  band.resize(n, c);
+  band.setZero();
   for (int a = 0; a < n; ++a)
     for (int k = 0; k < c && a + k < n; ++k) band(a, k) = window.col(a).dot(window.col(a + k));
-  Matrix G(c, c);
+  gram.resize(c, c);
   for (int i = 0; i < c; ++i)
     for (int j = i; j < c; ++j) {
       Scalar s = 0;
       for (int l = 0; l <= delays; ++l) s += band(i + l, j - i);
-      G(i, j) = G(j, i) = s;
+      gram(i, j) = gram(j, i) = s;
     }
-  return G;
+}
+
+template <typename Derived>
+Eigen::Matrix<typename Derived::Scalar, Eigen::Dynamic, Eigen::Dynamic> delay_gram(
+    const Eigen::MatrixBase<Derived>& window, int delays) {
+  Eigen::Matrix<typename Derived::Scalar, Eigen::Dynamic, Eigen::Dynamic> band, gram;
+  delay_gram(window, delays, band, gram);
+  return gram;
 }
 
 }  // namespace takens

@@ -81,6 +81,23 @@ struct DmdModel {
     return (newest_modes * coeff).real();
   }
 
+  // Newest blocks of columns first .. first + count - 1 (m x count, real part), as
+  // newest_frame_of_column() of each, in one product: the powers run from column to column
+  // (l^(k+1) = l^k l, the same products power() makes for k >= 0) instead of being taken anew.
+  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> newest_frames(int first, int count) const {
+    ComplexMatrix coeff(rank, count);
+    for (int i = 0; i < rank; ++i) {
+      Complex p = power(eigenvalues(i), first - anchor);
+      for (int k = 0; k < count; ++k, p *= eigenvalues(i)) coeff(i, k) = amplitudes(i) * p;
+    }
+    // Re(N C) = Re N Re C - Im N Im C: two real products, half the work of the complex one.
+    const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> n_re = newest_modes.real(),
+                                                                n_im = newest_modes.imag();
+    Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> out = n_re * coeff.real();
+    out.noalias() -= n_im * coeff.imag();
+    return out;
+  }
+
  private:
   static Complex power(Complex l, int k) {
     Complex p(1);
@@ -218,10 +235,7 @@ Status fit_dmd(const Eigen::MatrixBase<Derived>& window, int delays,
 template <typename Scalar>
 Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> forecast(const DmdModel<Scalar>& model,
                                                                int horizon) {
-  Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> out(model.channels, horizon);
-  for (int h = 1; h <= horizon; ++h)
-    out.col(h - 1) = model.newest_frame_of_column(model.columns() + h);
-  return out;
+  return model.newest_frames(model.columns() + 1, horizon);
 }
 
 // The model's reconstruction of frames 2..n of the window (m x (n-1)): frames 2..d+2 from the

@@ -77,7 +77,10 @@ Status fit_dmd_snapshots(const Eigen::MatrixBase<Derived>& window, int delays,
 
   // Newest block of the modes: Y's newest block is frames d+2..n (0-based d+1..n-1).
   const Matrix Bnewest = w.rightCols(cx) * VS;
-  ComplexMatrix newest = Bnewest.template cast<Complex>() * W;
+  // B_newest W as two real products (B_newest is real): half the work of a complex one.
+  ComplexMatrix newest(m, kept);
+  newest.real() = Bnewest * W.real();
+  newest.imag() = Bnewest * W.imag();
   for (int i = 0; i < kept; ++i) newest.col(i) /= lambda(i);
 
   if (options.clamp_unstable) detail::clamp_unstable<Scalar>(lambda);
