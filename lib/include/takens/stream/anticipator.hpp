@@ -290,7 +290,8 @@ class Anticipator {
     Accum* k = ar_.rhs();
     for (int i = 0; i < p; ++i) k[i] = newest[p - i];
     using Fit = typename detail::ArModel<Scalar, Accum, kMaxP>::Fit;
-    const Fit fit = ar_.solve_factored(L_.data(), p, cfg_.clamp_unstable, stats_.root_sweeps);
+    const Fit fit =
+        ar_.solve_factored(L_.data(), p, kMaxP, cfg_.clamp_unstable, stats_.root_sweeps);
     if (fit == Fit::kRootFailure) ++stats_.root_failures;
     if (fit != Fit::kOk) return Status::kRankZero;
     model_ = Model::companion;

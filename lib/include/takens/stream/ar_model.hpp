@@ -25,6 +25,7 @@
 #include "takens/small_cholesky.hpp"
 #include "takens/small_complex.hpp"
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstddef>
@@ -216,16 +217,20 @@ class ArModel {
   Accum* rhs() { return coef_.data(); }
   const Accum* coefficients() const { return coef_.data(); }
 
-  // Factors `normal` (p x p lower triangle, leading dimension MaxP, overwritten by its
+  // Factors `normal` (p x p lower triangle, row stride `stride` >= p, overwritten by its
   // Cholesky factor; pivots <= floor fail), solves normal k = rhs() in place, and with
   // `clamp_unstable` tests k's stability and prepares the clamp. Adds the Aberth sweeps to
   // `sweeps`. Factor only (solve_factored() for the rest) when the caller needs to know first.
-  Fit solve(Accum* normal, int p, Accum floor, bool clamp_unstable, std::uint64_t& sweeps) {
-    if (!cholesky_in_place(normal, p, MaxP, floor)) return Fit::kFactorFailed;
-    return solve_factored(normal, p, clamp_unstable, sweeps);
+  // A stride of p keeps a host-sized core's factor as compact as a small one's (MaxP = 240
+  // spreads a 30 x 30 factor over 57 KB, more than L1).
+  Fit solve(Accum* normal, int p, int stride, Accum floor, bool clamp_unstable,
+            std::uint64_t& sweeps) {
+    if (!cholesky_in_place(normal, p, stride, floor)) return Fit::kFactorFailed;
+    return solve_factored(normal, p, stride, clamp_unstable, sweeps);
   }
-  Fit solve_factored(const Accum* factor, int p, bool clamp_unstable, std::uint64_t& sweeps) {
-    cholesky_solve(factor, p, MaxP, coef_.data());
+  Fit solve_factored(const Accum* factor, int p, int stride, bool clamp_unstable,
+                     std::uint64_t& sweeps) {
+    cholesky_solve(factor, p, stride, coef_.data());
     for (int i = 0; i < p; ++i) {
       if (!std::isfinite(coef_[idx(i)])) return Fit::kNotFinite;
       coef_s_[idx(i)] = static_cast<Scalar>(coef_[idx(i)]);
@@ -245,17 +250,22 @@ class ArModel {
   template <int Lanes>
   void forecast(int h, int mt, Scalar* z, Scalar* out) const {
     const int p = p_;
-    for (int j = 0; j < h; ++j) {
-      // Local accumulator (no aliasing with z) over all Lanes (a compile-time trip count the
-      // compiler unrolls and vectorises; lanes past mt stay zero).
-      std::array<Scalar, Lanes> acc{};
-      for (int i = 0; i < p; ++i) {
-        const Scalar k = coef_s_[idx(i)];
-        const Scalar* src = &z[idx((j + i) * Lanes)];
-        for (std::size_t t = 0; t < Lanes; ++t) acc[t] += k * src[t];
-      }
-      Scalar* dst = &z[idx((p + j) * Lanes)];
-      for (int t = 0; t < mt; ++t) dst[t] = out[j * mt + t] = acc[idx(t)];
+    if constexpr (Lanes <= kNarrowLanes) {
+      // Narrow (a wearable's capacity): all Lanes at once, a compile-time trip count the
+      // compiler unrolls and vectorises; lanes past mt stay zero.
+      for (int j = 0; j < h; ++j) step<Lanes, Lanes>(j, p, 0, z, mt, out);
+    } else {
+      // Wide (a host's capacity, 96 lanes for 15 targets): as many blocks of kLaneBlock lanes
+      // as mt needs; the last may run past mt (those lanes are not written back) while it stays
+      // within the row, else it narrows at run time. Each lane's sum is the same sequence of
+      // products as above, so the results are too.
+      for (int j = 0; j < h; ++j)
+        for (int t0 = 0; t0 < mt; t0 += kLaneBlock) {
+          if (t0 + kLaneBlock <= Lanes)
+            step<Lanes, kLaneBlock>(j, p, t0, z, mt, out);
+          else
+            step<Lanes, 0>(j, p, t0, z, mt, out);
+        }
     }
     clamp_.correct(
         p, h, mt, [z](int i, int t) { return z[idx(i * Lanes + t)]; }, out);
@@ -263,6 +273,28 @@ class ArModel {
 
  private:
   static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
+  static constexpr int kNarrowLanes = 16;  // up to M5F5's 15 targets, and a wearable's
+  static constexpr int kLaneBlock = 8;
+
+  // Step j of the recurrence for lanes t0 .. t0 + Width - 1 (Width 0: t0 .. mt - 1, a run-time
+  // count), those below mt into z's row p + j and out. A local accumulator: no aliasing with z.
+  template <int Lanes, int Width>
+  void step(int j, int p, int t0, Scalar* z, int mt, Scalar* out) const {
+    constexpr int kAcc = Width > 0 ? Width : kLaneBlock;
+    const int width = Width > 0 ? Width : mt - t0;
+    std::array<Scalar, kAcc> acc{};
+    for (int i = 0; i < p; ++i) {
+      const Scalar k = coef_s_[idx(i)];
+      const Scalar* src = &z[idx((j + i) * Lanes + t0)];
+      if constexpr (Width > 0)
+        for (std::size_t t = 0; t < Width; ++t) acc[t] += k * src[t];
+      else
+        for (int t = 0; t < width; ++t) acc[idx(t)] += k * src[t];
+    }
+    Scalar* dst = &z[idx((p + j) * Lanes + t0)];
+    const int end = std::min(width, mt - t0);
+    for (int t = 0; t < end; ++t) dst[t] = out[j * mt + t0 + t] = acc[idx(t)];
+  }
 
   int p_ = 0;
   std::array<Accum, MaxP> coef_{};     // k

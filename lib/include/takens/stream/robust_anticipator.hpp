@@ -312,7 +312,8 @@ class RobustAnticipator {
   const Scalar* diff_back(int j) const { return rings_.vector_back(j); }
   // G(s, t), s <= t, of model m's delay vectors 0..c-1 (vector c-1 ends at the newest one).
   Accum gram(int m, int s, int t) const { return rings_.gram(m, s, t); }
-  Accum& L(int i, int j) { return chol_[idx(i * kMaxP + j)]; }
+  // The factor of the model being fitted, p x p, row stride p (compact whatever the capacity).
+  Accum& L(int i, int j, int p) { return chol_[idx(i * p + j)]; }
 
   // --- fit --------------------------------------------------------------------------------
   void fit(int m) {
@@ -328,9 +329,9 @@ class RobustAnticipator {
       for (int s = 0; s <= t; ++s) {
         Accum v = gram(m, s, t);
         if (cfg_.forward_backward) v += gram(m, p - t, p - s);
-        L(t, s) = v;
+        L(t, s, p) = v;
       }
-      trace += L(t, t);
+      trace += L(t, t, p);
       Accum r = gram(m, t, p);
       if (cfg_.forward_backward) r += gram(m, 0, p - t);
       md.rhs()[t] = r;
@@ -341,10 +342,10 @@ class RobustAnticipator {
       return;
     }
     const Accum shift = cfg_.ridge * trace / static_cast<Accum>(p);
-    for (int t = 0; t < p; ++t) L(t, t) += shift;
+    for (int t = 0; t < p; ++t) L(t, t, p) += shift;
     // In-place Cholesky, then L L^T k = r, the stability test and the clamp (ar_model.hpp).
     const typename Model::Fit fit =
-        md.solve(chol_.data(), p, Accum(0), cfg_.clamp_unstable, stats_.root_sweeps);
+        md.solve(chol_.data(), p, p, Accum(0), cfg_.clamp_unstable, stats_.root_sweeps);
     if (fit == Model::Fit::kRootFailure) {
       ++stats_.root_failures;
       return;
