@@ -4,6 +4,8 @@
 //     Forecaster replay builds (host capacities, app/forecaster.hpp), context 100, 80 delays, on
 //     the frames of the log in $TAKENS_BENCH_LOG (the bundled walk simulated, M5, without it): the
 //     model's share of a replay, per frame.
+//   replay_model_sized/adaptive: the same with the core sized for M5 (15 channels, these
+//     settings) instead of the host's capacities: what the capacities cost.
 //   log_parse: LogReader over the whole of that log, bytes per second (the parse rate).
 #include "paths.hpp"
 
@@ -47,16 +49,19 @@ const takens::sim::AccelerometerLog& bench_frames() {
   return log;
 }
 
-void replay_model(benchmark::State& state, takens::app::StreamMethod method) {
+template <int MaxChannels, int MaxContext, int MaxColumns, int MaxHorizon>
+void run_model(benchmark::State& state, takens::app::StreamMethod method) {
   const auto& log = bench_frames();
+  if (log.accel.rows() > MaxChannels) {
+    state.SkipWithError("the log has more channels than this core's capacity");
+    return;
+  }
   takens::app::ForecasterSettings fs;
   fs.method = method;
   fs.channels = static_cast<int>(log.accel.rows());
   fs.context = kContext;
   fs.delays = kDelays;
-  auto f =
-      takens::app::make_forecaster<takens::app::kHostMaxChannels, takens::app::kHostMaxContext,
-                                   takens::app::kHostMaxColumns, takens::app::kHostMaxHorizon>(fs);
+  auto f = takens::app::make_forecaster<MaxChannels, MaxContext, MaxColumns, MaxHorizon>(fs);
   Eigen::MatrixXd out(fs.channels, kHorizon);
   Eigen::Index k = 0;
   for (; k < kContext; ++k) (void)f->push(log.accel.col(k).data());
@@ -68,11 +73,22 @@ void replay_model(benchmark::State& state, takens::app::StreamMethod method) {
   }
   state.SetLabel(std::to_string(fs.channels) + " channels");
 }
+
+void replay_model(benchmark::State& state, takens::app::StreamMethod method) {
+  run_model<takens::app::kHostMaxChannels, takens::app::kHostMaxContext,
+            takens::app::kHostMaxColumns, takens::app::kHostMaxHorizon>(state, method);
+}
+// The same core sized for M5 at these settings: what the host's capacities cost.
+void replay_model_sized(benchmark::State& state, takens::app::StreamMethod method) {
+  run_model<15, kContext, kContext - kDelays, kHorizon>(state, method);
+}
 BENCHMARK_CAPTURE(replay_model, adaptive, takens::app::StreamMethod::kAdaptive)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(replay_model, robust, takens::app::StreamMethod::kRobust)
     ->Unit(benchmark::kMicrosecond);
 BENCHMARK_CAPTURE(replay_model, paper, takens::app::StreamMethod::kPaper)
+    ->Unit(benchmark::kMicrosecond);
+BENCHMARK_CAPTURE(replay_model_sized, adaptive, takens::app::StreamMethod::kAdaptive)
     ->Unit(benchmark::kMicrosecond);
 
 void log_parse(benchmark::State& state) {

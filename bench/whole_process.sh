@@ -9,8 +9,9 @@
 #   3. replay: `takens replay` of an hour-long M5 log at 100 Hz (bench/long_log.sh) with the
 #      default method (adaptive; REPLAY_METHOD=robust|paper for another) against its model alone:
 #      takens_bench's replay_model/<method> (push + 20-frame forecast per frame, replay's
-#      capacities, the same log's frames) x the log's frames; and the log's parse rate
-#      (takens_bench log_parse).
+#      capacities, the same log's frames) x the log's frames, and against the issue's yardstick,
+#      default_update/M5F5/double (the default core sized for M5F5) x the log's frames; and the
+#      log's parse rate (takens_bench log_parse).
 # Wall and CPU (user + system) times are both given, each the least of REPEAT runs: on a shared,
 # loaded machine the wall times carry the waits for a core, the CPU times much less so, and the
 # ratio of CPU times is the robust figure.
@@ -72,12 +73,13 @@ frames=$(grep -vc '^[#t]' "$work/hour.csv")
 mb=$(awk -v b="$(stat -c %s "$work/hour.csv")" 'BEGIN { printf "%.1f", b / 1e6 }')
 method=${REPLAY_METHOD:-adaptive}
 read -r w_replay c_replay < <(measure "$takens" replay "$work/hour.csv" --method "$method" --format csv)
-json=$(TAKENS_BENCH_LOG="$work/hour.csv" "$bench" --benchmark_filter="replay_model/$method|log_parse" \
+json=$(TAKENS_BENCH_LOG="$work/hour.csv" "$bench" --benchmark_filter="replay_model/$method|log_parse|default_update/M5F5/double" \
        --benchmark_min_time=2 --benchmark_format=json 2>/dev/null)
 field() {  # field() NAME_PREFIX KEY: a number from the benchmark's JSON
   echo "$json" | /usr/bin/python3 -c "import json,sys; print([x for x in json.load(sys.stdin)['benchmarks'] if x['name'].startswith('$1')][0]['$2'])"
 }
 model_wall_us=$(field replay_model real_time); model_cpu_us=$(field replay_model cpu_time)
+core_cpu_us=$(field default_update/M5F5/double cpu_time)
 parse=$(awk -v b="$(field log_parse bytes_per_second)" 'BEGIN { printf "%.0f", b / 1e6 }')
 echo "replay, hour-long M5 log ($frames frames, $mb MB), --method $method: ${w_replay} s wall, ${c_replay} s CPU;" \
      "model alone (replay_model/$method x $frames frames):" \
@@ -86,3 +88,8 @@ echo "replay, hour-long M5 log ($frames frames, $mb MB), --method $method: ${w_r
      "ratio wall $(awk -v t="$w_replay" -v u="$model_wall_us" -v n="$frames" 'BEGIN { printf "%.2f", t / (u * n / 1e6) }')," \
      "CPU $(awk -v t="$c_replay" -v u="$model_cpu_us" -v n="$frames" 'BEGIN { printf "%.2f", t / (u * n / 1e6) }');" \
      "log parsed at $parse MB/s (log_parse)"
+# The issue's yardstick: the default core sized for M5F5 (default_update/M5F5/double, replay's
+# scalar type; a Human3.6M walk's frames) x the log's frames.
+echo "replay against default_update/M5F5/double (${core_cpu_us} us) x $frames frames:" \
+     "$(awk -v u="$core_cpu_us" -v n="$frames" 'BEGIN { printf "%.2f", u * n / 1e6 }') s CPU;" \
+     "ratio CPU $(awk -v t="$c_replay" -v u="$core_cpu_us" -v n="$frames" 'BEGIN { printf "%.2f", t / (u * n / 1e6) }')"
