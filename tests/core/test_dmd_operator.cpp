@@ -116,6 +116,9 @@ TEST(DmdOperator, RefusesWhatTheReferenceRefuses) {
   EXPECT_EQ(op.rank(), 0);
   EXPECT_EQ(op.forecast(5, out), Status::kNotReady);  // a failed fit leaves nothing to forecast
 
+  ASSERT_EQ(op.project(w, 5, s), Status::kOk);  // the projection alone is not a forecaster
+  EXPECT_GT(op.rank(), 0);
+  EXPECT_EQ(op.forecast(5, out), Status::kNotReady);
   ASSERT_EQ(op.fit(w, 5, s), Status::kOk);
   EXPECT_EQ(op.forecast(0, out), Status::kBadArgument);
   EXPECT_EQ(op.forecast(1, out), Status::kOk);

@@ -9,9 +9,10 @@
 // floating point this one skips the nonsymmetric eigensolver (the costliest step of a fit at
 // r ~ 20), the complex products, and W^-1, which is ill-conditioned where two modes nearly
 // coincide. Eigenvalues are computed only to clamp (settings.clamp_unstable): S~ is then
-// rebuilt as W L' W^-1 from the clamped L'. The quantities are fit_dmd_snapshots()'s (the Gram of
-// the delay matrix, its eigenvectors V and S^2, the same rank cut), and so is its accuracy caveat:
-// singular values below about sqrt(eps) s_max are noise (eval falls back to fit_dmd's SVD there).
+// rebuilt as W L' W^-1 from the clamped L'. The quantities (the Gram of the delay matrix, its
+// eigenvectors V and S^2, the rank cut) are the method of snapshots'; fit_dmd_snapshots() is
+// project() plus the eigenpairs. So is the accuracy caveat: singular values below about
+// sqrt(eps) s_max are noise (eval falls back to fit_dmd's SVD there).
 //
 // Cost per window: the band of frame inner products and the Gram, O(n c m + c^2 d); a symmetric
 // eigensolver on (c-1) x (c-1); O(c^2 r) for S~ and B^T B; per forecast frame r^2 + m r. Its
@@ -34,14 +35,35 @@ class DmdOperator {
   using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using Vector = Eigen::Matrix<Scalar, Eigen::Dynamic, 1>;
 
-  // Fits the window (m x n, one frame per column) with `delays` delays. Statuses as
-  // fit_dmd_snapshots(): kWindowTooShort, kBadArgument, kNonFiniteInput, kRankZero (no singular
-  // value passes the tolerance, S~ = 0, or, clamping, the eigensolver failed). After a failure
-  // rank() is 0 and forecast() refuses.
+  // Fits the window (m x n, one frame per column) with `delays` delays: project(), then the
+  // clamp when the settings ask for it, then S~^(c - a) z, the newest column's coordinates, from
+  // which forecasts start. Statuses as fit_dmd_snapshots(): kWindowTooShort, kBadArgument,
+  // kNonFiniteInput, kRankZero (no singular value passes the tolerance, S~ = 0, or, clamping, the
+  // eigensolver failed). After a failure rank() is 0 and forecast() refuses.
   template <typename Derived>
   Status fit(const Eigen::MatrixBase<Derived>& window, int delays,
              const DmdSettings<Scalar>& settings) {
+    if (const Status st = project(window, delays, settings); st != Status::kOk) return st;
+    if (settings.clamp_unstable && !clamp()) {
+      rank_ = 0;
+      return Status::kRankZero;
+    }
+    for (int k = 0; k < columns_ - anchor_; ++k) {
+      rhs_.noalias() = propagator_ * state_;
+      state_.swap(rhs_);
+    }
+    forecastable_ = true;
+    return Status::kOk;
+  }
+
+  // The projection alone, what fit_dmd_snapshots() takes its eigenpairs from: S~ (unclamped),
+  // z = B^+ x~_a in coordinates(), the newest block of B in newest_block(), the singular values
+  // and the rank. forecast() refuses until fit(). Statuses as fit().
+  template <typename Derived>
+  Status project(const Eigen::MatrixBase<Derived>& window, int delays,
+                 const DmdSettings<Scalar>& settings) {
     rank_ = 0;
+    forecastable_ = false;
     if (const Status st = detail::check_window(window, delays); st != Status::kOk) return st;
     // A reference: for the same Scalar cast() is the window itself (auto would copy it).
     const auto& w = window.template cast<Scalar>();
@@ -49,6 +71,8 @@ class DmdOperator {
     const int c = delay_columns(n, delays);
     const int cx = c - 1;
     channels_ = static_cast<int>(window.rows());
+    columns_ = c;
+    anchor_ = settings.amplitudes == AmplitudeFit::kSecondColumn ? 2 : c;
     delay_gram(w, delays, band_, gram_);
 
     symmetric_.compute(gram_.topLeftCorner(cx, cx));
@@ -71,20 +95,11 @@ class DmdOperator {
     product_.noalias() = gram_.block(1, 1, cx, cx) * vs_;
     normal_.resize(r, r);
     normal_.noalias() = vs_.transpose() * product_;
-    const int anchor = settings.amplitudes == AmplitudeFit::kSecondColumn ? 2 : c;
     rhs_.resize(r);
-    rhs_.noalias() = vs_.transpose() * gram_.block(1, anchor - 1, cx, 1);
+    rhs_.noalias() = vs_.transpose() * gram_.block(1, anchor_ - 1, cx, 1);
     normal_factor_.compute(normal_);
     state_.resize(r);
     state_ = normal_factor_.solve(rhs_);  // z = B^+ x~_a
-
-    if (settings.clamp_unstable && !clamp()) return Status::kRankZero;
-
-    // The newest column's coordinates, S~^(c - a) z: forecasts start from there.
-    for (int k = 0; k < c - anchor; ++k) {
-      rhs_.noalias() = propagator_ * state_;
-      state_.swap(rhs_);
-    }
     // The newest block of B = Y V S^-1: Y's newest block is frames d+2..n.
     newest_.resize(channels_, r);
     newest_.noalias() = w.rightCols(cx) * vs_;
@@ -95,7 +110,7 @@ class DmdOperator {
   // Frames n+1 .. n+horizon of the last window fitted, into `out` (m x horizon). kNotReady when
   // no fit succeeded, kBadArgument for horizon < 1.
   Status forecast(int horizon, Matrix& out) {
-    if (rank_ == 0) return Status::kNotReady;
+    if (!forecastable_) return Status::kNotReady;
     if (horizon < 1) return Status::kBadArgument;
     states_.resize(rank_, horizon);
     states_.col(0).noalias() = propagator_ * state_;
@@ -108,8 +123,13 @@ class DmdOperator {
   int rank() const { return rank_; }
   // All singular values of X (descending) of the last fit that got as far as the Gram.
   const Vector& singular() const { return singular_; }
-  // S~ (r x r) of the last successful fit, clamped when the settings asked for it.
+  // S~ (r x r) of the last successful fit, clamped when the settings asked for it (project():
+  // as projected).
   const Matrix& propagator() const { return propagator_; }
+  // r: z = B^+ x~_a after project(), S~^(c - a) z (the newest column's) after fit().
+  const Vector& coordinates() const { return state_; }
+  // m x r: the newest block of B = Y V S^-1.
+  const Matrix& newest_block() const { return newest_; }
 
  private:
   // S~ = W L' W^-1 with the eigenvalues outside the unit circle scaled onto it; false when the
@@ -130,7 +150,8 @@ class DmdOperator {
   }
 
   int rank_ = 0;
-  int channels_ = 0;
+  bool forecastable_ = false;
+  int channels_ = 0, columns_ = 0, anchor_ = 0;  // m, c = n - d, a
   Matrix band_, gram_;
   Eigen::SelfAdjointEigenSolver<Matrix> symmetric_;
   Eigen::EigenSolver<Matrix> eigen_;
