@@ -312,7 +312,8 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
     thread_local Eigen::MatrixXd x;
     const TakeSlot& take = slots[w.slot];
     // Row by row: each read is a run of contiguous frames, the writes stay in this buffer (a
-    // column-major copy reads 51 rows a frame at a time, a cache miss per row; 3x slower).
+    // column-major copy reads 51 rows a frame at a time, a cache miss per row: in perf, 12 % of
+    // eval's CPU before, 6.5 % after).
     x.resize(take.channels, chunk);
     for (Eigen::Index r = 0; r < take.channels; ++r)
       x.row(r) =
