@@ -2,8 +2,16 @@
 # the streaming methods behind one interface (forecaster.hpp) and the replay of logs through them
 # (replay.hpp) over the stream runner that `takens anticipate` shares (stream_runner.hpp). Used by `takens eval`, `takens replay`, `takens anticipate`, the Python module.
 find_package(Threads REQUIRED)
+# The published results beside the benchmark (data/published/h36m-mpjpe.csv) compiled in, so the
+# program needs no data folder at run time; the CSV stays the one place they are written.
+set(published_csv ${PROJECT_SOURCE_DIR}/data/published/h36m-mpjpe.csv)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${published_csv})
+file(READ ${published_csv} TAKENS_PUBLISHED_MPJPE_CSV)
+configure_file(src/published_mpjpe.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/published_mpjpe.cpp @ONLY)
 add_library(takens_app STATIC
   src/eval.cpp
+  src/mpjpe.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/published_mpjpe.cpp
   src/replay.cpp
   src/stream_runner.cpp
 )

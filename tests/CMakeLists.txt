@@ -27,7 +27,8 @@ takens_add_test(test_core SOURCES core/test_delay_embedding.cpp core/test_dmd.cp
   core/test_dmd_operator.cpp core/test_baselines.cpp LIBS takens::core)
 takens_add_test(test_sim SOURCES sim/test_h36m.cpp LIBS takens::app)
 # Replay and the stream runner it shares with `takens anticipate` (issue 12).
-takens_add_test(test_app SOURCES app/test_replay.cpp app/test_stream_runner.cpp LIBS takens::app)
+takens_add_test(test_app SOURCES app/test_replay.cpp app/test_stream_runner.cpp app/test_mpjpe.cpp
+  LIBS takens::app)
 # test_h36m writes small HDF5 files of the wrong shapes.
 find_package(HDF5 REQUIRED COMPONENTS C)
 target_include_directories(test_sim PRIVATE ${HDF5_INCLUDE_DIRS})
@@ -62,6 +63,12 @@ target_compile_definitions(test_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli takens_cli)
+# The field's MPJPE benchmark end to end (writes its own small HDF5 takes).
+takens_add_test(test_eval_mpjpe SOURCES cli/test_eval_mpjpe.cpp)
+target_compile_definitions(test_eval_mpjpe PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
+target_include_directories(test_eval_mpjpe PRIVATE ${HDF5_INCLUDE_DIRS})
+target_link_libraries(test_eval_mpjpe PRIVATE ${HDF5_C_LIBRARIES} nlohmann_json::nlohmann_json)
+add_dependencies(test_eval_mpjpe takens_cli)
 add_test(NAME cli.main_job COMMAND bash ${PROJECT_SOURCE_DIR}/scripts/main-job.sh
   ${PROJECT_BINARY_DIR} ${CMAKE_CURRENT_BINARY_DIR}/main-job)
 

@@ -7,6 +7,7 @@ add_executable(takens_cli
   takens/main.cpp
   takens/output.cpp
   takens/cmd_eval.cpp
+  takens/print_mpjpe.cpp
   takens/cmd_simulate.cpp
   takens/cmd_replay.cpp
 )

@@ -120,6 +120,79 @@ double PowerSpectrumKl::value() const {
   return 0.5 * (kl(truth_power_, predicted_power_) + kl(predicted_power_, truth_power_));
 }
 
+// --- one window, one method -------------------------------------------------------------
+
+WindowMethod window_method(const EvalSettings& o) {
+  return {o.method, o.delays, o.signal, o.dmd, o.solver};
+}
+
+bool forecast_window(const Eigen::Ref<const Eigen::MatrixXd>& input, int hmax,
+                     const WindowMethod& m, Eigen::MatrixXd& pred) {
+  bool failed = false;
+  switch (m.method) {
+    case Method::kZero:
+      pred = forecast_zero_order_hold(input, hmax);
+      break;
+    case Method::kCv:
+      pred = forecast_constant_velocity(input, hmax);
+      break;
+    case Method::kRobust: {
+      RobustDmddSettings<double> ro;
+      ro.delays = m.delays;
+      RobustDmddInfo info;
+      if (forecast_robust_dmdd(input, hmax, ro, pred, &info) != Status::kOk || info.held) {
+        failed = true;
+        pred = forecast_zero_order_hold(input, hmax);
+      }
+      break;
+    }
+    case Method::kAdaptive: {
+      AdaptiveDmddSettings<double> ao;
+      ao.robust.delays = m.delays;
+      // Positions are neither bounded by the range they took nor noise around a pose: smooth
+      // motion has s_J ~ J s_1 and would be shrunk by ~1/J everywhere. Both decisions are for
+      // accelerations; on positions this is the robust batch.
+      ao.range_clip = ao.still_shrink = m.signal == Signal::kAcceleration;
+      AdaptiveDmddInfo info;
+      if (forecast_adaptive_dmdd(input, hmax, ao, pred, &info) != Status::kOk || info.robust.held) {
+        failed = true;
+        pred = forecast_zero_order_hold(input, hmax);
+      }
+      break;
+    }
+    case Method::kDmdd: {
+      // The snapshots in operator form (dmd_operator.hpp), its buffers kept per thread; the
+      // SVD where asked for, or where the Gram's squared condition leaves too few digits.
+      thread_local DmdOperator<double> snapshots;
+      Status st = Status::kNotReady;
+      if (m.solver != Solver::kSvd) {
+        st = snapshots.fit(input, m.delays, m.dmd);
+        if (st == Status::kOk) st = snapshots.forecast(hmax, pred);
+      }
+      const bool use_svd = m.solver == Solver::kSvd ||
+                           (m.solver == Solver::kAutomatic &&
+                            (st != Status::kOk ||
+                             snapshots.singular()(snapshots.rank() - 1) * kSnapshotsMaxCondition <
+                                 snapshots.singular()(0)));
+      if (use_svd) {
+        DmdModel<double> model;
+        st = fit_dmd(input, m.delays, m.dmd, model);
+        if (st == Status::kOk) pred = forecast(model, hmax);
+      }
+      if (st != Status::kOk) {
+        failed = true;
+        pred = forecast_zero_order_hold(input, hmax);
+      }
+      break;
+    }
+  }
+  if (!failed && !pred.allFinite()) {
+    failed = true;
+    pred = forecast_zero_order_hold(input, hmax);
+  }
+  return !failed;
+}
+
 // --- the protocol -----------------------------------------------------------------------------
 namespace {
 
@@ -171,63 +244,7 @@ WindowResult run_window(const Eigen::MatrixXd& x, const EvalSettings& o,
   }
   const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
   Eigen::MatrixXd pred;
-  switch (o.method) {
-    case Method::kZero:
-      pred = forecast_zero_order_hold(input, hmax);
-      break;
-    case Method::kCv:
-      pred = forecast_constant_velocity(input, hmax);
-      break;
-    case Method::kRobust: {
-      RobustDmddSettings<double> ro;
-      ro.delays = o.delays;
-      RobustDmddInfo info;
-      if (forecast_robust_dmdd(input, hmax, ro, pred, &info) != Status::kOk || info.held) {
-        res.failed = true;
-        pred = forecast_zero_order_hold(input, hmax);
-      }
-      break;
-    }
-    case Method::kAdaptive: {
-      AdaptiveDmddSettings<double> ao;
-      ao.robust.delays = o.delays;
-      // Positions are neither bounded by the range they took nor noise around a pose: smooth
-      // motion has s_J ~ J s_1 and would be shrunk by ~1/J everywhere. Both decisions are for
-      // accelerations; on positions this is the robust batch.
-      ao.range_clip = ao.still_shrink = o.signal == Signal::kAcceleration;
-      AdaptiveDmddInfo info;
-      if (forecast_adaptive_dmdd(input, hmax, ao, pred, &info) != Status::kOk || info.robust.held) {
-        res.failed = true;
-        pred = forecast_zero_order_hold(input, hmax);
-      }
-      break;
-    }
-    case Method::kDmdd: {
-      // The snapshots in operator form (dmd_operator.hpp), its buffers kept per thread; the
-      // SVD where asked for, or where the Gram's squared condition leaves too few digits.
-      thread_local DmdOperator<double> snapshots;
-      Status st = Status::kNotReady;
-      if (o.solver != Solver::kSvd) {
-        st = snapshots.fit(input, o.delays, o.dmd);
-        if (st == Status::kOk) st = snapshots.forecast(hmax, pred);
-      }
-      const bool use_svd = o.solver == Solver::kSvd ||
-                           (o.solver == Solver::kAutomatic &&
-                            (st != Status::kOk ||
-                             snapshots.singular()(snapshots.rank() - 1) * kSnapshotsMaxCondition <
-                                 snapshots.singular()(0)));
-      if (use_svd) {
-        DmdModel<double> model;
-        st = fit_dmd(input, o.delays, o.dmd, model);
-        if (st == Status::kOk) pred = forecast(model, hmax);
-      }
-      if (st != Status::kOk) {
-        res.failed = true;
-        pred = forecast_zero_order_hold(input, hmax);
-      }
-      break;
-    }
-  }
+  res.failed = !forecast_window(input, hmax, window_method(o), pred);
   const Eigen::MatrixXd truth = x.middleCols(o.context, hmax)(target_rows, Eigen::all);
   const Eigen::MatrixXd p = pred(target_rows, Eigen::all);
   const Eigen::MatrixXd hold = forecast_zero_order_hold(input, hmax)(target_rows, Eigen::all);

@@ -67,7 +67,8 @@ void RowBuffer::resize(std::size_t n) {
   size_ = n;
 }
 
-std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows) {
+std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows,
+                           const std::vector<int>& joint_ids) {
   const std::string where = file.string() + ": ";
   if (!std::filesystem::exists(file)) throw Failure(where + "no such file");
   QuietHdf5 quiet;
@@ -91,13 +92,13 @@ std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows) {
     throw Failure(where + "dataset '" + kDataset + "' has shape (" + std::to_string(dims[0]) +
                   ", " + std::to_string(dims[1]) + "), expected (96, frames)");
   const auto frames = static_cast<std::size_t>(dims[1]);
-  const std::size_t kept = 3 * h36m_joint_ids().size();
+  const std::size_t kept = 3 * joint_ids.size();
   rows.resize(kept * frames);
   if (frames == 0) return 0;
-  // One read of the rows of the 17 joints kept (their runs of consecutive joints as one
-  // hyperslab selection), into the row-major (51, N) buffer: the file's layout.
+  // One read of the rows of the joints kept (their runs of consecutive joints as one
+  // hyperslab selection), into the row-major (3 joints, N) buffer: the file's layout.
   H5Handle file_space{h5.H5Dget_space(ds.id), h5.H5Sclose};
-  const auto& ids = h36m_joint_ids();
+  const auto& ids = joint_ids;
   bool first = true;
   for (std::size_t j = 0; j < ids.size();) {
     std::size_t run = 1;
@@ -124,7 +125,7 @@ std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows) {
 Motion read_h36m(const std::filesystem::path& file) {
   // (The buffer is kept from one take to the next: fresh pages cost a fault each.)
   thread_local RowBuffer rows;
-  const std::size_t frames = read_h36m_rows(file, rows);
+  const std::size_t frames = read_h36m_rows(file, rows, h36m_joint_ids());
   const auto kept = static_cast<Eigen::Index>(3 * h36m_joint_ids().size());
   Motion m;
   m.joint_names = h36m_joint_names();

@@ -1,8 +1,12 @@
-// takens eval: PROTOCOL.md's evaluation over every Human3.6M take in a folder.
+// takens eval: the paper's evaluation (docs/protocol.md) over every Human3.6M take in a folder,
+// or the field's MPJPE benchmark (--protocol h36m-mpjpe).
 #include "commands.hpp"
 #include "output.hpp"
+#include "print_mpjpe.hpp"
 
 #include "takens/app/eval.hpp"
+#include "takens/app/mpjpe.hpp"
+#include "takens/sim/output_file.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -16,8 +20,12 @@ namespace {
 
 struct EvalArgs {
   std::string dir;
-  int context = 100;
-  int delays = 80;
+  std::string protocol = "paper";
+  int context = defaults::kContext;
+  int delays = defaults::kDelays;
+  int rate_hz = 50;
+  bool published = false;
+  std::string plot;
   std::string horizons = "5,10,20";
   std::string method = "dmdd";
   std::string sites = "M17";
@@ -84,13 +92,98 @@ void print_results(const std::vector<app::ActionResult>& results,
   }
 }
 
+// The methods of --method: one, or `all` (the baselines first, then the paper's and ours).
+std::vector<app::Method> methods_of(const std::string& name) {
+  if (name == "all")
+    return {app::Method::kZero, app::Method::kCv, app::Method::kDmdd, app::Method::kRobust,
+            app::Method::kAdaptive};
+  return {app::parse_method(name)};
+}
+
+void run_mpjpe(const EvalArgs& a, const CLI::App& cmd) {
+  for (const char* paper_only :
+       {"--horizons", "--sites", "--targets", "--metric", "--signal", "--reconstruct"})
+    if (cmd.count(paper_only) > 0)
+      throw UsageError(std::string(paper_only) +
+                       " belongs to --protocol paper (h36m-mpjpe fixes its joints, horizons "
+                       "and metric)");
+  app::MpjpeSettings o;
+  o.methods = methods_of(a.method);
+  o.rate_hz = a.rate_hz;
+  // At 25 Hz the paper's 2 s of context and 80 delays are 50 frames and too many delays: the
+  // same 2 s with the paper's Table 1 delays (30) serve there.
+  o.context = cmd.count("--context") > 0 ? a.context : (a.rate_hz == 25 ? 50 : a.context);
+  o.delays = cmd.count("--delays") > 0 ? a.delays : (a.rate_hz == 25 ? 30 : a.delays);
+  const int max_context = app::mpjpe_max_context(o.rate_hz);
+  if (o.context > max_context)
+    throw UsageError("--context " + std::to_string(o.context) + " at " + std::to_string(o.rate_hz) +
+                     " Hz: at most " + std::to_string(max_context) +
+                     " (the earliest windows end that many frames into their take)");
+  o.solver = app::parse_solver(a.solver);
+  o.threads = a.threads;
+  MpjpeReport report;
+  report.folder = std::filesystem::path(a.dir).filename().string();
+  if (report.folder.empty())
+    report.folder = std::filesystem::path(a.dir).parent_path().filename().string();
+  const auto actions = app::mpjpe_actions(a.dir, &report.missing);
+  report.actions = actions.size();
+  if (!a.plot.empty()) {
+    std::vector<std::string> inputs;
+    for (const auto& act : actions)
+      for (const auto& t : act.takes) inputs.push_back(t.string());
+    sim::refuse_inputs(a.plot, inputs);
+  }
+  report.rate_hz = o.rate_hz;
+  report.context = o.context;
+  report.delays = o.delays;
+  report.published = a.published;
+  for (const auto& m : report.missing)
+    std::cerr << "takens: " << m << ": not in " << a.dir << " (averaged over " << actions.size()
+              << " actions)\n";
+  const auto t0 = std::chrono::steady_clock::now();
+  if (stderr_is_terminal()) {
+    o.progress = [t0](std::size_t done, std::size_t total) {
+      const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+      std::fprintf(stderr, "\r%zu/%zu windows, %.0f windows/s ", done, total,
+                   s > 0 ? double(done) / s : 0.0);
+      if (done == total) std::fprintf(stderr, "\n");
+    };
+  }
+  const auto rows = app::evaluate_mpjpe(actions, o);
+  if (a.timing)
+    std::fprintf(stderr, "takens: %zu windows x %zu methods in %.4f s\n", rows.back().windows,
+                 o.methods.size(),
+                 std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+  print_mpjpe(rows, report, a.format);
+  if (!a.plot.empty()) {
+    plot_mpjpe(rows, report, a.plot);
+    std::cerr << "takens: wrote " << a.plot << "\n";
+  }
+}
+
 }  // namespace
 
 void add_eval_command(CLI::App& app) {
   auto args = std::make_shared<EvalArgs>();
   CLI::App* cmd = app.add_subcommand(
-      "eval", "Run the paper's protocol (PROTOCOL.md) over every *.h5 take in DIR");
+      "eval",
+      "Run the paper's protocol, or the field's MPJPE benchmark, over the *.h5 takes in DIR");
   cmd->add_option("DIR", args->dir, "folder of Human3.6M 3D_positions takes")->required();
+  cmd->add_option("--protocol", args->protocol,
+                  "paper (the paper's tables: chunks, MSE in mm^2) or h36m-mpjpe (the field's "
+                  "benchmark: 256 seeded windows per action, MPJPE in mm at 80-1000 ms)")
+      ->check(CLI::IsMember({"paper", "h36m-mpjpe"}))
+      ->capture_default_str();
+  cmd->add_option("--rate", args->rate_hz,
+                  "h36m-mpjpe: the frames the methods see, 50 (the files) or 25 Hz (the trained "
+                  "models'; then --context 50 --delays 30 unless given)")
+      ->check(CLI::IsMember({25, 50}))
+      ->capture_default_str();
+  cmd->add_flag("--published", args->published,
+                "h36m-mpjpe: add the published models' rows and every method's ratio to "
+                "zero-velocity");
+  cmd->add_option("--plot", args->plot,
+                  "h36m-mpjpe: draw MPJPE against horizon, one line per method (PNG)");
   cmd->add_option("--context", args->context, "frames the model sees")
       ->check(CLI::Range(3, 1000000))
       ->capture_default_str();
@@ -104,7 +197,8 @@ void add_eval_command(CLI::App& app) {
          "--method", args->method,
          "dmdd (alias paper), adaptive (the default of replay, batch), robust (the issue-6 "
          "method, batch), zero or cv")
-      ->check(CLI::IsMember({"dmdd", "paper", "adaptive", "robust", "default", "zero", "cv"}))
+      ->check(
+          CLI::IsMember({"dmdd", "paper", "adaptive", "robust", "default", "zero", "cv", "all"}))
       ->capture_default_str();
   cmd->add_option("--sites", args->sites, "context site set: M17, M5 or M1")
       ->check(CLI::IsMember({"M17", "M5", "M1"}, CLI::ignore_case))
@@ -134,7 +228,12 @@ void add_eval_command(CLI::App& app) {
       ->check(CLI::Range(0, 1024))
       ->capture_default_str();
 
-  cmd->callback([args] {
+  cmd->callback([args, cmd] {
+    if (args->protocol == "h36m-mpjpe") return run_mpjpe(*args, *cmd);
+    for (const char* only : {"--rate", "--published", "--plot"})
+      if (cmd->count(only) > 0)
+        throw UsageError(std::string(only) + " belongs to --protocol h36m-mpjpe");
+    if (args->method == "all") throw UsageError("--method all belongs to --protocol h36m-mpjpe");
     app::EvalSettings o;
     o.context = args->context;
     o.delays = args->delays;

@@ -3,6 +3,7 @@
 
 #include "takens/app/forecaster.hpp"
 #include "takens/sim/motion.hpp"
+#include "takens/sim/output_file.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -13,6 +14,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstring>
+#include <fstream>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
@@ -61,7 +63,7 @@ void run_gnuplot(const std::string& script) {
   if (err != 0) {
     ::close(fds[1]);
     throw sim::Failure(std::string("--plot: cannot run gnuplot (is it installed?): ") +
-                     std::strerror(err));
+                       std::strerror(err));
   }
   // gnuplot dying early must be an error here, not a SIGPIPE that ends takens.
   struct sigaction ignore {
@@ -85,6 +87,18 @@ void run_gnuplot(const std::string& script) {
   }
   if (!written || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
     throw sim::Failure("--plot: gnuplot failed (its messages are above)");
+}
+
+void commit_drawn_png(sim::OutputFile& png, const std::string& drawn) {
+  std::ifstream in(drawn, std::ios::binary);
+  if (!in) throw sim::Failure("--plot: gnuplot wrote no image");
+  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  static const std::string kPngMagic = "\x89PNG\r\n\x1a\n";
+  if (bytes.size() <= kPngMagic.size() || bytes.compare(0, kPngMagic.size(), kPngMagic) != 0)
+    throw sim::Failure("--plot: gnuplot's image is empty or not a PNG (" +
+                       std::to_string(bytes.size()) + " bytes); " + png.path() + " left as it was");
+  png.stream() << bytes;
+  png.commit();
 }
 
 // Forecasts at one horizon against the truth, for one site's three axes: the gnuplot script

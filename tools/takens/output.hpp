@@ -8,6 +8,10 @@
 #include <iosfwd>
 #include <string>
 
+namespace takens::sim {
+class OutputFile;
+}
+
 namespace takens::cli {
 
 // Standard output's reader closed its end (EPIPE, `| head`): the command that saw it ends, and
@@ -28,6 +32,9 @@ void print_json(std::ostream& out, const nlohmann::json& value);
 // Runs gnuplot with `script` on its standard input: no shell, so no quoting of paths beyond the
 // script's own (gnuplot_quote). Throws takens::sim::Failure when gnuplot is missing or fails.
 void run_gnuplot(const std::string& script);
+// The PNG gnuplot drew at `drawn` into `png`, committed: an image that is missing, empty or not
+// a PNG (a full disk, gnuplot's own failure) is a Failure and `png`'s old file is kept.
+void commit_drawn_png(sim::OutputFile& png, const std::string& drawn);
 // A gnuplot single-quoted string: 'it''s' for it's.
 std::string gnuplot_quote(const std::string& s);
 

@@ -72,6 +72,23 @@ struct ActionResult {
   std::vector<double> worst_vs_zero;
 };
 
+// What a window's forecast needs: the method and the settings of the DMDd family.
+struct WindowMethod {
+  Method method = Method::kDmdd;
+  int delays = defaults::kDelays;
+  Signal signal = Signal::kPosition;
+  DmdSettings<double> dmd;
+  Solver solver = Solver::kAutomatic;
+};
+WindowMethod window_method(const EvalSettings& options);
+
+// The `hmax` frames after `input` (channels x context frames, oldest first) by one method, into
+// `pred` (channels x hmax). False when the model was unusable or its forecast not finite: `pred`
+// then holds the last frame (zero-order hold), so a failed window is scored as holding, never as
+// NaN. Thread-safe (the paper's DMDd keeps its buffers per thread).
+bool forecast_window(const Eigen::Ref<const Eigen::MatrixXd>& input, int hmax,
+                     const WindowMethod& method, Eigen::MatrixXd& pred);
+
 // Runs the protocol over `files` (Human3.6M takes). Results are sorted by action name.
 // Throws sim::Failure for an unreadable file or options that cannot work (delays >= context - 2,
 // a chunk longer than every take, an unknown site).

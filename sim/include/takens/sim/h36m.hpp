@@ -44,10 +44,12 @@ class RowBuffer {
   std::size_t size_ = 0, capacity_ = 0;
 };
 
-// Reads the same 51 rows with one HDF5 read straight into `rows`, in the file's layout: row-major
-// 51 x N (one coordinate per row, N frames), resized to 51 N doubles; a buffer reused from take
-// to take costs no fresh pages. Returns N. Throws as read_h36m() does.
-std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows);
+// Reads the rows of `joint_ids` (ascending, of the 32; by default the same 17) with one HDF5 read
+// straight into `rows`, in the file's layout: row-major 3 |ids| x N (one coordinate per row, N
+// frames), resized to that many doubles; a buffer reused from take to take costs no fresh
+// pages. Returns N. Throws as read_h36m() does.
+std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows,
+                           const std::vector<int>& joint_ids = h36m_joint_ids());
 
 // The action of a take: the file name up to the first space or dot ("Walking 1.h5" -> Walking).
 std::string h36m_action(const std::filesystem::path& file);
