@@ -6,6 +6,8 @@
 #      BLAS thread) run the same way, files read included; and `--method zero` (no model: the
 #      files read, the windows cut, the process started). The three run in turn REPEAT times, so
 #      a load on the machine weighs on each alike.
+#   2b. the same for the field's benchmark: `takens eval S5 --protocol h36m-mpjpe --method dmdd`
+#      against `numpy_dmdd.py S5 --protocol h36m-mpjpe` (3,584 windows, the paper's DMDd).
 #   3. replay: `takens replay` of an hour-long M5 log at 100 Hz (bench/long_log.sh) with the
 #      default method (adaptive; REPLAY_METHOD=robust|paper for another) against its model alone:
 #      takens_bench's replay_model/<method> (push + 20-frame forecast per frame, replay's
@@ -64,6 +66,19 @@ if [ -d "$data" ]; then
        "($(nproc) threads); numpy ${w_numpy} s wall, ${c_numpy} s CPU (1 thread):" \
        "wall $(ratio "$w_takens" "$w_numpy"), CPU $(ratio "$c_takens" "$c_numpy")"
   echo "eval S5 --method zero (files read, no model): ${w_zero} s wall, ${c_zero} s CPU"
+  # The field's benchmark, the paper's DMDd on its 3,584 windows (numpy's run takes about a
+  # minute, so MPJPE_REPEAT runs of it, 1 unless set).
+  w_takens="" c_takens="" w_numpy="" c_numpy=""
+  for _ in $(seq "${MPJPE_REPEAT:-1}"); do
+    read -r w c < <(once "$takens" eval "$data" --protocol h36m-mpjpe --method dmdd --format csv)
+    w_takens=$(least "$w_takens" "$w"); c_takens=$(least "$c_takens" "$c")
+    read -r w c < <(OPENBLAS_NUM_THREADS=1 OMP_NUM_THREADS=1 once /usr/bin/python3 \
+                    "$here/numpy_dmdd.py" "$data" --protocol h36m-mpjpe)
+    w_numpy=$(least "$w_numpy" "$w"); c_numpy=$(least "$c_numpy" "$c")
+  done
+  echo "eval S5 --protocol h36m-mpjpe --method dmdd, whole process (least of ${MPJPE_REPEAT:-1}):" \
+       "takens ${w_takens} s wall, ${c_takens} s CPU ($(nproc) threads); numpy ${w_numpy} s wall," \
+       "${c_numpy} s CPU (1 thread): wall $(ratio "$w_takens" "$w_numpy"), CPU $(ratio "$c_takens" "$c_numpy")"
 else
   echo "eval: no data at $data (needs ../shared/data): skipped"
 fi
