@@ -11,6 +11,7 @@ configure_file(src/published_mpjpe.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/published_
 add_library(takens_app STATIC
   src/eval.cpp
   src/mpjpe.cpp
+  src/prior.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/published_mpjpe.cpp
   src/replay.cpp
   src/stream_runner.cpp
@@ -20,5 +21,7 @@ add_library(Takens::app ALIAS takens_app)
 set_target_properties(takens_app PROPERTIES EXPORT_NAME app POSITION_INDEPENDENT_CODE ON)
 target_include_directories(takens_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(ZLIB REQUIRED)  # the prior file's CRC-32
 target_link_libraries(takens_app PUBLIC takens::core takens::sim
-  PRIVATE Threads::Threads $<BUILD_INTERFACE:takens_warnings>)
+  PRIVATE Threads::Threads nlohmann_json::nlohmann_json ZLIB::ZLIB $<BUILD_INTERFACE:takens_warnings>)

@@ -10,6 +10,7 @@ add_executable(takens_cli
   takens/print_mpjpe.cpp
   takens/cmd_simulate.cpp
   takens/cmd_replay.cpp
+  takens/cmd_train.cpp
 )
 set_target_properties(takens_cli PROPERTIES OUTPUT_NAME takens)
 target_link_libraries(takens_cli PRIVATE takens::core takens::app CLI11::CLI11 Threads::Threads

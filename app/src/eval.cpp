@@ -1,5 +1,6 @@
 #include "takens/app/eval.hpp"
 
+#include "takens/app/prior.hpp"
 #include "takens/batch/adaptive_dmdd.hpp"
 #include "takens/batch/baselines.hpp"
 #include "takens/batch/dmd_operator.hpp"
@@ -16,7 +17,9 @@
 #include <map>
 #include <mutex>
 #include <numbers>
+#include <span>
 #include <thread>
+#include <utility>
 
 namespace takens::app {
 
@@ -26,7 +29,9 @@ Method parse_method(const std::string& name) {
   if (name == "cv") return Method::kCv;
   if (name == "robust") return Method::kRobust;
   if (name == "adaptive" || name == "default") return Method::kAdaptive;
-  throw sim::Failure("unknown method '" + name + "' (expected dmdd, adaptive, robust, zero or cv)");
+  if (name == "prior") return Method::kPrior;
+  throw sim::Failure("unknown method '" + name +
+                     "' (expected dmdd, adaptive, robust, prior, zero or cv)");
 }
 
 Metric parse_metric(const std::string& name) {
@@ -60,6 +65,8 @@ const char* to_string(Method m) {
       return "robust";
     case Method::kAdaptive:
       return "adaptive";
+    case Method::kPrior:
+      return "prior";
   }
   return "?";
 }
@@ -122,6 +129,89 @@ double PowerSpectrumKl::value() const {
 
 // --- one window, one method -------------------------------------------------------------
 
+namespace {
+
+// The prior's forecast of a window whose frames come `step` times faster than the prior's:
+// it reads every step-th frame back from the newest and forecasts in its own frames; the frames
+// between two of its own are interpolated linearly (from the newest frame for the first).
+bool forecast_prior_window(const Prior& prior, const Eigen::Ref<const Eigen::MatrixXd>& input,
+                           int hmax, int step, Eigen::MatrixXd& pred) {
+  const PriorView<double> v = prior.view();
+  const Eigen::Index last = input.cols() - 1;
+  const int need = (hmax + step - 1) / step;
+  if (input.rows() != v.channels || last - Eigen::Index(v.window - 1) * step < 0 ||
+      need > v.horizon)
+    throw sim::Failure("the prior does not fit this window (" + std::to_string(v.channels) +
+                       " channels, " + std::to_string(v.window) + " frames of context, " +
+                       std::to_string(v.horizon) + " ahead)");
+  Eigen::VectorXd phi(v.features());
+  const Eigen::VectorXd newest = input.col(last);
+  prior_features(
+      v, [&](int back) { return input.col(last - Eigen::Index(back) * step).data(); }, phi.data());
+  Eigen::VectorXd own(Eigen::Index(need) * v.channels);
+  auto span_of = [](auto& x) { return std::span(x.data(), static_cast<std::size_t>(x.size())); };
+  if (prior_forecast<double>(v, span_of(std::as_const(phi)), span_of(std::as_const(newest)), need,
+                             span_of(own)) != Status::kOk) {
+    pred = forecast_zero_order_hold(input, hmax);
+    return false;
+  }
+  pred.resize(input.rows(), hmax);
+  for (int j = 1; j <= hmax; ++j) {
+    const int lo = j / step, hi = (j + step - 1) / step;
+    const double f = double(j - lo * step) / step;
+    const Eigen::VectorXd a =
+        lo == 0 ? newest : Eigen::VectorXd(own.segment((lo - 1) * v.channels, v.channels));
+    const Eigen::VectorXd b = own.segment((hi - 1) * v.channels, v.channels);
+    pred.col(j - 1) = (1 - f) * a + f * b;
+  }
+  return pred.allFinite();
+}
+
+// The prior's expected error (RMS per channel) j frames ahead at the window's rate: its
+// held-out RMS, interpolated in log horizon between the horizons scored; NaN when it has none
+// (trained on one group).
+double expected_rms(const Prior& prior, int step, int j) {
+  const double h = double(j) / step;  // in the prior's frames
+  int below = -1, above = -1;
+  for (int k = 0; k < static_cast<int>(prior.heldout_rms.size()); ++k) {
+    if (!std::isfinite(prior.heldout_rms[static_cast<std::size_t>(k)])) continue;
+    if (k + 1 <= h) below = k;
+    if (k + 1 >= h && above < 0) above = k;
+  }
+  if (below < 0 && above < 0) return std::numeric_limits<double>::quiet_NaN();
+  if (below < 0) return prior.heldout_rms[static_cast<std::size_t>(above)];
+  if (above < 0 || above == below) return prior.heldout_rms[static_cast<std::size_t>(below)];
+  const double f = std::log(h / (below + 1)) / std::log(double(above + 1) / (below + 1));
+  return std::exp((1 - f) * std::log(prior.heldout_rms[static_cast<std::size_t>(below)]) +
+                  f * std::log(prior.heldout_rms[static_cast<std::size_t>(above)]));
+}
+
+// The gate of a batch window: the prior's and the adaptive DMDd's forecasts averaged, each site
+// (3 channels) and frame on its own, as long as they agree within what the prior's own
+// held-out error allows; beyond a 3-sigma disagreement the DMDd's share falls as
+// (3 sigma / distance)^2, so a DMDd that diverges (unstable modes past 0.5 s) is left out and
+// the prior, stable by construction, carries the forecast. Equal shares where both are
+// trusted: with no evidence which is better, equal weights are the combination hardest to beat.
+void gate_with_dmdd(const Prior& prior, int step, const Eigen::MatrixXd& dmdd,
+                    Eigen::MatrixXd& pred) {
+  const Eigen::Index sites = pred.rows() / 3;
+  for (Eigen::Index j = 0; j < pred.cols(); ++j) {
+    double sigma = expected_rms(prior, step, static_cast<int>(j + 1));
+    for (Eigen::Index s = 0; s < sites; ++s) {
+      const auto p = pred.col(j).segment(3 * s, 3);
+      const auto d = dmdd.col(j).segment(3 * s, 3);
+      const double dist2 = (d - p).squaredNorm();
+      // Without a held-out error, the prior's own predicted motion is the scale.
+      const double scale2 = std::isfinite(sigma) ? 3 * sigma * sigma : 1e300;
+      const double tolerance2 = 9 * scale2;
+      const double share = 0.5 * (dist2 > tolerance2 ? tolerance2 / dist2 : 1.0);
+      pred.col(j).segment(3 * s, 3) = (1 - share) * p + share * d;
+    }
+  }
+}
+
+}  // namespace
+
 WindowMethod window_method(const EvalSettings& o) {
   return {o.method, o.delays, o.signal, o.dmd, o.solver};
 }
@@ -158,6 +248,16 @@ bool forecast_window(const Eigen::Ref<const Eigen::MatrixXd>& input, int hmax,
         failed = true;
         pred = forecast_zero_order_hold(input, hmax);
       }
+      break;
+    }
+    case Method::kPrior: {
+      if (!m.prior) throw sim::Failure("method prior needs a prior (--prior FILE)");
+      WindowMethod adaptive = m;
+      adaptive.method = Method::kAdaptive;
+      Eigen::MatrixXd dmdd;
+      const bool dmdd_ok = forecast_window(input, hmax, adaptive, dmdd);
+      failed = !forecast_prior_window(*m.prior, input, hmax, m.prior_step, pred);
+      if (!failed && dmdd_ok) gate_with_dmdd(*m.prior, m.prior_step, dmdd, pred);
       break;
     }
     case Method::kDmdd: {

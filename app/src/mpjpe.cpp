@@ -1,5 +1,6 @@
 #include "takens/app/mpjpe.hpp"
 
+#include "takens/app/prior.hpp"
 #include "takens/sim/h36m.hpp"
 
 #include <Eigen/Core>
@@ -220,6 +221,39 @@ double median_of(std::vector<double> v) {
 
 }  // namespace
 
+PriorLayout mpjpe_prior_layout(double rate_hz, int window, int horizon, bool levels) {
+  PriorLayout l;
+  l.signal = "position";
+  l.units = "mm";
+  for (int j : kPredicted) l.sites.push_back("joint" + std::to_string(j));
+  l.rate_hz = rate_hz;
+  l.window = window;
+  l.horizon = horizon;
+  l.levels = levels;
+  return l;
+}
+
+PriorStats mpjpe_prior_stats(const std::filesystem::path& dir, const PriorLayout& layout) {
+  const std::string why = mpjpe_prior_layout(layout.rate_hz, 2, 1, false).mismatch(layout);
+  if (!why.empty() || (layout.rate_hz != 25 && layout.rate_hz != 50))
+    throw sim::Failure("not a layout of the benchmark's prior: " +
+                       (why.empty() ? std::string("rate 25 or 50 Hz") : why));
+  PriorStats stats(layout, dir.filename().string());
+  const int step = static_cast<int>(std::lround(kFileRateHz / layout.rate_hz));
+  for (const auto& action : mpjpe_actions(dir)) {
+    for (const auto& file : action.takes) {
+      const Take t = read_take(file);
+      Eigen::MatrixXd x(3 * Eigen::Index(kPredicted.size()), t.frames_50hz);
+      for (int k = 0; k < t.frames_50hz; ++k)
+        for (std::size_t j = 0; j < kPredicted.size(); ++j)
+          for (int c = 0; c < 3; ++c)
+            x(Eigen::Index(3 * j + c), k) = t.frame(k)[3 * kPredicted[j] + c];
+      stats.add(x, step);
+    }
+  }
+  return stats;
+}
+
 std::vector<MpjpeRow> evaluate_mpjpe(const std::vector<MpjpeAction>& actions,
                                      const MpjpeSettings& o) {
   if (o.rate_hz != 25 && o.rate_hz != 50)
@@ -233,6 +267,23 @@ std::vector<MpjpeRow> evaluate_mpjpe(const std::vector<MpjpeAction>& actions,
                        std::to_string(o.rate_hz) + " Hz: 3 to " + std::to_string(max_context) +
                        " (the earliest windows end " + std::to_string(max_context) +
                        " frames into their take)");
+  int prior_step = 1;
+  for (Method m : o.methods) {
+    if (m != Method::kPrior) continue;
+    if (!o.prior)
+      throw sim::Failure("method prior needs a prior (takens train --protocol h36m-mpjpe)");
+    const PriorLayout stream = mpjpe_prior_layout(o.rate_hz, 2, 1, false);
+    const std::string why = o.prior->layout.mismatch(stream);
+    if (!why.empty()) throw sim::Failure("the prior does not fit the benchmark: " + why);
+    prior_step = static_cast<int>(std::lround(o.rate_hz / o.prior->layout.rate_hz));
+    if ((o.prior->layout.window - 1) * prior_step + 1 > o.context)
+      throw sim::Failure("the prior reads " + std::to_string(o.prior->layout.window) +
+                         " frames at " + std::to_string(o.prior->layout.rate_hz) +
+                         " Hz, more than the context of " + std::to_string(o.context) + " frames");
+    if (o.prior->layout.horizon * prior_step < kTargetCount * o.rate_hz / 25)
+      throw sim::Failure("the prior forecasts " + std::to_string(o.prior->layout.horizon) +
+                         " frames, short of the benchmark's 1 s");
+  }
   for (Method m : o.methods)
     if (m == Method::kDmdd || m == Method::kRobust || m == Method::kAdaptive)
       if (o.delays < 1 || delay_columns(o.context, o.delays) < 3)
@@ -270,6 +321,8 @@ std::vector<MpjpeRow> evaluate_mpjpe(const std::vector<MpjpeAction>& actions,
   wm.dmd = o.dmd;
   wm.solver = o.solver;
   wm.signal = Signal::kPosition;
+  wm.prior = o.prior;
+  wm.prior_step = prior_step;
 
   std::atomic<std::size_t> next{0}, done{0};
   std::mutex progress_mutex;

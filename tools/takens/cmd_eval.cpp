@@ -6,6 +6,7 @@
 
 #include "takens/app/eval.hpp"
 #include "takens/app/mpjpe.hpp"
+#include "takens/app/prior.hpp"
 #include "takens/sim/output_file.hpp"
 
 #include <nlohmann/json.hpp>
@@ -14,6 +15,7 @@
 #include <cstdio>
 #include <iomanip>
 #include <iostream>
+#include <optional>
 
 namespace takens::cli {
 namespace {
@@ -26,6 +28,7 @@ struct EvalArgs {
   int rate_hz = 50;
   bool published = false;
   std::string plot;
+  std::string prior;
   std::string horizons = "5,10,20";
   std::string method = "dmdd";
   std::string sites = "M17";
@@ -93,10 +96,15 @@ void print_results(const std::vector<app::ActionResult>& results,
 }
 
 // The methods of --method: one, or `all` (the baselines first, then the paper's and ours).
-std::vector<app::Method> methods_of(const std::string& name) {
-  if (name == "all")
-    return {app::Method::kZero, app::Method::kCv, app::Method::kDmdd, app::Method::kRobust,
-            app::Method::kAdaptive};
+// With a prior, `all` lists it first after the baselines.
+std::vector<app::Method> methods_of(const std::string& name, bool prior) {
+  if (name == "all") {
+    std::vector<app::Method> m = {app::Method::kZero, app::Method::kCv};
+    if (prior) m.push_back(app::Method::kPrior);
+    for (auto x : {app::Method::kDmdd, app::Method::kRobust, app::Method::kAdaptive})
+      m.push_back(x);
+    return m;
+  }
   return {app::parse_method(name)};
 }
 
@@ -108,7 +116,13 @@ void run_mpjpe(const EvalArgs& a, const CLI::App& cmd) {
                        " belongs to --protocol paper (h36m-mpjpe fixes its joints, horizons "
                        "and metric)");
   app::MpjpeSettings o;
-  o.methods = methods_of(a.method);
+  o.methods = methods_of(a.method, !a.prior.empty());
+  std::optional<app::Prior> prior;
+  if (!a.prior.empty())
+    prior = app::read_prior(a.prior);
+  else if (a.method == "prior")
+    throw UsageError("--method prior needs --prior FILE");
+  o.prior = prior ? &*prior : nullptr;
   o.rate_hz = a.rate_hz;
   // At 25 Hz the paper's 2 s of context and 80 delays are 50 frames and too many delays: the
   // same 2 s with the paper's Table 1 delays (30) serve there.
@@ -182,6 +196,9 @@ void add_eval_command(CLI::App& app) {
   cmd->add_flag("--published", args->published,
                 "h36m-mpjpe: add the published models' rows and every method's ratio to "
                 "zero-velocity");
+  cmd->add_option("--prior", args->prior,
+                  "h36m-mpjpe: a prior (takens train --protocol h36m-mpjpe) for method prior; "
+                  "with --method all it adds a prior row");
   cmd->add_option("--plot", args->plot,
                   "h36m-mpjpe: draw MPJPE against horizon, one line per method (PNG)");
   cmd->add_option("--context", args->context, "frames the model sees")
@@ -195,10 +212,10 @@ void add_eval_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option(
          "--method", args->method,
-         "dmdd (alias paper), adaptive (the default of replay, batch), robust (the issue-6 "
-         "method, batch), zero or cv")
-      ->check(
-          CLI::IsMember({"dmdd", "paper", "adaptive", "robust", "default", "zero", "cv", "all"}))
+         "dmdd (alias paper), adaptive (the default of replay, batch), robust (batch), zero, cv; "
+         "h36m-mpjpe also prior (needs --prior) and all (every method)")
+      ->check(CLI::IsMember(
+          {"dmdd", "paper", "adaptive", "robust", "default", "prior", "zero", "cv", "all"}))
       ->capture_default_str();
   cmd->add_option("--sites", args->sites, "context site set: M17, M5 or M1")
       ->check(CLI::IsMember({"M17", "M5", "M1"}, CLI::ignore_case))
@@ -230,7 +247,7 @@ void add_eval_command(CLI::App& app) {
 
   cmd->callback([args, cmd] {
     if (args->protocol == "h36m-mpjpe") return run_mpjpe(*args, *cmd);
-    for (const char* only : {"--rate", "--published", "--plot"})
+    for (const char* only : {"--rate", "--published", "--plot", "--prior"})
       if (cmd->count(only) > 0)
         throw UsageError(std::string(only) + " belongs to --protocol h36m-mpjpe");
     if (args->method == "all") throw UsageError("--method all belongs to --protocol h36m-mpjpe");

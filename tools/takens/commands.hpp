@@ -13,6 +13,7 @@ void add_eval_command(CLI::App& app);
 void add_simulate_command(CLI::App& app);
 void add_convert_command(CLI::App& app);
 void add_replay_command(CLI::App& app);
+void add_train_command(CLI::App& app);
 #if defined(TAKENS_HAVE_DRIVERS)
 // Live devices (cmd_devices.cpp, cmd_record.cpp, cmd_anticipate.cpp, cmd_fake_device.cpp).
 void add_devices_command(CLI::App& app);

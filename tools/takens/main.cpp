@@ -91,6 +91,7 @@ int main(int argc, char** argv) {
     {"simulate", takens::cli::add_simulate_command},
     {"convert", takens::cli::add_convert_command},
     {"replay", takens::cli::add_replay_command},
+    {"train", takens::cli::add_train_command},
 #if defined(TAKENS_HAVE_DRIVERS)
     {"devices", takens::cli::add_devices_command},
     {"record", takens::cli::add_record_command},

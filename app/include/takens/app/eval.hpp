@@ -25,7 +25,10 @@ namespace takens::app {
 // robust: the robust DMDd of issue 6 (robust_dmdd.hpp, batch; replay and anticipate stream it).
 // adaptive: the default of replay and anticipate (adaptive_dmdd.hpp, batch): the robust DMDd
 // with the range clip (accelerations only) and the stillness weight, from the context alone.
-enum class Method { kDmdd, kZero, kCv, kRobust, kAdaptive };
+// prior: a trained prior (prior.hpp) with the gate that decides, window by window, how far to
+// trust it against the adaptive DMDd and holding.
+enum class Method { kDmdd, kZero, kCv, kRobust, kAdaptive, kPrior };
+struct Prior;
 enum class Metric { kMse, kPskl };
 enum class Signal { kPosition, kAcceleration };
 // How a window's DMDd is computed: the explicit delay matrix's SVD (fit_dmd, the reference),
@@ -35,7 +38,8 @@ enum class Signal { kPosition, kAcceleration };
 enum class Solver { kAutomatic, kSvd, kSnapshots };
 inline constexpr double kSnapshotsMaxCondition = 1e6;
 
-Method parse_method(const std::string& name);  // "dmdd", "zero", "cv", "robust", "adaptive"
+Method parse_method(
+    const std::string& name);  // "dmdd", "zero", "cv", "robust", "adaptive", "prior"
 Metric parse_metric(const std::string& name);  // "mse", "pskl"
 Signal parse_signal(const std::string& name);  // "position", "acceleration"
 Solver parse_solver(const std::string& name);  // "auto", "svd", "snapshots"
@@ -79,6 +83,8 @@ struct WindowMethod {
   Signal signal = Signal::kPosition;
   DmdSettings<double> dmd;
   Solver solver = Solver::kAutomatic;
+  const Prior* prior = nullptr;  // kPrior: the prior, trained at the input's rate / prior_step
+  int prior_step = 1;
 };
 WindowMethod window_method(const EvalSettings& options);
 

@@ -94,6 +94,17 @@ struct MpjpeAction {
 std::vector<MpjpeAction> mpjpe_actions(const std::filesystem::path& dir,
                                        std::vector<std::string>* missing = nullptr);
 
+struct Prior;
+struct PriorLayout;
+struct PriorStats;
+
+// The layout of a prior for this benchmark: positions (mm) of the 22 predicted joints
+// ("joint2", ...), rebuilt as the benchmark rebuilds them, at `rate_hz` (25 or 50).
+PriorLayout mpjpe_prior_layout(double rate_hz, int window, int horizon, bool levels);
+// The statistics of every take of the benchmark's actions in `dir` (a subject), all origins of
+// both 25 Hz phases (at 25 Hz) or of the 50 Hz frames. Throws sim::Failure as evaluate_mpjpe.
+PriorStats mpjpe_prior_stats(const std::filesystem::path& dir, const PriorLayout& layout);
+
 struct MpjpeSettings {
   std::vector<Method> methods{Method::kDmdd};
   int rate_hz = 50;  // the frames the methods see: the files' 50 Hz, or the models' 25 Hz
@@ -101,7 +112,8 @@ struct MpjpeSettings {
   int delays = defaults::kDelays;
   DmdSettings<double> dmd;
   Solver solver = Solver::kAutomatic;
-  int threads = 0;  // 0: every hardware thread
+  int threads = 0;               // 0: every hardware thread
+  const Prior* prior = nullptr;  // for Method::kPrior
   // Called now and then (serialised) with windows done and total.
   std::function<void(std::size_t done, std::size_t total)> progress;
 };

@@ -1,0 +1,110 @@
+// Training a prior (lib's takens/prior.hpp) from recordings, and its file.
+//
+// Training is a sum: each group of recordings (a subject's folder, or a file) gives its
+// sufficient statistics (origin count, feature and target sums, the feature Gram and the
+// feature-target cross products, the targets' squares), statistics merge by adding, and the
+// prior is fitted once from the merged sums. So files can be read on many cores or machines
+// (the Python module exposes the per-file statistics and the merge) and the result does not
+// depend on how they were split.
+//
+// The fit is ridge regression on standardised features (each feature's penalty relative to its
+// variance: the prior does not depend on units or on a channel's scale). Its strength is chosen
+// per horizon by leave-one-group-out: every group in turn is scored by the prior fitted on the
+// others (from the sums alone: the total minus that group), over a grid of strengths; with one
+// group there is nothing to leave out and kDefaultRidge is taken. Groups are people where the
+// caller can say so: the prior must serve people it has not seen, and a group left out is such
+// a person.
+//
+// Cost: statistics O(origins features^2 + origins features targets) in blocked products;
+// fitting O(groups features^3 + features^2 targets) (one eigendecomposition per group).
+#pragma once
+
+#include "takens/prior.hpp"
+#include "takens/sim/motion.hpp"
+
+#include <Eigen/Core>
+
+#include <array>
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+namespace takens::app {
+
+// What a prior was trained on: it serves streams of the same layout only.
+struct PriorLayout {
+  std::string signal;              // "acceleration" (logs) or "position" (Human3.6M joints)
+  std::string units;               // "m/s^2", "mm"
+  std::vector<std::string> sites;  // 3 channels per site, in this order
+  double rate_hz = 0;
+  int window = 0;   // frames (at rate_hz) a feature vector reads
+  int horizon = 0;  // frames ahead
+  bool levels = false;
+  int channels() const { return 3 * static_cast<int>(sites.size()); }
+  int features() const { return channels() * ((levels ? 1 : 0) + window - 1); }
+  int targets() const { return channels() * horizon; }
+  // Empty when `other` can be served by a prior of this layout; else what differs, in words.
+  std::string mismatch(const PriorLayout& stream) const;
+};
+
+// Seconds of context and of forecast a prior reads and gives unless told otherwise.
+inline constexpr double kDefaultPriorHorizonS = 1.0;
+inline constexpr double kDefaultPriorWindowS = 0.3;
+// The ridge strength (relative to each feature's variance, per origin) when no group can be left
+// out, and the grid leave-one-group-out chooses from.
+inline constexpr double kDefaultRidge = 1e-2;
+inline constexpr std::array<double, 9> kRidgeGrid = {1e-6, 1e-5, 1e-4, 1e-3, 1e-2,
+                                                     1e-1, 1,    10,   100};
+
+struct PriorStats {
+  PriorLayout layout;
+  std::string group;  // which group these origins belong to
+  double origins = 0;
+  Eigen::VectorXd feature_sum, target_sum, target_squares;  // target_squares: per target
+  Eigen::MatrixXd feature_gram, cross;                      // features^2, features x targets
+
+  explicit PriorStats(PriorLayout l = {}, std::string g = {});
+  // Adds every origin of `frames` (channels x frames, oldest first; NaN marks a dropped sample)
+  // whose window and horizon hold no NaN; `step` > 1 reads every step-th frame (a 25 Hz prior
+  // from 50 Hz frames), from each of the `step` phases. Returns the origins added.
+  std::size_t add(const Eigen::MatrixXd& frames, int step = 1);
+  // Adds another group's sums (same layout: else Failure naming what differs).
+  void merge(const PriorStats& other);
+};
+
+struct Prior {
+  PriorLayout layout;
+  Eigen::VectorXd feature_mean, target_mean;
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weights;
+  std::vector<double> ridge;        // per horizon, relative to feature variance
+  std::vector<double> heldout_rms;  // per horizon: leave-one-group-out RMS error (NaN: none)
+  std::vector<std::string> groups;  // what it was trained on
+  double origins = 0;
+  PriorView<double> view() const;
+};
+
+// A prior's layout for accelerometer logs with these sites and rate: window and horizon given
+// in seconds, rounded to frames.
+PriorLayout log_prior_layout(const std::vector<std::string>& sites, double rate_hz, double window_s,
+                             double horizon_s);
+// Adds every origin of the log at `path` to `stats`: its sites and rate must be the layout's
+// (else Failure naming the log and what differs); a time step over 1.5 frames is a gap, as a
+// dropped sample is, and no origin spans one. Returns the origins added.
+std::size_t add_log(PriorStats& stats, const std::string& path);
+
+// Fits the prior from the groups' statistics (at least one origin in all). `progress`, when
+// set, is called with steps done and total.
+Prior fit_prior(const std::vector<PriorStats>& groups,
+                const std::function<void(int done, int total)>& progress = {});
+
+// The file (docs/prior-format.md): magic, version, a JSON header (layout, training summary),
+// the arrays as little-endian float64, a CRC-32 of everything before it. read_prior() throws
+// Failure naming the file for a wrong magic or version, a truncated or corrupt file, a checksum
+// that does not match, or non-finite values.
+inline constexpr std::uint32_t kPriorFormatVersion = 1;
+void write_prior(const std::string& path, const Prior& prior);
+Prior read_prior(const std::filesystem::path& path);
+
+}  // namespace takens::app

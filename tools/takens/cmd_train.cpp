@@ -1,0 +1,130 @@
+// takens train: a prior (docs/prior-format.md) from accelerometer logs or Human3.6M subjects.
+#include "commands.hpp"
+
+#include "takens/app/mpjpe.hpp"
+#include "takens/app/prior.hpp"
+#include "takens/sim/log.hpp"
+#include "takens/sim/output_file.hpp"
+
+#include <cstdio>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+
+namespace takens::cli {
+namespace {
+
+struct TrainArgs {
+  std::vector<std::string> inputs;
+  std::string out;
+  std::string protocol = "logs";
+  double window_s = 0;  // 0: the signal's default
+  double horizon_s = app::kDefaultPriorHorizonS;
+  int rate_hz = 25;  // h36m-mpjpe
+  std::string levels = "auto";
+};
+
+// The logs of an input: a file, or the logs (*.csv) of a folder, sorted.
+std::vector<std::string> logs_of(const std::string& input) {
+  if (!std::filesystem::is_directory(input)) return {input};
+  std::vector<std::string> out;
+  for (const auto& e : std::filesystem::directory_iterator(input))
+    if (e.is_regular_file() && e.path().extension() == ".csv") out.push_back(e.path().string());
+  std::sort(out.begin(), out.end());
+  if (out.empty()) throw sim::Failure(input + ": no *.csv logs in this folder");
+  return out;
+}
+
+}  // namespace
+
+void add_train_command(CLI::App& app) {
+  auto a = std::make_shared<TrainArgs>();
+  CLI::App* cmd = app.add_subcommand(
+      "train", "Train a prior from other people's recordings (logs, or Human3.6M subjects)");
+  cmd->add_option("INPUT", a->inputs,
+                  "logs or folders of logs (a folder is one group: one person), or with "
+                  "--protocol h36m-mpjpe Human3.6M subject folders")
+      ->required();
+  cmd->add_option("-o,--output", a->out, "the prior file to write")->required();
+  cmd->add_option("--protocol", a->protocol,
+                  "logs (accelerometer logs) or h36m-mpjpe (the benchmark's joints)")
+      ->check(CLI::IsMember({"logs", "h36m-mpjpe"}))
+      ->capture_default_str();
+  cmd->add_option("--window", a->window_s,
+                  "seconds of context the prior reads (default 0.3 s for logs, 0.4 s for "
+                  "h36m-mpjpe)")
+      ->check(CLI::Range(0.0, 10.0));
+  cmd->add_option("--horizon", a->horizon_s, "seconds ahead it forecasts")
+      ->check(CLI::Range(0.001, 10.0))
+      ->capture_default_str();
+  cmd->add_option("--rate", a->rate_hz, "h36m-mpjpe: the prior's frames, 25 or 50 Hz")
+      ->check(CLI::IsMember({25, 50}))
+      ->capture_default_str();
+  cmd->add_option("--levels", a->levels,
+                  "feature set: changes only (off), the newest frame too (on); auto: on for "
+                  "positions, off for accelerations")
+      ->check(CLI::IsMember({"auto", "on", "off"}))
+      ->capture_default_str();
+  cmd->callback([a, cmd] {
+    const bool h36m = a->protocol == "h36m-mpjpe";
+    if (!h36m && cmd->count("--rate") > 0)
+      throw UsageError("--rate belongs to --protocol h36m-mpjpe (a log says its own rate)");
+    const bool levels = a->levels == "auto" ? h36m : a->levels == "on";
+    const double window_s =
+        a->window_s > 0 ? a->window_s : (h36m ? 0.4 : app::kDefaultPriorWindowS);
+    std::vector<std::string> every_input;
+    std::vector<std::vector<std::string>> groups;  // logs per group
+    for (const auto& in : a->inputs) {
+      if (h36m) {
+        groups.push_back({in});
+      } else {
+        groups.push_back(logs_of(in));
+      }
+      for (const auto& f : groups.back()) every_input.push_back(f);
+    }
+    sim::refuse_inputs(a->out, every_input);
+    app::PriorLayout layout;
+    if (h36m) {
+      layout = app::mpjpe_prior_layout(
+          a->rate_hz, std::max(2, static_cast<int>(std::lround(window_s * a->rate_hz))),
+          std::max(1, static_cast<int>(std::lround(a->horizon_s * a->rate_hz))), levels);
+    } else {
+      const sim::LogHeader first = sim::read_log(groups.front().front()).header;
+      layout = app::log_prior_layout(first.sites, first.rate_hz, window_s, a->horizon_s);
+      layout.levels = levels;
+    }
+    const bool tty = stderr_is_terminal();
+    std::vector<app::PriorStats> stats;
+    std::size_t done = 0;
+    for (std::size_t g = 0; g < groups.size(); ++g) {
+      stats.emplace_back(layout, a->inputs[g]);
+      for (const auto& f : groups[g]) {
+        if (h36m)
+          stats.back() = app::mpjpe_prior_stats(f, layout);
+        else
+          app::add_log(stats.back(), f);
+        ++done;
+        if (tty) std::fprintf(stderr, "\rtakens: read %zu/%zu inputs ", done, every_input.size());
+      }
+    }
+    if (tty) std::fprintf(stderr, "\n");
+    const app::Prior prior = app::fit_prior(stats, [tty](int d, int total) {
+      if (tty) std::fprintf(stderr, "\rtakens: fitting, %d/%d steps ", d, total);
+      if (tty && d == total) std::fprintf(stderr, "\n");
+    });
+    app::write_prior(a->out, prior);
+    std::cerr << "takens: wrote " << a->out << ": " << layout.channels() << " channels ("
+              << layout.sites.size() << " sites) at " << layout.rate_hz << " Hz, " << layout.window
+              << " frames of context, " << layout.horizon << " ahead; "
+              << static_cast<long long>(prior.origins) << " origins in " << stats.size()
+              << " groups\n";
+    std::cerr << "takens: held-out RMS error (" << layout.units << ") and ridge by horizon:";
+    for (std::size_t h = 0; h < prior.heldout_rms.size(); ++h)
+      if (std::isfinite(prior.heldout_rms[h]))
+        std::cerr << " " << h + 1 << ":" << std::setprecision(3) << prior.heldout_rms[h] << "@"
+                  << prior.ridge[h];
+    std::cerr << "\n";
+  });
+}
+
+}  // namespace takens::cli
