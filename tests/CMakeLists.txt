@@ -28,6 +28,7 @@ takens_add_test(test_core SOURCES core/test_delay_embedding.cpp core/test_dmd.cp
 takens_add_test(test_sim SOURCES sim/test_h36m.cpp LIBS takens::app)
 # Replay and the stream runner it shares with `takens anticipate` (issue 12).
 takens_add_test(test_app SOURCES app/test_replay.cpp app/test_stream_runner.cpp app/test_mpjpe.cpp
+  app/test_prior.cpp
   LIBS takens::app)
 # test_h36m writes small HDF5 files of the wrong shapes.
 find_package(HDF5 REQUIRED COMPONENTS C)
