@@ -11,6 +11,7 @@ add_library(takens_sim STATIC
   src/accelerometer.cpp
   src/log.cpp
   src/output_file.cpp
+  src/text_file.cpp
   src/xsens_text.cpp
 )
 add_library(takens::sim ALIAS takens_sim)

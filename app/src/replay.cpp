@@ -12,23 +12,25 @@
 
 namespace takens::app {
 
+std::string replay_settings_problem(const std::vector<std::string>& logs, const ReplaySettings& o) {
+  if (logs.empty()) return "no log given";
+  if (std::count(logs.begin(), logs.end(), std::string("-")) > 1)
+    return "standard input ('-') can be read once only";
+  if (o.horizons.empty()) return "no horizons given";
+  for (int h : o.horizons)
+    if (h < 1 || h > kHostMaxHorizon)
+      return "horizon " + std::to_string(h) + " is outside 1.." + std::to_string(kHostMaxHorizon) +
+             " frames";
+  if (o.stride < 1) return "--stride must be 1 or more";
+  if (o.context < 3) return "--context must be at least 3 frames";
+  if (std::string p = stream_window_problem(o.context, o.delays); !p.empty()) return p;
+  if (o.methods.empty()) return "no method given";
+  return {};
+}
+
 ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& o,
                     const std::function<void(const OriginForecast&)>& sink) {
-  if (logs.empty()) throw sim::Failure("no log given");
-  if (std::count(logs.begin(), logs.end(), std::string("-")) > 1)
-    throw sim::Failure("standard input ('-') can be read once only");
-  if (o.horizons.empty()) throw sim::Failure("no horizons given");
-  for (int h : o.horizons)
-    if (h < 1) throw sim::Failure("horizons must be 1 frame or more");
-  if (o.stride < 1) throw sim::Failure("--stride must be 1 or more");
-  if (o.context < 3) throw sim::Failure("--context must be at least 3 frames");
-  if (*std::max_element(o.horizons.begin(), o.horizons.end()) > kHostMaxHorizon)
-    throw sim::Failure("horizons longer than " + std::to_string(kHostMaxHorizon) + " frames");
-  if (o.delays < 0 || delay_columns(o.context, o.delays) < 3)
-    throw sim::Failure(std::to_string(o.delays) + " delays do not fit a context of " +
-                       std::to_string(o.context) + " frames (at most " +
-                       std::to_string(o.context - 3) + ")");
-  if (o.methods.empty()) throw sim::Failure("no method given");
+  if (std::string p = replay_settings_problem(logs, o); !p.empty()) throw sim::Failure(p);
   auto warn = [&](const std::string& what, ReplayResult& r) {
     if (o.warn)
       o.warn(what);
@@ -61,6 +63,12 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
       result.rate_hz = header.rate_hz;
       if (o.on_start) o.on_start(result);
     }
+    // Logs of one rate only: a horizon is a number of frames, and scores pooled over two rates
+    // would mix two horizons in seconds.
+    if (header.rate_hz != result.rate_hz)
+      throw sim::Failure(logs[li] + ": " + std::to_string(header.rate_hz) + " Hz, but " +
+                         logs.front() + " is " + std::to_string(result.rate_hz) +
+                         " Hz: replay pools logs of one rate (replay each on its own)");
     const ChannelMap map(header.sites, sites, logs[li]);
     StreamRunner::Settings rs;
     rs.sites = static_cast<int>(sites.size());
@@ -89,7 +97,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
     std::int64_t frame = -1;
     const auto wall_start = std::chrono::steady_clock::now();
     double t0 = 0, t_prev = 0, skipped_s = 0;
-    while (reader.next(row)) {
+    while ((o.cancel == nullptr || !o.cancel->load()) && reader.next(row)) {
       ++frame;
       ++result.frames;
       if (frame == 0) t0 = row.t_s;
@@ -104,6 +112,10 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
         std::this_thread::sleep_until(wall_start +
                                       std::chrono::duration<double>(row.t_s - t0 - skipped_s));
       }
+      // A step of more than kReplayMaxStepPeriods periods is a gap (the frames between are
+      // missing), not consecutive rows: the stream restarts and no forecast spans it.
+      if (frame > 0 && row.t_s - t_prev > kReplayMaxStepPeriods / header.rate_hz)
+        runner.push(nullptr, false, t_prev, frame);
       t_prev = row.t_s;
       const bool whole = map.gather(
           [&](std::size_t c) { return row.present(static_cast<int>(c)); },

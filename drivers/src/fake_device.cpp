@@ -165,14 +165,32 @@ void FakeEncoder::host_bytes(std::size_t port, std::span<const std::uint8_t> in)
 }
 
 namespace {
-// A symbolic link `link` -> `target`, replacing what was there (atomically, by rename).
-Outcome make_link(const std::string& target, const std::string& link) {
-  const std::string tmp = link + ".tmp" + std::to_string(getpid());
+// True when `path` is a symbolic link into /dev/pts: a fake device's own (one killed before it
+// could remove it), the only thing a new link may replace; anything else there is the user's.
+bool is_pty_link(const std::string& path) {
   std::error_code ec;
-  fs::remove(tmp, ec);
-  fs::create_symlink(target, tmp, ec);
-  if (!ec) fs::rename(tmp, link, ec);
-  if (ec) return Error{Errc::kIo, ec.value(), "--link " + link + ": " + ec.message()};
+  if (!fs::is_symlink(fs::symlink_status(path, ec))) return false;
+  const fs::path target = fs::read_symlink(path, ec);
+  return !ec && target.string().starts_with("/dev/pts/");
+}
+
+// A symbolic link `link` -> `target`, replacing a stale pseudo-terminal link atomically (made
+// beside it, then renamed); nothing else is replaced, and nothing is left behind on a failure.
+Outcome make_link(const std::string& target, const std::string& link) {
+  std::error_code ec;
+  if (fs::exists(fs::symlink_status(link, ec)) && !is_pty_link(link))
+    return Error{Errc::kInvalidArgument, 0,
+                 "--link " + link +
+                     ": exists and is not a link to a pseudo-terminal; refusing to replace it"};
+  const std::string tmp = link + ".tmp" + std::to_string(getpid());
+  fs::create_symlink(target, tmp, ec);  // fails, and touches nothing, when tmp exists
+  if (ec) return Error{Errc::kIo, ec.value(), "--link " + link + ": " + tmp + ": " + ec.message()};
+  fs::rename(tmp, link, ec);
+  if (ec) {
+    std::error_code ignored;
+    fs::remove(tmp, ignored);
+    return Error{Errc::kIo, ec.value(), "--link " + link + ": " + ec.message()};
+  }
   return Ok{};
 }
 }  // namespace
@@ -200,8 +218,11 @@ FakeDevice::~FakeDevice() {
 
 void FakeDevice::close() {
   std::error_code ec;
-  for (auto& l : links_)
-    if (!l.empty()) fs::remove(l, ec);
+  // Only a link that still points at this device's terminal: a fake device restarted at the same
+  // link meanwhile owns it now.
+  for (std::size_t p = 0; p < links_.size(); ++p)
+    if (!links_[p].empty() && p < ptys_.size() && fs::read_symlink(links_[p], ec) == port_path(p))
+      fs::remove(links_[p], ec);
   links_.clear();
 }
 

@@ -36,6 +36,11 @@ std::optional<std::string> SampleSource::take_refusal() {
   return r;
 }
 
+std::optional<std::string> SampleSource::refusal_at_end() const {
+  if (const char* why = xb_pick_.refusal_at_end()) return why;
+  return std::nullopt;
+}
+
 void SampleSource::renew() {
   old_bad_ = checksum_errors();
   old_skipped_ = bytes_skipped();

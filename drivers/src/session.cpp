@@ -198,6 +198,7 @@ void Device::handle(std::span<const std::uint8_t> bytes, std::uint64_t arrival_u
   counters_.bytes += bytes.size();
   source_.feed(bytes, arrival_us, decoded_);
   if (const auto why = source_.take_refusal()) {
+    session_.refuse(spec_.text + ": " + *why);
     session_.post_event(spec_.text + ": " + *why + "; device given up");
     link_.close();
     counters_.connected = false;
@@ -301,6 +302,7 @@ void Device::loop() {
   }
   link_.close();
   release(true);
+  if (const auto why = source_.refusal_at_end()) session_.refuse(spec_.text + ": " + *why);
 }
 
 // --- the session -------------------------------------------------------------------------
@@ -309,8 +311,10 @@ Result<std::unique_ptr<Session>> Session::open(const std::vector<DeviceSpec>& sp
                                                const SessionSettings& settings) {
   auto bad = [](const std::string& what) { return Error{Errc::kInvalidArgument, 0, what}; };
   if (specs.empty()) return bad("no device given");
-  if (!(settings.rate_hz > 0) || settings.rate_hz > 10000)
-    return bad("--rate: expected a rate in Hz, 0 < rate <= 10000");
+  if (const std::string twice = repeated_device(specs); !twice.empty()) return bad(twice);
+  if (!(settings.rate_hz > 0) || settings.rate_hz > kMaxRateHz)
+    return bad("--rate: expected a rate in Hz, 0 < rate <= " +
+               std::to_string(static_cast<int>(kMaxRateHz)));
   std::unique_ptr<Session> s(new Session(settings));
   for (const auto& spec : specs) {
     s->devices_.push_back(std::make_unique<Device>(spec, *s));
@@ -357,6 +361,16 @@ void Session::post(std::size_t sensor, const TimedSample& s) {
     queue_.push_back({sensor, s});
   }
   cv_.notify_one();
+}
+
+void Session::refuse(const std::string& why) {
+  std::lock_guard<std::mutex> lk(mutex_);
+  if (refusal_.empty()) refusal_ = why;
+}
+
+std::string Session::refusal() const {
+  std::lock_guard<std::mutex> lk(mutex_);
+  return refusal_;
 }
 
 void Session::post_event(std::string text) {

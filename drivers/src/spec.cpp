@@ -1,9 +1,30 @@
 #include "takens/drivers/spec.hpp"
 
+#include <sys/stat.h>
+
 #include <exception>
 #include <sstream>
 
 namespace takens::drivers {
+
+std::string repeated_device(const std::vector<DeviceSpec>& specs) {
+  // What one device is: its device number for a character device (whatever node or link names
+  // it), its file otherwise, its path as written when it cannot be seen (a USB port path).
+  auto same = [](const DeviceSpec& a, const DeviceSpec& b) {
+    if (a.usb != b.usb) return false;
+    struct stat sa {}, sb {};
+    if (a.usb || ::stat(a.path.c_str(), &sa) != 0 || ::stat(b.path.c_str(), &sb) != 0)
+      return a.path == b.path;
+    if (S_ISCHR(sa.st_mode) && S_ISCHR(sb.st_mode)) return sa.st_rdev == sb.st_rdev;
+    return sa.st_dev == sb.st_dev && sa.st_ino == sb.st_ino;
+  };
+  for (std::size_t i = 0; i < specs.size(); ++i)
+    for (std::size_t k = 0; k < i; ++k)
+      if (same(specs[k], specs[i]))
+        return specs[k].text + " and " + specs[i].text +
+               " are one device: each device is given once (two readers would split its stream)";
+  return {};
+}
 
 const char* protocol_name(Protocol p) {
   switch (p) {

@@ -1,6 +1,8 @@
 // BVH reader: see bvh.hpp.
 #include "takens/sim/bvh.hpp"
 
+#include "takens/sim/text_file.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -495,12 +497,7 @@ BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhSet
 }
 
 BvhMotion read_bvh(const std::string& path, const BvhSettings& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Failure(path + ": cannot open BVH file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw Failure(path + ": read error");
-  return parse_bvh(buffer.str(), path, options);
+  return parse_bvh(read_text_file(path, "BVH file"), path, options);
 }
 
 }  // namespace takens::sim

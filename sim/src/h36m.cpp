@@ -115,9 +115,18 @@ std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows) {
   if (h5.H5Dread(ds.id, h5.native_double(), mem_space.id, file_space.id, H5P_DEFAULT, rows.data()) <
       0)
     throw Failure(where + "cannot read dataset '" + kDataset + "' (corrupt?)");
-  if (!Eigen::Map<const Eigen::ArrayXd>(rows.data(), static_cast<Eigen::Index>(rows.size()))
-           .allFinite())
-    throw Failure(where + "dataset holds NaN or infinite values");
+  const Eigen::Map<const Eigen::ArrayXd> all(rows.data(), static_cast<Eigen::Index>(rows.size()));
+  if (!all.allFinite()) throw Failure(where + "dataset holds NaN or infinite values");
+  // A position no body reaches would overflow the squared errors to inf (a NaN score): named
+  // by frame, as a bad cell of a log is.
+  if (!(all.abs() <= kH36mMaxAbsPositionMm).all())
+    for (std::size_t i = 0; i < rows.size(); ++i)
+    if (!(std::abs(rows.data()[i]) <= kH36mMaxAbsPositionMm))
+      throw Failure(where + "frame " + std::to_string(i % frames) + ", joint " +
+                    h36m_joint_names()[i / frames / 3] + ": position " +
+                    std::to_string(rows.data()[i]) + " mm is beyond +-" +
+                    std::to_string(static_cast<long long>(kH36mMaxAbsPositionMm)) +
+                    " mm (not a body's motion)");
   return frames;
 }
 

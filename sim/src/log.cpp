@@ -2,6 +2,7 @@
 #include "takens/sim/log.hpp"
 
 #include "takens/sim/output_file.hpp"
+#include "takens/sim/text_file.hpp"
 
 #include <fcntl.h>
 #include <sys/stat.h>
@@ -232,7 +233,6 @@ void LogWriter::close() {
 
 namespace {
 constexpr std::size_t kReadChunk = 1 << 20;     // bytes per read
-constexpr std::size_t kMaxLineBytes = 1 << 20;  // a longer line is not a log row
 constexpr std::size_t kQuoteChars = 40;         // of a bad cell, in an error message
 
 // A cell quoted in an error message: one line, at most kQuoteChars characters.

@@ -111,15 +111,27 @@ void OutputFile::commit() {
   f.committed = true;
 }
 
+namespace {
+// The file that `path` names: "-" is standard input as an input, standard output as an output
+// (`std_fd`). False when there is none (a path that does not exist yet).
+bool file_of(const std::string& path, int std_fd, struct stat& st) {
+  return path == "-" ? ::fstat(std_fd, &st) == 0 : ::stat(path.c_str(), &st) == 0;
+}
+}  // namespace
+
 void refuse_inputs(const std::string& output, const std::vector<std::string>& inputs) {
-  if (output == "-") return;
   struct stat out {};
-  if (::stat(output.c_str(), &out) != 0) return;
+  if (!file_of(output, STDOUT_FILENO, out)) return;
   for (const auto& in : inputs) {
     struct stat st {};
-    if (in == "-" || ::stat(in.c_str(), &st) != 0) continue;
+    if (!file_of(in, STDIN_FILENO, st)) continue;
+    // Through standard input or output only a regular file can be destroyed (one terminal is
+    // often both).
+    if ((output == "-" || in == "-") && !S_ISREG(st.st_mode)) continue;
     if (st.st_dev == out.st_dev && st.st_ino == out.st_ino)
-      throw Failure(output + ": is also an input (" + in + "); refusing to overwrite it");
+      throw Failure((output == "-" ? std::string("standard output") : output) +
+                    ": is also an input (" + (in == "-" ? std::string("standard input") : in) +
+                    "); refusing to overwrite it");
   }
 }
 

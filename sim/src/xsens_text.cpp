@@ -1,12 +1,15 @@
 // Xsens MT Manager text exports: see xsens_text.hpp.
 #include "takens/sim/xsens_text.hpp"
 
+#include "takens/sim/text_file.hpp"
+
 #include <algorithm>
 #include <array>
 #include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
+#include <sstream>
 #include <string_view>
 #include <system_error>
 
@@ -45,8 +48,7 @@ std::vector<std::string_view> split_tabs(std::string_view line) {
 }  // namespace
 
 XsensText read_xsens_text(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Failure(path + ": cannot open Xsens text export");
+  std::istringstream in(read_text_file(path, "Xsens text export"));
   XsensText out;
   out.path = path;
   auto fail = [&](int line, const std::string& what) {
@@ -102,10 +104,16 @@ XsensText read_xsens_text(const std::string& path) {
       fail(line_no, "bad PacketCounter '" + std::string(fields[col[0]]) + "'");
     const auto raw = static_cast<std::int64_t>(c);
     std::array<double, 3> a{};  // read first: a repeated packet's numbers must be numbers too
-    for (int k = 1; k <= 3; ++k)
+    for (int k = 1; k <= 3; ++k) {
       if (!parse_double(fields[col[k]], a[k - 1]))
         fail(line_no, "bad number '" + std::string(fields[col[k]]) + "' in column " +
                           std::to_string(col[k] + 1));
+      // Named here, at its line, not later by the log writer at the output's name.
+      if (!(std::abs(a[k - 1]) <= kLogMaxAbsAccel))
+        fail(line_no, "acceleration '" + std::string(fields[col[k]]) + "' in column " +
+                          std::to_string(col[k] + 1) + " is beyond +-" +
+                          std::to_string(static_cast<long long>(kLogMaxAbsAccel)) + " m/s^2");
+    }
     if (raw_prev < 0) {
       unwrapped = raw;
     } else {

@@ -537,6 +537,53 @@ TEST(LiveCli, FakeSuitHubRejectsABatchBeyondThePayloadLimit) {
       << slurp(err_file);
 }
 
+// --link replaces only a stale link into /dev/pts (a killed fake device's): a file of the
+// user's at the path, or at PATH-<site> with several sites, is refused and kept as it was, the
+// links already made are removed, and no temporary link is left beside them.
+TEST(LiveCli, FakeDeviceLinkReplacesOnlyItsOwnStaleLinks) {
+  const std::string log = m5_log();
+  const std::string before = slurp(log);
+  auto leftovers = [](const std::string& prefix) {
+    int n = 0;
+    for (const auto& e : fs::directory_iterator(fs::path(prefix).parent_path()))
+      if (e.path().filename().string().find(fs::path(prefix).filename().string() + ".tmp") == 0 ||
+          e.path().filename().string().find(fs::path(prefix).filename().string() + "-") == 0)
+        ++n;
+    return n;
+  };
+  // `--link LOG LOG`: one port (--sites Root), the log itself at the link's path.
+  const std::string err1 = tmp("link_self.err");
+  Child self({"fake-device", "--protocol", "suit", "--link", log, "--seconds", "0.2", log}, err1,
+             tmp("link_self.out"));
+  EXPECT_EQ(self.wait(10s), 1);
+  EXPECT_NE(slurp(err1).find("exists and is not a link to a pseudo-terminal"), std::string::npos)
+      << slurp(err1);
+  EXPECT_EQ(slurp(log), before);
+  EXPECT_EQ(leftovers(log), 0);
+  // Five ports: PATH-<site> for each; the third one's path is the user's file.
+  const auto sites = takens::sim::read_log(log).header.sites;
+  ASSERT_EQ(sites.size(), 5u);
+  const std::string link = tmp("link_many");
+  std::ofstream(link + "-" + sites[2]) << "mine\n";
+  const std::string err2 = tmp("link_many.err");
+  Child many({"fake-device", "--protocol", "witmotion", "--link", link, "--seconds", "0.2", log},
+             err2, tmp("link_many.out"));
+  EXPECT_EQ(many.wait(10s), 1);
+  EXPECT_EQ(slurp(link + "-" + sites[2]), "mine\n");
+  EXPECT_EQ(leftovers(link), 1) << "only the user's file is left";
+  fs::remove(link + "-" + sites[2]);
+  // A stale link into /dev/pts is taken over, and removed at the end.
+  const std::string stale = tmp("link_stale");
+  fs::create_symlink("/dev/pts/987654", stale);
+  const std::string err3 = tmp("link_stale.err");
+  Child taken({"fake-device", "--protocol", "suit", "--link", stale, "--seconds", "0.2",
+               "--linger", "0", log},
+              err3, tmp("link_stale.out"));
+  EXPECT_EQ(taken.wait(10s), 0) << slurp(err3);
+  EXPECT_FALSE(fs::exists(fs::symlink_status(stale)));
+  EXPECT_EQ(leftovers(stale), 0);
+}
+
 TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
   const std::string link = tmp("imu");
   const std::string rec = tmp("kill_rec.csv");

@@ -71,6 +71,17 @@ TEST(H36mRealData, RowsReadIntoOneReusedBufferAreTheMotionTransposed) {
   EXPECT_THROW(takens::sim::read_h36m_rows("/nonexistent/x.h5", rows), takens::sim::Failure);
 }
 
+// A position of 1e308 mm would make every score NaN: an error naming the file and the frame.
+TEST(H36m, APositionNoBodyReachesIsAnErrorNamingTheFrame) {
+  const auto dir = std::filesystem::path(testing::TempDir());
+  write_h5(dir / "takens_huge.h5", "3D_positions", 96, 12, 1e308, 0, 7);
+  const std::string e = error_of(dir / "takens_huge.h5");
+  EXPECT_NE(e.find("takens_huge.h5: frame 7, joint "), std::string::npos) << e;
+  EXPECT_NE(e.find("mm is beyond +-100000000 mm"), std::string::npos) << e;
+  write_h5(dir / "takens_far.h5", "3D_positions", 96, 12, 9e7, 0, 7);  // 90 km: still read
+  EXPECT_EQ(error_of(dir / "takens_far.h5"), "");
+}
+
 }  // namespace
 
 #include <hdf5.h>
@@ -78,13 +89,16 @@ TEST(H36mRealData, RowsReadIntoOneReusedBufferAreTheMotionTransposed) {
 namespace {
 
 // Writes an HDF5 file holding one float64 dataset `name` of shape rows x cols.
-void write_h5(const std::filesystem::path& file, const char* name, hsize_t rows, hsize_t cols) {
+// `poke`: one value at (poke_row, poke_col), the rest 1.0.
+void write_h5(const std::filesystem::path& file, const char* name, hsize_t rows, hsize_t cols,
+              double poke = 1.0, hsize_t poke_row = 0, hsize_t poke_col = 0) {
   const hid_t f = H5Fcreate(file.c_str(), H5F_ACC_TRUNC, H5P_DEFAULT, H5P_DEFAULT);
   const hsize_t dims[2] = {rows, cols};
   const hid_t space = H5Screate_simple(2, dims, nullptr);
   const hid_t ds =
       H5Dcreate2(f, name, H5T_IEEE_F64LE, space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   std::vector<double> zeros(rows * cols, 1.0);
+  zeros[poke_row * cols + poke_col] = poke;
   H5Dwrite(ds, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, zeros.data());
   H5Dclose(ds);
   H5Sclose(space);
@@ -112,6 +126,17 @@ TEST(H36m, MissingDatasetAndWrongShapeAreNamed) {
   const auto m = takens::sim::read_h36m(dir / "takens_good_shape.h5");
   EXPECT_EQ(m.frames(), 12);
   EXPECT_EQ(m.positions.rows(), 51);
+}
+
+// A position of 1e308 mm would make every score NaN: an error naming the file and the frame.
+TEST(H36m, APositionNoBodyReachesIsAnErrorNamingTheFrame) {
+  const auto dir = std::filesystem::path(testing::TempDir());
+  write_h5(dir / "takens_huge.h5", "3D_positions", 96, 12, 1e308, 0, 7);
+  const std::string e = error_of(dir / "takens_huge.h5");
+  EXPECT_NE(e.find("takens_huge.h5: frame 7, joint "), std::string::npos) << e;
+  EXPECT_NE(e.find("mm is beyond +-100000000 mm"), std::string::npos) << e;
+  write_h5(dir / "takens_far.h5", "3D_positions", 96, 12, 9e7, 0, 7);  // 90 km: still read
+  EXPECT_EQ(error_of(dir / "takens_far.h5"), "");
 }
 
 }  // namespace

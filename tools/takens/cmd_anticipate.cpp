@@ -26,6 +26,9 @@
 namespace takens::cli {
 namespace {
 
+// A refit every frame is the default; every hour at 100 Hz the rarest that means anything.
+constexpr int kMaxRefitFrames = 360000;
+
 struct AnticipateArgs {
   std::vector<std::string> specs;
   std::string config = "M5F5";
@@ -110,10 +113,18 @@ void add_anticipate_command(CLI::App& app) {
       ->required();
   cmd->add_option("--config", a->config, "M<n>F<k>: context and forecast site sets")
       ->capture_default_str();
-  cmd->add_option("--horizon", a->horizon, "frames ahead")->capture_default_str();
-  cmd->add_option("--context", a->context, "frames the model sees")->capture_default_str();
-  cmd->add_option("--delays", a->delays, "delays d")->capture_default_str();
-  cmd->add_option("--refit", a->refit, "frames between refits")->capture_default_str();
+  cmd->add_option("--horizon", a->horizon, "frames ahead")
+      ->check(number_in(1, app::kHostMaxHorizon, "frames"))
+      ->capture_default_str();
+  cmd->add_option("--context", a->context, "frames the model sees")
+      ->check(number_in(3, app::kHostMaxContext, "frames"))
+      ->capture_default_str();
+  cmd->add_option("--delays", a->delays, "delays d")
+      ->check(number_in(0, app::kHostMaxContext, "delays"))
+      ->capture_default_str();
+  cmd->add_option("--refit", a->refit, "frames between refits")
+      ->check(number_in(1, kMaxRefitFrames, "frames"))
+      ->capture_default_str();
   cmd->add_option("--method", a->method,
                   "adaptive (the default: the robust DMDd clipped to the context's range and "
                   "held in proportion to stillness), robust (differences, forward-backward ridge, "
@@ -125,23 +136,29 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_option("--output", a->output, "csv (one line per forecast) or terminal")
       ->check(CLI::IsMember({"csv", "terminal"}))
       ->capture_default_str();
-  cmd->add_option("--rate", a->rate_hz, "frames per second")->capture_default_str();
-  cmd->add_option("--seconds", a->seconds, "stop after this long (0: at Ctrl-C)");
+  cmd->add_option("--rate", a->rate_hz, "frames per second")
+      ->check(number_in(0, drivers::kMaxRateHz, "Hz", true))
+      ->capture_default_str();
+  cmd->add_option("--seconds", a->seconds, "stop after this long (0: at Ctrl-C)")
+      ->check(number_in(0, kMaxRunSeconds, "seconds"));
   cmd->add_option("--max-latency", a->max_latency_s, "seconds a frame waits for a late sensor")
+      ->check(number_in(0, live::kMaxLatencyS, "seconds"))
       ->capture_default_str();
   cmd->add_flag("--configure", a->configure, "configure the devices at every connection");
   cmd->add_option("--serve", a->serve, "HOST:PORT: the live view in a browser (127.0.0.1:8080)");
   cmd->add_option("--osc", a->osc, "HOST:PORT: each forecast as OSC messages over UDP");
   cmd->callback([a] {
-    live::install_stop_signals();
+    install_stop_signals();
+    // Every option is checked before a device is opened (usage errors).
     const app::StreamMethod method = app::parse_stream_method(a->method);
     if (!a->clamp && method != app::StreamMethod::kPaper)
-      throw sim::Failure("--no-clamp applies to --method paper (the robust method always clamps)");
-    const app::SiteSelection config = app::parse_site_config(a->config);
-    if (a->horizon < 1 || a->horizon > app::kHostMaxHorizon)
-      throw sim::Failure("--horizon: 1 to " + std::to_string(app::kHostMaxHorizon));
+      throw UsageError("--no-clamp applies to --method paper (the robust method always clamps)");
+    const app::SiteSelection config = usage_checked("--config", [&] { return app::parse_site_config(a->config); });
+    if (const std::string p = app::stream_window_problem(a->context, a->delays); !p.empty())
+      throw UsageError(p);
 
-    const auto session = live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
+    const auto specs = live::parse_specs(a->specs);
+    const auto session = live::open_session(specs, a->rate_hz, a->max_latency_s, a->configure);
     const auto names = session->site_names([&](std::size_t i) {
       return i < config.sites.size() ? config.sites[i] : "Sensor" + std::to_string(i + 1);
     });
@@ -225,7 +242,7 @@ void add_anticipate_command(CLI::App& app) {
           if (!sinks.on_forecast(lf, done)) output_closed = true;
         },
         [&] {
-          return output_closed || live::stop_requested() ||
+          return output_closed || stop_requested() ||
                  (a->seconds > 0 &&
                   static_cast<double>(drivers::host_now_us() - start) >= a->seconds * 1e6);
         },

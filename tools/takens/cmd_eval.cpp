@@ -3,6 +3,7 @@
 #include "output.hpp"
 
 #include "takens/app/eval.hpp"
+#include "takens/app/forecaster.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -13,6 +14,9 @@
 
 namespace takens::cli {
 namespace {
+
+// --context: a window of a million frames is hours of motion capture.
+constexpr double kMaxEvalContext = 1000000;
 
 struct EvalArgs {
   std::string dir;
@@ -92,11 +96,11 @@ void add_eval_command(CLI::App& app) {
       "eval", "Run the paper's protocol (PROTOCOL.md) over every *.h5 take in DIR");
   cmd->add_option("DIR", args->dir, "folder of Human3.6M 3D_positions takes")->required();
   cmd->add_option("--context", args->context, "frames the model sees")
-      ->check(CLI::Range(3, 1000000))
+      ->check(number_in(3, kMaxEvalContext, "frames"))
       ->capture_default_str();
   cmd->add_option("--delays", args->delays,
                   "delays d of the embedding (0, plain DMD, with --reconstruct only)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(number_in(0, kMaxEvalContext, "delays"))
       ->capture_default_str();
   cmd->add_option("--horizons", args->horizons, "forecast horizons in frames, comma-separated")
       ->capture_default_str();
@@ -138,6 +142,8 @@ void add_eval_command(CLI::App& app) {
     app::EvalSettings o;
     o.context = args->context;
     o.delays = args->delays;
+    if (const std::string p = app::window_problem(o.context, o.delays); !p.empty())
+      throw UsageError(p);
     o.horizons = parse_horizons(args->horizons, o.chunk_extra);
     o.method = app::parse_method(args->method);
     if (o.delays == 0 && !args->reconstruct &&

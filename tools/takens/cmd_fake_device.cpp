@@ -28,6 +28,11 @@ namespace td = takens::drivers;
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 
+// --speed: a 100 Hz log at 1000 times is 100,000 rows/s, beyond what a pseudo-terminal carries.
+constexpr double kMaxSpeed = 1000;
+// --delay and --linger: an hour is more than any reader needs to open or drain a terminal.
+constexpr double kMaxWaitS = 3600;
+
 struct FakeArgs {
   std::string protocol;
   std::string log;
@@ -63,6 +68,7 @@ void add_fake_device_command(CLI::App& app) {
       ->check(CLI::IsMember({"witmotion", "xbus", "suit"}));
   cmd->add_flag("--loop", a->loop, "start over at the end (the device clock keeps counting)");
   cmd->add_option("--speed", a->speed, "play faster (2) or slower (0.5) than the log's time")
+      ->check(number_in(0, kMaxSpeed, "times the log's speed", true))
       ->capture_default_str();
   cmd->add_option("--link", a->link,
                   "also make this symbolic link to the pseudo-terminal (PATH-<site> for each "
@@ -81,15 +87,17 @@ void add_fake_device_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--seconds", a->seconds,
                   "stop after this long (0: at the log's end, or never "
-                  "with --loop)");
+                  "with --loop)")
+      ->check(number_in(0, kMaxRunSeconds, "seconds"));
   cmd->add_option("--delay", a->delay,
                   "seconds between announcing the terminals and the first "
-                  "sample (time for a reader to open them)");
+                  "sample (time for a reader to open them)")
+      ->check(number_in(0, kMaxWaitS, "seconds"));
   cmd->add_option("--linger", a->linger, "seconds to keep the terminals open after the last byte")
+      ->check(number_in(0, kMaxWaitS, "seconds"))
       ->capture_default_str();
   cmd->callback([a] {
-    live::install_stop_signals();
-    if (!(a->speed > 0)) throw sim::Failure("--speed must be positive");
+    install_stop_signals();
     auto reader = std::make_unique<sim::LogReader>(a->log);
     const sim::LogHeader header = reader->header();
     std::vector<std::size_t> chosen;
@@ -139,12 +147,12 @@ void add_fake_device_command(CLI::App& app) {
     std::vector<std::array<double, 3>> accel(chosen.size());
     std::unique_ptr<bool[]> present(new bool[chosen.size()]);
     service();
-    for (int i = 0; i < static_cast<int>(a->delay * 100) && !live::stop_requested(); ++i) {
+    for (int i = 0; i < static_cast<int>(a->delay * 100) && !stop_requested(); ++i) {
       std::this_thread::sleep_for(10ms);
       service();  // answers configuration requests meanwhile
     }
     const auto start = std::chrono::steady_clock::now();
-    while (!live::stop_requested()) {
+    while (!stop_requested()) {
       if (!reader->next(row)) {
         if (!a->loop || rows == 0) break;
         loop_offset_s += t_last - t_first + 1.0 / rate;
@@ -171,7 +179,7 @@ void add_fake_device_command(CLI::App& app) {
       service();
     }
     service();
-    for (int i = 0; i < static_cast<int>(a->linger * 100) && !live::stop_requested(); ++i)
+    for (int i = 0; i < static_cast<int>(a->linger * 100) && !stop_requested(); ++i)
       std::this_thread::sleep_for(10ms);
     fake.close();
     std::error_code ec;

@@ -4,6 +4,7 @@
 #include "output.hpp"
 
 #include "takens/sim/log.hpp"
+#include "takens/sim/output_file.hpp"
 
 #include <cerrno>
 #include <cstdio>
@@ -53,10 +54,14 @@ void add_record_command(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("record", "Record live accelerometers into a log");
   cmd->add_option("SPEC", a->specs, "devices, PROTOCOL:PATH[@BAUD][=SITE] (see `takens devices`)")
       ->required();
-  cmd->add_option("--seconds", a->seconds, "stop after this long (0: at Ctrl-C)");
-  cmd->add_option("--rate", a->rate_hz, "frames per second of the log")->capture_default_str();
+  cmd->add_option("--seconds", a->seconds, "stop after this long (0: at Ctrl-C)")
+      ->check(number_in(0, kMaxRunSeconds, "seconds"));
+  cmd->add_option("--rate", a->rate_hz, "frames per second of the log")
+      ->check(number_in(0, drivers::kMaxRateHz, "Hz", true))
+      ->capture_default_str();
   cmd->add_option("--max-latency", a->max_latency_s,
                   "seconds a frame waits for a late sensor before it is written without it")
+      ->check(number_in(0, live::kMaxLatencyS, "seconds"))
       ->capture_default_str();
   cmd->add_option("-o,--output", a->out, "the log to write")->required();
   cmd->add_flag("--configure", a->configure,
@@ -64,8 +69,18 @@ void add_record_command(CLI::App& app) {
                 "measurement mode; WitMotion content and rate)");
   cmd->add_flag("-q,--quiet", a->quiet, "no live counters (the final summary is still printed)");
   cmd->callback([a] {
-    live::install_stop_signals();
-    const auto session = live::open_session(a->specs, a->rate_hz, a->max_latency_s, a->configure);
+    install_stop_signals();
+    const auto specs = live::parse_specs(a->specs);
+    // The log is never a device being read (`-o /dev/pts/N`, or a link to it).
+    std::vector<std::string> device_paths;
+    for (const auto& s : specs)
+      if (!s.usb) device_paths.push_back(s.path);
+    usage_checked("-o", [&] { sim::refuse_inputs(a->out, device_paths); });
+    // Into a temporary file beside the log, renamed into place at every ending (--seconds,
+    // Ctrl-C, SIGTERM, SIGHUP, a closed pipe): an old file of that name is whole until then, and
+    // two recordings to one name do not interleave. An error leaves no log.
+    sim::OutputFile file(a->out);
+    const auto session = live::open_session(specs, a->rate_hz, a->max_latency_s, a->configure);
     sim::LogHeader h;
     h.sites = session->site_names([](std::size_t i) { return "Sensor" + std::to_string(i + 1); });
     for (std::size_t i = 0; i < h.sites.size(); ++i)
@@ -82,7 +97,7 @@ void add_record_command(CLI::App& app) {
                {"assembler", "nearest sample within half a period, missing = empty cells"}};
     sim::LogWriterSettings wo;
     wo.flush_each_row = true;
-    sim::LogWriter writer(a->out, h, wo);
+    sim::LogWriter writer(file.stream(), a->out == "-" ? "standard output" : a->out, h, wo);
 
     const std::size_t S = session->sensors();
     Eigen::VectorXd accel(3 * static_cast<Eigen::Index>(S));
@@ -90,19 +105,26 @@ void add_record_command(CLI::App& app) {
     const double period_s = static_cast<double>(session->period_us()) * 1e-6;
     const bool live_counters = stderr_is_terminal() && !a->quiet;
     const std::uint64_t start = drivers::host_now_us();
-    std::uint64_t rows = 0, missing = 0, next_status = start + 500000;
+    // Samples of the rows written, the cells left empty there, and samples in frames that could
+    // not be written any more (standard output closed: `| head`).
+    std::uint64_t rows = 0, written = 0, missing = 0, unwritten = 0, next_status = start + 500000;
     bool output_closed = false;
     std::uint64_t status_rows = 0, status_t = start;
     double shown_rate = 0;
     session->run(
         [&](const drivers::Frame& f, std::uint64_t) {
+          std::uint64_t here = 0;
           for (std::size_t s = 0; s < S; ++s) {
             const auto i = static_cast<Eigen::Index>(s);
             present(i) = f.present[s];
             for (Eigen::Index ax = 0; ax < 3; ++ax)
               accel(3 * i + ax) =
                   f.present[s] ? f.accel_mps2[s][static_cast<std::size_t>(ax)] : 0.0;
-            missing += f.present[s] ? 0 : 1;
+            here += f.present[s] ? 1 : 0;
+          }
+          if (output_closed) {
+            unwritten += here;
+            return;
           }
           try {
             writer.write(static_cast<double>(f.index) * period_s, accel, present);
@@ -110,14 +132,17 @@ void add_record_command(CLI::App& app) {
             // `-o -` into a pipe whose reader went away: the end, not an error.
             if (a->out == "-" && errno == EPIPE) {
               output_closed = stdout_closed() = true;
+              unwritten += here;
               return;
             }
             throw;
           }
           ++rows;
+          written += here;
+          missing += S - here;
         },
         [&] {
-          return output_closed || live::stop_requested() ||
+          return output_closed || stop_requested() || !session->refusal().empty() ||
                  (a->seconds > 0 &&
                   static_cast<double>(drivers::host_now_us() - start) >= a->seconds * 1e6);
         },
@@ -137,24 +162,31 @@ void add_record_command(CLI::App& app) {
                        static_cast<unsigned long long>(session->checksum_errors()),
                        static_cast<unsigned long long>(session->reconnects()));
         });
-    if (!output_closed) writer.close();  // else nobody reads the log any more (`| head`)
+    if (const std::string why = session->refusal(); !why.empty())
+      throw sim::Failure(why + (a->out == "-" ? "" : "; no log written"));
+    if (!output_closed) {  // else nobody reads the log any more (`| head`)
+      writer.close();
+      file.commit();
+    }
     const double secs = static_cast<double>(drivers::host_now_us() - start) * 1e-6;
     const auto& st = session->assembler_stats();
-    // received = written + late + unused + overflowed, exactly (the assembler drains every
-    // sample it was given before run() returns).
+    // received = written + late + unused + overflowed + not written, exactly (the assembler
+    // drains every sample it was given before run() returns).
     std::fprintf(
         stderr,
         "%stakens: wrote %s: %llu rows of %zu sites in %.1f s (%.1f rows/s), %llu samples "
         "received, %llu written, %llu missing samples (empty cells), %llu late, %llu unused, "
-        "%llu overflowed, %llu checksum errors, %llu samples lost by the devices, %llu "
-        "disconnects, %llu reconnects, %llu reopenings refused (another device)\n",
+        "%llu overflowed, %llu not written (output closed), %llu checksum errors, %llu samples "
+        "lost by the devices, %llu disconnects, %llu reconnects, %llu reopenings refused "
+        "(another device)\n",
         live_counters ? "\r\033[K" : "", a->out.c_str(), static_cast<unsigned long long>(rows), S,
         secs, secs > 0 ? static_cast<double>(rows) / secs : 0.0,
         static_cast<unsigned long long>(session->samples()),
-        static_cast<unsigned long long>(rows * S - missing),
-        static_cast<unsigned long long>(missing), static_cast<unsigned long long>(st.samples_late),
+        static_cast<unsigned long long>(written), static_cast<unsigned long long>(missing),
+        static_cast<unsigned long long>(st.samples_late),
         static_cast<unsigned long long>(st.samples_unused),
         static_cast<unsigned long long>(st.queue_overflows),
+        static_cast<unsigned long long>(unwritten),
         static_cast<unsigned long long>(session->checksum_errors()),
         static_cast<unsigned long long>(session->sequence_gaps()),
         static_cast<unsigned long long>(session->disconnects()),

@@ -20,6 +20,9 @@
 namespace takens::cli {
 namespace {
 
+// --stride: origins this far apart are hours apart at any rate a log has.
+constexpr double kMaxStrideFrames = 1e9;
+
 struct ReplayArgs {
   std::vector<std::string> logs;
   std::string config;
@@ -136,7 +139,7 @@ void add_replay_command(CLI::App& app) {
       ->check(CLI::Range(3, app::kHostMaxContext))
       ->capture_default_str();
   cmd->add_option("--delays", a->delays, "delays d")
-      ->check(CLI::NonNegativeNumber)
+      ->check(number_in(0, app::kHostMaxContext, "delays"))
       ->capture_default_str();
   cmd->add_option("--method", a->method,
                   "adaptive (the default: the robust DMDd clipped to the context's range and "
@@ -147,25 +150,27 @@ void add_replay_command(CLI::App& app) {
       ->capture_default_str();
   cmd->add_option("--horizons", a->horizons, "horizons in frames")->capture_default_str();
   cmd->add_option("--stride", a->stride, "frames between forecast origins")
-      ->check(CLI::PositiveNumber)
+      ->check(number_in(1, kMaxStrideFrames, "frames"))
       ->capture_default_str();
   cmd->add_flag("--realtime", a->realtime, "pace the log at its timestamps, as a live stream");
-  cmd->add_option("--predictions", a->predictions, "write every scored forecast to this CSV");
-  cmd->add_option("--plot", a->plot, "draw forecasts against the log for one site (PNG)");
+  CLI::Option* predictions_option =
+      cmd->add_option("--predictions", a->predictions, "write every scored forecast to this CSV");
+  CLI::Option* plot_option =
+      cmd->add_option("--plot", a->plot, "draw forecasts against the log for one site (PNG)");
   cmd->add_option("--plot-site", a->plot_site, "the site to plot; default: the first target");
   cmd->add_option("--format", a->format, "table, csv or json")
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->capture_default_str();
-  cmd->callback([a] {
+  cmd->callback([a, predictions_option, plot_option] {
+    for (const CLI::Option* given : {predictions_option, plot_option})
+      if (given->count() > 0 && (given == plot_option ? a->plot : a->predictions).empty())
+        throw UsageError(given->get_name() + ": an empty file name");
     app::ReplaySettings o;
     if (!a->config.empty()) {
-      try {
-        const app::SiteSelection c = app::parse_site_config(a->config);
-        o.sites = c.sites;
-        o.targets = c.targets;
-      } catch (const sim::Failure& e) {
-        throw UsageError(e.what());
-      }
+      const app::SiteSelection c =
+          usage_checked("--config", [&] { return app::parse_site_config(a->config); });
+      o.sites = c.sites;
+      o.targets = c.targets;
     }
     if (!a->sites.empty()) o.sites = parse_sites(a->sites);
     if (!a->targets.empty()) o.targets = parse_sites(a->targets);
@@ -175,6 +180,9 @@ void add_replay_command(CLI::App& app) {
     o.stride = a->stride;
     o.realtime = a->realtime;
     o.warn = [](const std::string& w) { std::cerr << "takens: warning: " << w << "\n"; };
+    // An interrupted replay writes nothing: its temporary files go (OutputFile, ScratchDir).
+    install_stop_signals();
+    o.cancel = &stop_flag();
     if (a->method == "both")
       o.methods = {app::StreamMethod::kRobust, app::StreamMethod::kPaper};
     else if (a->method == "all")
@@ -182,13 +190,17 @@ void add_replay_command(CLI::App& app) {
                    app::StreamMethod::kPaper};
     else
       o.methods = {app::parse_stream_method(a->method)};
+    if (const std::string p = app::replay_settings_problem(a->logs, o); !p.empty())
+      throw UsageError(p);
     std::vector<std::string> methods;  // ReplayResult::methods, for the sink
     const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
 
-    // Outputs: never one of the logs, never each other; written whole or not at all.
+    // Outputs (and the table on standard output): never one of the logs, never each other;
+    // written whole or not at all.
+    sim::refuse_inputs("-", a->logs);
     for (const std::string* out : {&a->predictions, &a->plot})
       if (!out->empty()) sim::refuse_inputs(*out, a->logs);
-    if (!a->predictions.empty() && !a->plot.empty()) {
+    if (!a->predictions.empty() && !a->plot.empty() && a->predictions != "-") {
       if (a->predictions == a->plot) throw UsageError("--predictions and --plot name one file");
       sim::refuse_inputs(a->plot, {a->predictions});
     }
@@ -253,6 +265,7 @@ void add_replay_command(CLI::App& app) {
       }
     };
     const app::ReplayResult r = app::replay(a->logs, o, sink);
+    if (stop_requested()) throw Interrupted();
     for (const auto& note : r.notes) std::cerr << "takens: " << note << "\n";
     if (r.origins_scored == 0) throw sim::Failure(why_nothing_scored(r, o, hmax));
     print(r, o.horizons, a->format, rate_hz);
@@ -264,8 +277,9 @@ void add_replay_command(CLI::App& app) {
       const std::string drawn = (scratch->path() / "plot.png").string();
       run_gnuplot(replay_plot_script(drawn, (scratch->path() / "forecasts.csv").string(), plot_site,
                                      hmax, rate_hz, plot_lo, plot_hi, methods.front()));
+      if (stop_requested()) throw Interrupted();  // gnuplot was stopped by the same signal
+      check_png(drawn);
       std::ifstream in(drawn, std::ios::binary);
-      if (!in) throw sim::Failure("--plot: gnuplot wrote no image");
       png->stream() << in.rdbuf();
       png->commit();
       std::cerr << "takens: wrote " << a->plot << "\n";

@@ -1,5 +1,6 @@
-// The live commands' command-line glue: stop signals, the session opened from specs, stdout.
+// The live commands' command-line glue: the session opened from specs, stdout.
 #include "live.hpp"
+#include "commands.hpp"
 #include "output.hpp"
 
 #include "takens/sim/motion.hpp"
@@ -14,45 +15,24 @@ namespace takens::cli::live {
 
 namespace td = takens::drivers;
 
-namespace {
-std::atomic<bool> g_stop{false};
-extern "C" void on_stop_signal(int) {
-  g_stop.store(true);
-}
-}  // namespace
-
-void install_stop_signals() {
-  struct sigaction sa {};
-  sa.sa_handler = on_stop_signal;
-  sigemptyset(&sa.sa_mask);
-  sigaction(SIGINT, &sa, nullptr);
-  sigaction(SIGTERM, &sa, nullptr);
-  std::signal(SIGPIPE, SIG_IGN);
-}
-
-bool stop_requested() {
-  return g_stop.load();
-}
-
-const std::atomic<bool>& stop_flag() {
-  return g_stop;
-}
-
-std::unique_ptr<td::Session> open_session(const std::vector<std::string>& specs, double rate_hz,
-                                          double max_latency_s, bool configure) {
+std::vector<td::DeviceSpec> parse_specs(const std::vector<std::string>& specs) {
   std::vector<td::DeviceSpec> parsed;
   for (const auto& s : specs) {
     auto p = td::parse_spec(s);
-    if (!p) throw sim::Failure(p.error().message);
+    if (!p) throw UsageError(p.error().message);
     parsed.push_back(std::move(*p));
   }
-  if (!(max_latency_s >= 0) || max_latency_s > 60)
-    throw sim::Failure("--max-latency: expected seconds, 0 to 60");
+  if (const std::string twice = td::repeated_device(parsed); !twice.empty()) throw UsageError(twice);
+  return parsed;
+}
+
+std::unique_ptr<td::Session> open_session(const std::vector<td::DeviceSpec>& parsed,
+                                          double rate_hz, double max_latency_s, bool configure) {
   td::SessionSettings so;
   so.rate_hz = rate_hz;
   so.max_latency_us = static_cast<std::uint32_t>(max_latency_s * 1e6);
   so.configure = configure;
-  so.cancel = &g_stop;
+  so.cancel = &stop_flag();
   so.on_event = [](const std::string& e) {
     const bool tty = isatty(fileno(stderr)) != 0;
     std::fprintf(stderr, "%stakens: %s\n", tty ? "\r\033[K" : "", e.c_str());

@@ -1,8 +1,9 @@
-// The live commands' shared command-line glue (record, anticipate, fake-device): the stop
-// signals, and a drivers::Session opened from the command line's specs with its device events
+// The live commands' shared command-line glue (record, anticipate, fake-device): a
+// drivers::Session opened from the command line's specs with its device events
 // printed on stderr. Everything else of the live path is in drivers/ (session.hpp).
 #pragma once
 
+#include "takens/drivers/limits.hpp"
 #include "takens/drivers/session.hpp"
 
 #include <memory>
@@ -11,16 +12,17 @@
 
 namespace takens::cli::live {
 
-// SIGINT/SIGTERM set a flag (nothing else happens in the handler); SIGPIPE is ignored, so that a
-// closed output is a write error (EPIPE) the commands end on.
-void install_stop_signals();
-bool stop_requested();
-const std::atomic<bool>& stop_flag();
+// --max-latency: a frame waits at most this long for a late sensor, seconds.
+inline constexpr double kMaxLatencyS = 60;
 
-// The specs parsed, then the devices opened at `rate_hz` frames per second, a frame waiting at
-// most `max_latency_s` for a late sensor, configured at every connection when `configure`.
-// Throws sim::Failure on a malformed spec or a device that cannot be opened.
-std::unique_ptr<drivers::Session> open_session(const std::vector<std::string>& specs,
+// The command line's specs parsed, before anything is opened: a malformed spec, or two that name
+// one device, is a UsageError.
+std::vector<drivers::DeviceSpec> parse_specs(const std::vector<std::string>& specs);
+
+// The devices opened at `rate_hz` frames per second, a frame waiting at most `max_latency_s` for
+// a late sensor, configured at every connection when `configure`. Throws sim::Failure on a
+// device that cannot be opened.
+std::unique_ptr<drivers::Session> open_session(const std::vector<drivers::DeviceSpec>& specs,
                                                double rate_hz, double max_latency_s,
                                                bool configure);
 

@@ -10,6 +10,10 @@
 
 #include <unistd.h>
 #include <cerrno>
+#include <csignal>
+#include <cmath>
+#include <cstdlib>
+#include <iomanip>
 #include <cstdio>
 #include <cstring>
 #include <exception>
@@ -17,6 +21,23 @@
 #include <sstream>
 
 namespace takens::cli {
+
+CLI::Validator number_in(double lo, double hi, const std::string& unit, bool above_lo) {
+  std::ostringstream range;
+  range << std::setprecision(12) << "expected " << unit << ", "
+        << (above_lo ? "more than " : "") << lo << (above_lo ? ", up to " : " to ") << hi;
+  const std::string expected = range.str();
+  return CLI::Validator(
+      [lo, hi, above_lo, expected](std::string& text) {
+        const char* begin = text.c_str();
+        char* end = nullptr;
+        const double v = std::strtod(begin, &end);
+        const bool number = end != begin && *end == '\0' && std::isfinite(v);
+        if (number && (above_lo ? v > lo : v >= lo) && v <= hi) return std::string();
+        return expected + " ('" + text + "' is not)";
+      },
+      expected);
+}
 
 std::vector<int> parse_int_list(const std::string& text, const std::string& option) {
   std::vector<int> out;
@@ -54,6 +75,35 @@ std::vector<int> parse_horizons(const std::string& text, int max_frames) {
 bool stderr_is_terminal() {
   return isatty(fileno(stderr)) != 0;
 }
+
+namespace {
+std::atomic<bool> g_stop{false};
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void on_stop_signal(int sig) {
+  g_stop_signal = sig;
+  g_stop.store(true);
+}
+}  // namespace
+
+void install_stop_signals() {
+  struct sigaction sa {};
+  sa.sa_handler = on_stop_signal;
+  sigemptyset(&sa.sa_mask);
+  for (int sig : {SIGINT, SIGTERM, SIGHUP}) sigaction(sig, &sa, nullptr);
+  std::signal(SIGPIPE, SIG_IGN);
+}
+
+bool stop_requested() {
+  return g_stop.load();
+}
+
+const std::atomic<bool>& stop_flag() {
+  return g_stop;
+}
+
+Interrupted::Interrupted()
+    : std::runtime_error(std::string("interrupted by SIG") + sigabbrev_np(g_stop_signal)),
+      signal_(g_stop_signal) {}
 
 }  // namespace takens::cli
 
@@ -135,6 +185,9 @@ int main(int argc, char** argv) {
     return usage_error(one_line(e.what()), sub);
   } catch (const takens::cli::UsageError& e) {
     return usage_error(e.what(), sub);
+  } catch (const takens::cli::Interrupted& e) {
+    std::cerr << "takens: " << e.what() << "; nothing written\n";
+    return 128 + e.signal();
   } catch (const std::exception& e) {
     std::cerr << "takens: error: " << e.what() << "\n";
     return 1;

@@ -13,6 +13,7 @@
 #include <cerrno>
 #include <csignal>
 #include <cstring>
+#include <fstream>
 #include <iomanip>
 #include <ostream>
 #include <sstream>
@@ -85,6 +86,21 @@ void run_gnuplot(const std::string& script) {
   }
   if (!written || !WIFEXITED(status) || WEXITSTATUS(status) != 0)
     throw sim::Failure("--plot: gnuplot failed (its messages are above)");
+}
+
+void check_png(const std::string& path) {
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  static constexpr unsigned char kEnd[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
+  std::ifstream in(path, std::ios::binary);
+  if (!in) throw sim::Failure("--plot: gnuplot wrote no image");
+  std::string head(sizeof kSignature, '\0'), tail(sizeof kEnd, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  in.seekg(-static_cast<std::streamoff>(tail.size()), std::ios::end);
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  if (!in || std::memcmp(head.data(), kSignature, sizeof kSignature) != 0 ||
+      std::memcmp(tail.data(), kEnd, sizeof kEnd) != 0)
+    throw sim::Failure(
+        "--plot: gnuplot's image is cut off or not a PNG (a full disk?); the old file is kept");
 }
 
 // Forecasts at one horizon against the truth, for one site's three axes: the gnuplot script

@@ -28,6 +28,9 @@ void print_json(std::ostream& out, const nlohmann::json& value);
 // Runs gnuplot with `script` on its standard input: no shell, so no quoting of paths beyond the
 // script's own (gnuplot_quote). Throws takens::sim::Failure when gnuplot is missing or fails.
 void run_gnuplot(const std::string& script);
+// Throws takens::sim::Failure unless `path` is a whole PNG (its signature, and the IEND chunk at
+// its end): gnuplot's pngcairo exits 0 on a full disk and leaves the image cut off.
+void check_png(const std::string& path);
 // A gnuplot single-quoted string: 'it''s' for it's.
 std::string gnuplot_quote(const std::string& s);
 

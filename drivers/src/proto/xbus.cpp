@@ -403,10 +403,15 @@ AccelerationPicker::Pick AccelerationPicker::pick(const MtData2& m) {
     if (!first_without_ticks_) first_without_ticks_ = *m.sample_time_fine;
     refuse = *m.sample_time_fine - *first_without_ticks_ >= kRefuseAfterTicks;
   }
+  last_without_ = out.quantity;
   if (!refuse) return out;
   out.action = Action::kRefuse;
-  out.message =
-      out.quantity == AccelQuantity::kFreeAcceleration
+  out.message = refusal_message(out.quantity);
+  return out;
+}
+
+const char* AccelerationPicker::refusal_message(AccelQuantity q) {
+  return q == AccelQuantity::kFreeAcceleration
           ? "the device sends FreeAcceleration (0x4030: earth frame, gravity removed) and no "
             "Acceleration (0x4020): configure Acceleration output (takens record --configure "
             "does; or MT Manager, Device Settings, Output Configuration, Inertial Data, "
@@ -414,7 +419,11 @@ AccelerationPicker::Pick AccelerationPicker::pick(const MtData2& m) {
           : "the device sends AccelerationHR (0x4040) and no Acceleration (0x4020): configure "
             "Acceleration output at the recording rate (takens record --configure does; or MT "
             "Manager, Device Settings, Output Configuration, Inertial Data, Acceleration)";
-  return out;
+}
+
+const char* AccelerationPicker::refusal_at_end() const {
+  if (seen_acceleration_ || without_ == 0) return nullptr;
+  return refusal_message(last_without_);
 }
 
 // --- Encoders ----------------------------------------------------------------------------

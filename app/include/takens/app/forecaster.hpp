@@ -10,6 +10,7 @@
 // next to the model's work; the firmware uses the cores directly.
 #pragma once
 
+#include "takens/batch/delay_embedding.hpp"
 #include "takens/defaults.hpp"
 #include "takens/sim/motion.hpp"
 #include "takens/stream/adaptive_anticipator.hpp"
@@ -138,6 +139,30 @@ inline constexpr int kHostMaxChannels = 96;
 inline constexpr int kHostMaxContext = 1000;
 inline constexpr int kHostMaxColumns = 160;  // context - delays
 inline constexpr int kHostMaxHorizon = 500;
+
+// What is wrong with a window of `context` frames embedded with `delays` delays, naming both;
+// empty when the window gives the 3 delay vectors a fit needs. The batch evaluation's rule.
+inline std::string window_problem(int context, int delays) {
+  if (delays < 0) return "delays: " + std::to_string(delays) + " is negative";
+  if (delay_columns(context, delays) < 3)
+    return std::to_string(delays) + " delays do not fit a context of " + std::to_string(context) +
+           " frames (at most " + std::to_string(context - 3) + ")";
+  return {};
+}
+
+// The same for the host's streaming methods (replay, anticipate, the Python module), which also
+// hold at most kHostMaxColumns delay vectors (context - delays): the capacity said in the
+// options' terms.
+inline std::string stream_window_problem(int context, int delays) {
+  if (std::string p = window_problem(context, delays); !p.empty()) return p;
+  if (const int columns = delay_columns(context, delays); columns > kHostMaxColumns)
+    return "a context of " + std::to_string(context) + " frames with " + std::to_string(delays) +
+           " delays gives " + std::to_string(columns) +
+           " delay vectors (context - delays); the streaming methods take at most " +
+           std::to_string(kHostMaxColumns) + ": use --delays " +
+           std::to_string(context - kHostMaxColumns) + " or more, or a shorter --context";
+  return {};
+}
 
 inline std::unique_ptr<Forecaster> make_host_forecaster(const ForecasterSettings& s) {
   return make_forecaster<kHostMaxChannels, kHostMaxContext, kHostMaxColumns, kHostMaxHorizon>(s);

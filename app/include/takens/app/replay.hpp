@@ -9,8 +9,8 @@
 // frames, then is scored: per target site, the mean squared error over its three axes and the
 // h frames, in (m/s^2)^2. Several logs pool their origins; each is its own stream.
 //
-// Dropped samples (empty cells) are never filled in: a frame with any context site missing
-// restarts the stream (the next origin needs `context` whole frames again; counted as a gap),
+// Dropped samples (empty cells) are never filled in, nor are time jumps (rows more than
+// kReplayMaxStepPeriods apart): a frame with any context site missing, or a jump, restarts the stream (the next origin needs `context` whole frames again; counted as a gap),
 // and an origin whose future holds a dropped sample is not scored (counted). Memory is fixed,
 // whatever the length of the logs: the anticipators, the pending forecasts (O(horizon / stride
 // x horizon x channels), made once), and per method, site and horizon a running sum, a running
@@ -21,12 +21,18 @@
 #include "takens/app/stream_runner.hpp"
 #include "takens/sim/log.hpp"
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
 #include <string>
 #include <vector>
 
 namespace takens::app {
+
+// Rows further apart than this many periods (of the log's rate_hz) are not consecutive: a gap
+// between them, as a dropped sample is. Recorders and converters write the nominal period; half
+// a period more is a frame missing, not jitter.
+inline constexpr double kReplayMaxStepPeriods = 1.5;
 
 // --realtime: a step between rows longer than this is said (ReplaySettings::warn) and not slept.
 inline constexpr double kRealtimeMaxJumpS = 10.0;
@@ -51,6 +57,8 @@ struct ReplaySettings {
   std::function<void(const ReplayResult&)> on_start;
   // Warnings while replaying (a time jump under --realtime); unset: they go to ReplayResult::notes.
   std::function<void(const std::string&)> warn;
+  // Set (by a signal handler, say) to stop before the next row: replay() returns what it scored.
+  const std::atomic<bool>* cancel = nullptr;
 };
 
 struct ReplayResult {
@@ -66,6 +74,13 @@ struct ReplayResult {
   std::int64_t truncated_logs = 0;  // logs whose last line was cut off (skipped)
   std::vector<std::string> notes;   // one line per truncated log, ...
 };
+
+// What is wrong with `options` for `logs` before any is opened (standard input named twice, no
+// horizon or one out of 1..kHostMaxHorizon, a stride or context too small, delays that do not
+// fit the context or the capacity), naming the setting; empty when nothing is. replay() throws
+// it as a sim::Failure; the command line checks it first, as a usage error.
+std::string replay_settings_problem(const std::vector<std::string>& logs,
+                                    const ReplaySettings& options);
 
 // Replays `logs` (all with the same sites), each read once, front to back ("-": standard input,
 // once at most). `sink`, when set, receives each scored origin.

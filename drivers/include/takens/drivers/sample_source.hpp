@@ -58,6 +58,9 @@ class SampleSource {
   // or AccelerationHR: xbus::AccelerationPicker): why, and what to configure. The device must
   // be given up, not reconnected.
   std::optional<std::string> take_refusal();
+  // At the end of the stream: the refusal the device earned so far without reaching its span
+  // (only FreeAcceleration or AccelerationHR came, for less than a second); nullopt otherwise.
+  std::optional<std::string> refusal_at_end() const;
 
   // Totals over every connection.
   std::uint64_t checksum_errors() const;  // bad checksums / CRCs / COBS errors / too long

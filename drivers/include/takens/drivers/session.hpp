@@ -95,6 +95,11 @@ class Session {
   void run(const std::function<void(const Frame&, std::uint64_t arrival_us)>& on_frame,
            const std::function<bool()>& stop, const std::function<void()>& tick);
 
+  // Why a device was refused (it sends no sensor-frame Acceleration: a configuration error, not
+  // an outage), the first one: "SPEC: why"; empty while none was. Set by the readers during
+  // run() and when they end; a recording of such a session is not a log of acceleration.
+  std::string refusal() const;
+
   const AssemblerStats& assembler_stats() const { return assembler_->stats(); }
   std::uint64_t period_us() const { return assembler_->period_us(); }
   // Sums over the devices.
@@ -116,14 +121,16 @@ class Session {
   };
   void post(std::size_t sensor, const TimedSample& s);
   void post_event(std::string text);
+  void refuse(const std::string& why);
   void deliver_events();
 
   SessionSettings settings_;
   std::vector<std::unique_ptr<Device>> devices_;
   std::size_t sensors_ = 0;
   std::optional<FrameAssembler> assembler_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::condition_variable cv_;
+  std::string refusal_;
   std::vector<Queued> queue_;
   std::vector<std::string> events_;
 };

@@ -29,6 +29,10 @@ struct DeviceSpec {
 
 // A malformed spec is an Error (kInvalidArgument) whose message names the spec and the fault.
 Result<DeviceSpec> parse_spec(std::string_view text);
+// Two specs that name one device (the same path, a symbolic link to it, the same character
+// device): a message naming both; empty when every spec is its own device. A device opened twice
+// would split its stream between two readers. Paths that do not exist are compared as written.
+std::string repeated_device(const std::vector<DeviceSpec>& specs);
 const char* protocol_name(Protocol p);
 std::uint32_t default_baud(Protocol p);
 // "witmotion:/dev/pts/3@115200" (+ "=SITE" when site is not empty; no baud for hid).

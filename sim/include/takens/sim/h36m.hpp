@@ -21,8 +21,12 @@ namespace takens::sim {
 // The 0-based ids, among Human3.6M's 32 joints, of the 17 joints kept, in PROTOCOL.md's order.
 const std::vector<int>& h36m_joint_ids();
 
+// The largest position a take holds, mm (100 km): beyond it the squared errors of a forecast
+// overflow, so it is an error naming the frame, not a NaN score.
+inline constexpr double kH36mMaxAbsPositionMm = 1e8;
+
 // Reads one take. Throws Failure ("<file>: <what>") for a missing or corrupt file, a missing
-// dataset, or a shape other than (96, N).
+// dataset, a shape other than (96, N), a value not finite or beyond kH36mMaxAbsPositionMm.
 Motion read_h36m(const std::filesystem::path& file);
 
 // Doubles kept from one read to the next: grown, never shrunk, never zeroed (contents are not

@@ -8,7 +8,7 @@
 // commit() flushes and checks every write: a failed write is an Failure, never a silent loss.
 //
 // refuse_inputs() makes an output that is one of the inputs an Failure: the same file by device
-// and inode, whatever path names it (a symbolic link, "./x", a hard link).
+// and inode, whatever path names it (a symbolic link, "./x", a hard link, a shell redirection).
 //
 // ScratchDir is a private temporary directory (mkdtemp under $TMPDIR or /tmp, mode 0700) for
 // files nobody asked for (gnuplot's data), removed with its contents when it goes.
@@ -45,7 +45,9 @@ class OutputFile {
 };
 
 // Throws Failure "<output>: is also an input (<input>); refusing to overwrite it" when `output`
-// exists and is the same file as one of `inputs` ("-" and paths that do not exist are skipped).
+// exists and is the same file as one of `inputs` (paths that do not exist are skipped). "-" is
+// standard output as the output and standard input as an input, compared when it is a regular
+// file (`-o - >> input`, `- < output`).
 void refuse_inputs(const std::string& output, const std::vector<std::string>& inputs);
 
 class ScratchDir {

@@ -248,6 +248,10 @@ class AccelerationPicker {
   static constexpr std::uint32_t kRefuseAfterMessages = 100;
 
   Pick pick(const MtData2& m);
+  // When the stream ends before the refusal's span: the refusal's message if every message with
+  // acceleration held none of it as Acceleration (a short stream of FreeAcceleration is refused
+  // too, not recorded as nothing); nullptr otherwise.
+  const char* refusal_at_end() const;
   void reset() { *this = AccelerationPicker{}; }
   std::uint64_t recorded() const { return recorded_; }
   std::uint64_t skipped_free() const { return skipped_free_; }  // FreeAcceleration only
@@ -255,8 +259,10 @@ class AccelerationPicker {
   std::uint64_t skipped_gnss() const { return skipped_gnss_; }  // gnss_only messages
 
  private:
+  static const char* refusal_message(AccelQuantity q);
   bool seen_acceleration_ = false;
   std::uint32_t without_ = 0;  // messages with acceleration, none of it Acceleration
+  AccelQuantity last_without_ = AccelQuantity::kNone;  // what the last of them held
   std::optional<std::uint32_t> first_without_ticks_;
   std::uint64_t recorded_ = 0, skipped_free_ = 0, skipped_hr_ = 0, skipped_gnss_ = 0;
 };
