@@ -41,10 +41,18 @@ std::optional<std::string> SampleSource::refusal_at_end() const {
   return std::nullopt;
 }
 
+DecodeDrops SampleSource::drops() const {
+  DecodeDrops d = xbus_drops_;
+  d.unknown_packets = old_drops_.unknown_packets + wit_.stats().unknown_type_headers;
+  d.out_of_range_values = old_drops_.out_of_range_values + (hid_ ? hid_->stats().out_of_range : 0);
+  return d;
+}
+
 void SampleSource::renew() {
   old_bad_ = checksum_errors();
   old_skipped_ = bytes_skipped();
   old_gaps_ = sequence_gaps();
+  old_drops_.unknown_packets += wit_.stats().unknown_type_headers;
   xb_gaps_ = 0;
   wit_ = {};
   wit_has_time_ = false;
@@ -82,7 +90,13 @@ void SampleSource::feed(std::span<const std::uint8_t> in, std::uint64_t arrival_
       while (auto m = xb_.next(in)) {
         if (!m->is(xbus::Mid::kMtData2)) continue;
         xbus::MtData2 v;
-        xbus::decode_mtdata2(m->data, v);
+        const xbus::MtData2Status status = xbus::decode_mtdata2(m->data, v);
+        xbus_drops_.bad_size_items += status.bad_size;
+        xbus_drops_.non_finite_items += status.non_finite;
+        if (status.truncated) {
+          ++xbus_drops_.cut_off_messages;
+          continue;
+        }
         if (v.packet_counter) {
           if (xb_counter_) {
             const auto gap = static_cast<std::uint16_t>(*v.packet_counter - *xb_counter_ - 1);

@@ -232,6 +232,12 @@ void Device::handle(std::span<const std::uint8_t> bytes, std::uint64_t arrival_u
   counters_.checksum_errors = source_.checksum_errors();
   counters_.bytes_skipped = source_.bytes_skipped();
   counters_.sequence_gaps = source_.sequence_gaps();
+  const DecodeDrops d = source_.drops();
+  counters_.bad_size_items = d.bad_size_items;
+  counters_.non_finite_items = d.non_finite_items;
+  counters_.cut_off_messages = d.cut_off_messages;
+  counters_.unknown_packets = d.unknown_packets;
+  counters_.out_of_range_values = d.out_of_range_values;
 }
 
 // The decoded samples through their sensor's clock, into the session's queue.
@@ -457,6 +463,19 @@ std::uint64_t Session::sequence_gaps() const {
 }
 std::uint64_t Session::other_devices() const {
   return sum(devices_, [](const DeviceCounters& c) { return c.other_device.load(); });
+}
+
+DecodeDrops Session::decode_drops() const {
+  DecodeDrops d;
+  d.bad_size_items = sum(devices_, [](const DeviceCounters& c) { return c.bad_size_items.load(); });
+  d.non_finite_items =
+      sum(devices_, [](const DeviceCounters& c) { return c.non_finite_items.load(); });
+  d.cut_off_messages =
+      sum(devices_, [](const DeviceCounters& c) { return c.cut_off_messages.load(); });
+  d.unknown_packets = sum(devices_, [](const DeviceCounters& c) { return c.unknown_packets.load(); });
+  d.out_of_range_values =
+      sum(devices_, [](const DeviceCounters& c) { return c.out_of_range_values.load(); });
+  return d;
 }
 
 std::uint64_t Session::foreign_samples() const {

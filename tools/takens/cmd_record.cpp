@@ -170,6 +170,7 @@ void add_record_command(CLI::App& app) {
     }
     const double secs = static_cast<double>(drivers::host_now_us() - start) * 1e-6;
     const auto& st = session->assembler_stats();
+    const drivers::DecodeDrops drops = session->decode_drops();
     // received = written + late + unused + overflowed + not written, exactly (the assembler
     // drains every sample it was given before run() returns).
     std::fprintf(
@@ -178,7 +179,9 @@ void add_record_command(CLI::App& app) {
         "received, %llu written, %llu missing samples (empty cells), %llu late, %llu unused, "
         "%llu overflowed, %llu not written (output closed), %llu checksum errors, %llu samples "
         "lost by the devices, %llu disconnects, %llu reconnects, %llu reopenings refused "
-        "(another device)\n",
+        "(another device); dropped in decoding: %llu Xbus items of a wrong size, %llu not "
+        "finite, %llu Xbus messages cut off, %llu WitMotion packets of an unknown type, %llu HID "
+        "reports out of the logical range\n",
         live_counters ? "\r\033[K" : "", a->out.c_str(), static_cast<unsigned long long>(rows), S,
         secs, secs > 0 ? static_cast<double>(rows) / secs : 0.0,
         static_cast<unsigned long long>(session->samples()),
@@ -191,7 +194,12 @@ void add_record_command(CLI::App& app) {
         static_cast<unsigned long long>(session->sequence_gaps()),
         static_cast<unsigned long long>(session->disconnects()),
         static_cast<unsigned long long>(session->reconnects()),
-        static_cast<unsigned long long>(session->other_devices()));
+        static_cast<unsigned long long>(session->other_devices()),
+        static_cast<unsigned long long>(drops.bad_size_items),
+        static_cast<unsigned long long>(drops.non_finite_items),
+        static_cast<unsigned long long>(drops.cut_off_messages),
+        static_cast<unsigned long long>(drops.unknown_packets),
+        static_cast<unsigned long long>(drops.out_of_range_values));
     for (const auto& d : session->devices()) {
       if (const auto id = d->identity())
         std::fprintf(stderr,

@@ -84,6 +84,8 @@ FindStatus find_accelerometer(const ReportLayout& layout, AccelerometerLayout& o
     l.axes[a].bit_offset = f.bit_offset + f.bit_size * static_cast<std::uint32_t>(element[a]);
     l.axes[a].bit_size = f.bit_size;
     l.axes[a].is_signed = f.is_signed();
+    l.axes[a].logical_min = f.logical_min;
+    l.axes[a].logical_max = f.logical_max;
     l.axes[a].scale_mps2 = *unit * std::pow(10.0, f.unit_exponent);
   }
   out = l;
@@ -118,6 +120,12 @@ std::optional<AccelSample> AccelerometerDecoder::decode(std::span<const std::uin
     std::uint64_t v = (acc >> (start % 8)) & ((std::uint64_t{1} << ax.bit_size) - 1);
     if (ax.is_signed && ((v >> (ax.bit_size - 1)) & 1u)) v |= ~std::uint64_t{0} << ax.bit_size;
     s.raw[a] = static_cast<std::int64_t>(v);
+    // (A descriptor that gives no range, 0..0, bounds nothing.)
+    const bool ranged = ax.logical_min < ax.logical_max;
+    if (ranged && (s.raw[a] < ax.logical_min || s.raw[a] > ax.logical_max)) {
+      ++stats_.out_of_range;
+      return std::nullopt;
+    }
     s.accel_mps2[a] = static_cast<double>(s.raw[a]) * ax.scale_mps2;
   }
   ++stats_.reports_ok;

@@ -125,8 +125,8 @@ PacketBytes packet(std::uint8_t type, std::array<std::int16_t, 4> w) {
   p[10] = checksum(std::span<const std::uint8_t>(p.data(), 10));
   return p;
 }
-bool decoded_type(std::uint8_t t) {  // an as_*() exists for it
-  return (t >= 0x50 && t <= 0x56) || t == 0x59 || t == 0x5A;
+bool known_type(std::uint8_t t) {  // named by the protocol (type_name()): 0x50 to 0x5A
+  return t >= 0x50 && t <= 0x5A;
 }
 }  // namespace
 
@@ -174,7 +174,12 @@ std::optional<Packet> Decoder::next(std::span<const std::uint8_t>& in) {
       continue;
     }
     if (n_ == 2) {
-      if ((buf_[1] & 0xF0u) != 0x50u) resync();
+      if ((buf_[1] & 0xF0u) != 0x50u) {
+        // 0x55 then a type byte of no 11-byte packet (0x61: a newer sensor's combined packet):
+        // its length is not known, so its bytes are skipped as garbage, and it is counted.
+        ++stats_.unknown_type_headers;
+        resync();
+      }
       continue;
     }
     if (n_ < kPacketSize) continue;
@@ -189,7 +194,7 @@ std::optional<Packet> Decoder::next(std::span<const std::uint8_t>& in) {
     n_ = 0;
     ++stats_.frames_ok;
     ++stats_.frames_by_type[p.type & 0x0Fu];  // the type byte is 0x5X (checked at n_ == 2)
-    if (!decoded_type(p.type)) ++stats_.frames_unknown_type;
+    if (!known_type(p.type)) ++stats_.frames_unknown_type;
     if (skipped_since_ok_) ++stats_.resyncs;
     skipped_since_ok_ = false;
     in = in.subspan(used);

@@ -349,6 +349,9 @@ MtData2Status decode_mtdata2(std::span<const std::uint8_t> data, MtData2& out) {
       case data_id::kAltitudeEllipsoid:
         r = decode_values(id, payload, out.altitude_ellipsoid_m);
         break;
+      case data_id::kPositionEcef:
+        r = decode_values(id, payload, out.position_ecef_m);
+        break;
       case data_id::kVelocityXyz:
         r = decode_values(id, payload, out.velocity_mps);
         break;

@@ -28,6 +28,14 @@
 
 namespace takens::drivers {
 
+struct DecodeDrops {
+  std::uint64_t bad_size_items = 0;      // Xbus
+  std::uint64_t non_finite_items = 0;    // Xbus
+  std::uint64_t cut_off_messages = 0;    // Xbus: an item ran past the message
+  std::uint64_t unknown_packets = 0;     // WitMotion: headers of an unknown packet type
+  std::uint64_t out_of_range_values = 0;  // HID: reports with an axis outside its logical range
+};
+
 struct SourceSample {
   std::size_t sensor = 0;  // the device's own sensor index (0 but for a suit hub)
   TimedSample sample;
@@ -38,7 +46,10 @@ class SampleSource {
   explicit SampleSource(Protocol p) : protocol_(p) {}
 
   // HID: the accelerometer found in the device's report descriptor (before feed()).
-  void set_hid_layout(const hid::AccelerometerLayout& layout) { hid_.emplace(layout); }
+  void set_hid_layout(const hid::AccelerometerLayout& layout) {
+    if (hid_) old_drops_.out_of_range_values += hid_->stats().out_of_range;
+    hid_.emplace(layout);
+  }
   // A new connection: partial messages of the old one are not continued (the counters carry on;
   // a suit hub keeps the sensors its first batch named).
   void renew();
@@ -68,6 +79,11 @@ class SampleSource {
   std::uint64_t sequence_gaps() const;    // samples the device counted but never sent
   // Suit: accelerometer blocks of a site the first batch did not have (not used, counted).
   std::uint64_t unknown_sites() const { return unknown_sites_; }
+  // What the decoders dropped inside good frames, over every connection: Xbus items of a wrong
+  // size, not finite (NaN, inf) or running past their message (the message is then not
+  // recorded: its items may be shifted), WitMotion packet headers of an unknown type, HID
+  // values outside their logical range.
+  DecodeDrops drops() const;
 
  private:
   Protocol protocol_;
@@ -85,6 +101,8 @@ class SampleSource {
   // Totals of decoders replaced at reconnection.
   std::uint64_t old_bad_ = 0, old_skipped_ = 0, old_gaps_ = 0, xb_gaps_ = 0;
   std::uint64_t unknown_sites_ = 0;
+  DecodeDrops xbus_drops_;  // Xbus's (per message status, not decoder stats), all connections
+  DecodeDrops old_drops_;   // WitMotion's and HID's of decoders replaced at reconnection
 };
 
 }  // namespace takens::drivers

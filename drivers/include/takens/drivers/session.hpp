@@ -50,6 +50,9 @@ struct DeviceCounters {
   std::atomic<std::uint64_t> reconnects{0};
   std::atomic<std::uint64_t> other_device{0};     // reopened, but another (or unproven) device
   std::atomic<std::uint64_t> foreign_samples{0};  // from another suit hub at the name: dropped
+  // SampleSource::drops(), copied after every read.
+  std::atomic<std::uint64_t> bad_size_items{0}, non_finite_items{0}, cut_off_messages{0},
+      unknown_packets{0}, out_of_range_values{0};
   std::atomic<bool> connected{false};
 };
 
@@ -110,6 +113,7 @@ class Session {
   std::uint64_t sequence_gaps() const;
   std::uint64_t other_devices() const;    // reopenings refused: another device at the name
   std::uint64_t foreign_samples() const;  // samples of another suit hub, dropped
+  DecodeDrops decode_drops() const;       // what the decoders dropped inside good frames
   const std::vector<std::unique_ptr<Device>>& devices() const { return devices_; }
 
  private:

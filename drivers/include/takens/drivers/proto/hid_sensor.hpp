@@ -44,6 +44,9 @@ struct AxisField {
   std::uint32_t bit_size = 0;
   bool is_signed = false;
   double scale_mps2 = 0.0;  // m/s^2 per count: unit * 10^exponent
+  // The field's Logical Minimum and Maximum: a value outside them is no reading (a sensor's
+  // "invalid" marker, -32768 beside a minimum of -32767), as Android's HID sensor HAL treats it.
+  std::int64_t logical_min = 0, logical_max = 0;
 };
 
 struct AccelerometerLayout {
@@ -75,6 +78,7 @@ struct AccelStats {
   std::uint64_t reports_ok = 0;
   std::uint64_t other_report_id = 0;  // reports of other ids (other sensors, feature replies)
   std::uint64_t too_short = 0;        // the accelerometer's id but fewer bytes than its layout
+  std::uint64_t out_of_range = 0;     // an axis outside its logical range: no sample
 };
 
 class AccelerometerDecoder {

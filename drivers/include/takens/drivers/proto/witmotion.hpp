@@ -110,7 +110,10 @@ struct Stats {
   std::uint64_t bytes_in = 0;             // every byte fed
   std::uint64_t bytes_skipped = 0;        // bytes thrown away: not part of any good packet
   std::uint64_t frames_ok = 0;            // packets with a good checksum (all types)
-  std::uint64_t frames_unknown_type = 0;  // of frames_ok: type not decoded by as_*()
+  std::uint64_t frames_unknown_type = 0;  // of frames_ok: a type the protocol does not name
+  // 0x55 followed by a byte that is no packet type of this protocol (0x61, a newer sensor's
+  // 20-byte packet; or garbage that holds 0x55): skipped, as bytes_skipped.
+  std::uint64_t unknown_type_headers = 0;
   // Of frames_ok, per type: [type - 0x50] (name: type_name()); they sum to frames_ok.
   std::array<std::uint64_t, 16> frames_by_type{};
   std::uint64_t frames(PacketType t) const {

@@ -120,6 +120,7 @@ inline constexpr std::uint16_t kAcceleration = 0x4020;      // sensor frame, gra
 inline constexpr std::uint16_t kFreeAcceleration = 0x4030;  // earth frame, gravity removed
 inline constexpr std::uint16_t kAccelerationHr = 0x4040;    // sensor frame, high rate
 inline constexpr std::uint16_t kAltitudeEllipsoid = 0x5020;
+inline constexpr std::uint16_t kPositionEcef = 0x5030;  // x, y, z in metres, earth-centred
 inline constexpr std::uint16_t kLatLon = 0x5040;
 inline constexpr std::uint16_t kGnssPvtData = 0x7010;  // skipped by name (94 bytes of u-blox PVT)
 inline constexpr std::uint16_t kGnssSatInfo = 0x7020;  // skipped by name
@@ -173,6 +174,7 @@ struct MtData2 {
   std::optional<Values<3>> rate_of_turn_hr_radps;
   std::optional<Values<2>> lat_lon_deg;
   std::optional<Values<1>> altitude_ellipsoid_m;
+  std::optional<Values<3>> position_ecef_m;
   std::optional<Values<3>> velocity_mps;  // VelocityXYZ, in the frame of its bits
   std::optional<Values<3>> delta_v_mps;
   std::optional<Values<3>> magnetic_field_au;  // arbitrary units (normalised to the field)
