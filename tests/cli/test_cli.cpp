@@ -5,6 +5,9 @@
 
 #include <sys/wait.h>
 #include <array>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
 #include <cstdio>
 #include <fstream>
 #include <sstream>
@@ -367,7 +370,7 @@ TEST(CliIssue13, ReplayReadsAPipe) {
   ASSERT_EQ(r.status, 0) << r.err;
   EXPECT_EQ(count_lines(r.out), 1 + 3 * 6);  // robust, zero, cv x (5 sites + all)
   r = takens("replay - - < /dev/null");
-  EXPECT_EQ(r.status, 1);
+  EXPECT_EQ(r.status, 2);  // a usage error, found before standard input is read
 }
 
 // (7) Usage errors exit 2, runtime errors 1, both prefixed "takens:", no binary path.
@@ -457,6 +460,220 @@ TEST(CliIssue17, HdfFiveIsNotLoadedAtStart) {
                "' --sites M5 -o /dev/null");
     EXPECT_EQ(r.status, 0) << r.err;
   }
+}
+
+}  // namespace
+
+namespace {
+
+// Every ordinary file directly in `dir` whose name starts with '.' (OutputFile's temporaries).
+int hidden_files(const std::string& dir) {
+  int n = 0;
+  for (const auto& e : std::filesystem::directory_iterator(dir))
+    n += e.path().filename().string().rfind('.', 0) == 0 ? 1 : 0;
+  return n;
+}
+
+// Standard input and output are compared with every input and output, as named paths are: a
+// log read through `<` is not overwritten, and one appended to through `>>` is not corrupted.
+TEST(CliHardening, StandardInputAndOutputAreComparedWithTheFiles) {
+  const std::string log = walk_log("cli_std_identity");
+  const std::string before = slurp(log);
+  const std::string bvh = testing::TempDir() + "cli_std_identity/walk.bvh";
+  std::filesystem::copy_file(sample(), bvh, std::filesystem::copy_options::overwrite_existing);
+  const std::string bvh_before = slurp(bvh);
+  const std::vector<std::string> cases = {
+      "replay - --predictions '" + log + "' < '" + log + "'",
+      "replay - --plot '" + log + "' < '" + log + "'",
+      "replay '" + log + "' --predictions - >> '" + log + "'",
+      "replay '" + log + "' >> '" + log + "'",
+      "simulate '" + bvh + "' -o - >> '" + bvh + "'",
+  };
+  for (const auto& c : cases) {
+    CliRun r = takens(c);
+    EXPECT_EQ(r.status, 1) << c << ": " << r.err;
+    EXPECT_NE(r.err.find("is also an input"), std::string::npos) << c << ": " << r.err;
+  }
+  EXPECT_EQ(slurp(log), before);
+  EXPECT_EQ(slurp(bvh), bvh_before);
+  // A log through a pipe, or a terminal-like stdin/stdout, is no file to protect.
+  CliRun r = takens("replay - --horizons 5 --format csv < '" + log + "' > /dev/null");
+  EXPECT_EQ(r.status, 0) << r.err;
+  r = takens("replay - --horizons 5 --format csv --predictions /dev/null < '" + log + "'");
+  EXPECT_EQ(r.status, 0) << r.err;
+}
+
+// gnuplot's pngcairo exits 0 on a full disk with the image cut off: the PNG is checked before
+// it replaces the old one (exit 1, old file kept), and a failing gnuplot is an error too.
+TEST(CliHardening, APlotCutOffOrFailedKeepsTheOldFile) {
+  const std::string log = walk_log("cli_plot_cut");
+  const std::string dir = testing::TempDir() + "cli_plot_cut";
+  const std::string png = dir + "/old.png";
+  { std::ofstream(png) << "the user's old picture"; }
+  const std::string bin = dir + "/bin";
+  std::filesystem::create_directories(bin);
+  // A gnuplot that writes the first bytes of a PNG to the script's output and exits 0.
+  {
+    std::ofstream g(bin + "/gnuplot");
+    g << "#!/bin/sh\n"
+         "out=$(sed -n \"s/^set output '\\(.*\\)'$/\\1/p\")\n"
+         "printf '\\211PNG\\r\\n\\032\\n\\000\\000\\000\\rIHDR' > \"$out\"\nexit 0\n";
+  }
+  std::filesystem::permissions(bin + "/gnuplot", std::filesystem::perms::owner_all);
+  CliRun r = takens_env("PATH='" + bin + "':\"$PATH\"",
+                        "replay '" + log + "' --horizons 5 --stride 20 --plot '" + png + "'");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("--plot: gnuplot's image is cut off"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(png), "the user's old picture");
+  { std::ofstream(bin + "/gnuplot") << "#!/bin/sh\ncat > /dev/null\nexit 3\n"; }
+  r = takens_env("PATH='" + bin + "':\"$PATH\"",
+                 "replay '" + log + "' --horizons 5 --stride 20 --plot '" + png + "'");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("gnuplot failed"), std::string::npos) << r.err;
+  EXPECT_EQ(slurp(png), "the user's old picture");
+  EXPECT_EQ(hidden_files(dir), 0);
+}
+
+// SIGINT or SIGTERM in the middle of a replay removes its temporary files (the predictions'
+// beside the target, gnuplot's folder) and exits 130 or 143.
+TEST(CliHardening, AnInterruptedReplayLeavesNoTemporaryFiles) {
+  const std::string log = walk_log("cli_replay_signal");
+  const std::string dir = testing::TempDir() + "cli_replay_signal";
+  const std::string scratch = dir + "/tmp";
+  std::filesystem::create_directories(scratch);
+  for (const auto& [sig, status] : {std::pair{"INT", 130}, std::pair{"TERM", 143}}) {
+    // --realtime paces the log at its 100 Hz: the signal comes in the middle.
+    const std::string cmd = "TMPDIR='" + scratch + "' '" + std::string(TAKENS_BIN) + "' replay '" +
+                            log + "' --realtime --predictions '" + dir + "/p.csv' --plot '" + dir +
+                            "/p.png' 2>/dev/null & pid=\\$!; sleep 1.5; kill -" + sig +
+                            " \\$pid; wait \\$pid";
+    const int st = std::system(("bash -c \"" + cmd + "\"").c_str());
+    EXPECT_TRUE(WIFEXITED(st));
+    EXPECT_EQ(WEXITSTATUS(st), status) << sig;
+    EXPECT_EQ(hidden_files(dir), 0) << sig;
+    EXPECT_TRUE(std::filesystem::is_empty(scratch)) << sig;
+    EXPECT_FALSE(std::filesystem::exists(dir + "/p.csv")) << sig;
+  }
+}
+
+// Readers of whole files are bounded: a device that never ends, or binary data, is an error
+// at once, naming the file (and the line), not memory without bound.
+TEST(CliHardening, EndlessOrBinaryInputsAreRefusedAtOnce) {
+  const std::string dir = testing::TempDir() + "cli_endless";
+  std::filesystem::create_directories(dir);
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"simulate /dev/zero -o '" + dir + "/z.csv'", "/dev/zero:1: a NUL byte"},
+      {"simulate /dev/urandom -o '" + dir + "/u.csv'", "/dev/urandom:"},
+      {"convert xsens-mtw /dev/zero /dev/zero /dev/zero -o '" + dir + "/x.csv'",
+       "/dev/zero:1: a NUL byte"},
+  };
+  for (const auto& [args, says] : cases) {
+    const auto t0 = std::chrono::steady_clock::now();
+    CliRun r = takens(args);
+    const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    EXPECT_EQ(r.status, 1) << args;
+    EXPECT_NE(r.err.find(says), std::string::npos) << args << ": " << r.err;
+    EXPECT_LT(s, 5.0) << args;
+  }
+  // A line of a megabyte with no NUL in it (a text file of one endless line).
+  const std::string wide = dir + "/wide.bvh";
+  { std::ofstream(wide) << std::string((1 << 20) + 10, 'x'); }
+  CliRun r = takens("simulate '" + wide + "' -o '" + dir + "/w.csv'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("wide.bvh:1: line longer than 1048576 bytes"), std::string::npos) << r.err;
+}
+
+// Every numeric option is range-checked while parsing, NaN included, before any file or device
+// is opened: exit 2 with a message naming the option and its range in plain numbers.
+TEST(CliHardening, OutOfRangeOptionsAreUsageErrorsNamingTheOption) {
+  const std::string log = walk_log("cli_ranges");
+  struct Case {
+    std::string args, says;
+  };
+  const std::vector<Case> cases = {
+      {"replay '" + log + "' --stride 0", "--stride: expected frames, 1 to 1000000000"},
+      {"replay '" + log + "' --delays 100000", "--delays: expected delays, 0 to 1000"},
+      {"replay '" + log + "' --context 1000 --delays 10",
+       "a context of 1000 frames with 10 delays gives 990 delay vectors (context - delays); the "
+       "streaming methods take at most 160"},
+      {"replay - -", "standard input ('-') can be read once only"},
+      {"replay '" + log + "' --predictions ''", "--predictions: an empty file name"},
+      {"replay '" + log + "' --plot ''", "--plot: an empty file name"},
+      {"replay '" + log + "' --config M9F9", "--config: unknown site set 'M9'"},
+      {"eval /nowhere --delays 2000000", "--delays: expected delays, 0 to 1000000"},
+      {"eval /nowhere --delays 100000", "100000 delays do not fit a context of 100 frames"},
+      {"eval /nowhere --context 50 --delays 80", "80 delays do not fit a context of 50 frames"},
+  };
+  for (const auto& c : cases) {
+    CliRun r = takens(c.args);
+    EXPECT_EQ(r.status, 2) << c.args << ": " << r.err;
+    EXPECT_EQ(r.err.rfind("takens: " + c.says, 0), 0u) << c.args << ": " << r.err;
+    EXPECT_LT(r.err.size(), 300u) << "no 300-digit range: " << r.err;
+  }
+}
+
+// Replay pools the origins of logs of one rate only, and scores no forecast across a time jump.
+TEST(CliHardening, ReplayRefusesMixedRatesAndTakesAJumpForAGap) {
+  const std::string dir = testing::TempDir() + "cli_rates";
+  std::filesystem::create_directories(dir);
+  const std::string a = dir + "/a100.csv", b = dir + "/b50.csv";
+  ASSERT_EQ(takens("simulate '" + sample() + "' --sites RightHand,Root --rate 100 -o '" + a + "'")
+                .status,
+            0);
+  ASSERT_EQ(takens("simulate '" + sample() + "' --sites RightHand,Root --rate 50 -o '" + b + "'")
+                .status,
+            0);
+  CliRun r = takens("replay '" + a + "' '" + b + "'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("b50.csv: 50"), std::string::npos) << r.err;
+  EXPECT_NE(r.err.find("replay pools logs of one rate"), std::string::npos) << r.err;
+  // The same log with a jump of 100,000 s in the middle: one gap, and fewer origins scored.
+  const std::string jumped = dir + "/jump.csv";
+  {
+    std::ifstream in(a);
+    std::ofstream out(jumped);
+    int data_row = 0;
+    for (std::string line; std::getline(in, line);) {
+      if (!line.empty() && line[0] != '#' && line.rfind("t_s", 0) != 0 && ++data_row > 150) {
+        const auto comma = line.find(',');
+        line = std::to_string(std::stod(line.substr(0, comma)) + 100000.0) + line.substr(comma);
+      }
+      out << line << "\n";
+    }
+  }
+  CliRun plain = takens("replay '" + a + "' --format json --horizons 5");
+  CliRun jump = takens("replay '" + jumped + "' --format json --horizons 5");
+  ASSERT_EQ(plain.status, 0) << plain.err;
+  ASSERT_EQ(jump.status, 0) << jump.err;
+  auto number = [](const std::string& json, const std::string& key) {
+    const auto p = json.find("\"" + key + "\": ");
+    return p == std::string::npos ? -1LL : std::stoll(json.substr(p + key.size() + 4));
+  };
+  EXPECT_EQ(number(plain.out, "gaps"), 0);
+  EXPECT_EQ(number(jump.out, "gaps"), 1);
+  // The origins whose context or future spans the jump: context + 5 - 1 of them fewer.
+  EXPECT_EQ(number(plain.out, "origins_scored") - number(jump.out, "origins_scored"), 100 + 5 - 1)
+      << plain.out << jump.out;
+}
+
+// Convert names the input's line for a value no accelerometer reads (the writer would name the
+// output file).
+TEST(CliHardening, ConvertNamesTheInputLineOfABadValue) {
+  const std::string dir = testing::TempDir() + "cli_convert_line";
+  std::filesystem::create_directories(dir);
+  auto write = [&](const std::string& name, const std::string& acc_x) {
+    std::ofstream f(dir + "/" + name);
+    f << "Acquisition frequency: 100 Hz\nPacketCounter\tAcc_X\tAcc_Y\tAcc_Z\n"
+      << "1\t0\t0\t9.8\n2\t" << acc_x << "\t0\t9.8\n";
+  };
+  write("lb.txt", "1e300");
+  write("lf.txt", "0");
+  write("rf.txt", "0");
+  CliRun r = takens("convert xsens-mtw '" + dir + "/lb.txt' '" + dir + "/lf.txt' '" + dir +
+                    "/rf.txt' -o '" + dir + "/out.csv'");
+  EXPECT_EQ(r.status, 1);
+  EXPECT_NE(r.err.find("lb.txt:4: acceleration '1e300' in column 2 is beyond"), std::string::npos)
+      << r.err;
 }
 
 }  // namespace

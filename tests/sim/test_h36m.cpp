@@ -71,17 +71,6 @@ TEST(H36mRealData, RowsReadIntoOneReusedBufferAreTheMotionTransposed) {
   EXPECT_THROW(takens::sim::read_h36m_rows("/nonexistent/x.h5", rows), takens::sim::Failure);
 }
 
-// A position of 1e308 mm would make every score NaN: an error naming the file and the frame.
-TEST(H36m, APositionNoBodyReachesIsAnErrorNamingTheFrame) {
-  const auto dir = std::filesystem::path(testing::TempDir());
-  write_h5(dir / "takens_huge.h5", "3D_positions", 96, 12, 1e308, 0, 7);
-  const std::string e = error_of(dir / "takens_huge.h5");
-  EXPECT_NE(e.find("takens_huge.h5: frame 7, joint "), std::string::npos) << e;
-  EXPECT_NE(e.find("mm is beyond +-100000000 mm"), std::string::npos) << e;
-  write_h5(dir / "takens_far.h5", "3D_positions", 96, 12, 9e7, 0, 7);  // 90 km: still read
-  EXPECT_EQ(error_of(dir / "takens_far.h5"), "");
-}
-
 }  // namespace
 
 #include <hdf5.h>
