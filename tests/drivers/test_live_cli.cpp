@@ -752,6 +752,16 @@ TEST(LiveCli, AClosedPipeEndsTheLiveCommandsAtOnce) {
     EXPECT_EQ(WEXITSTATUS(st), 0) << cmd << ": " << slurp(err);
     EXPECT_LT(secs, 15.0) << cmd << " ran on after its output was closed";
     EXPECT_EQ(split(slurp(out), '\n').size(), 3u) << cmd;
+    // The summary adds up when the reader went away: what was received and not written is
+    // counted as dropped at the closed output.
+    if (cmd.rfind("record", 0) == 0) {
+      const std::string e = slurp(err);
+      EXPECT_EQ(summary_count(e, "samples received"),
+                summary_count(e, "written") + summary_count(e, "late") +
+                    summary_count(e, "unused") + summary_count(e, "overflowed") +
+                    summary_count(e, "dropped at a closed output"))
+          << e;
+    }
     std::printf("[ figures  ] %s | head -3: ended after %.1f s\n",
                 cmd.substr(0, cmd.find(' ')).c_str(), secs);
   }
@@ -900,28 +910,111 @@ TEST(LiveCli, RecordShowsLiveCountersWhenStderrIsATerminal) {
 TEST(LiveCli, BadSpecsAndAbsentDevicesAreErrors) {
   struct Case {
     std::string spec, message;
+    int status;  // a malformed spec is a usage error (2), a device that is not there 1
   };
   const std::vector<Case> cases = {
-      {"bogus:/dev/ttyUSB0", "unknown protocol 'bogus'"},
-      {"/dev/ttyUSB0", "expected PROTOCOL:PATH[@BAUD][=SITE]"},
-      {"hid:/dev/hidraw0@9600", "a HID device has no baud rate"},
-      {"witmotion:/dev/ttyUSB0@fast", "bad baud rate 'fast'"},
-      {"witmotion:/dev/ttyUSB0=A,B", "one site for a single sensor"},
-      {"witmotion:" + tmp("absent-tty") + "@115200", "No such file or directory"},
-      {"hid:" + tmp("absent-hidraw"), "hid:" + tmp("absent-hidraw") + ": "},
+      {"bogus:/dev/ttyUSB0", "unknown protocol 'bogus'", 2},
+      {"/dev/ttyUSB0", "expected PROTOCOL:PATH[@BAUD][=SITE]", 2},
+      {"hid:/dev/hidraw0@9600", "a HID device has no baud rate", 2},
+      {"witmotion:/dev/ttyUSB0@fast", "bad baud rate 'fast'", 2},
+      {"witmotion:/dev/ttyUSB0=A,B", "one site for a single sensor", 2},
+      {"witmotion:" + tmp("absent-tty") + "@115200", "No such file or directory", 1},
+      {"hid:" + tmp("absent-hidraw"), "hid:" + tmp("absent-hidraw") + ": ", 1},
   };
   for (const auto& c : cases) {
     const std::string err_file = tmp("bad.err");
     Child rec({"record", c.spec, "--seconds", "1", "-o", tmp("bad.csv")}, err_file, tmp("bad.out"));
-    EXPECT_EQ(rec.wait(15s), 1) << c.spec;
+    EXPECT_EQ(rec.wait(15s), c.status) << c.spec;
     const std::string err = slurp(err_file);
     EXPECT_NE(err.find(c.message), std::string::npos) << c.spec << ": " << err;
   }
   // An option of the paper's method given to the robust one is an error, not ignored.
   Child ant({"anticipate", "witmotion:" + tmp("absent-tty"), "--no-clamp", "--seconds", "1"},
             tmp("bad_ant.err"), tmp("bad_ant.out"));
-  EXPECT_EQ(ant.wait(15s), 1);
+  EXPECT_EQ(ant.wait(15s), 2);
   EXPECT_NE(slurp(tmp("bad_ant.err")).find("--no-clamp applies to --method paper"),
             std::string::npos)
       << slurp(tmp("bad_ant.err"));
+}
+
+// Every option of the live commands is range-checked (NaN and negatives included) before any
+// device is opened: the devices here do not exist, so a check made after opening would say so
+// and exit 1; each is a usage error (exit 2) naming the option.
+TEST(LiveCli, OptionsAreCheckedBeforeAnyDeviceIsOpened) {
+  const std::string absent = "witmotion:" + tmp("absent-tty");
+  struct Case {
+    std::vector<std::string> args;
+    std::string says;
+  };
+  const std::vector<Case> cases = {
+      {{"record", absent, "--seconds", "-1", "-o", tmp("o.csv")}, "--seconds: expected seconds"},
+      {{"record", absent, "--seconds", "nan", "-o", tmp("o.csv")}, "--seconds: expected seconds"},
+      {{"record", absent, "--rate", "20000", "-o", tmp("o.csv")}, "--rate: expected Hz"},
+      {{"record", absent, "--max-latency", "-1", "-o", tmp("o.csv")}, "--max-latency: expected"},
+      {{"anticipate", absent, "--seconds", "nan"}, "--seconds: expected seconds"},
+      {{"anticipate", absent, "--horizon", "0"}, "--horizon: expected frames, 1 to 500"},
+      {{"anticipate", absent, "--rate", "0"}, "--rate: expected Hz, more than 0"},
+      {{"anticipate", absent, "--refit", "0"}, "--refit: expected frames, 1 to"},
+      {{"anticipate", absent, "--config", "M9F9"}, "--config: unknown site set 'M9'"},
+      {{"anticipate", absent, "--context", "50", "--delays", "80"}, "80 delays do not fit"},
+      {{"fake-device", "--protocol", "suit", "--speed", "0", m5_log()}, "--speed: expected"},
+      {{"fake-device", "--protocol", "suit", "--delay", "-1", m5_log()}, "--delay: expected"},
+      {{"fake-device", "--protocol", "suit", "--delay", "nan", m5_log()}, "--delay: expected"},
+      {{"fake-device", "--protocol", "suit", "--linger", "-1", m5_log()}, "--linger: expected"},
+  };
+  for (const auto& c : cases) {
+    Child child(c.args, tmp("opt.err"), tmp("opt.out"));
+    EXPECT_EQ(child.wait(10s), 2) << c.args[0] << " " << c.says;
+    const std::string err = slurp(tmp("opt.err"));
+    EXPECT_EQ(err.rfind("takens: ", 0), 0u) << err;
+    EXPECT_NE(err.find(c.says), std::string::npos) << err;
+  }
+}
+
+// One device given twice (its pseudo-terminal and a link to it) would split its stream
+// between two readers: refused by device number before it is opened.
+TEST(LiveCli, OneDeviceGivenTwiceIsRefused) {
+  Child fake({"fake-device", "--protocol", "witmotion", "--loop", "--sites", "Root", m5_log()},
+             tmp("twice_fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("twice_fake.err"));
+  const std::string pty = split(lines[0], '\t').at(0);
+  const std::string link = tmp("twice_link");
+  fs::remove(link);
+  fs::create_symlink(pty, link);
+  Child rec({"record", "witmotion:" + pty + "=A", "witmotion:" + link + "=B", "--seconds", "1",
+             "-o", tmp("twice.csv")},
+            tmp("twice.err"), tmp("twice.out"));
+  EXPECT_EQ(rec.wait(10s), 2);
+  EXPECT_NE(slurp(tmp("twice.err")).find("are one device"), std::string::npos)
+      << slurp(tmp("twice.err"));
+  fs::remove(link);
+}
+
+// record -o writes a temporary file beside the log and renames it at the end (SIGHUP too): the
+// old file is whole until then, nothing is left beside it, and the device read is no output.
+TEST(LiveCli, RecordReplacesItsOutputOnlyWhenItEnds) {
+  Child fake({"fake-device", "--protocol", "suit", "--loop", m5_log()}, tmp("atomic_fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("atomic_fake.err"));
+  const std::string pty = split(lines[0], '\t').at(0), spec = split(lines[0], '\t').at(1);
+  const std::string dir = tmp("atomic_dir");
+  fs::create_directories(dir);
+  const std::string out = dir + "/rec.csv";
+  { std::ofstream(out) << "the user's old log\n"; }
+  Child rec({"record", spec, "-o", out}, tmp("atomic.err"), tmp("atomic.out"));
+  std::this_thread::sleep_for(1500ms);
+  EXPECT_EQ(slurp(out), "the user's old log\n") << "replaced before the recording ended";
+  rec.signal(SIGHUP);
+  ASSERT_EQ(rec.wait(10s), 0) << slurp(tmp("atomic.err"));
+  const auto got = takens::sim::read_log(out);
+  EXPECT_GE(got.samples(), 50);
+  int others = 0;
+  for (const auto& e : fs::directory_iterator(dir)) others += e.path() != out ? 1 : 0;
+  EXPECT_EQ(others, 0) << "a temporary file was left beside the log";
+  Child self({"record", spec, "--seconds", "1", "-o", pty}, tmp("atomic_self.err"),
+             tmp("atomic_self.out"));
+  EXPECT_EQ(self.wait(10s), 2);
+  EXPECT_NE(slurp(tmp("atomic_self.err")).find("is also an input"), std::string::npos)
+      << slurp(tmp("atomic_self.err"));
 }

@@ -319,3 +319,25 @@ TEST(HidSensor, ConstantAxesInVendorCollectionAreNotRead) {
   ASSERT_EQ(hid::parse_report_descriptor(data, l).status, hid::ParseStatus::kOk);
   EXPECT_EQ(hid::find_accelerometer(l, a), hid::FindStatus::kNotSensorData);
 }
+
+namespace {
+
+// A value outside the field's logical range is no reading (-32768 where the minimum is -32767:
+// a sensor's invalid marker, which would read as -3213 m/s^2): counted, not decoded.
+TEST(HidSensor, AValueOutsideTheLogicalRangeIsInvalid) {
+  hid::AccelerometerLayout a;
+  a.report_size = 6;
+  for (std::uint32_t i = 0; i < 3; ++i)
+    a.axes[i] = {16 * i, 16, true, 9.80665 / 100, -32767, 32767};
+  hid::AccelerometerDecoder dec(a);
+  const std::vector<std::uint8_t> invalid = {0x00, 0x80, 0x10, 0x00, 0x20, 0x00};
+  EXPECT_FALSE(dec.decode(invalid));
+  EXPECT_EQ(dec.stats().out_of_range, 1u);
+  const std::vector<std::uint8_t> valid = {0x01, 0x80, 0x10, 0x00, 0x20, 0x00};  // -32767
+  const auto s = dec.decode(valid);
+  ASSERT_TRUE(s);
+  EXPECT_EQ(s->raw[0], -32767);
+  EXPECT_EQ(dec.stats().reports_ok, 1u);
+}
+
+}  // namespace

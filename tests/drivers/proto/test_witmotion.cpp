@@ -348,3 +348,27 @@ TEST(WitMotion, EncodersRoundTripToTheProtocolsQuantisation) {
   EXPECT_EQ(p[0].word(1), -32768);
   EXPECT_EQ(d.stats().bad_checksum, 0u);
 }
+
+namespace {
+
+// GPS position and speed (0x57, 0x58) are packet types the protocol names: not unknown. A
+// header of a type outside 0x50..0x5F (0x61, a newer sensor's 20-byte packet) is counted.
+TEST(WitmotionDecoder, NamedTypesAreKnownAndUnknownHeadersCounted) {
+  std::vector<std::uint8_t> bytes;
+  for (std::uint8_t type : {0x57, 0x58}) {
+    std::array<std::uint8_t, 11> p{0x55, type, 1, 2, 3, 4, 5, 6, 7, 8, 0};
+    p[10] = wm::checksum(std::span<const std::uint8_t>(p.data(), 10));
+    bytes.insert(bytes.end(), p.begin(), p.end());
+  }
+  const std::vector<std::uint8_t> other = {0x55, 0x61, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0, 0};
+  bytes.insert(bytes.end(), other.begin(), other.end());
+  wm::Decoder d;
+  std::span<const std::uint8_t> in(bytes);
+  int packets = 0;
+  while (d.next(in)) ++packets;
+  EXPECT_EQ(packets, 2);
+  EXPECT_EQ(d.stats().frames_unknown_type, 0u);
+  EXPECT_EQ(d.stats().unknown_type_headers, 1u);
+}
+
+}  // namespace

@@ -16,6 +16,7 @@
 
 #include "data_path.hpp"
 #include "takens/drivers/proto/xbus.hpp"
+#include "takens/drivers/sample_source.hpp"
 #include "takens/drivers/proto/xbus_config.hpp"
 #include "test_util.hpp"
 
@@ -1019,4 +1020,76 @@ TEST(XbusAccelerationPicker, HighRateBesideAccelerationRecordsOnlyAcceleration) 
   EXPECT_EQ(n, 100);
   EXPECT_NE(std::string(p.message).find("AccelerationHR (0x4040)"), std::string::npos);
   EXPECT_FALSE(p.has_time);
+}
+
+// A short stream of FreeAcceleration only (a real capture: 100 messages over 0.91 s) ends before
+// the refusal's one second: refused at its end all the same, never taken for nothing to record.
+TEST(XbusAccelerationPicker, AShortFreeAccelerationStreamIsRefusedAtItsEnd) {
+  xb::AccelerationPicker picker;
+  EXPECT_EQ(picker.refusal_at_end(), nullptr);  // nothing came: nothing to refuse
+  for (std::uint32_t k = 0; k < 100; ++k) {
+    std::vector<std::uint8_t> d;
+    put_item(d, xb::data_id::kSampleTimeFine, be32(1000 + 91 * k));  // 0.9 s in all
+    put_item(d, xb::data_id::kFreeAcceleration, f32x3(0.1f, 0.2f, 0.3f));
+    xb::MtData2 m;
+    ASSERT_TRUE(xb::decode_mtdata2(d, m).ok());
+    ASSERT_EQ(picker.pick(m).action, xb::AccelerationPicker::Action::kSkip);
+  }
+  ASSERT_NE(picker.refusal_at_end(), nullptr);
+  EXPECT_NE(std::string(picker.refusal_at_end()).find("FreeAcceleration (0x4030"),
+            std::string::npos);
+  // One Acceleration among them and the device is fine.
+  std::vector<std::uint8_t> d;
+  put_item(d, xb::data_id::kAcceleration, f32x3(0.0f, 0.0f, 9.8f));
+  xb::MtData2 m;
+  ASSERT_TRUE(xb::decode_mtdata2(d, m).ok());
+  EXPECT_EQ(picker.pick(m).action, xb::AccelerationPicker::Action::kRecord);
+  EXPECT_EQ(picker.refusal_at_end(), nullptr);
+}
+
+// What the decoder drops inside a good message is counted by the sample source: a NaN in
+// Acceleration, an item of the wrong size (12 -> 8 bytes), and an item running past its message,
+// whose message is then not recorded at all (its Acceleration, read before, included).
+TEST(XbusSampleSource, DroppedItemsAreCountedAndACutOffMessageIsNotRecorded) {
+  auto message = [](const std::vector<std::uint8_t>& data) {
+    std::vector<std::uint8_t> out(data.size() + 8);
+    out.resize(xb::encode_message(static_cast<std::uint8_t>(xb::Mid::kMtData2), data, out));
+    return out;
+  };
+  std::vector<std::uint8_t> stream;
+  auto add = [&](const std::vector<std::uint8_t>& data) {
+    const auto m = message(data);
+    stream.insert(stream.end(), m.begin(), m.end());
+  };
+  std::vector<std::uint8_t> good;
+  put_item(good, xb::data_id::kAcceleration, f32x3(0.0f, 0.0f, 9.8f));
+  add(good);
+  std::vector<std::uint8_t> nan;
+  put_item(nan, xb::data_id::kAcceleration, f32x3(0.0f, std::nanf(""), 9.8f));
+  add(nan);
+  std::vector<std::uint8_t> short_item;
+  auto eight = f32x3(0.0f, 0.0f, 9.8f);
+  eight.resize(8);
+  put_item(short_item, xb::data_id::kAcceleration, eight);
+  add(short_item);
+  std::vector<std::uint8_t> cut = good;
+  put_item(cut, xb::data_id::kRateOfTurn, f32x3(1, 2, 3));
+  cut.resize(cut.size() - 4);  // the item says 12 bytes, 8 follow
+  add(cut);
+  std::vector<std::uint8_t> ecef;
+  put_item(ecef, xb::data_id::kPositionEcef, f32x3(4.0e6f, 1.0e5f, 4.9e6f));
+  xb::MtData2 decoded;
+  const auto st = xb::decode_mtdata2(ecef, decoded);
+  EXPECT_EQ(st.unknown, 0u);
+  ASSERT_TRUE(decoded.position_ecef_m);
+  EXPECT_FLOAT_EQ(static_cast<float>(decoded.position_ecef_m->v[0]), 4.0e6f);
+
+  takens::drivers::SampleSource src(takens::drivers::Protocol::kXbus);
+  std::vector<takens::drivers::SourceSample> out;
+  src.feed(stream, 0, out);
+  EXPECT_EQ(out.size(), 1u);  // the good message only
+  const auto drops = src.drops();
+  EXPECT_EQ(drops.non_finite_items, 1u);
+  EXPECT_EQ(drops.bad_size_items, 1u);
+  EXPECT_EQ(drops.cut_off_messages, 1u);
 }
