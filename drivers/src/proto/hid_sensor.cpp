@@ -120,8 +120,10 @@ std::optional<AccelSample> AccelerometerDecoder::decode(std::span<const std::uin
     std::uint64_t v = (acc >> (start % 8)) & ((std::uint64_t{1} << ax.bit_size) - 1);
     if (ax.is_signed && ((v >> (ax.bit_size - 1)) & 1u)) v |= ~std::uint64_t{0} << ax.bit_size;
     s.raw[a] = static_cast<std::int64_t>(v);
-    // (A descriptor that gives no range, 0..0, bounds nothing.)
-    const bool ranged = ax.logical_min < ax.logical_max;
+    // A range bounds only when it is one: not 0..0 (none given), nor a signed range ending below
+    // zero (the AMD SFH descriptor declares X and Y with Logical Maximum 0xFFFFFFFF, read as -1).
+    const bool ranged =
+        ax.logical_min < ax.logical_max && (ax.logical_min >= 0 || ax.logical_max > 0);
     if (ranged && (s.raw[a] < ax.logical_min || s.raw[a] > ax.logical_max)) {
       ++stats_.out_of_range;
       return std::nullopt;

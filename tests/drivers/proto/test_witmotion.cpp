@@ -155,7 +155,7 @@ TEST(WitMotion, InterleavedPacketTypesAreDecodedAndCountedByName) {
   EXPECT_EQ(st.frames(wm::PacketType::kGpsAccuracy), 1u);
   EXPECT_EQ(st.frames(wm::PacketType::kGpsPosition), 1u);
   EXPECT_EQ(st.frames_by_type[0xF], 1u);
-  EXPECT_EQ(st.frames_unknown_type, 2u);  // 0x57 and 0x5F
+  EXPECT_EQ(st.frames_unknown_type, 1u);  // 0x5F (0x57, GPS position, is a named type)
   std::uint64_t sum = 0;
   for (auto n : st.frames_by_type) sum += n;
   EXPECT_EQ(sum, st.frames_ok);
