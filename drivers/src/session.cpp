@@ -472,7 +472,8 @@ DecodeDrops Session::decode_drops() const {
       sum(devices_, [](const DeviceCounters& c) { return c.non_finite_items.load(); });
   d.cut_off_messages =
       sum(devices_, [](const DeviceCounters& c) { return c.cut_off_messages.load(); });
-  d.unknown_packets = sum(devices_, [](const DeviceCounters& c) { return c.unknown_packets.load(); });
+  d.unknown_packets =
+      sum(devices_, [](const DeviceCounters& c) { return c.unknown_packets.load(); });
   d.out_of_range_values =
       sum(devices_, [](const DeviceCounters& c) { return c.out_of_range_values.load(); });
   return d;

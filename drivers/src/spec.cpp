@@ -12,7 +12,8 @@ std::string repeated_device(const std::vector<DeviceSpec>& specs) {
   // it), its file otherwise, its path as written when it cannot be seen (a USB port path).
   auto same = [](const DeviceSpec& a, const DeviceSpec& b) {
     if (a.usb != b.usb) return false;
-    struct stat sa {}, sb {};
+    struct stat sa {
+    }, sb{};
     if (a.usb || ::stat(a.path.c_str(), &sa) != 0 || ::stat(b.path.c_str(), &sb) != 0)
       return a.path == b.path;
     if (S_ISCHR(sa.st_mode) && S_ISCHR(sb.st_mode)) return sa.st_rdev == sb.st_rdev;

@@ -352,7 +352,8 @@ double infer_scale(const BvhSkeleton& skeleton, int up, const std::string& name)
   }
   const double height = hi - lo;
   if (!(height > 0.0))
-    throw Failure(name + ": cannot infer the length unit of a skeleton with no height: pass a scale");
+    throw Failure(name +
+                  ": cannot infer the length unit of a skeleton with no height: pass a scale");
   static constexpr std::array<double, 5> kUnits{1.0, 0.01, 0.001, 0.0254, kCmuBvhUnitMetres};
   double best = kUnits[0];
   for (double unit : kUnits)
@@ -389,7 +390,7 @@ int BvhMotion::site_index(const std::string& site) const {
   std::string list;
   for (const auto& n : motion.joint_names) list += (list.empty() ? "" : ", ") + n;
   throw Failure("'" + site + "' is not a site or joint of " + motion.source +
-              " (sites: Root, RightHand, LeftHand, RightFoot, LeftFoot; joints: " + list + ")");
+                " (sites: Root, RightHand, LeftHand, RightFoot, LeftFoot; joints: " + list + ")");
 }
 
 Motion select_sites(const BvhMotion& bvh, const std::vector<std::string>& sites) {

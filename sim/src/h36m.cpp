@@ -121,12 +121,12 @@ std::size_t read_h36m_rows(const std::filesystem::path& file, RowBuffer& rows) {
   // by frame, as a bad cell of a log is.
   if (!(all.abs() <= kH36mMaxAbsPositionMm).all())
     for (std::size_t i = 0; i < rows.size(); ++i)
-    if (!(std::abs(rows.data()[i]) <= kH36mMaxAbsPositionMm))
-      throw Failure(where + "frame " + std::to_string(i % frames) + ", joint " +
-                    h36m_joint_names()[i / frames / 3] + ": position " +
-                    std::to_string(rows.data()[i]) + " mm is beyond +-" +
-                    std::to_string(static_cast<long long>(kH36mMaxAbsPositionMm)) +
-                    " mm (not a body's motion)");
+      if (!(std::abs(rows.data()[i]) <= kH36mMaxAbsPositionMm))
+        throw Failure(where + "frame " + std::to_string(i % frames) + ", joint " +
+                      h36m_joint_names()[i / frames / 3] + ": position " +
+                      std::to_string(rows.data()[i]) + " mm is beyond +-" +
+                      std::to_string(static_cast<long long>(kH36mMaxAbsPositionMm)) +
+                      " mm (not a body's motion)");
   return frames;
 }
 

@@ -171,10 +171,10 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
   const Eigen::Index S = static_cast<Eigen::Index>(w.header.sites.size());
   if (accel.size() != 3 * S || present.size() != S)
     throw Failure(w.name + ": row of " + std::to_string(accel.size()) + " values and " +
-                std::to_string(present.size()) + " flags for " + std::to_string(S) + " sites");
+                  std::to_string(present.size()) + " flags for " + std::to_string(S) + " sites");
   if (!std::isfinite(t_s) || !(t_s > w.last_t))
     throw Failure(w.name + ": timestamp " + std::to_string(t_s) + " s is not after the previous " +
-                std::to_string(w.last_t) + " s");
+                  std::to_string(w.last_t) + " s");
   w.line.clear();
   append_number(w.line, t_s, 0);
   for (Eigen::Index s = 0; s < S; ++s) {
@@ -186,11 +186,11 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
       const double v = accel(3 * s + k);
       if (!std::isfinite(v))
         throw Failure(w.name + ": non-finite value for present site " + w.header.sites[s] +
-                    " at t = " + std::to_string(t_s) + " s");
+                      " at t = " + std::to_string(t_s) + " s");
       if (!(std::abs(v) <= kLogMaxAbsAccel))
         throw Failure(w.name + ": acceleration " + std::to_string(v) + " m/s^2 of site " +
-                    w.header.sites[s] + " at t = " + std::to_string(t_s) + " s is beyond +-" +
-                    std::to_string(static_cast<long long>(kLogMaxAbsAccel)));
+                      w.header.sites[s] + " at t = " + std::to_string(t_s) + " s is beyond +-" +
+                      std::to_string(static_cast<long long>(kLogMaxAbsAccel)));
       w.line += ',';
       append_number(w.line, v, w.options.precision);
     }
@@ -208,7 +208,7 @@ void LogWriter::write(double t_s, const Eigen::Ref<const Eigen::VectorXd>& accel
   const Eigen::Index S = static_cast<Eigen::Index>(w.header.sites.size());
   if (accel.size() != 3 * S)
     throw Failure(w.name + ": row of " + std::to_string(accel.size()) + " values for " +
-                std::to_string(S) + " sites");
+                  std::to_string(S) + " sites");
   for (Eigen::Index s = 0; s < S; ++s)
     w.present(s) =
         !(std::isnan(accel(3 * s)) || std::isnan(accel(3 * s + 1)) || std::isnan(accel(3 * s + 2)));
@@ -232,8 +232,8 @@ void LogWriter::close() {
 // vectors have their size.
 
 namespace {
-constexpr std::size_t kReadChunk = 1 << 20;     // bytes per read
-constexpr std::size_t kQuoteChars = 40;         // of a bad cell, in an error message
+constexpr std::size_t kReadChunk = 1 << 20;  // bytes per read
+constexpr std::size_t kQuoteChars = 40;      // of a bad cell, in an error message
 
 // A cell quoted in an error message: one line, at most kQuoteChars characters.
 std::string quote(std::string_view s) {
@@ -271,7 +271,8 @@ struct LogReader::Impl {
     throw Failure(name + ":" + std::to_string(std::max(line_no, 1)) + ": " + what);
   }
   [[noreturn]] void fail(std::size_t column, const std::string& what) const {
-    throw Failure(name + ":" + std::to_string(line_no) + ":" + std::to_string(column) + ": " + what);
+    throw Failure(name + ":" + std::to_string(line_no) + ":" + std::to_string(column) + ": " +
+                  what);
   }
   // Moves the unread bytes to the front and reads more after them; false at the end of input.
   bool fill() {
@@ -570,8 +571,8 @@ void write_log(const std::string& path, const AccelerometerLog& log,
   if (log.accel.rows() != 3 * S || log.accel.cols() != log.t_s.size() || log.present.rows() != S ||
       log.present.cols() != log.t_s.size())
     throw Failure(path + ": log of inconsistent shape (" + std::to_string(log.accel.rows()) + "x" +
-                std::to_string(log.accel.cols()) + " values, " + std::to_string(S) + " sites, " +
-                std::to_string(log.t_s.size()) + " timestamps)");
+                  std::to_string(log.accel.cols()) + " values, " + std::to_string(S) + " sites, " +
+                  std::to_string(log.t_s.size()) + " timestamps)");
   // Into a temporary file renamed into place when whole: a failure leaves the old file as it was.
   OutputFile file(path);
   {

@@ -99,12 +99,13 @@ void OutputFile::commit() {
   errno = 0;
   f.out->flush();
   if (!*f.out)
-    throw Failure(name + ": write failed" + (errno ? std::string(": ") + std::strerror(errno) : ""));
+    throw Failure(name + ": write failed" +
+                  (errno ? std::string(": ") + std::strerror(errno) : ""));
   if (f.out == &f.file) {
     f.file.close();
     if (f.file.fail())
       throw Failure(name + ": write failed on close" +
-                  (errno ? std::string(": ") + std::strerror(errno) : ""));
+                    (errno ? std::string(": ") + std::strerror(errno) : ""));
   }
   if (!f.temp.empty() && ::rename(f.temp.c_str(), f.path.c_str()) != 0)
     throw Failure(name + ": cannot rename " + f.temp + " into place: " + std::strerror(errno));

@@ -24,8 +24,8 @@ std::string read_text_file(const std::string& path, const char* what) {
   if (::fstat(fd, &st) == 0 && S_ISDIR(st.st_mode)) throw Failure(path + ": is a folder");
   constexpr std::size_t kChunk = std::size_t{1} << 20;
   std::string text;
-  int line = 1;                 // of the byte at line_start
-  std::size_t line_start = 0;   // offset of the current line's first byte
+  int line = 1;                // of the byte at line_start
+  std::size_t line_start = 0;  // offset of the current line's first byte
   for (;;) {
     const std::size_t old = text.size();
     if (old >= kMaxTextFileBytes)

@@ -154,7 +154,7 @@ AccelerometerLog align_mtw(const std::string& lower_back, const std::string& lef
   for (int k = 1; k < 3; ++k) {
     if (s[k].rate_hz != s[0].rate_hz)
       throw Failure(s[k].path + ": acquisition frequency " + std::to_string(s[k].rate_hz) +
-                  " Hz differs from " + s[0].path + "'s " + std::to_string(s[0].rate_hz) + " Hz");
+                    " Hz differs from " + s[0].path + "'s " + std::to_string(s[0].rate_hz) + " Hz");
     // Counters are unwrapped from each file's first value: bring them into one 16-bit turn.
     const std::int64_t d = s[k].counter.front() - s[0].counter.front();
     const std::int64_t shift = d > kCounterWrap / 2    ? -kCounterWrap

@@ -6,9 +6,9 @@
 #include <sys/wait.h>
 #include <array>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <filesystem>
-#include <cstdio>
 #include <fstream>
 #include <sstream>
 #include <string>
@@ -617,12 +617,12 @@ TEST(CliHardening, ReplayRefusesMixedRatesAndTakesAJumpForAGap) {
   const std::string dir = testing::TempDir() + "cli_rates";
   std::filesystem::create_directories(dir);
   const std::string a = dir + "/a100.csv", b = dir + "/b50.csv";
-  ASSERT_EQ(takens("simulate '" + sample() + "' --sites RightHand,Root --rate 100 -o '" + a + "'")
-                .status,
-            0);
-  ASSERT_EQ(takens("simulate '" + sample() + "' --sites RightHand,Root --rate 50 -o '" + b + "'")
-                .status,
-            0);
+  ASSERT_EQ(
+      takens("simulate '" + sample() + "' --sites RightHand,Root --rate 100 -o '" + a + "'").status,
+      0);
+  ASSERT_EQ(
+      takens("simulate '" + sample() + "' --sites RightHand,Root --rate 50 -o '" + b + "'").status,
+      0);
   CliRun r = takens("replay '" + a + "' '" + b + "'");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("b50.csv: 50"), std::string::npos) << r.err;

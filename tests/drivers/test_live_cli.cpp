@@ -576,8 +576,8 @@ TEST(LiveCli, FakeDeviceLinkReplacesOnlyItsOwnStaleLinks) {
   const std::string stale = tmp("link_stale");
   fs::create_symlink("/dev/pts/987654", stale);
   const std::string err3 = tmp("link_stale.err");
-  Child taken({"fake-device", "--protocol", "suit", "--link", stale, "--seconds", "0.2",
-               "--linger", "0", log},
+  Child taken({"fake-device", "--protocol", "suit", "--link", stale, "--seconds", "0.2", "--linger",
+               "0", log},
               err3, tmp("link_stale.out"));
   EXPECT_EQ(taken.wait(10s), 0) << slurp(err3);
   EXPECT_FALSE(fs::exists(fs::symlink_status(stale)));

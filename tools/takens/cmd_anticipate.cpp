@@ -153,7 +153,8 @@ void add_anticipate_command(CLI::App& app) {
     const app::StreamMethod method = app::parse_stream_method(a->method);
     if (!a->clamp && method != app::StreamMethod::kPaper)
       throw UsageError("--no-clamp applies to --method paper (the robust method always clamps)");
-    const app::SiteSelection config = usage_checked("--config", [&] { return app::parse_site_config(a->config); });
+    const app::SiteSelection config =
+        usage_checked("--config", [&] { return app::parse_site_config(a->config); });
     if (const std::string p = app::stream_window_problem(a->context, a->delays); !p.empty())
       throw UsageError(p);
 

@@ -171,8 +171,8 @@ void add_record_command(CLI::App& app) {
     const double secs = static_cast<double>(drivers::host_now_us() - start) * 1e-6;
     const auto& st = session->assembler_stats();
     const drivers::DecodeDrops drops = session->decode_drops();
-    // received = written + late + unused + overflowed + dropped at a closed output, exactly (the assembler
-    // drains every sample it was given before run() returns).
+    // received = written + late + unused + overflowed + dropped at a closed output, exactly (the
+    // assembler drains every sample it was given before run() returns).
     std::fprintf(
         stderr,
         "%stakens: wrote %s: %llu rows of %zu sites in %.1f s (%.1f rows/s), %llu samples "

@@ -22,12 +22,13 @@ std::vector<td::DeviceSpec> parse_specs(const std::vector<std::string>& specs) {
     if (!p) throw UsageError(p.error().message);
     parsed.push_back(std::move(*p));
   }
-  if (const std::string twice = td::repeated_device(parsed); !twice.empty()) throw UsageError(twice);
+  if (const std::string twice = td::repeated_device(parsed); !twice.empty())
+    throw UsageError(twice);
   return parsed;
 }
 
-std::unique_ptr<td::Session> open_session(const std::vector<td::DeviceSpec>& parsed,
-                                          double rate_hz, double max_latency_s, bool configure) {
+std::unique_ptr<td::Session> open_session(const std::vector<td::DeviceSpec>& parsed, double rate_hz,
+                                          double max_latency_s, bool configure) {
   td::SessionSettings so;
   so.rate_hz = rate_hz;
   so.max_latency_us = static_cast<std::uint32_t>(max_latency_s * 1e6);

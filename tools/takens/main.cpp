@@ -10,13 +10,13 @@
 
 #include <unistd.h>
 #include <cerrno>
-#include <csignal>
 #include <cmath>
-#include <cstdlib>
-#include <iomanip>
+#include <csignal>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <exception>
+#include <iomanip>
 #include <iostream>
 #include <sstream>
 
@@ -24,8 +24,8 @@ namespace takens::cli {
 
 CLI::Validator number_in(double lo, double hi, const std::string& unit, bool above_lo) {
   std::ostringstream range;
-  range << std::setprecision(12) << "expected " << unit << ", "
-        << (above_lo ? "more than " : "") << lo << (above_lo ? ", up to " : " to ") << hi;
+  range << std::setprecision(12) << "expected " << unit << ", " << (above_lo ? "more than " : "")
+        << lo << (above_lo ? ", up to " : " to ") << hi;
   const std::string expected = range.str();
   return CLI::Validator(
       [lo, hi, above_lo, expected](std::string& text) {
@@ -178,7 +178,7 @@ int main(int argc, char** argv) {
     if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {
       if (errno == EPIPE || takens::cli::stdout_closed()) return 0;
       throw takens::sim::Failure(std::string("standard output: write failed: ") +
-                               std::strerror(errno ? errno : EIO));
+                                 std::strerror(errno ? errno : EIO));
     }
   } catch (const CLI::ParseError& e) {
     if (e.get_exit_code() == 0) return app.exit(e);  // --help, --version

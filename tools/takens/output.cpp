@@ -62,7 +62,7 @@ void run_gnuplot(const std::string& script) {
   if (err != 0) {
     ::close(fds[1]);
     throw sim::Failure(std::string("--plot: cannot run gnuplot (is it installed?): ") +
-                     std::strerror(err));
+                       std::strerror(err));
   }
   // gnuplot dying early must be an error here, not a SIGPIPE that ends takens.
   struct sigaction ignore {
@@ -90,7 +90,8 @@ void run_gnuplot(const std::string& script) {
 
 void check_png(const std::string& path) {
   static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
-  static constexpr unsigned char kEnd[12] = {0, 0, 0, 0, 'I', 'E', 'N', 'D', 0xae, 0x42, 0x60, 0x82};
+  static constexpr unsigned char kEnd[12] = {0,   0,   0,    0,    'I',  'E',
+                                             'N', 'D', 0xae, 0x42, 0x60, 0x82};
   std::ifstream in(path, std::ios::binary);
   if (!in) throw sim::Failure("--plot: gnuplot wrote no image");
   std::string head(sizeof kSignature, '\0'), tail(sizeof kEnd, '\0');

@@ -415,13 +415,13 @@ AccelerationPicker::Pick AccelerationPicker::pick(const MtData2& m) {
 
 const char* AccelerationPicker::refusal_message(AccelQuantity q) {
   return q == AccelQuantity::kFreeAcceleration
-          ? "the device sends FreeAcceleration (0x4030: earth frame, gravity removed) and no "
-            "Acceleration (0x4020): configure Acceleration output (takens record --configure "
-            "does; or MT Manager, Device Settings, Output Configuration, Inertial Data, "
-            "Acceleration); a log with frame 'sensor' never holds free acceleration"
-          : "the device sends AccelerationHR (0x4040) and no Acceleration (0x4020): configure "
-            "Acceleration output at the recording rate (takens record --configure does; or MT "
-            "Manager, Device Settings, Output Configuration, Inertial Data, Acceleration)";
+             ? "the device sends FreeAcceleration (0x4030: earth frame, gravity removed) and no "
+               "Acceleration (0x4020): configure Acceleration output (takens record --configure "
+               "does; or MT Manager, Device Settings, Output Configuration, Inertial Data, "
+               "Acceleration); a log with frame 'sensor' never holds free acceleration"
+             : "the device sends AccelerationHR (0x4040) and no Acceleration (0x4020): configure "
+               "Acceleration output at the recording rate (takens record --configure does; or MT "
+               "Manager, Device Settings, Output Configuration, Inertial Data, Acceleration)";
 }
 
 const char* AccelerationPicker::refusal_at_end() const {

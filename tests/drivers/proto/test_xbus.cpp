@@ -16,8 +16,8 @@
 
 #include "data_path.hpp"
 #include "takens/drivers/proto/xbus.hpp"
-#include "takens/drivers/sample_source.hpp"
 #include "takens/drivers/proto/xbus_config.hpp"
+#include "takens/drivers/sample_source.hpp"
 #include "test_util.hpp"
 
 namespace xb = takens::drivers::xbus;

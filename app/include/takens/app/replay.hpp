@@ -10,12 +10,13 @@
 // h frames, in (m/s^2)^2. Several logs pool their origins; each is its own stream.
 //
 // Dropped samples (empty cells) are never filled in, nor are time jumps (rows more than
-// kReplayMaxStepPeriods apart): a frame with any context site missing, or a jump, restarts the stream (the next origin needs `context` whole frames again; counted as a gap),
-// and an origin whose future holds a dropped sample is not scored (counted). Memory is fixed,
-// whatever the length of the logs: the anticipators, the pending forecasts (O(horizon / stride
-// x horizon x channels), made once), and per method, site and horizon a running sum, a running
-// worst ratio to zero-order hold (exact) and a MedianHistogram: the medians are within
-// MedianHistogram::kRelativeError (0.049 %) of the exact ones (median_histogram.hpp).
+// kReplayMaxStepPeriods apart): a frame with any context site missing, or a jump, restarts the
+// stream (the next origin needs `context` whole frames again; counted as a gap), and an origin
+// whose future holds a dropped sample is not scored (counted). Memory is fixed, whatever the length
+// of the logs: the anticipators, the pending forecasts (O(horizon / stride x horizon x channels),
+// made once), and per method, site and horizon a running sum, a running worst ratio to zero-order
+// hold (exact) and a MedianHistogram: the medians are within MedianHistogram::kRelativeError (0.049
+// %) of the exact ones (median_histogram.hpp).
 #pragma once
 
 #include "takens/app/stream_runner.hpp"

@@ -29,10 +29,10 @@
 namespace takens::drivers {
 
 struct DecodeDrops {
-  std::uint64_t bad_size_items = 0;      // Xbus
-  std::uint64_t non_finite_items = 0;    // Xbus
-  std::uint64_t cut_off_messages = 0;    // Xbus: an item ran past the message
-  std::uint64_t unknown_packets = 0;     // WitMotion: headers of an unknown packet type
+  std::uint64_t bad_size_items = 0;       // Xbus
+  std::uint64_t non_finite_items = 0;     // Xbus
+  std::uint64_t cut_off_messages = 0;     // Xbus: an item ran past the message
+  std::uint64_t unknown_packets = 0;      // WitMotion: headers of an unknown packet type
   std::uint64_t out_of_range_values = 0;  // HID: reports with an axis outside its logical range
 };
 
