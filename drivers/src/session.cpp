@@ -198,6 +198,7 @@ void Device::handle(std::span<const std::uint8_t> bytes, std::uint64_t arrival_u
   counters_.bytes += bytes.size();
   source_.feed(bytes, arrival_us, decoded_);
   if (const auto why = source_.take_refusal()) {
+    session_.refuse(spec_.text + ": " + *why);
     session_.post_event(spec_.text + ": " + *why + "; device given up");
     link_.close();
     counters_.connected = false;
@@ -231,6 +232,12 @@ void Device::handle(std::span<const std::uint8_t> bytes, std::uint64_t arrival_u
   counters_.checksum_errors = source_.checksum_errors();
   counters_.bytes_skipped = source_.bytes_skipped();
   counters_.sequence_gaps = source_.sequence_gaps();
+  const DecodeDrops d = source_.drops();
+  counters_.bad_size_items = d.bad_size_items;
+  counters_.non_finite_items = d.non_finite_items;
+  counters_.cut_off_messages = d.cut_off_messages;
+  counters_.unknown_packets = d.unknown_packets;
+  counters_.out_of_range_values = d.out_of_range_values;
 }
 
 // The decoded samples through their sensor's clock, into the session's queue.
@@ -301,6 +308,7 @@ void Device::loop() {
   }
   link_.close();
   release(true);
+  if (const auto why = source_.refusal_at_end()) session_.refuse(spec_.text + ": " + *why);
 }
 
 // --- the session -------------------------------------------------------------------------
@@ -309,8 +317,10 @@ Result<std::unique_ptr<Session>> Session::open(const std::vector<DeviceSpec>& sp
                                                const SessionSettings& settings) {
   auto bad = [](const std::string& what) { return Error{Errc::kInvalidArgument, 0, what}; };
   if (specs.empty()) return bad("no device given");
-  if (!(settings.rate_hz > 0) || settings.rate_hz > 10000)
-    return bad("--rate: expected a rate in Hz, 0 < rate <= 10000");
+  if (const std::string twice = repeated_device(specs); !twice.empty()) return bad(twice);
+  if (!(settings.rate_hz > 0) || settings.rate_hz > kMaxRateHz)
+    return bad("--rate: expected a rate in Hz, 0 < rate <= " +
+               std::to_string(static_cast<int>(kMaxRateHz)));
   std::unique_ptr<Session> s(new Session(settings));
   for (const auto& spec : specs) {
     s->devices_.push_back(std::make_unique<Device>(spec, *s));
@@ -357,6 +367,16 @@ void Session::post(std::size_t sensor, const TimedSample& s) {
     queue_.push_back({sensor, s});
   }
   cv_.notify_one();
+}
+
+void Session::refuse(const std::string& why) {
+  std::lock_guard<std::mutex> lk(mutex_);
+  if (refusal_.empty()) refusal_ = why;
+}
+
+std::string Session::refusal() const {
+  std::lock_guard<std::mutex> lk(mutex_);
+  return refusal_;
 }
 
 void Session::post_event(std::string text) {
@@ -443,6 +463,20 @@ std::uint64_t Session::sequence_gaps() const {
 }
 std::uint64_t Session::other_devices() const {
   return sum(devices_, [](const DeviceCounters& c) { return c.other_device.load(); });
+}
+
+DecodeDrops Session::decode_drops() const {
+  DecodeDrops d;
+  d.bad_size_items = sum(devices_, [](const DeviceCounters& c) { return c.bad_size_items.load(); });
+  d.non_finite_items =
+      sum(devices_, [](const DeviceCounters& c) { return c.non_finite_items.load(); });
+  d.cut_off_messages =
+      sum(devices_, [](const DeviceCounters& c) { return c.cut_off_messages.load(); });
+  d.unknown_packets =
+      sum(devices_, [](const DeviceCounters& c) { return c.unknown_packets.load(); });
+  d.out_of_range_values =
+      sum(devices_, [](const DeviceCounters& c) { return c.out_of_range_values.load(); });
+  return d;
 }
 
 std::uint64_t Session::foreign_samples() const {

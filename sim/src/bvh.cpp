@@ -1,6 +1,8 @@
 // BVH reader: see bvh.hpp.
 #include "takens/sim/bvh.hpp"
 
+#include "takens/sim/text_file.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cctype>
@@ -350,7 +352,8 @@ double infer_scale(const BvhSkeleton& skeleton, int up, const std::string& name)
   }
   const double height = hi - lo;
   if (!(height > 0.0))
-    throw Failure(name + ": cannot infer the length unit of a skeleton with no height: pass a scale");
+    throw Failure(name +
+                  ": cannot infer the length unit of a skeleton with no height: pass a scale");
   static constexpr std::array<double, 5> kUnits{1.0, 0.01, 0.001, 0.0254, kCmuBvhUnitMetres};
   double best = kUnits[0];
   for (double unit : kUnits)
@@ -387,7 +390,7 @@ int BvhMotion::site_index(const std::string& site) const {
   std::string list;
   for (const auto& n : motion.joint_names) list += (list.empty() ? "" : ", ") + n;
   throw Failure("'" + site + "' is not a site or joint of " + motion.source +
-              " (sites: Root, RightHand, LeftHand, RightFoot, LeftFoot; joints: " + list + ")");
+                " (sites: Root, RightHand, LeftHand, RightFoot, LeftFoot; joints: " + list + ")");
 }
 
 Motion select_sites(const BvhMotion& bvh, const std::vector<std::string>& sites) {
@@ -495,12 +498,7 @@ BvhMotion parse_bvh(std::string_view text, const std::string& name, const BvhSet
 }
 
 BvhMotion read_bvh(const std::string& path, const BvhSettings& options) {
-  std::ifstream in(path, std::ios::binary);
-  if (!in) throw Failure(path + ": cannot open BVH file");
-  std::ostringstream buffer;
-  buffer << in.rdbuf();
-  if (in.bad()) throw Failure(path + ": read error");
-  return parse_bvh(buffer.str(), path, options);
+  return parse_bvh(read_text_file(path, "BVH file"), path, options);
 }
 
 }  // namespace takens::sim

@@ -5,6 +5,7 @@
 #include "print_mpjpe.hpp"
 
 #include "takens/app/eval.hpp"
+#include "takens/app/forecaster.hpp"
 #include "takens/app/mpjpe.hpp"
 #include "takens/app/prior.hpp"
 #include "takens/sim/output_file.hpp"
@@ -19,6 +20,9 @@
 
 namespace takens::cli {
 namespace {
+
+// --context: a window of a million frames is hours of motion capture.
+constexpr double kMaxEvalContext = 1000000;
 
 struct EvalArgs {
   std::string dir;
@@ -202,11 +206,11 @@ void add_eval_command(CLI::App& app) {
   cmd->add_option("--plot", args->plot,
                   "h36m-mpjpe: draw MPJPE against horizon, one line per method (PNG)");
   cmd->add_option("--context", args->context, "frames the model sees")
-      ->check(CLI::Range(3, 1000000))
+      ->check(number_in(3, kMaxEvalContext, "frames"))
       ->capture_default_str();
   cmd->add_option("--delays", args->delays,
                   "delays d of the embedding (0, plain DMD, with --reconstruct only)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(number_in(0, kMaxEvalContext, "delays"))
       ->capture_default_str();
   cmd->add_option("--horizons", args->horizons, "forecast horizons in frames, comma-separated")
       ->capture_default_str();
@@ -254,6 +258,8 @@ void add_eval_command(CLI::App& app) {
     app::EvalSettings o;
     o.context = args->context;
     o.delays = args->delays;
+    if (const std::string p = app::window_problem(o.context, o.delays); !p.empty())
+      throw UsageError(p);
     o.horizons = parse_horizons(args->horizons, o.chunk_extra);
     o.method = app::parse_method(args->method);
     if (o.delays == 0 && !args->reconstruct &&

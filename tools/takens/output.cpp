@@ -89,15 +89,26 @@ void run_gnuplot(const std::string& script) {
     throw sim::Failure("--plot: gnuplot failed (its messages are above)");
 }
 
-void commit_drawn_png(sim::OutputFile& png, const std::string& drawn) {
-  std::ifstream in(drawn, std::ios::binary);
+void check_png(const std::string& path) {
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+  static constexpr unsigned char kEnd[12] = {0,   0,   0,    0,    'I',  'E',
+                                             'N', 'D', 0xae, 0x42, 0x60, 0x82};
+  std::ifstream in(path, std::ios::binary);
   if (!in) throw sim::Failure("--plot: gnuplot wrote no image");
-  const std::string bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  static const std::string kPngMagic = "\x89PNG\r\n\x1a\n";
-  if (bytes.size() <= kPngMagic.size() || bytes.compare(0, kPngMagic.size(), kPngMagic) != 0)
-    throw sim::Failure("--plot: gnuplot's image is empty or not a PNG (" +
-                       std::to_string(bytes.size()) + " bytes); " + png.path() + " left as it was");
-  png.stream() << bytes;
+  std::string head(sizeof kSignature, '\0'), tail(sizeof kEnd, '\0');
+  in.read(head.data(), static_cast<std::streamsize>(head.size()));
+  in.seekg(-static_cast<std::streamoff>(tail.size()), std::ios::end);
+  in.read(tail.data(), static_cast<std::streamsize>(tail.size()));
+  if (!in || std::memcmp(head.data(), kSignature, sizeof kSignature) != 0 ||
+      std::memcmp(tail.data(), kEnd, sizeof kEnd) != 0)
+    throw sim::Failure(
+        "--plot: gnuplot's image is cut off or not a PNG (a full disk?); the old file is kept");
+}
+
+void commit_drawn_png(sim::OutputFile& png, const std::string& drawn) {
+  check_png(drawn);
+  std::ifstream in(drawn, std::ios::binary);
+  png.stream() << in.rdbuf();
   png.commit();
 }
 

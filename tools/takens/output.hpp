@@ -32,8 +32,11 @@ void print_json(std::ostream& out, const nlohmann::json& value);
 // Runs gnuplot with `script` on its standard input: no shell, so no quoting of paths beyond the
 // script's own (gnuplot_quote). Throws takens::sim::Failure when gnuplot is missing or fails.
 void run_gnuplot(const std::string& script);
-// The PNG gnuplot drew at `drawn` into `png`, committed: an image that is missing, empty or not
-// a PNG (a full disk, gnuplot's own failure) is a Failure and `png`'s old file is kept.
+// Throws takens::sim::Failure unless `path` is a whole PNG (its signature, and the IEND chunk at
+// its end): gnuplot's pngcairo exits 0 on a full disk and leaves the image cut off.
+void check_png(const std::string& path);
+// The PNG gnuplot drew at `drawn` (check_png) copied into `png` and committed; else a Failure
+// and `png`'s old file is kept.
 void commit_drawn_png(sim::OutputFile& png, const std::string& drawn);
 // A gnuplot single-quoted string: 'it''s' for it's.
 std::string gnuplot_quote(const std::string& s);

@@ -50,6 +50,9 @@ struct DeviceCounters {
   std::atomic<std::uint64_t> reconnects{0};
   std::atomic<std::uint64_t> other_device{0};     // reopened, but another (or unproven) device
   std::atomic<std::uint64_t> foreign_samples{0};  // from another suit hub at the name: dropped
+  // SampleSource::drops(), copied after every read.
+  std::atomic<std::uint64_t> bad_size_items{0}, non_finite_items{0}, cut_off_messages{0},
+      unknown_packets{0}, out_of_range_values{0};
   std::atomic<bool> connected{false};
 };
 
@@ -95,6 +98,11 @@ class Session {
   void run(const std::function<void(const Frame&, std::uint64_t arrival_us)>& on_frame,
            const std::function<bool()>& stop, const std::function<void()>& tick);
 
+  // Why a device was refused (it sends no sensor-frame Acceleration: a configuration error, not
+  // an outage), the first one: "SPEC: why"; empty while none was. Set by the readers during
+  // run() and when they end; a recording of such a session is not a log of acceleration.
+  std::string refusal() const;
+
   const AssemblerStats& assembler_stats() const { return assembler_->stats(); }
   std::uint64_t period_us() const { return assembler_->period_us(); }
   // Sums over the devices.
@@ -105,6 +113,7 @@ class Session {
   std::uint64_t sequence_gaps() const;
   std::uint64_t other_devices() const;    // reopenings refused: another device at the name
   std::uint64_t foreign_samples() const;  // samples of another suit hub, dropped
+  DecodeDrops decode_drops() const;       // what the decoders dropped inside good frames
   const std::vector<std::unique_ptr<Device>>& devices() const { return devices_; }
 
  private:
@@ -116,14 +125,16 @@ class Session {
   };
   void post(std::size_t sensor, const TimedSample& s);
   void post_event(std::string text);
+  void refuse(const std::string& why);
   void deliver_events();
 
   SessionSettings settings_;
   std::vector<std::unique_ptr<Device>> devices_;
   std::size_t sensors_ = 0;
   std::optional<FrameAssembler> assembler_;
-  std::mutex mutex_;
+  mutable std::mutex mutex_;
   std::condition_variable cv_;
+  std::string refusal_;
   std::vector<Queued> queue_;
   std::vector<std::string> events_;
 };

@@ -120,6 +120,7 @@ inline constexpr std::uint16_t kAcceleration = 0x4020;      // sensor frame, gra
 inline constexpr std::uint16_t kFreeAcceleration = 0x4030;  // earth frame, gravity removed
 inline constexpr std::uint16_t kAccelerationHr = 0x4040;    // sensor frame, high rate
 inline constexpr std::uint16_t kAltitudeEllipsoid = 0x5020;
+inline constexpr std::uint16_t kPositionEcef = 0x5030;  // x, y, z in metres, earth-centred
 inline constexpr std::uint16_t kLatLon = 0x5040;
 inline constexpr std::uint16_t kGnssPvtData = 0x7010;  // skipped by name (94 bytes of u-blox PVT)
 inline constexpr std::uint16_t kGnssSatInfo = 0x7020;  // skipped by name
@@ -173,6 +174,7 @@ struct MtData2 {
   std::optional<Values<3>> rate_of_turn_hr_radps;
   std::optional<Values<2>> lat_lon_deg;
   std::optional<Values<1>> altitude_ellipsoid_m;
+  std::optional<Values<3>> position_ecef_m;
   std::optional<Values<3>> velocity_mps;  // VelocityXYZ, in the frame of its bits
   std::optional<Values<3>> delta_v_mps;
   std::optional<Values<3>> magnetic_field_au;  // arbitrary units (normalised to the field)
@@ -248,6 +250,10 @@ class AccelerationPicker {
   static constexpr std::uint32_t kRefuseAfterMessages = 100;
 
   Pick pick(const MtData2& m);
+  // When the stream ends before the refusal's span: the refusal's message if every message with
+  // acceleration held none of it as Acceleration (a short stream of FreeAcceleration is refused
+  // too, not recorded as nothing); nullptr otherwise.
+  const char* refusal_at_end() const;
   void reset() { *this = AccelerationPicker{}; }
   std::uint64_t recorded() const { return recorded_; }
   std::uint64_t skipped_free() const { return skipped_free_; }  // FreeAcceleration only
@@ -255,8 +261,10 @@ class AccelerationPicker {
   std::uint64_t skipped_gnss() const { return skipped_gnss_; }  // gnss_only messages
 
  private:
+  static const char* refusal_message(AccelQuantity q);
   bool seen_acceleration_ = false;
   std::uint32_t without_ = 0;  // messages with acceleration, none of it Acceleration
+  AccelQuantity last_without_ = AccelQuantity::kNone;  // what the last of them held
   std::optional<std::uint32_t> first_without_ticks_;
   std::uint64_t recorded_ = 0, skipped_free_ = 0, skipped_hr_ = 0, skipped_gnss_ = 0;
 };
