@@ -4,6 +4,7 @@
 find_package(Threads REQUIRED)
 add_library(takens_app STATIC
   src/eval.cpp
+  src/eval_check.cpp
   src/replay.cpp
   src/stream_runner.cpp
 )

@@ -1,61 +1,51 @@
-"""Builds the `takens` Python package: the pybind11 module takens._takens over the C++ core
-(lib/, header-only), takens::sim and takens::app (sim/src, app/src, compiled in), with Eigen and HDF5 from pkg-config.
-Install offline: pip install --no-build-isolation ./python (from the repository's root)."""
-import glob
+"""The takens wheel's build: setuptools (pyproject.toml's backend) asks the project's CMake to
+build the extension takens._takens (python/CMakeLists.txt, the one build of it) and packs the
+file with python/takens/. The version and description are the project() line's in the top
+CMakeLists.txt. Offline, with Debian's packages (scripts/setup.sh):
+
+    pip install --no-build-isolation ./python
+    python3 -m build --wheel --no-isolation python
+
+Environment: CMAKE_ARGS, more arguments for CMake's configure step (e.g. a compiler launcher);
+CMAKE_BUILD_PARALLEL_LEVEL, compile jobs (default 2, the project's machine).
+"""
 import os
+import pathlib
+import re
 import shlex
 import subprocess
+import sys
 
-from pybind11.setup_helpers import ParallelCompile, Pybind11Extension
-from setuptools import setup
+import pybind11
+from setuptools import Extension, setup
+from setuptools.command.build_ext import build_ext
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-# TAKENS_BUILD_JOBS compile jobs (default 2, the project's machine).
-ParallelCompile("TAKENS_BUILD_JOBS", default=2).install()
-
-
-def pkg_config(*args):
-    out = subprocess.run(["pkg-config", *args], check=True, capture_output=True, text=True).stdout
-    return shlex.split(out)
+ROOT = pathlib.Path(__file__).resolve().parent.parent
+PROJECT = re.search(r'project\(takens VERSION (\S+).*?DESCRIPTION "([^"]+)"',
+                    (ROOT / "CMakeLists.txt").read_text(), re.S)
 
 
-cflags = pkg_config("--cflags", "eigen3", "hdf5")
-# TAKENS_SIM_LIBRARY, TAKENS_APP_LIBRARY: libtakens_sim.a and libtakens_app.a already built
-# (position-independent, as CMake builds them) to link instead of compiling sim/src and app/src
-# again (the CMake build's takens_python target does this).
-# TAKENS_PY_BUILD_DIR: where setuptools' build/ and egg-info go (default: python/build).
-sim_library = os.environ.get("TAKENS_SIM_LIBRARY", "")
-app_library = os.environ.get("TAKENS_APP_LIBRARY", "")
-build_dir = os.environ.get("TAKENS_PY_BUILD_DIR", os.path.join(ROOT, "python", "build"))
-sim_sources = [] if sim_library else sorted(glob.glob(os.path.join(ROOT, "sim", "src", "*.cpp")))
-app_sources = [] if app_library else sorted(glob.glob(os.path.join(ROOT, "app", "src", "*.cpp")))
-headers = sorted(glob.glob(os.path.join(ROOT, d, "include", "**", "*.hpp"), recursive=True)
-                 for d in ("lib", "sim", "app"))
-headers = [h for group in headers for h in group]
-libs = pkg_config("--libs", "hdf5")
-ext = Pybind11Extension(
-    "takens._takens",
-    sources=[os.path.join(ROOT, "python", "src", "module.cpp")] + app_sources + sim_sources,
-    depends=headers,
-    include_dirs=[os.path.join(ROOT, d, "include") for d in ("lib", "sim", "app")]
-    + [f[2:] for f in cflags if f.startswith("-I")],
-    library_dirs=[f[2:] for f in libs if f.startswith("-L")],
-    libraries=[f[2:] for f in libs if f.startswith("-l")],
-    cxx_std=20,
-    # -g0: Debian's Python builds with -g; debug info here only slows the build.
-    extra_compile_args=["-O2", "-g0"],
-    # app before sim: a static library's symbols are taken only by what is linked before it.
-    extra_objects=[lib for lib in (app_library, sim_library) if lib],
-    extra_link_args=["-pthread"],
-)
+class CMakeBuild(build_ext):
+    """Configures the project with only the libraries and the module, builds the module into the
+    folder setuptools packs."""
 
-setup(
-    name="takens",
-    version="0.1.0",
-    description="Short-term anticipation of human body motion by DMD with delays",
-    packages=["takens"],
-    ext_modules=[ext],
-    install_requires=["numpy"],
-    python_requires=">=3.9",
-    options={"build": {"build_base": build_dir}, "egg_info": {"egg_base": build_dir}},
-)
+    def build_extension(self, ext):
+        target = pathlib.Path(self.get_ext_fullpath(ext.name)).resolve()
+        build = pathlib.Path(self.build_temp).resolve() / "cmake"
+        subprocess.run(["cmake", "-S", str(ROOT), "-B", str(build), "-DCMAKE_BUILD_TYPE=Release",
+                        f"-DTAKENS_PYTHON={sys.executable}",
+                        f"-DTAKENS_PYTHON_MODULE_DIR={target.parent}",
+                        f"-Dpybind11_DIR={pybind11.get_cmake_dir()}",
+                        "-DTAKENS_BUILD_PYTHON=ON", "-DTAKENS_BUILD_TOOLS=OFF",
+                        "-DTAKENS_BUILD_TESTS=OFF", "-DTAKENS_BUILD_BENCH=OFF",
+                        "-DTAKENS_BUILD_DRIVERS=OFF", "-DTAKENS_INSTALL=OFF",
+                        *shlex.split(os.environ.get("CMAKE_ARGS", ""))], check=True)
+        subprocess.run(["cmake", "--build", str(build), "--target", "takens_python_module",
+                        "--parallel", os.environ.get("CMAKE_BUILD_PARALLEL_LEVEL", "2")],
+                       check=True)
+        if not target.is_file():
+            raise RuntimeError(f"CMake did not write {target}")
+
+
+setup(version=PROJECT.group(1), description=PROJECT.group(2),
+      ext_modules=[Extension("takens._takens", sources=[])], cmdclass={"build_ext": CMakeBuild})

@@ -8,8 +8,9 @@ packages=(
   libserialport-dev libhidapi-dev libusb-1.0-0-dev umockdev libumockdev-dev
   libhidapi-hidraw0 libhidapi-libusb0  # both dlopened at run time (drivers/src/io/hid_device.cpp)
   gnuplot-nox python3 python3-numpy python3-h5py
-  # the Python module (python/): built offline with Debian's pybind11 and setuptools, tested with pytest
+  # the Python module (python/): built offline by CMake under setuptools, with Debian's pybind11, tested with pytest
   python3-dev python3-venv python3-setuptools python3-pybind11 pybind11-dev python3-pytest python3-matplotlib
+  python3-build  # the wheel: python3 -m build --wheel --no-isolation python
   clang clang-format
   nlohmann-json3-dev liblo-dev  # takens::sinks: the live view's JSON, OSC (issue 16)
   chromium liblo-tools          # its tests: the page in a headless browser; oscdump

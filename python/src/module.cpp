@@ -1,26 +1,39 @@
-// takens._takens: the pybind11 module behind the `takens` Python package (python/takens).
+// takens._takens: the pybind11 module that is the `takens` Python package's API (python/takens
+// re-exports it; python/takens/_takens.pyi is its typed stub).
 //
 // numpy in and out, arrays shaped (frames, channels): a C-contiguous (frames, channels) array is
 // exactly the channels x frames column-major matrix the C++ core takes, so windows and forecasts
-// cross without reordering (one copy into the dtype asked for). Errors: bad sizes, non-finite
-// input and bad options raise ValueError with the core's message; I/O and format errors of the
-// sim library (takens::sim::Failure) raise ValueError too, with its "file:line:column: problem".
+// cross without reordering (one copy into the dtype computed in, when the caller's differs).
+// Every call that computes releases the GIL while it does; an Anticipator serialises its own
+// calls with a mutex, so threads may share one. Defaults and capacities come from the C++ side
+// (takens/defaults.hpp, app/forecaster.hpp, app/eval.hpp) and are written into the docstrings.
+// Errors: TypeError for a wrong type or dtype, FileNotFoundError for a missing file, ValueError
+// naming the argument and its range for a bad value, ValueError with the core's message for
+// input the core refuses (NaN, a malformed log: takens::sim::Failure, "file:line:column: ...").
+#include "takens/app/eval.hpp"
+#include "takens/app/eval_check.hpp"
+#include "takens/app/forecaster.hpp"
 #include "takens/batch/adaptive_dmdd.hpp"
 #include "takens/batch/dmd.hpp"
 #include "takens/batch/dmd_snapshots.hpp"
 #include "takens/batch/robust_dmdd.hpp"
-#include "takens/app/forecaster.hpp"
+#include "takens/defaults.hpp"
 #include "takens/sim/log.hpp"
-#include "takens/app/eval.hpp"
-#include "takens/app/replay.hpp"
 
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
+#include <pybind11/stl/filesystem.h>
 
-#include <cmath>
+#include <cerrno>
+#include <cstring>
+#include <deque>
+#include <filesystem>
 #include <memory>
+#include <mutex>
+#include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace py = pybind11;
@@ -32,67 +45,7 @@ namespace {
 template <typename T>
 using Array = py::array_t<T, py::array::c_style | py::array::forcecast>;
 
-[[noreturn]] void fail(const std::string& what, takens::Status st) {
-  throw py::value_error(what + ": " + takens::to_string(st));
-}
-
-// ---- batch forecasts ------------------------------------------------------------------------
-
-// (frames, channels) window -> (horizon, channels) forecast; `held` says the method fell back to
-// holding the last frame (the Python side warns).
-py::tuple forecast_batch(const Array<double>& window, int horizon, int delays,
-                         const std::string& method) {
-  if (window.ndim() != 2) throw py::value_error("window must be 2-D: (frames, channels)");
-  const auto frames = window.shape(0), channels = window.shape(1);
-  if (frames < 1 || channels < 1) throw py::value_error("window is empty");
-  if (horizon < 1) throw py::value_error("horizon must be at least 1");
-  const Eigen::Map<const Eigen::MatrixXd> x(window.data(), channels, frames);
-  Eigen::MatrixXd out;
-  bool held = false;
-  if (method == "adaptive" || method == "default") {
-    takens::AdaptiveDmddSettings<double> o;
-    o.robust.delays = delays;
-    takens::AdaptiveDmddInfo info;
-    const takens::Status st = takens::forecast_adaptive_dmdd(x, horizon, o, out, &info);
-    if (st != takens::Status::kOk) fail("adaptive forecast", st);
-    held = info.robust.held;
-  } else if (method == "robust") {
-    takens::RobustDmddSettings<double> o;
-    o.delays = delays;
-    takens::RobustDmddInfo info;
-    const takens::Status st = takens::forecast_robust_dmdd(x, horizon, o, out, &info);
-    if (st != takens::Status::kOk) fail("robust forecast", st);
-    held = info.held;
-  } else if (method == "paper" || method == "dmdd") {
-    // As `takens eval --method dmdd --solver auto`: snapshots, redone with the SVD of the delay
-    // matrix when the kept singular values span more than kSnapshotsMaxCondition.
-    if (!x.allFinite()) fail("paper forecast", takens::Status::kNonFiniteInput);
-    takens::DmdSettings<double> o;
-    takens::DmdModel<double> model;
-    takens::Status st = takens::fit_dmd_snapshots(x, delays, o, model);
-    if (st == takens::Status::kBadArgument || st == takens::Status::kWindowTooShort)
-      fail("paper forecast", st);
-    if (st != takens::Status::kOk ||
-        model.singular(model.rank - 1) * ta::kSnapshotsMaxCondition < model.singular(0))
-      st = takens::fit_dmd(x, delays, o, model);
-    if (st == takens::Status::kOk) {
-      out = takens::forecast(model, horizon);
-    } else {
-      held = true;
-      out = x.col(frames - 1).replicate(1, horizon);
-    }
-  } else {
-    throw py::value_error("unknown batch method '" + method +
-                          "' (expected adaptive, robust or paper)");
-  }
-  Array<double> result({static_cast<py::ssize_t>(horizon), static_cast<py::ssize_t>(channels)});
-  std::copy(out.data(), out.data() + out.size(), result.mutable_data());
-  return py::make_tuple(result, held);
-}
-
-// ---- streaming cores ------------------------------------------------------------------------
-
-// Capacities: the host tools' (app/forecaster.hpp); the loops run over the runtime sizes.
+// Capacities: the host tools' (app/forecaster.hpp), for the streams and the batch calls alike.
 constexpr int kChannels = ta::kHostMaxChannels;
 constexpr int kContext = ta::kHostMaxContext;
 constexpr int kColumns = ta::kHostMaxColumns;
@@ -100,17 +53,120 @@ constexpr int kHorizon = ta::kHostMaxHorizon;
 constexpr int kRobustColumns = kColumns * 3 / 2 + 1;  // as app::make_forecaster
 constexpr int kRobustContext = kContext > kRobustColumns ? kContext : kRobustColumns;
 
-class Stream {
- public:
-  virtual ~Stream() = default;
-  virtual void push(const py::array& frame) = 0;
-  virtual bool ready() const = 0;
-  virtual py::array forecast(int h) = 0;
-  virtual py::dict stats() const = 0;
-  virtual void reset() = 0;
-  virtual int channels() const = 0;
-  virtual int targets() const = 0;
-};
+[[noreturn]] void fail(const std::string& what, takens::Status st) {
+  throw py::value_error(what + ": " + takens::to_string(st));
+}
+
+[[noreturn]] void file_not_found(const std::filesystem::path& path) {
+  PyErr_SetObject(PyExc_FileNotFoundError,
+                  py::make_tuple(ENOENT, std::strerror(ENOENT), path.string()).ptr());
+  throw py::error_already_set();
+}
+
+void check_horizon(int horizon, int max) {
+  if (horizon < 1 || horizon > max)
+    throw py::value_error("horizon " + std::to_string(horizon) + " outside 1.." +
+                          std::to_string(max) + " (MAX_HORIZON)");
+}
+
+// `obj` as a C-contiguous array of T with `ndim` dimensions: any real dtype (float, int, uint)
+// is converted; another dtype (complex, bool, object, text) is a TypeError naming `name`.
+template <typename T>
+Array<T> real_array(const py::handle& obj, const char* name, int ndim, const char* shape) {
+  const py::array a = py::array::ensure(obj);
+  if (!a) throw py::type_error(std::string(name) + " must be array_like, not " +
+                               std::string(py::str(obj.get_type().attr("__name__"))));
+  const char kind = a.dtype().kind();
+  if (kind != 'f' && kind != 'i' && kind != 'u')
+    throw py::type_error(std::string(name) + " must hold real numbers (a float or int dtype), not " +
+                         std::string(py::str(py::handle(a.dtype()))));
+  if (a.ndim() != ndim)
+    throw py::value_error(std::string(name) + " must be " + std::to_string(ndim) + "-D " + shape +
+                          ", not " + std::to_string(a.ndim()) + "-D");
+  return Array<T>::ensure(a);
+}
+
+// Docstrings are written with the C++ constants in them; pybind11 keeps the pointer.
+const char* doc(std::string text) {
+  static std::deque<std::string> kept;
+  return kept.emplace_back(std::move(text)).c_str();
+}
+std::string str(int v) { return std::to_string(v); }
+
+// ---- batch forecasts ------------------------------------------------------------------------
+
+py::array_t<double> forecast(const py::object& window_in, int horizon, int delays,
+                             const std::string& method_name) {
+  const Array<double> window = real_array<double>(window_in, "window", 2, "(frames, channels)");
+  const auto frames = window.shape(0), channels = window.shape(1);
+  if (frames < 1 || channels < 1) throw py::value_error("window is empty");
+  if (frames > kContext)
+    throw py::value_error("window has " + std::to_string(frames) + " frames; the capacity is " +
+                          str(kContext) + " (MAX_CONTEXT)");
+  check_horizon(horizon, kHorizon);
+  if (delays < 1) throw py::value_error("delays " + str(delays) + ": must be 1 or more");
+  const ta::StreamMethod method = ta::parse_stream_method(method_name);
+  const std::string what = "forecast(method='" + method_name + "', delays=" + str(delays) +
+                           ") of a window of " + std::to_string(frames) + " frames";
+  const Eigen::Map<const Eigen::MatrixXd> x(window.data(), channels, frames);
+  Eigen::MatrixXd out;
+  bool held = false;
+  takens::Status st = takens::Status::kOk;
+  {
+    py::gil_scoped_release release;
+    switch (method) {
+      case ta::StreamMethod::kAdaptive: {
+        takens::AdaptiveDmddSettings<double> o;
+        o.robust.delays = delays;
+        takens::AdaptiveDmddInfo info;
+        st = takens::forecast_adaptive_dmdd(x, horizon, o, out, &info);
+        held = info.robust.held;
+        break;
+      }
+      case ta::StreamMethod::kRobust: {
+        takens::RobustDmddSettings<double> o;
+        o.delays = delays;
+        takens::RobustDmddInfo info;
+        st = takens::forecast_robust_dmdd(x, horizon, o, out, &info);
+        held = info.held;
+        break;
+      }
+      case ta::StreamMethod::kPaper: {
+        // As `takens eval --method dmdd --solver auto`: snapshots, redone with the SVD of the
+        // delay matrix when the kept singular values span more than kSnapshotsMaxCondition.
+        if (!x.allFinite()) {
+          st = takens::Status::kNonFiniteInput;
+          break;
+        }
+        takens::DmdSettings<double> o;
+        takens::DmdModel<double> model;
+        st = takens::fit_dmd_snapshots(x, delays, o, model);
+        if (st == takens::Status::kBadArgument || st == takens::Status::kWindowTooShort) break;
+        if (st != takens::Status::kOk ||
+            model.singular(model.rank - 1) * ta::kSnapshotsMaxCondition < model.singular(0))
+          st = takens::fit_dmd(x, delays, o, model);
+        if (st == takens::Status::kOk) {
+          out = takens::forecast(model, horizon);
+        } else {
+          held = true;
+          st = takens::Status::kOk;
+          out = x.col(frames - 1).replicate(1, horizon);
+        }
+        break;
+      }
+    }
+  }
+  if (st != takens::Status::kOk) fail(what, st);
+  Array<double> result({static_cast<py::ssize_t>(horizon), static_cast<py::ssize_t>(channels)});
+  std::copy(out.data(), out.data() + out.size(), result.mutable_data());
+  if (held &&
+      PyErr_WarnEx(PyExc_RuntimeWarning, (what + ": no usable model, holding the last frame").c_str(),
+                   1) != 0)
+    throw py::error_already_set();
+  return result;
+}
+
+// ---- streaming cores ------------------------------------------------------------------------
 
 py::dict stats_dict(const auto& s) {
   py::dict d;
@@ -141,57 +197,142 @@ py::dict stats_dict(const auto& s) {
   return d;
 }
 
+// One streaming core of either scalar type behind the calls the Python class makes.
+class Stream {
+ public:
+  virtual ~Stream() = default;
+  virtual void push(const py::handle& frame) = 0;
+  virtual bool ready() = 0;
+  virtual py::array forecast(int horizon) = 0;
+  virtual py::array run(const py::handle& frames, int horizon, int stride) = 0;
+  virtual py::dict stats() = 0;
+  virtual void reset() = 0;
+};
+
 template <typename Core>
 class CoreStream final : public Stream {
   using Scalar = typename Core::scalar_type;
 
  public:
-  CoreStream(typename Core::Settings cfg, const std::string& name) : core_(new Core), name_(name) {
+  CoreStream(typename Core::Settings cfg, const char* name) : core_(new Core) {
     if (const takens::Status st = core_->configure(cfg); st != takens::Status::kOk)
       throw py::value_error(
-          "the " + name + " anticipator cannot take context " + std::to_string(cfg.context) +
-          ", delays " + std::to_string(cfg.delays) + ", " + std::to_string(cfg.channels) +
-          " channels: " + takens::to_string(st) +
-          " (capacity: " + std::to_string(Core::max_channels) + " channels, context " +
-          std::to_string(Core::max_context) + ", columns " + std::to_string(Core::max_columns) +
-          ", horizon " + std::to_string(Core::max_horizon) + ")");
+          std::string("the ") + name + " anticipator cannot take context " + str(cfg.context) +
+          ", delays " + str(cfg.delays) + ", " + str(cfg.channels) +
+          " channels: " + takens::to_string(st) + " (capacity: " + str(Core::max_channels) +
+          " channels, context " + str(Core::max_context) + ", columns " +
+          str(Core::max_columns) + ", horizon " + str(Core::max_horizon) + ")");
+    channels_ = cfg.channels;
+    targets_ = core_->config().target_count;
   }
-  void push(const py::array& frame) override {
-    const Array<Scalar> f = Array<Scalar>::ensure(frame);
-    if (!f || f.ndim() != 1) throw py::value_error("frame must be 1-D: (channels,)");
-    const takens::Status st = core_->push(std::span<const Scalar>(f.data(), f.size()));
-    if (st == takens::Status::kBadArgument)
-      throw py::value_error("frame has " + std::to_string(f.size()) + " values, expected " +
-                            std::to_string(channels()) + ": " + takens::to_string(st));
-    if (st != takens::Status::kOk && st != takens::Status::kNotReady) fail("push", st);
+
+  void push(const py::handle& frame_in) override {
+    const Array<Scalar> frame = real_array<Scalar>(frame_in, "frame", 1, "(channels,)");
+    takens::Status st;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard lock(mutex_);
+      st = core_->push(std::span<const Scalar>(frame.data(), frame.size()));
+    }
+    check_push(st, frame.size(), "frame");
   }
-  bool ready() const override { return core_->ready(); }
-  py::array forecast(int h) override {
-    if (h < 1 || h > Core::max_horizon)
-      throw py::value_error("horizon " + std::to_string(h) + " outside 1.." +
-                            std::to_string(Core::max_horizon));
-    Array<Scalar> out({static_cast<py::ssize_t>(h), static_cast<py::ssize_t>(targets())});
-    const takens::Status st = core_->forecast(
-        h, std::span<Scalar>(out.mutable_data(), static_cast<std::size_t>(out.size())));
-    // fallback_hold (no usable model, or the forecast ran away) is counted in stats; not_ready:
-    // nothing was pushed yet.
-    if (st == takens::Status::kNotReady) fail("forecast", st);
-    if (st != takens::Status::kOk && st != takens::Status::kFallbackHold) fail("forecast", st);
+
+  bool ready() override {
+    py::gil_scoped_release release;
+    std::lock_guard lock(mutex_);
+    return core_->ready();
+  }
+
+  py::array forecast(int horizon) override {
+    check_horizon(horizon, Core::max_horizon);
+    Array<Scalar> out({static_cast<py::ssize_t>(horizon), static_cast<py::ssize_t>(targets_)});
+    Scalar* data = out.mutable_data();
+    takens::Status st;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard lock(mutex_);
+      st = forecast_into(horizon, data);
+    }
+    if (st != takens::Status::kOk) fail("forecast", st);
     return out;
   }
-  py::dict stats() const override { return stats_dict(core_->stats()); }
-  void reset() override { core_->reset(); }
-  int channels() const override { return core_->config().channels; }
-  int targets() const override { return core_->config().target_count; }
+
+  py::array run(const py::handle& frames_in, int horizon, int stride) override {
+    const Array<Scalar> frames = real_array<Scalar>(frames_in, "frames", 2, "(frames, channels)");
+    check_horizon(horizon, Core::max_horizon);
+    if (stride < 1) throw py::value_error("stride " + str(stride) + ": must be 1 or more");
+    if (frames.shape(1) != channels_)
+      throw py::value_error("frames has " + std::to_string(frames.shape(1)) +
+                            " channels, expected " + str(channels_));
+    const auto n = frames.shape(0);
+    const auto block = static_cast<std::size_t>(horizon) * static_cast<std::size_t>(targets_);
+    std::vector<Scalar> out;
+    takens::Status st = takens::Status::kOk;
+    py::ssize_t k = 0;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard lock(mutex_);
+      py::ssize_t first = -1;  // the first frame after which the core was ready
+      for (; k < n; ++k) {
+        st = core_->push(std::span<const Scalar>(frames.data(k, 0), channels_));
+        if (st != takens::Status::kOk && st != takens::Status::kNotReady) break;
+        st = takens::Status::kOk;
+        if (!core_->ready()) continue;
+        if (first < 0) first = k;
+        if ((k - first) % stride) continue;
+        out.resize(out.size() + block);
+        st = forecast_into(horizon, out.data() + out.size() - block);
+        if (st != takens::Status::kOk) break;
+      }
+    }
+    if (st != takens::Status::kOk)
+      check_push(st, channels_, ("frames[" + std::to_string(k) + "]").c_str());
+    const auto origins = static_cast<py::ssize_t>(out.size() / (block ? block : 1));
+    Array<Scalar> result({origins, static_cast<py::ssize_t>(horizon),
+                          static_cast<py::ssize_t>(targets_)});
+    std::copy(out.begin(), out.end(), result.mutable_data());
+    return result;
+  }
+
+  py::dict stats() override {
+    typename std::remove_cvref_t<decltype(core_->stats())> s;
+    {
+      py::gil_scoped_release release;
+      std::lock_guard lock(mutex_);
+      s = core_->stats();
+    }
+    return stats_dict(s);
+  }
+
+  void reset() override {
+    py::gil_scoped_release release;
+    std::lock_guard lock(mutex_);
+    core_->reset();
+  }
 
  private:
+  // fallback_hold (no usable model, or the forecast ran away) is counted in stats, not an error.
+  takens::Status forecast_into(int horizon, Scalar* out) {
+    const takens::Status st = core_->forecast(
+        horizon, std::span<Scalar>(out, static_cast<std::size_t>(horizon) * targets_));
+    return st == takens::Status::kFallbackHold ? takens::Status::kOk : st;
+  }
+  void check_push(takens::Status st, py::ssize_t size, const char* what) const {
+    if (st == takens::Status::kOk || st == takens::Status::kNotReady) return;
+    if (st == takens::Status::kBadArgument)
+      throw py::value_error(std::string(what) + " has " + std::to_string(size) +
+                            " values, expected " + str(channels_) + ": " + takens::to_string(st));
+    fail(what, st);
+  }
+
   std::unique_ptr<Core> core_;  // megabytes at the host capacities: on the heap
-  std::string name_;
+  std::mutex mutex_;
+  int channels_ = 0, targets_ = 0;
 };
 
 // THE method -> core mapping of the streaming methods (names as app::parse_stream_method reads
-// them, settings as app::make_forecaster gives them to `takens replay` and `anticipate`). A new
-// method is one more case here.
+// them, settings as app::make_forecaster gives them to `takens replay` and `anticipate`, in
+// either scalar type). A new method is one more case here.
 template <typename Scalar>
 std::unique_ptr<Stream> make_stream(ta::StreamMethod method, int channels, int context, int delays,
                                     const std::vector<int>& targets) {
@@ -202,8 +343,8 @@ std::unique_ptr<Stream> make_stream(ta::StreamMethod method, int channels, int c
     cfg.context = context;
     cfg.delays = delays;
     if (targets.size() > static_cast<std::size_t>(Core::max_targets))
-      throw py::value_error("too many targets (" + std::to_string(targets.size()) + "; capacity " +
-                            std::to_string(Core::max_targets) + ")");
+      throw py::value_error("targets: " + std::to_string(targets.size()) + " of them; capacity " +
+                            str(Core::max_targets));
     cfg.target_count = targets.empty() ? -1 : static_cast<int>(targets.size());
     for (std::size_t i = 0; i < targets.size(); ++i) cfg.targets[i] = targets[i];
     return std::unique_ptr<Stream>(new CoreStream<Core>(cfg, ta::method_label(method)));
@@ -232,102 +373,167 @@ std::unique_ptr<Stream> make_stream(ta::StreamMethod method, int channels, int c
   throw py::value_error("unknown streaming method");
 }
 
-std::unique_ptr<Stream> make_anticipator(int channels, int context, int delays,
-                                         const std::string& method, const std::vector<int>& targets,
-                                         const std::string& dtype) {
-  ta::StreamMethod m;
-  try {
-    m = ta::parse_stream_method(method);
-  } catch (const ts::Failure& e) {
-    throw py::value_error(e.what());
+// The Python class `Anticipator`: the arguments it was built with and its core.
+class Anticipator {
+ public:
+  Anticipator(int channels, int context, int delays, std::string method,
+              std::optional<std::vector<int>> targets, const py::object& dtype)
+      : channels_(channels), context_(context), delays_(delays), method_(std::move(method)),
+        targets_(std::move(targets)), dtype_(py::dtype::from_args(dtype)) {
+    const ta::StreamMethod m = ta::parse_stream_method(method_);
+    if (channels < 1 || channels > kChannels)
+      throw py::value_error("channels " + str(channels) + " outside 1.." + str(kChannels) +
+                            " (MAX_CHANNELS)");
+    const std::vector<int> t = targets_.value_or(std::vector<int>{});
+    for (int c : t)
+      if (c < 0 || c >= channels)
+        throw py::value_error("targets: " + str(c) + " outside 0.." + str(channels - 1) +
+                              " (channels - 1)");
+    if (dtype_.is(py::dtype::of<double>()))
+      stream_ = make_stream<double>(m, channels, context, delays, t);
+    else if (dtype_.is(py::dtype::of<float>()))
+      stream_ = make_stream<float>(m, channels, context, delays, t);
+    else
+      throw py::type_error("dtype must be float32 or float64, not " + std::string(py::str(py::handle(dtype_))));
   }
-  for (int t : targets)
-    if (t < 0 || t >= channels)
-      throw py::value_error("target " + std::to_string(t) + " outside 0.." +
-                            std::to_string(channels - 1));
-  if (dtype == "float64") return make_stream<double>(m, channels, context, delays, targets);
-  if (dtype == "float32") return make_stream<float>(m, channels, context, delays, targets);
-  throw py::value_error("dtype must be 'float32' or 'float64', not '" + dtype + "'");
-}
+
+  Stream& stream() { return *stream_; }
+  int channels() const { return channels_; }
+  int context() const { return context_; }
+  int delays() const { return delays_; }
+  const std::string& method() const { return method_; }
+  const std::optional<std::vector<int>>& targets() const { return targets_; }
+  const py::dtype& dtype() const { return dtype_; }
+  std::string repr() const {
+    std::string t = "None";
+    if (targets_) {
+      t = "[";
+      for (std::size_t i = 0; i < targets_->size(); ++i) t += (i ? ", " : "") + str((*targets_)[i]);
+      t += "]";
+    }
+    return "Anticipator(channels=" + str(channels_) + ", context=" + str(context_) +
+           ", delays=" + str(delays_) + ", method='" + method_ + "', targets=" + t + ", dtype='" +
+           std::string(py::str(py::handle(dtype_))) + "')";
+  }
+
+ private:
+  int channels_, context_, delays_;
+  std::string method_;
+  std::optional<std::vector<int>> targets_;
+  py::dtype dtype_;
+  std::unique_ptr<Stream> stream_;
+};
 
 // ---- logs -----------------------------------------------------------------------------------
 
-py::dict read_log(const std::string& path) {
-  const ts::AccelerometerLog log = ts::read_log(path);
-  const auto n = static_cast<py::ssize_t>(log.samples());
-  const auto c = static_cast<py::ssize_t>(log.accel.rows());
-  Array<double> t(n), accel({n, c});
-  std::copy(log.t_s.data(), log.t_s.data() + n, t.mutable_data());
-  std::copy(log.accel.data(), log.accel.data() + log.accel.size(), accel.mutable_data());
-  py::dict header;
-  header["sites"] = log.header.sites;
-  header["rate_hz"] = log.header.rate_hz;
-  header["model"] = log.header.model;
-  header["frame"] = log.header.frame;
-  header["source"] = log.header.source;
-  header["extra"] = log.header.extra;
-  header["version"] = log.header.version;
-  py::dict d;
-  d["t_s"] = t;
-  d["accel"] = accel;
-  d["header"] = header;
-  d["truncated"] = log.truncated;
-  return d;
+// The Python class `Log`: an accelerometer log in memory, (frames, 3 x sites) as numpy has it.
+struct Log {
+  Array<double> t_s, accel;
+  std::vector<std::string> sites;
+  double rate_hz = 0.0;
+  std::string model, frame, source;
+  std::vector<std::pair<std::string, std::string>> extra;
+  bool truncated = false;
+  int version = ts::kLogFormatVersion;
+
+  std::string repr() const {
+    std::string s;
+    for (std::size_t i = 0; i < sites.size(); ++i) s += (i ? ", '" : "'") + sites[i] + "'";
+    return "Log(frames=" + std::to_string(t_s.shape(0)) + ", sites=[" + s +
+           "], rate_hz=" + std::string(py::repr(py::float_(rate_hz))) + ", model='" + model +
+           "'" + (truncated ? ", truncated=True" : "") + ")";
+  }
+};
+
+Log make_log(const py::object& t_s_in, const py::object& accel_in, std::vector<std::string> sites,
+             double rate_hz, std::string model, std::string frame, std::string source,
+             std::vector<std::pair<std::string, std::string>> extra) {
+  Log log{real_array<double>(t_s_in, "t_s", 1, "(frames,)"),
+          real_array<double>(accel_in, "accel", 2, "(frames, 3 x sites)"),
+          std::move(sites),
+          rate_hz,
+          std::move(model),
+          std::move(frame),
+          std::move(source),
+          std::move(extra)};
+  const auto n = log.t_s.shape(0);
+  if (log.accel.shape(0) != n ||
+      log.accel.shape(1) != 3 * static_cast<py::ssize_t>(log.sites.size()))
+    throw py::value_error("accel must be (frames, 3 x sites) = (" + std::to_string(n) + ", " +
+                          std::to_string(3 * log.sites.size()) + "), not (" +
+                          std::to_string(log.accel.shape(0)) + ", " +
+                          std::to_string(log.accel.shape(1)) + ")");
+  return log;
 }
 
-void write_log(const std::string& path, const Array<double>& t_s, const Array<double>& accel,
-               const std::vector<std::string>& sites, double rate_hz, const std::string& model,
-               const std::string& frame, const std::string& source,
-               const std::vector<std::pair<std::string, std::string>>& extra, int precision) {
-  if (t_s.ndim() != 1 || accel.ndim() != 2)
-    throw py::value_error("t_s must be 1-D (frames,) and accel 2-D (frames, 3 x sites)");
-  const auto n = t_s.shape(0);
-  if (accel.shape(0) != n || accel.shape(1) != 3 * static_cast<py::ssize_t>(sites.size()))
-    throw py::value_error("accel must be (frames, 3 x sites) = (" + std::to_string(n) + ", " +
-                          std::to_string(3 * sites.size()) + ")");
-  ts::AccelerometerLog log;
-  log.header.sites = sites;
-  log.header.rate_hz = rate_hz;
-  log.header.model = model;
-  log.header.frame = frame;
-  log.header.source = source;
-  log.header.extra = extra;
-  log.t_s = Eigen::Map<const Eigen::VectorXd>(t_s.data(), n);
-  log.accel = Eigen::Map<const Eigen::MatrixXd>(accel.data(), accel.shape(1), n);
-  const auto s = static_cast<Eigen::Index>(sites.size());
-  log.present.resize(s, n);
+Log read_log(const std::filesystem::path& path) {
+  if (path != "-" && !std::filesystem::exists(path)) file_not_found(path);
+  ts::AccelerometerLog in;
+  {
+    py::gil_scoped_release release;
+    in = ts::read_log(path.string());
+  }
+  const auto n = static_cast<py::ssize_t>(in.samples());
+  const auto c = static_cast<py::ssize_t>(in.accel.rows());
+  Log log{Array<double>(n), Array<double>({n, c}), in.header.sites, in.header.rate_hz,
+          in.header.model, in.header.frame, in.header.source, in.header.extra, in.truncated,
+          in.header.version};
+  std::copy(in.t_s.data(), in.t_s.data() + n, log.t_s.mutable_data());
+  std::copy(in.accel.data(), in.accel.data() + in.accel.size(), log.accel.mutable_data());
+  return log;
+}
+
+void write_log(const std::filesystem::path& path, const Log& log, int precision) {
+  if (precision < 0 || precision > 17)
+    throw py::value_error("precision " + str(precision) +
+                          " outside 0..17 (0: the shortest text that reads back exactly)");
+  const auto n = log.t_s.shape(0);
+  ts::AccelerometerLog out;
+  out.header.sites = log.sites;
+  out.header.rate_hz = log.rate_hz;
+  out.header.model = log.model;
+  out.header.frame = log.frame;
+  out.header.source = log.source;
+  out.header.extra = log.extra;
+  out.t_s = Eigen::Map<const Eigen::VectorXd>(log.t_s.data(), n);
+  out.accel = Eigen::Map<const Eigen::MatrixXd>(log.accel.data(), log.accel.shape(1), n);
+  const auto s = static_cast<Eigen::Index>(log.sites.size());
+  out.present.resize(s, n);
   // A site is present when its three values are finite; NaN marks a dropped sample.
   for (Eigen::Index k = 0; k < n; ++k)
-    for (Eigen::Index i = 0; i < s; ++i)
-      log.present(i, k) = log.accel.block(3 * i, k, 3, 1).allFinite();
-  for (Eigen::Index k = 0; k < n; ++k)
-    for (Eigen::Index i = 0; i < s; ++i)
-      if (!log.present(i, k) && !log.accel.block(3 * i, k, 3, 1).array().isNaN().all())
-        throw py::value_error("frame " + std::to_string(k) + ", site " + sites[i] +
+    for (Eigen::Index i = 0; i < s; ++i) {
+      const auto v = out.accel.block(3 * i, k, 3, 1);
+      out.present(i, k) = v.allFinite();
+      if (!out.present(i, k) && !v.array().isNaN().all())
+        throw py::value_error("accel[" + std::to_string(k) + "], site " + log.sites[i] +
                               ": a dropped sample is three NaN, not inf or a partial NaN");
+    }
   ts::LogWriterSettings o;
   o.precision = precision;
-  ts::write_log(path, log, o);
+  py::gil_scoped_release release;
+  ts::write_log(path.string(), out, o);
 }
 
 // ---- the paper's protocol -------------------------------------------------------------------
 
-py::list eval_h36m(const std::string& folder, int context, int delays,
+py::list eval_h36m(const std::filesystem::path& folder, int context, int delays,
                    const std::vector<int>& horizons, const std::string& method,
-                   const std::string& sites, const std::string& signal,
-                   const std::vector<std::string>& targets, int threads) {
+                   const std::optional<std::string>& sites, const std::optional<std::string>& signal,
+                   const std::optional<std::vector<std::string>>& targets, int threads) {
+  if (!std::filesystem::exists(folder)) file_not_found(folder);
   ta::EvalSettings o;
   o.context = context;
   o.delays = delays;
   o.horizons = horizons;
-  o.method = ta::parse_method(method == "paper" ? "dmdd" : method);
-  o.signal = ta::parse_signal(signal);
-  o.sites = ts::site_names(ts::parse_site_set(sites));
-  o.targets = targets;
+  o.method = ta::parse_method(method);
+  if (signal) o.signal = ta::parse_signal(*signal);
+  if (sites) o.sites = ts::site_names(ts::parse_site_set(*sites));
+  o.targets = targets.value_or(std::vector<std::string>{});
   o.threads = threads;
+  ta::check_eval_settings(o);
   std::vector<ta::ActionResult> results;
   {
-    py::gil_scoped_release release;  // the windows run on worker threads
+    py::gil_scoped_release release;
     results = ta::evaluate(ta::h5_files_in(folder), o);
   }
   py::list rows;
@@ -336,16 +542,375 @@ py::list eval_h36m(const std::string& folder, int context, int delays,
     d["action"] = r.action;
     d["windows"] = r.windows;
     for (std::size_t i = 0; i < horizons.size(); ++i)
-      d[("h" + std::to_string(horizons[i])).c_str()] = r.errors[i];
+      d[("h" + str(horizons[i])).c_str()] = r.errors[i];
     rows.append(d);
   }
   return rows;
 }
 
+// ---- docstrings (numpydoc) ------------------------------------------------------------------
+
+std::string fill(std::string text) {
+  const ta::EvalSettings eval;
+  std::string horizons;
+  for (int h : eval.horizons) horizons += (horizons.empty() ? "" : ", ") + str(h);
+  const std::pair<const char*, std::string> values[] = {
+      {"{eval_horizons}", "[" + horizons + "]"},
+      {"{eval_method}", ta::to_string(eval.method)},
+      {"{chunk_extra}", str(eval.chunk_extra)},
+      {"{context}", str(takens::defaults::kContext)},
+      {"{delays}", str(takens::defaults::kDelays)},
+      {"{method}", ta::method_label(ta::kDefaultStreamMethod)},
+      {"{max_channels}", str(kChannels)},
+      {"{max_context}", str(kContext)},
+      {"{max_horizon}", str(kHorizon)},
+      {"{eval_threads}", str(ta::kMaxEvalThreads)},
+  };
+  for (const auto& [key, value] : values)
+    for (auto at = text.find(key); at != std::string::npos; at = text.find(key, at))
+      text.replace(at, std::strlen(key), value);
+  return text;
+}
+
+constexpr const char* kForecastDoc = R"(Forecast the ``horizon`` frames that follow ``window``, by a batch method.
+
+Parameters
+----------
+window : array_like, shape (frames, channels)
+    The past, oldest frame first, in the signal's units (m/s^2 for accelerations, mm for
+    positions). Any real dtype; computed in float64. 1..{max_context} frames (MAX_CONTEXT); the
+    model needs at least ``delays + 3`` of them.
+horizon : int
+    Frames to forecast, 1..{max_horizon} (MAX_HORIZON).
+delays : int, default {delays}
+    Delays d of the embedding (frames), 1 or more.
+method : str, default '{method}'
+    ``'adaptive'`` (the default of ``takens replay``: the robust DMDd clipped to each channel's
+    range and held in proportion to stillness, for accelerations), ``'robust'`` (the robust
+    DMDd) or ``'paper'`` (alias ``'dmdd'``: Algorithm 1 as ``takens eval`` runs it).
+
+Returns
+-------
+numpy.ndarray of float64, shape (horizon, channels)
+    The forecast frames, in the window's units.
+
+Warns
+-----
+RuntimeWarning
+    When the method found no usable model and the forecast holds the last frame.
+
+Raises
+------
+TypeError
+    ``horizon`` or ``delays`` not an integer; ``window`` of a non-real dtype.
+ValueError
+    ``window`` not 2-D, with NaN or infinity, or too long; ``horizon`` or ``delays`` out of
+    range; an unknown ``method``.
+
+Examples
+--------
+>>> import numpy as np, takens
+>>> t = np.arange(200) / 100.0                       # 2 s at 100 Hz
+>>> window = np.stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)], axis=1)
+>>> f = takens.forecast(window, 10, delays=80, method="paper")
+>>> f.shape
+(10, 2)
+>>> truth = np.sin(2 * np.pi * (2.0 + np.arange(10) / 100.0))
+>>> bool(np.abs(f[:, 0] - truth).max() < 1e-6)
+True
+)";
+
+constexpr const char* kAnticipatorDoc = R"(A streaming forecaster: fixed memory, its model refitted at every frame.
+
+Parameters
+----------
+channels : int
+    Values per frame, 1..{max_channels} (MAX_CHANNELS).
+context : int, default {context}
+    Frames the model sees (the newest ones), up to {max_context} (MAX_CONTEXT).
+delays : int, default {delays}
+    Delays d of the embedding (frames); ``context - delays`` delay vectors, within the core's
+    capacity (the error names it).
+method : str, default '{method}' (DEFAULT_METHOD)
+    ``'adaptive'``, ``'robust'`` or ``'paper'`` (alias ``'dmdd'``), as ``takens replay
+    --method`` takes them.
+targets : sequence of int, optional
+    The channel indices forecast, in this order; default: every channel.
+dtype : numpy dtype or its name, default 'float32'
+    What the core computes in: ``float32`` (what a wearable runs) or ``float64``.
+
+Attributes
+----------
+channels, context, delays, method, targets, dtype
+    As given (``targets`` None when every channel is forecast).
+ready : bool
+    True once ``context`` frames are held.
+stats : dict of int
+    The core's counters: frames, rejected_frames, refits, forecasts, fallback_forecasts, ...
+
+Notes
+-----
+Memory is allocated once, here (a few MB at the capacities). Each call releases the GIL while
+it computes; calls on one Anticipator from several threads take turns.
+
+Examples
+--------
+>>> import numpy as np, takens
+>>> t = np.arange(300) / 100.0                       # 3 s at 100 Hz
+>>> frames = np.stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)], axis=1)
+>>> a = takens.Anticipator(2, context=100, delays=80, dtype="float64")
+>>> a
+Anticipator(channels=2, context=100, delays=80, method='adaptive', targets=None, dtype='float64')
+>>> for frame in frames[:100]:
+...     a.push(frame)
+>>> a.ready, a.forecast(20).shape
+(True, (20, 2))
+)";
+
+constexpr const char* kPushDoc = R"(Take the newest frame.
+
+Parameters
+----------
+frame : array_like, shape (channels,)
+    One value per channel, any real dtype (converted to ``dtype``).
+
+Raises
+------
+TypeError
+    ``frame`` of a non-real dtype.
+ValueError
+    A frame of the wrong size, or with NaN or infinity: it is not taken
+    (``stats["rejected_frames"]`` counts it).
+
+Examples
+--------
+>>> import takens
+>>> a = takens.Anticipator(3, context=40, delays=20)
+>>> a.push([0.0, 9.81, 0.0])
+>>> a.stats["frames"]
+1
+)";
+
+constexpr const char* kStreamForecastDoc = R"(Forecast the next ``horizon`` frames of the targets.
+
+Before ``ready``, or without a usable model, the forecast holds the last frame
+(``stats["fallback_forecasts"]`` counts it).
+
+Parameters
+----------
+horizon : int
+    Frames ahead, 1..{max_horizon} (MAX_HORIZON).
+
+Returns
+-------
+numpy.ndarray of ``dtype``, shape (horizon, targets)
+
+Raises
+------
+TypeError
+    ``horizon`` not an integer.
+ValueError
+    ``horizon`` out of range, or no frame pushed yet.
+
+Examples
+--------
+>>> import takens
+>>> a = takens.Anticipator(3, context=40, delays=20, targets=[1])
+>>> a.push([0.0, 9.81, 0.0])
+>>> a.forecast(5).ravel().tolist()                   # not ready: the last frame, held
+[9.8100004196167, 9.8100004196167, 9.8100004196167, 9.8100004196167, 9.8100004196167]
+)";
+
+constexpr const char* kRunDoc = R"(Push every frame and forecast at every ``stride``-th origin, in one call.
+
+The same as the loop (and equal to it, value for value)::
+
+    out = []
+    for k, frame in enumerate(frames):
+        a.push(frame)
+        if a.ready and (k - first) % stride == 0:
+            out.append(a.forecast(horizon))
+
+where ``first`` is the first ``k`` after which the anticipator is ready (``context - 1`` for a
+new or reset one).
+
+Parameters
+----------
+frames : array_like, shape (frames, channels)
+    The stream, oldest frame first; any real dtype.
+horizon : int
+    Frames ahead, 1..{max_horizon} (MAX_HORIZON).
+stride : int, default 1
+    Frames between two origins, 1 or more.
+
+Returns
+-------
+numpy.ndarray of ``dtype``, shape (origins, horizon, targets)
+    Forecast i was made after frame ``first + i * stride``.
+
+Raises
+------
+TypeError
+    ``horizon`` or ``stride`` not an integer; ``frames`` of a non-real dtype.
+ValueError
+    ``frames`` not 2-D or of the wrong width; ``horizon`` or ``stride`` out of range; a frame
+    with NaN or infinity (the error names its index; the frames before it are taken).
+
+Examples
+--------
+>>> import numpy as np, takens
+>>> t = np.arange(300) / 100.0
+>>> frames = np.stack([np.sin(2 * np.pi * t), np.cos(2 * np.pi * t)], axis=1)
+>>> a = takens.Anticipator(2, context=100, delays=80)
+>>> a.run(frames, 20, stride=50).shape             # origins: frames 99, 149, ..., 299
+(5, 20, 2)
+)";
+
+constexpr const char* kLogDoc = R"(An accelerometer log in memory (docs/log-format.md).
+
+Parameters
+----------
+t_s : array_like, shape (frames,)
+    Timestamps, s, increasing.
+accel : array_like, shape (frames, 3 x sites)
+    Accelerations, m/s^2: ``ax, ay, az`` of each site in ``sites`` order; three NaN where a
+    site's sample was dropped.
+sites : list of str
+    Site names (no commas, spaces or '#').
+rate_hz : float
+    Nominal sample rate, Hz (the timestamps are authoritative).
+model, frame, source : str, optional
+    How the values were made (``'ideal'``, ``'imu'``, ...), their axes (``'world'`` or
+    ``'sensor'``), where they came from.
+extra : list of (str, str), optional
+    Further header lines, in order; not one of the log's own fields.
+
+Attributes
+----------
+t_s, accel, sites, rate_hz, model, frame, source, extra
+    As above (read-only).
+truncated : bool
+    ``read_log``: the file's last line was cut off and skipped.
+version : int
+    The log format's version.
+
+Examples
+--------
+>>> import numpy as np, takens
+>>> log = takens.Log(np.arange(3) / 100.0, np.zeros((3, 6)), sites=["Root", "RightHand"],
+...                  rate_hz=100, model="ideal")
+>>> log
+Log(frames=3, sites=['Root', 'RightHand'], rate_hz=100.0, model='ideal')
+)";
+
+constexpr const char* kReadLogDoc = R"(Read an accelerometer log (docs/log-format.md).
+
+Parameters
+----------
+path : str or os.PathLike
+    The log file (CSV with a '#' header), or ``'-'`` for standard input.
+
+Returns
+-------
+Log
+
+Raises
+------
+FileNotFoundError
+    ``path`` does not exist.
+ValueError
+    Malformed input, as ``"file:line:column: problem"``.
+
+Examples
+--------
+>>> import os, tempfile, numpy as np, takens
+>>> path = os.path.join(tempfile.mkdtemp(), "log.csv")
+>>> takens.write_log(path, takens.Log([0.0, 0.01], [[0.0, 0.0, 9.81], [0.1, 0.0, 9.8]],
+...                                   sites=["Root"], rate_hz=100))
+>>> takens.read_log(path).accel
+array([[0.  , 0.  , 9.81],
+       [0.1 , 0.  , 9.8 ]])
+)";
+
+constexpr const char* kWriteLogDoc = R"(Write a log (docs/log-format.md), replacing ``path`` once whole.
+
+Parameters
+----------
+path : str or os.PathLike
+    The file to write, or ``'-'`` for standard output.
+log : Log
+precision : int, default 0
+    Significant digits of the accelerations, 0..17; 0 writes the shortest text that reads back
+    to the same value.
+
+Raises
+------
+ValueError
+    A bad header (no sites, a bad site name, rate_hz <= 0, an extra key that is one of the
+    log's own fields), timestamps not increasing, a partly dropped sample, an I/O failure.
+
+Examples
+--------
+>>> import os, tempfile, takens
+>>> path = os.path.join(tempfile.mkdtemp(), "log.csv")
+>>> takens.write_log(path, takens.Log([0.0], [[0.0, 0.0, 9.81]], sites=["Root"], rate_hz=100))
+>>> open(path).read().splitlines()[-1]
+'0,0,0,9.81'
+)";
+
+constexpr const char* kEvalDoc = R"(The paper's protocol (``takens eval``) on the Human3.6M takes of a folder.
+
+Each take is cut into chunks of ``context + {chunk_extra}`` frames (50 Hz); a chunk's error at horizon h is
+the mean squared difference over the targets' coordinates and the h forecast frames, and an
+action's error the mean over its chunks (PROTOCOL.md). The same settings are refused as by
+``takens eval``.
+
+Parameters
+----------
+folder : str or os.PathLike
+    A folder of Human3.6M ``*.h5`` position takes (one subject).
+context : int, default {context}
+    Frames the model sees, 3 or more.
+delays : int, default {delays}
+    Delays d; at most ``context - 3``; 0 (plain DMD) only with reconstructions.
+horizons : sequence of int, default {eval_horizons}
+    Forecast horizons, frames, each in 1..{chunk_extra} and given once.
+method : str, default '{eval_method}'
+    ``'dmdd'`` (alias ``'paper'``), ``'adaptive'``, ``'robust'``, ``'zero'`` or ``'cv'``.
+sites : str, optional
+    The context site set, ``'M17'`` (default), ``'M5'`` or ``'M1'``.
+signal : str, optional
+    ``'position'`` (default; errors in mm^2) or ``'acceleration'`` (second difference; errors in
+    (mm/frame^2)^2).
+targets : list of str, optional
+    The sites scored, among the context sites; default: all of them.
+threads : int, default 0
+    Worker threads, 0..{eval_threads}; 0: every hardware thread.
+
+Returns
+-------
+list of dict
+    One per action, sorted: ``action``, ``windows`` and ``h5``, ``h10``, ... (one per horizon),
+    the CLI's CSV columns.
+
+Raises
+------
+FileNotFoundError
+    ``folder`` does not exist.
+ValueError
+    A setting out of range (the message names it), no takes in ``folder``, an unreadable take.
+
+Examples
+--------
+>>> rows = takens.eval_h36m("../shared/data/h36m/S5", sites="M5")   # doctest: +SKIP
+>>> rows[0]                                                          # doctest: +SKIP
+{'action': 'Directions', 'windows': ..., 'h5': ..., 'h10': ..., 'h20': ...}
+)";
+
 }  // namespace
 
 PYBIND11_MODULE(_takens, m) {
-  m.doc() = "Takens: short-term anticipation of body motion by DMD with delays (C++ core)";
+  m.doc() = "Takens: short-term anticipation of body motion by DMD with delays (the C++ core).";
   py::register_exception_translator([](std::exception_ptr p) {
     try {
       if (p) std::rethrow_exception(p);
@@ -353,27 +918,72 @@ PYBIND11_MODULE(_takens, m) {
       PyErr_SetString(PyExc_ValueError, e.what());
     }
   });
-  m.attr("DEFAULT_METHOD") = ta::method_label(ta::ForecasterSettings{}.method);
+  m.attr("__version__") = TAKENS_VERSION;
+  m.attr("DEFAULT_METHOD") = ta::method_label(ta::kDefaultStreamMethod);
   m.attr("MAX_CHANNELS") = kChannels;
   m.attr("MAX_CONTEXT") = kContext;
   m.attr("MAX_HORIZON") = kHorizon;
-  m.def("forecast_batch", &forecast_batch, py::arg("window"), py::arg("horizon"), py::arg("delays"),
-        py::arg("method"));
-  py::class_<Stream>(m, "Stream")
-      .def("push", &Stream::push, py::arg("frame"))
-      .def_property_readonly("ready", &Stream::ready)
-      .def("forecast", &Stream::forecast, py::arg("horizon"))
-      .def_property_readonly("stats", &Stream::stats)
-      .def("reset", &Stream::reset)
-      .def_property_readonly("channels", &Stream::channels)
-      .def_property_readonly("targets", &Stream::targets);
-  m.def("make_anticipator", &make_anticipator, py::arg("channels"), py::arg("context"),
-        py::arg("delays"), py::arg("method"), py::arg("targets"), py::arg("dtype"));
-  m.def("read_log", &read_log, py::arg("path"));
-  m.def("write_log", &write_log, py::arg("path"), py::arg("t_s"), py::arg("accel"),
-        py::arg("sites"), py::arg("rate_hz"), py::arg("model"), py::arg("frame"), py::arg("source"),
-        py::arg("extra"), py::arg("precision"));
-  m.def("eval_h36m", &eval_h36m, py::arg("folder"), py::arg("context"), py::arg("delays"),
-        py::arg("horizons"), py::arg("method"), py::arg("sites"), py::arg("signal"),
-        py::arg("targets"), py::arg("threads"));
+
+  m.def("forecast", &forecast, py::arg("window"), py::arg("horizon"), py::kw_only(),
+        py::arg("delays") = takens::defaults::kDelays,
+        py::arg("method") = ta::method_label(ta::kDefaultStreamMethod), doc(fill(kForecastDoc)));
+
+  py::class_<Anticipator>(m, "Anticipator", doc(fill(kAnticipatorDoc)))
+      .def(py::init<int, int, int, std::string, std::optional<std::vector<int>>, py::object>(),
+           py::arg("channels"), py::arg("context") = takens::defaults::kContext,
+           py::arg("delays") = takens::defaults::kDelays, py::kw_only(),
+           py::arg("method") = ta::method_label(ta::kDefaultStreamMethod),
+           py::arg("targets") = py::none(), py::arg("dtype") = "float32")
+      .def("push", [](Anticipator& a, const py::object& f) { a.stream().push(f); },
+           py::arg("frame"), doc(fill(kPushDoc)))
+      .def("forecast", [](Anticipator& a, int h) { return a.stream().forecast(h); },
+           py::arg("horizon"), doc(fill(kStreamForecastDoc)))
+      .def("run",
+           [](Anticipator& a, const py::object& frames, int h, int stride) {
+             return a.stream().run(frames, h, stride);
+           },
+           py::arg("frames"), py::arg("horizon"), py::arg("stride") = 1, doc(fill(kRunDoc)))
+      .def("reset", [](Anticipator& a) { a.stream().reset(); },
+           "Forget every frame (a gap in the stream); the counters stay.")
+      .def_property_readonly("ready", [](Anticipator& a) { return a.stream().ready(); },
+                             "True once ``context`` frames are held.")
+      .def_property_readonly("stats", [](Anticipator& a) { return a.stream().stats(); },
+                             "The core's counters (dict of int).")
+      .def_property_readonly("channels", &Anticipator::channels, "Values per frame.")
+      .def_property_readonly("context", &Anticipator::context, "Frames the model sees.")
+      .def_property_readonly("delays", &Anticipator::delays, "Delays of the embedding.")
+      .def_property_readonly("method", &Anticipator::method, "The method's name, as given.")
+      .def_property_readonly("targets", &Anticipator::targets,
+                             "The channels forecast (None: every channel).")
+      .def_property_readonly("dtype", &Anticipator::dtype, "What the core computes in.")
+      .def("__repr__", &Anticipator::repr);
+
+  py::class_<Log>(m, "Log", doc(fill(kLogDoc)))
+      .def(py::init(&make_log), py::arg("t_s"), py::arg("accel"), py::kw_only(), py::arg("sites"),
+           py::arg("rate_hz"), py::arg("model") = "", py::arg("frame") = "",
+           py::arg("source") = "python",
+           py::arg("extra") = std::vector<std::pair<std::string, std::string>>{})
+      .def_readonly("t_s", &Log::t_s, "Timestamps, s, (frames,).")
+      .def_readonly("accel", &Log::accel, "Accelerations, m/s^2, (frames, 3 x sites); NaN: dropped.")
+      .def_readonly("sites", &Log::sites, "Site names, in column order.")
+      .def_readonly("rate_hz", &Log::rate_hz, "Nominal sample rate, Hz.")
+      .def_readonly("model", &Log::model, "How the values were made.")
+      .def_readonly("frame", &Log::frame, "Axes of the values: 'world' or 'sensor'.")
+      .def_readonly("source", &Log::source, "Where the values came from.")
+      .def_readonly("extra", &Log::extra, "Further header lines: (key, value) pairs, in order.")
+      .def_readonly("truncated", &Log::truncated, "The file's last line was cut off and skipped.")
+      .def_readonly("version", &Log::version, "The log format's version.")
+      .def("__repr__", &Log::repr);
+
+  m.def("read_log", &read_log, py::arg("path"), doc(fill(kReadLogDoc)));
+  m.def("write_log", &write_log, py::arg("path"), py::arg("log"), py::kw_only(),
+        py::arg("precision") = 0, doc(fill(kWriteLogDoc)));
+
+  const ta::EvalSettings eval;
+  m.def("eval_h36m", &eval_h36m, py::arg("folder"), py::kw_only(),
+        py::arg("context") = eval.context, py::arg("delays") = eval.delays,
+        py::arg("horizons") = eval.horizons, py::arg("method") = ta::to_string(eval.method),
+        py::arg("sites") = py::none(), py::arg("signal") = py::none(),
+        py::arg("targets") = py::none(), py::arg("threads") = eval.threads,
+        doc(fill(kEvalDoc)));
 }

@@ -1,7 +1,9 @@
 """The Python package against the C++ CLI and an independent numpy Algorithm 1."""
 import csv
+import doctest
 import importlib.util
 import io
+import re
 import subprocess
 
 import numpy as np
@@ -52,7 +54,7 @@ def test_batch_robust_holds_a_constant_and_rejects_nan():
         takens.forecast(window, 5, delays=20, method="robust")
     with pytest.raises(ValueError, match="window too short"):
         takens.forecast(np.ones((10, 2)), 5, delays=8, method="paper")
-    with pytest.raises(ValueError, match="unknown batch method"):
+    with pytest.raises(ValueError, match="unknown method"):
         takens.forecast(np.ones((50, 2)), 5, delays=8, method="nonsense")
 
 
@@ -70,7 +72,7 @@ def test_anticipator_errors_are_value_errors_with_the_core_message():
         takens.Anticipator(3, 10000, 80)
     with pytest.raises(ValueError, match="unknown method"):
         takens.Anticipator(3, 40, 20, method="nonsense")
-    with pytest.raises(ValueError, match="dtype"):
+    with pytest.raises(TypeError, match="dtype must be float32 or float64"):
         takens.Anticipator(3, 40, 20, dtype="int8")
 
 
@@ -96,10 +98,13 @@ def test_log_round_trip(tmp_path):
     accel = np.arange(12, dtype=float).reshape(2, 6) / 7.0
     accel[1, 3:6] = np.nan  # the second site dropped in the second frame
     path = tmp_path / "log.csv"
-    takens.write_log(path, t_s=[0.0, 0.01], accel=accel, sites=["Root", "RightHand"],
-                     rate_hz=100, model="ideal", frame="world")
+    takens.write_log(path, takens.Log([0.0, 0.01], accel, sites=["Root", "RightHand"],
+                                      rate_hz=100, model="ideal", frame="world",
+                                      extra=[("seed", "7")]))
     log = takens.read_log(path)
-    assert log.sites == ["Root", "RightHand"] and log.header["rate_hz"] == 100
+    assert log.sites == ["Root", "RightHand"] and log.rate_hz == 100
+    assert (log.model, log.frame, log.source, log.extra) == ("ideal", "world", "python",
+                                                             [("seed", "7")])
     np.testing.assert_array_equal(log.accel, accel)  # exact, NaN where dropped
     takens.write_log(tmp_path / "again.csv", log)
     assert (tmp_path / "again.csv").read_text() == path.read_text()
@@ -157,3 +162,151 @@ def test_eval_h36m_equals_takens_eval(takens_bin):
             assert o["windows"] == int(c["windows"])
             for h in ("h5", "h10", "h20"):
                 assert o[h] == pytest.approx(float(c[h]), rel=1e-5)
+
+
+def test_version_is_the_cmake_project_version():
+    text = (SOURCE / "CMakeLists.txt").read_text()
+    assert re.search(r"project\(takens VERSION (\S+)", text).group(1) == takens.__version__
+
+
+def test_type_errors():
+    w = motion(100, 2)
+    with pytest.raises(TypeError):
+        takens.forecast(w, 2.5, delays=20)  # not silently 2 frames
+    with pytest.raises(TypeError):
+        takens.forecast(w, 5, delays=20.0)
+    with pytest.raises(TypeError, match="window must hold real numbers"):
+        takens.forecast(w.astype(complex), 5, delays=20)
+    a = takens.Anticipator(3, 40, 20)
+    with pytest.raises(TypeError, match="frame must hold real numbers"):
+        a.push(["a", "b", "c"])
+    with pytest.raises(TypeError):
+        a.forecast(1.5)
+    with pytest.raises(TypeError, match="frames must hold real numbers"):
+        a.run(np.zeros((50, 3), dtype=bool), 5)
+    with pytest.raises(TypeError):
+        takens.Anticipator(3, 40, 20, targets=[0.5])
+    assert takens.forecast(w.astype(np.int32), 3, delays=20).dtype == np.float64  # ints convert
+    assert takens.forecast(w, np.int64(3), delays=20).shape == (3, 2)  # numpy integers are ints
+
+
+def test_missing_files_are_file_not_found(tmp_path):
+    with pytest.raises(FileNotFoundError) as e:
+        takens.read_log(tmp_path / "nowhere.csv")
+    assert e.value.filename == str(tmp_path / "nowhere.csv")
+    with pytest.raises(FileNotFoundError):
+        takens.eval_h36m(tmp_path / "nowhere")
+
+
+def test_value_errors_name_the_argument_and_its_range():
+    w = motion(100, 3)
+    with pytest.raises(ValueError, match=r"window has 200000 frames; the capacity is 1000 \(MAX_CONTEXT\)"):
+        takens.forecast(np.zeros((200000, 3)), 5, delays=80)
+    with pytest.raises(ValueError, match=r"horizon 1000000000 outside 1\.\.500 \(MAX_HORIZON\)"):
+        takens.forecast(w, 10**9, delays=20)
+    with pytest.raises(ValueError, match="horizon 0 outside"):
+        takens.forecast(w, 0, delays=20)
+    with pytest.raises(ValueError, match="delays 0: must be 1 or more"):
+        takens.forecast(w, 5, delays=0)
+    with pytest.raises(ValueError, match="window must be 2-D"):
+        takens.forecast(w[:, 0], 5, delays=20)
+    with pytest.raises(ValueError, match=r"channels 0 outside 1\.\.96 \(MAX_CHANNELS\)"):
+        takens.Anticipator(0)
+    with pytest.raises(ValueError, match=r"targets: 3 outside 0\.\.2"):
+        takens.Anticipator(3, 40, 20, targets=[0, 3])
+    a = takens.Anticipator(3, 40, 20)
+    with pytest.raises(ValueError, match="horizon 501 outside 1..500"):
+        a.forecast(501)
+    with pytest.raises(ValueError, match="stride 0: must be 1 or more"):
+        a.run(w, 5, stride=0)
+    with pytest.raises(ValueError, match="frames has 2 channels, expected 3"):
+        a.run(w[:, :2], 5)
+    assert takens.MAX_CONTEXT == 1000 and takens.MAX_HORIZON == 500
+
+
+def test_write_log_refuses_the_logs_own_fields_as_extra_keys(tmp_path):
+    for key in ("rate_hz", "sites", "format", "units", "model", "frame", "source"):
+        log = takens.Log([0.0], [[0.0, 0.0, 9.81]], sites=["Root"], rate_hz=100,
+                         extra=[(key, "x")])
+        with pytest.raises(ValueError, match=f"extra header key '{key}' is one of the log's own"):
+            takens.write_log(tmp_path / "log.csv", log)
+    assert not (tmp_path / "log.csv").exists()
+
+
+def test_eval_h36m_refuses_what_the_cli_refuses(tmp_path, takens_bin):
+    # An empty folder: the settings are checked before any take is looked for.
+    cases = [({"delays": 0}, "delays 0: DMD with delays forecasts with 1 delay or more"),
+             ({"horizons": (5, 5)}, "horizons: 5 is given twice"),
+             ({"threads": -3}, r"threads -3: outside 0\.\.1024"),
+             ({"threads": 10**6}, r"threads 1000000: outside 0\.\.1024")]
+    for kwargs, says in cases:
+        with pytest.raises(ValueError, match=says):
+            takens.eval_h36m(tmp_path, **kwargs)
+        option, value = next(iter(kwargs.items()))
+        value = ",".join(map(str, value)) if isinstance(value, tuple) else str(value)
+        cli = subprocess.run([takens_bin, "eval", str(tmp_path), f"--{option}", value],
+                             capture_output=True, text=True)
+        assert cli.returncode == 2 and f"--{option}" in cli.stderr, cli.stderr
+    with pytest.raises(ValueError, match="no \\*.h5 files"):
+        takens.eval_h36m(tmp_path)
+
+
+def test_run_equals_the_push_forecast_loop():
+    x = motion(260, 6, seed=3)
+    for method in ("adaptive", "robust", "paper"):
+        for dtype in (np.float32, np.float64):
+            for warm in (0, 30):  # a new anticipator, and one already holding 30 frames
+                kwargs = dict(method=method, targets=[5, 0, 2], dtype=dtype)
+                a, b = takens.Anticipator(6, 100, 80, **kwargs), takens.Anticipator(6, 100, 80, **kwargs)
+                for frame in x[:warm]:
+                    a.push(frame)
+                    b.push(frame)
+                got = a.run(x[warm:], 12, stride=7)
+                want, first = [], None
+                for k, frame in enumerate(x[warm:]):
+                    b.push(frame)
+                    if b.ready:
+                        first = k if first is None else first
+                        if (k - first) % 7 == 0:
+                            want.append(b.forecast(12))
+                assert got.dtype == dtype and got.shape == (len(want), 12, 3)
+                np.testing.assert_array_equal(got, np.stack(want))
+                assert a.stats == b.stats
+
+
+def test_run_stops_at_a_bad_frame_naming_it():
+    x = motion(150, 3)
+    x[120, 1] = np.nan
+    a = takens.Anticipator(3, 100, 80)
+    with pytest.raises(ValueError, match=r"frames\[120\]: NaN or infinity"):
+        a.run(x, 5)
+    assert a.stats["frames"] == 120 and a.stats["rejected_frames"] == 1
+
+
+def test_reprs_are_short():
+    log = takens.Log(np.arange(100000) / 100.0, np.zeros((100000, 3)), sites=["Root"],
+                     rate_hz=100)
+    assert repr(log) == "Log(frames=100000, sites=['Root'], rate_hz=100.0, model='')"
+    a = takens.Anticipator(15, targets=[9, 10, 11])
+    assert repr(a) == ("Anticipator(channels=15, context=100, delays=80, method='adaptive', "
+                       "targets=[9, 10, 11], dtype='float32')")
+
+
+PUBLIC = [takens.forecast, takens.Anticipator, takens.Anticipator.push,
+          takens.Anticipator.forecast, takens.Anticipator.run, takens.Log, takens.read_log,
+          takens.write_log, takens.eval_h36m]
+
+
+def test_docstrings_are_numpydoc_with_an_example_that_runs():
+    finder = doctest.DocTestFinder(recurse=False)
+    runner = doctest.DocTestRunner(optionflags=doctest.ELLIPSIS | doctest.NORMALIZE_WHITESPACE)
+    for obj in PUBLIC:
+        text = obj.__doc__
+        for section in ("Parameters\n----------", "Examples\n--------"):
+            assert section in text, (obj.__qualname__, section)
+        tests = finder.find(obj, obj.__qualname__, module=False, globs={})
+        assert tests and tests[0].examples, obj.__qualname__
+        for t in tests:
+            runner.run(t)
+    assert runner.failures == 0
+    assert runner.tries >= 30

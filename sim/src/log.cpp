@@ -14,6 +14,7 @@
 #include <cstring>
 #include <fstream>
 #include <iostream>
+#include <iterator>
 #include <limits>
 #include <string_view>
 #include <system_error>
@@ -25,6 +26,9 @@ namespace {
 constexpr std::string_view kFormatName = "takens-accel-log";
 constexpr std::string_view kUnits = "t_s=s, accel=m/s^2";
 constexpr const char* kAxes[3] = {"_ax", "_ay", "_az"};
+// The header keys the writer writes itself (and the reader reads as fields, not as extra).
+constexpr std::string_view kFieldKeys[] = {"format", "sites", "rate_hz", "units",
+                                           "model",  "frame", "source"};
 
 std::string_view trim(std::string_view s) {
   while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
@@ -75,6 +79,12 @@ void check_header(const LogHeader& h, const std::string& name) {
   for (const auto& [k, v] : h.extra) {
     if (k.empty() || k.find_first_of(":\r\n") != std::string::npos || k != trim(k))
       throw Failure(name + ": bad header key '" + k + "'");
+    if (std::find(std::begin(kFieldKeys), std::end(kFieldKeys), k) != std::end(kFieldKeys)) {
+      std::string fields;
+      for (std::string_view f : kFieldKeys) fields += (fields.empty() ? "" : ", ") + std::string(f);
+      throw Failure(name + ": extra header key '" + k + "' is one of the log's own fields (" +
+                    fields + ")");
+    }
   }
 }
 

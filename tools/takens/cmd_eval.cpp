@@ -3,6 +3,7 @@
 #include "output.hpp"
 
 #include "takens/app/eval.hpp"
+#include "takens/app/eval_check.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -131,7 +132,6 @@ void add_eval_command(CLI::App& app) {
   cmd->add_flag("--timing", args->timing,
                 "print the time of the evaluation loop (files already read) to stderr");
   cmd->add_option("--threads", args->threads, "worker threads (0: all cores)")
-      ->check(CLI::Range(0, 1024))
       ->capture_default_str();
 
   cmd->callback([args] {
@@ -140,12 +140,6 @@ void add_eval_command(CLI::App& app) {
     o.delays = args->delays;
     o.horizons = parse_horizons(args->horizons, o.chunk_extra);
     o.method = app::parse_method(args->method);
-    if (o.delays == 0 && !args->reconstruct &&
-        (o.method == app::Method::kDmdd || o.method == app::Method::kRobust ||
-         o.method == app::Method::kAdaptive))
-      throw UsageError(
-          "--delays 0: DMD with delays forecasts with 1 delay or more (0, plain "
-          "DMD, is for --reconstruct)");
     o.metric = app::parse_metric(args->metric);
     o.signal = app::parse_signal(args->signal);
     o.sites = sim::site_names(sim::parse_site_set(args->sites));
@@ -156,6 +150,11 @@ void add_eval_command(CLI::App& app) {
     o.reconstruct = args->reconstruct;
     o.threads = args->threads;
     o.solver = app::parse_solver(args->solver);
+    try {
+      app::check_eval_settings(o);  // the same checks as the Python module's eval_h36m
+    } catch (const sim::Failure& e) {
+      throw UsageError(std::string("--") + e.what());  // "delays 0: ..." -> "--delays 0: ..."
+    }
     const auto files = app::h5_files_in(args->dir);
     const auto t0 = std::chrono::steady_clock::now();
     if (stderr_is_terminal()) {
