@@ -2,11 +2,11 @@
 while the call is under way.
 
 How: the second thread spins; this thread takes the GIL back from it (with a switch interval of
-0.2 s, the spinner cannot take it again for that long unless the GIL is released), then makes
-the call. The spinner's CPU time during the call, over the call's wall time, is about 0 when
-the call holds the GIL and about its share of a core (0.5 to 1, however loaded the machine)
-when the call releases it. Each call here takes well under 0.2 s, so that one holding the GIL
-would not be interrupted."""
+0.5 s, the spinner cannot take it again for that long unless the GIL is released), then makes the
+call. Once the spinner has had BUDGET_S of CPU during the call it sleeps, so the call is not
+slowed for long. The spinner gets BUDGET_S of CPU when the call releases the GIL (on any
+machine, loaded or not: it only needs its turn) and none when the call holds it. Each call here
+takes well under 0.5 s, so that one holding the GIL would not be interrupted."""
 import sys
 import threading
 import time
@@ -17,28 +17,34 @@ import pytest
 import takens
 from conftest import SHARED
 
-SWITCH_S = 0.2
-MIN_SHARE = 0.25  # of the call's wall time, spent by the other thread: 0 when the GIL is held
+SWITCH_S = 0.5
+BUDGET_S = 0.02
 
 
-def other_thread_share(call):
-    """CPU seconds a spinning Python thread got during call(), over call()'s wall seconds."""
+def other_thread_cpu(call):
+    """CPU seconds a spinning Python thread got while call() ran (at most BUDGET_S)."""
     stop = threading.Event()
-    spinner = threading.Thread(target=lambda: [None for _ in iter(stop.is_set, True)])
+    window = [float("inf")]  # the spinner's CPU time when the call started
+
+    def spin():
+        while not stop.is_set():
+            if time.thread_time() - window[0] > BUDGET_S:
+                stop.wait()
+
+    spinner = threading.Thread(target=spin)
     interval = sys.getswitchinterval()
     sys.setswitchinterval(SWITCH_S)
     try:
         spinner.start()
         clock = time.pthread_getcpuclockid(spinner.ident)
         time.sleep(0.01)  # the spinner takes the GIL; we get it back after SWITCH_S
-        cpu0, t0 = time.clock_gettime(clock), time.perf_counter()
+        window[0] = time.clock_gettime(clock)
         call()
-        cpu1, t1 = time.clock_gettime(clock), time.perf_counter()
+        return time.clock_gettime(clock) - window[0]
     finally:
         stop.set()
         spinner.join()
         sys.setswitchinterval(interval)
-    return (cpu1 - cpu0) / (t1 - t0)
 
 
 def motion(frames, channels):
@@ -60,39 +66,37 @@ CALLS = {
     "forecast": lambda: takens.forecast(STREAM[:300], 50, delays=200, method="robust"),
     # Loops of shorter calls: a thread woken when the GIL is released may lose the race for
     # it to a call that is already done; one of many calls is enough.
-    "Anticipator.push": lambda a=filled("robust"): [a.push(f) for f in STREAM[300:310]],
-    "Anticipator.forecast": lambda a=filled("paper"): [a.forecast(500) for _ in range(10)],
+    "Anticipator.push": lambda a=filled("robust"): [a.push(f) for f in STREAM[300:]],
+    "Anticipator.forecast": lambda a=filled("paper"): [a.forecast(500) for _ in range(100)],
     "Anticipator.run": lambda a=filled("adaptive"): a.run(STREAM[300:], 20),
 }
 
 
 @pytest.mark.parametrize("name", CALLS)
 def test_computing_calls_let_another_thread_run(name):
-    share = other_thread_share(CALLS[name])
-    print(f"{name}: the other thread ran {share:.2f} of the call's time")
-    assert share >= MIN_SHARE
+    cpu = other_thread_cpu(CALLS[name])
+    print(f"{name}: the other thread ran {1000 * cpu:.1f} ms during it")
+    assert cpu >= BUDGET_S / 2
 
 
 def test_read_and_write_log_let_another_thread_run(tmp_path):
     x = motion(5000, 15)
     log = takens.Log(np.arange(len(x)) / 100.0, x, sites=[f"S{i}" for i in range(5)],
                      rate_hz=100)
-    share = other_thread_share(lambda: takens.write_log(tmp_path / "log.csv", log))
-    assert share >= MIN_SHARE, share
-    share = other_thread_share(lambda: takens.read_log(tmp_path / "log.csv"))
-    assert share >= MIN_SHARE, share
+    assert other_thread_cpu(lambda: takens.write_log(tmp_path / "log.csv", log)) >= BUDGET_S / 2
+    assert other_thread_cpu(lambda: takens.read_log(tmp_path / "log.csv")) >= BUDGET_S / 2
 
 
 @pytest.mark.skipif(not (SHARED / "h36m" / "S5").is_dir(),
                     reason=f"Human3.6M not found at {SHARED / 'h36m' / 'S5'} (shared data absent)")
 def test_eval_h36m_lets_another_thread_run():
-    share = other_thread_share(lambda: takens.eval_h36m(
+    cpu = other_thread_cpu(lambda: takens.eval_h36m(
         SHARED / "h36m" / "S5", sites="M1", threads=1, horizons=(10,), method="zero"))
-    assert share >= MIN_SHARE, share
+    assert cpu >= BUDGET_S / 2
 
 
 def test_a_call_that_holds_the_gil_is_seen():
-    """The measure itself: a C-level numpy call that keeps the GIL (sorting a list of Python
-    objects) gives the other thread nothing."""
+    """The measure itself: a call that keeps the GIL (sorting a list of Python strings) gives
+    the other thread nothing."""
     items = [str(i) for i in range(200000)]
-    assert other_thread_share(lambda: sorted(items)) < 0.05
+    assert other_thread_cpu(lambda: sorted(items)) < BUDGET_S / 10
