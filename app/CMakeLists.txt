@@ -10,6 +10,7 @@ file(READ ${published_csv} TAKENS_PUBLISHED_MPJPE_CSV)
 configure_file(src/published_mpjpe.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/published_mpjpe.cpp @ONLY)
 add_library(takens_app STATIC
   src/eval.cpp
+  src/eval_check.cpp
   src/mpjpe.cpp
   src/prior.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/published_mpjpe.cpp

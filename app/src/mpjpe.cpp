@@ -1,5 +1,6 @@
 #include "takens/app/mpjpe.hpp"
 
+#include "takens/app/eval_check.hpp"
 #include "takens/app/prior.hpp"
 #include "takens/sim/h36m.hpp"
 
@@ -261,6 +262,9 @@ std::vector<MpjpeRow> evaluate_mpjpe(const std::vector<MpjpeAction>& actions,
                        " Hz: the benchmark's frames are "
                        "at 50 Hz (the files) or 25 Hz (the trained models')");
   if (o.methods.empty()) throw sim::Failure("no method given");
+  if (o.threads < 0 || o.threads > kMaxEvalThreads)
+    throw sim::Failure("threads " + std::to_string(o.threads) + ": 0 (every core) to " +
+                       std::to_string(kMaxEvalThreads));
   const int max_context = mpjpe_max_context(o.rate_hz);
   if (o.context < 3 || o.context > max_context)
     throw sim::Failure("context " + std::to_string(o.context) + " frames at " +
