@@ -25,4 +25,5 @@ target_include_directories(takens_app PUBLIC
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # the prior file's CRC-32
 target_link_libraries(takens_app PUBLIC takens::core takens::sim
-  PRIVATE Threads::Threads nlohmann_json::nlohmann_json ZLIB::ZLIB $<BUILD_INTERFACE:takens_warnings>)
+  PRIVATE Threads::Threads $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> ZLIB::ZLIB
+  $<BUILD_INTERFACE:takens_warnings>)

@@ -2,6 +2,8 @@
 // StreamRunner.
 #include "takens/app/replay.hpp"
 
+#include "takens/app/prior.hpp"
+
 #include "takens/batch/delay_embedding.hpp"
 
 #include <algorithm>
@@ -88,6 +90,26 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
       fs.delays = o.delays;
       fs.clamp_unstable = o.clamp_unstable;
       fs.runaway_factor = o.runaway_factor;
+      if (method == StreamMethod::kPrior) {
+        if (!o.prior) throw sim::Failure("method prior needs a prior (--prior FILE)");
+        PriorLayout stream = o.prior->layout;
+        stream.sites = sites;
+        stream.rate_hz = header.rate_hz;
+        stream.signal = "acceleration";
+        stream.units = "m/s^2";
+        std::string why = o.prior->layout.mismatch(stream);
+        if (why.empty() && header.rate_hz != o.prior->layout.rate_hz)
+          why = "it was trained at " + std::to_string(o.prior->layout.rate_hz) +
+                " Hz, the log is at " + std::to_string(header.rate_hz) + " Hz";
+        if (!why.empty()) throw sim::Failure(logs[li] + ": the prior does not fit: " + why);
+        fs.prior = o.prior->view();
+        fs.gate_horizon = *std::max_element(o.horizons.begin(), o.horizons.end());
+        if (fs.gate_horizon > o.prior->layout.horizon)
+          throw sim::Failure("horizon " + std::to_string(fs.gate_horizon) +
+                             " frames is beyond the prior's " +
+                             std::to_string(o.prior->layout.horizon) +
+                             " (train it with a longer --horizon)");
+      }
       streams.push_back(make_host_forecaster(fs));
     }
     StreamRunner runner(rs, std::move(streams), *scorer);

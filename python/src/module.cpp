@@ -106,6 +106,9 @@ py::array_t<double> forecast(const py::object& window_in, int horizon, int delay
   check_horizon(horizon, kHorizon);
   if (delays < 1) throw py::value_error("delays " + str(delays) + ": must be 1 or more");
   const ta::StreamMethod method = ta::parse_stream_method(method_name);
+  if (method == ta::StreamMethod::kPrior)
+    throw py::value_error("method 'prior' needs a prior: not yet in the Python module (use "
+                          "`takens replay --prior`)");
   const std::string what = "forecast(method='" + method_name + "', delays=" + str(delays) +
                            ") of a window of " + std::to_string(frames) + " frames";
   const Eigen::Map<const Eigen::MatrixXd> x(window.data(), channels, frames);
@@ -115,6 +118,8 @@ py::array_t<double> forecast(const py::object& window_in, int horizon, int delay
   {
     py::gil_scoped_release release;
     switch (method) {
+      case ta::StreamMethod::kPrior:
+        break;  // refused above
       case ta::StreamMethod::kAdaptive: {
         takens::AdaptiveDmddSettings<double> o;
         o.robust.delays = delays;
@@ -369,6 +374,9 @@ std::unique_ptr<Stream> make_stream(ta::StreamMethod method, int channels, int c
       cfg.range_clip = defaults.range_clip;
       return fill(cfg, std::type_identity<Core>{});
     }
+    case ta::StreamMethod::kPrior:
+      throw py::value_error("method 'prior' needs a prior: not yet in the Python module (use "
+                            "`takens replay --prior`)");
   }
   throw py::value_error("unknown streaming method");
 }

@@ -4,6 +4,7 @@
 
 #include "output.hpp"
 
+#include "takens/app/prior.hpp"
 #include "takens/app/replay.hpp"
 #include "takens/defaults.hpp"
 #include "takens/sim/output_file.hpp"
@@ -38,6 +39,7 @@ struct ReplayArgs {
   std::string plot_site;
   std::string format = "table";
   std::string method = "adaptive";
+  std::string prior;
 };
 
 std::string fmt(double v) {
@@ -146,8 +148,13 @@ void add_replay_command(CLI::App& app) {
                   "held in proportion to stillness), robust (differences, forward-backward ridge, "
                   "clamp, bag of three embeddings), paper (DMDd as published), both (robust and "
                   "paper) or all (the three)")
-      ->check(CLI::IsMember({"adaptive", "default", "robust", "paper", "dmdd", "both", "all"}))
+      ->check(CLI::IsMember(
+          {"adaptive", "default", "robust", "paper", "dmdd", "prior", "both", "all"}))
       ->capture_default_str();
+  cmd->add_option("--prior", a->prior,
+                  "a prior (takens train) for the logs' sites and rate: method prior (the prior "
+                  "gated with the adaptive DMDd and holding) comes first, the adaptive DMDd "
+                  "beside it unless --method says otherwise");
   cmd->add_option("--horizons", a->horizons, "horizons in frames")->capture_default_str();
   cmd->add_option("--stride", a->stride, "frames between forecast origins")
       ->check(number_in(1, kMaxStrideFrames, "frames"))
@@ -161,7 +168,7 @@ void add_replay_command(CLI::App& app) {
   cmd->add_option("--format", a->format, "table, csv or json")
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->capture_default_str();
-  cmd->callback([a, predictions_option, plot_option] {
+  cmd->callback([a, cmd, predictions_option, plot_option] {
     for (const CLI::Option* given : {predictions_option, plot_option})
       if (given->count() > 0 && (given == plot_option ? a->plot : a->predictions).empty())
         throw UsageError(given->get_name() + ": an empty file name");
@@ -190,6 +197,18 @@ void add_replay_command(CLI::App& app) {
                    app::StreamMethod::kPaper};
     else
       o.methods = {app::parse_stream_method(a->method)};
+    std::optional<app::Prior> prior;
+    if (!a->prior.empty()) {
+      // The prior-using method first: with no --method, beside today's default.
+      if (cmd->count("--method") == 0) o.methods = {app::StreamMethod::kAdaptive};
+      o.methods.erase(std::remove(o.methods.begin(), o.methods.end(), app::StreamMethod::kPrior),
+                      o.methods.end());
+      o.methods.insert(o.methods.begin(), app::StreamMethod::kPrior);
+      prior = app::read_prior(a->prior);
+      o.prior = &*prior;
+    } else if (a->method == "prior") {
+      throw UsageError("--method prior needs --prior FILE (takens train)");
+    }
     if (const std::string p = app::replay_settings_problem(a->logs, o); !p.empty())
       throw UsageError(p);
     std::vector<std::string> methods;  // ReplayResult::methods, for the sink

@@ -16,6 +16,7 @@
 #include "takens/stream/adaptive_anticipator.hpp"
 #include "takens/stream/anticipator.hpp"
 #include "takens/stream/forecaster.hpp"
+#include "takens/stream/gated_anticipator.hpp"
 #include "takens/stream/robust_anticipator.hpp"
 
 #include <cstdint>
@@ -25,7 +26,9 @@
 
 namespace takens::app {
 
-enum class StreamMethod { kAdaptive, kRobust, kPaper };
+// kPrior: a trained prior gated with the adaptive DMDd and holding (gated_anticipator.hpp);
+// needs ForecasterSettings::prior.
+enum class StreamMethod { kAdaptive, kRobust, kPaper, kPrior };
 inline constexpr StreamMethod kDefaultStreamMethod = StreamMethod::kAdaptive;
 
 // "adaptive" (alias "default"), "robust", "paper" (alias "dmdd"); throws sim::Failure otherwise.
@@ -33,7 +36,8 @@ inline StreamMethod parse_stream_method(const std::string& name) {
   if (name == "adaptive" || name == "default") return StreamMethod::kAdaptive;
   if (name == "robust") return StreamMethod::kRobust;
   if (name == "paper" || name == "dmdd") return StreamMethod::kPaper;
-  throw sim::Failure("unknown method '" + name + "' (expected adaptive, robust or paper)");
+  if (name == "prior") return StreamMethod::kPrior;
+  throw sim::Failure("unknown method '" + name + "' (expected adaptive, robust, paper or prior)");
 }
 // The label of a method in tables: "adaptive", "robust" or "dmdd" (the paper's name for its
 // method).
@@ -43,6 +47,8 @@ inline const char* method_label(StreamMethod m) {
       return "adaptive";
     case StreamMethod::kRobust:
       return "robust";
+    case StreamMethod::kPrior:
+      return "prior";
     case StreamMethod::kPaper:
       break;
   }
@@ -55,6 +61,8 @@ inline const char* method_title(StreamMethod m) {
       return "adaptive DMDd";
     case StreamMethod::kRobust:
       return "robust DMDd";
+    case StreamMethod::kPrior:
+      return "prior, gated";
     case StreamMethod::kPaper:
       break;
   }
@@ -75,6 +83,10 @@ struct ForecasterSettings {
   // The adaptive method only: clip each target to its range over the context (accelerations;
   // off for positions, which are not bounded so).
   bool range_clip = defaults::kRangeClip;
+  // The prior method only: the prior (its arrays must outlive the forecaster) and the furthest
+  // forecast that will be asked for (0: the prior's horizon, within the capacity).
+  PriorView<double> prior;
+  int gate_horizon = 0;
 };
 
 namespace detail {
@@ -119,6 +131,21 @@ std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
   }
   constexpr int kRobustColumns = MaxColumns * 3 / 2 + 1;
   constexpr int kRobustContext = MaxContext > kRobustColumns ? MaxContext : kRobustColumns;
+  if (s.method == StreamMethod::kPrior) {
+    using Core = GatedAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;
+    typename Core::Settings cfg;
+    cfg.range_clip = s.range_clip;
+    cfg.prior = s.prior;
+    cfg.gate_horizon = s.gate_horizon;
+    if (!s.prior.valid()) throw sim::Failure("method prior needs a prior (--prior FILE)");
+    if (s.prior.channels != s.channels)
+      throw sim::Failure("the prior has " + std::to_string(s.prior.channels) +
+                         " channels, the stream " + std::to_string(s.channels));
+    if (s.gate_horizon > s.prior.horizon)
+      throw sim::Failure("a forecast " + std::to_string(s.gate_horizon) +
+                         " frames ahead is beyond the prior's " + std::to_string(s.prior.horizon));
+    return detail::make_core<Core>(s, cfg, "3 (context - delays) / 2");
+  }
   if (s.method == StreamMethod::kAdaptive) {
     using Core =
         AdaptiveAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;

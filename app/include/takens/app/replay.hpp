@@ -39,6 +39,7 @@ inline constexpr double kReplayMaxStepPeriods = 1.5;
 inline constexpr double kRealtimeMaxJumpS = 10.0;
 
 struct ReplayResult;
+struct Prior;
 
 struct ReplaySettings {
   std::vector<std::string> sites;    // context sites (M); empty: every site of the log
@@ -54,6 +55,8 @@ struct ReplaySettings {
   // clamping, no runaway guard), as the paper's reproduction needs.
   bool clamp_unstable = false;
   double runaway_factor = 0.0;
+  // StreamMethod::kPrior's prior (prior.hpp): trained for the logs' context sites and rate.
+  const Prior* prior = nullptr;
   // Called once the first log's header is read: result.targets and result.rate_hz are set.
   std::function<void(const ReplayResult&)> on_start;
   // Warnings while replaying (a time jump under --realtime); unset: they go to ReplayResult::notes.

@@ -1,0 +1,334 @@
+// GatedAnticipator: a trained prior (prior.hpp), the adaptive DMDd (adaptive_anticipator.hpp)
+// and holding the last frame, mixed per target channel and horizon by how each has done on this
+// stream so far: the default method wherever a prior is given.
+//
+// What it is. Every frame, once ready, the three experts forecast up to `gate_horizon` and their
+// forecasts at a few scored horizons (1, 2, 4, ... and gate_horizon) are kept; when the frame
+// each one aimed at arrives, its squared error per target goes into an exponentially weighted
+// mean with a memory of `memory` frames (by default the context: the gate remembers as far back
+// as the models do). A forecast j frames ahead mixes the experts with weights inversely
+// proportional to their mean squared errors at the scored horizon nearest j (in ratio): the
+// minimum-variance combination of independent estimates, and scale-free. Before an expert's
+// first error at a horizon, the three count equally. The adaptive method keeps its own guards
+// (range clip, stillness, runaway); holding is in the mix, so an expert that fails on this
+// person loses its weight within a memory's span; a mix that is not finite is replaced by
+// holding (counted).
+//
+// What it costs. Per frame: the adaptive core's push and a forecast of gate_horizon frames (the
+// gate scores every origin), the prior's features (c w) and forecast (features x c
+// gate_horizon multiply-adds), and per scored horizon a pass over the targets. Per forecast:
+// 3 h targets multiply-adds. Memory: the adaptive core, a ring of `MaxContext` frames, the three
+// experts' forecasts (3 MaxHorizon MaxTargets), their kept forecasts at the scored horizons
+// (3 x at most 2 MaxHorizon + 1 slots x MaxTargets) and the means (3 x scored x MaxTargets). The
+// prior's arrays are the caller's (a view: a const table in flash, or the host's file) and must
+// outlive the core. Nothing is allocated after construction, no exceptions, no RTTI.
+#pragma once
+
+#include "takens/prior.hpp"
+#include "takens/status.hpp"
+#include "takens/stream/adaptive_anticipator.hpp"
+
+#include <array>
+#include <cmath>
+#include <cstddef>
+#include <cstdint>
+#include <span>
+
+namespace takens {
+
+template <typename Scalar, int MaxChannels, int MaxContext, int MaxColumns, int MaxHorizon,
+          int MaxTargets = MaxChannels, typename Accum = double>
+class GatedAnticipator {
+ public:
+  using Adaptive =
+      AdaptiveAnticipator<Scalar, MaxChannels, MaxContext, MaxColumns, MaxHorizon, MaxTargets, Accum>;
+  using scalar_type = Scalar;
+  static constexpr int max_channels = MaxChannels;
+  static constexpr int max_context = MaxContext;
+  static constexpr int max_columns = MaxColumns;
+  static constexpr int max_horizon = MaxHorizon;
+  static constexpr int max_targets = MaxTargets;
+  static constexpr int kExperts = 3;  // 0 the prior, 1 the adaptive DMDd, 2 holding
+  // Scored horizons: 1, 2, 4, ... below gate_horizon, and gate_horizon.
+  static constexpr int max_scored = [] {
+    int n = 1;
+    for (int h = 1; h < MaxHorizon; h *= 2) ++n;
+    return n;
+  }();
+
+  struct Settings : Adaptive::Settings {
+    PriorView<Scalar> prior;  // required: its channels are the stream's
+    int gate_horizon = 0;     // the furthest forecast asked for (0: MaxHorizon or the prior's)
+    int memory = 0;           // frames of the errors' mean (0: the context)
+    bool mix_still_shrink = false;  // the stillness weight on the mix too (not only the DMDd's)
+  };
+
+  struct Stats : Adaptive::Stats {
+    std::uint64_t gate_scored = 0;      // errors taken into the means
+    std::uint64_t gate_held = 0;        // mixes replaced by holding (not finite)
+    std::uint64_t prior_unusable = 0;   // frames whose prior features were not finite
+  };
+
+  Status configure(const Settings& s) {
+    settings_ = s;
+    status_ = Status::kBadArgument;
+    if (const Status st = adaptive_.configure(s); st != Status::kOk) return status_ = st;
+    const PriorView<Scalar>& p = s.prior;
+    if (!p.valid() || p.channels != s.channels) return status_;
+    if (p.window > MaxContext) return status_ = Status::kCapacityExceeded;
+    horizon_ = s.gate_horizon > 0 ? s.gate_horizon : (p.horizon < MaxHorizon ? p.horizon : MaxHorizon);
+    if (horizon_ > MaxHorizon) return status_ = Status::kCapacityExceeded;
+    if (horizon_ > p.horizon) return status_;
+    if (p.features() > MaxFeatures) return status_ = Status::kCapacityExceeded;
+    targets_ = s.target_count < 0 ? s.channels : s.target_count;
+    for (int t = 0; t < targets_; ++t) target_channel_[idx(t)] = s.target_count < 0 ? t : s.targets[idx(t)];
+    scored_ = 0;
+    int offset = 0;
+    for (int h = 1;; h *= 2) {
+      const int hb = h < horizon_ ? h : horizon_;
+      scored_h_[idx(scored_)] = hb;
+      slot_offset_[idx(scored_)] = offset;
+      offset += hb;
+      ++scored_;
+      if (hb == horizon_) break;
+    }
+    const int memory = s.memory > 0 ? s.memory : s.context;
+    keep_ = Accum(1) - Accum(1) / Accum(memory);
+    status_ = Status::kOk;
+    reset();
+    return status_;
+  }
+  Status config_status() const { return status_; }
+  const Settings& settings() const { return settings_; }
+  const Stats& stats() const {
+    static_cast<typename Adaptive::Stats&>(stats_) = adaptive_.stats();
+    return stats_;
+  }
+  int max_forecast() const { return horizon_; }
+
+  void reset() {
+    adaptive_.reset();
+    frames_ = 0;
+    ready_ = false;
+    stats_ = Stats{};
+    for (auto& e : mse_) e.fill(Accum(0));
+    for (auto& e : scored_count_) e.fill(0);
+    made_.fill(0);
+  }
+
+  Status push(std::span<const Scalar> frame) {
+    if (status_ != Status::kOk) return status_;
+    if (static_cast<int>(frame.size()) != settings_.channels) return Status::kBadArgument;
+    return push(frame.data());
+  }
+  Status forecast(int h, std::span<Scalar> out) {
+    if (status_ != Status::kOk) return status_;
+    if (h < 1 || static_cast<int>(out.size()) < h * targets_) return Status::kBadArgument;
+    return forecast(h, out.data());
+  }
+
+  Status push(const Scalar* frame) {
+    if (status_ != Status::kOk) return status_;
+    const Status st = adaptive_.push(frame);
+    if (st != Status::kOk && st != Status::kNotReady) return st;  // nothing taken
+    const int c = settings_.channels;
+    Scalar* slot = ring_.data() + static_cast<std::size_t>(frames_ % MaxContext) * MaxChannels;
+    for (int k = 0; k < c; ++k) slot[k] = frame[k];
+    ++frames_;
+    score(frame);
+    ready_ = st == Status::kOk && frames_ >= static_cast<std::uint64_t>(settings_.prior.window);
+    if (ready_) forecast_experts();
+    return st == Status::kOk && !ready_ ? Status::kNotReady : st;
+  }
+
+  // out[(j - 1) targets + t]: target t, j frames ahead, as every core writes it.
+  Status forecast(int h, Scalar* out) {
+    if (status_ != Status::kOk) return status_;
+    if (h < 1 || h > horizon_) return Status::kBadArgument;
+    if (!ready_) return Status::kNotReady;
+    bool finite = true;
+    // The range each target took over the context: the mix stays within what this person has
+    // shown, as the adaptive method's forecast does (its range clip), whatever an expert says.
+    const int held = static_cast<int>(frames_ < static_cast<std::uint64_t>(settings_.context)
+                                          ? frames_
+                                          : static_cast<std::uint64_t>(settings_.context));
+    for (int t = 0; t < targets_; ++t) {
+      const int ch = target_channel_[idx(t)];
+      Scalar lo = frame_back(0)[ch], hi = lo;
+      for (int k = 1; k < held; ++k) {
+        const Scalar v = frame_back(k)[ch];
+        lo = v < lo ? v : lo;
+        hi = v > hi ? v : hi;
+      }
+      lo_[idx(t)] = lo;
+      hi_[idx(t)] = hi;
+    }
+    // The adaptive method's stillness weight on the mix's displacement: a still pose holds,
+    // whichever expert forecasts motion.
+    const Accum still = static_cast<Accum>(adaptive_.stillness_weight());
+    for (int j = 1; j <= h; ++j) {
+      const int b = nearest_scored(j);
+      for (int t = 0; t < targets_; ++t) {
+        Accum w[kExperts], sum = 0;
+        for (int e = 0; e < kExperts; ++e) {
+          const Accum m = mse_[idx(e)][idx(b * MaxTargets + t)];
+          // Before an error is known at this horizon, every expert counts alike; an expert
+          // without a forecast this frame (the prior's features not finite) counts for none.
+          w[e] = !usable_[idx(e)] ? Accum(0)
+                 : !all_known(b, t) ? Accum(1)
+                                    : Accum(1) / ((m + tiny(b, t)) * (m + tiny(b, t)));
+          sum += w[e];
+        }
+        Accum v = 0;
+        for (int e = 0; e < kExperts; ++e) v += w[e] / sum * Accum(expert(e, j, t));
+        const Accum now = Accum(expert(2, j, t));
+        if (settings_.mix_still_shrink) v = now + still * (v - now);
+        if (settings_.range_clip) v = v < lo_[idx(t)] ? lo_[idx(t)] : v > hi_[idx(t)] ? hi_[idx(t)] : v;
+        out[idx((j - 1) * targets_ + t)] = static_cast<Scalar>(v);
+        finite = finite && std::isfinite(v);
+      }
+    }
+    if (!finite) {
+      ++stats_.gate_held;
+      for (int j = 1; j <= h; ++j)
+        for (int t = 0; t < targets_; ++t) out[idx((j - 1) * targets_ + t)] = expert(2, j, t);
+    }
+    return Status::kOk;
+  }
+
+  // The weight the gate gives expert e (0 prior, 1 adaptive, 2 hold) at scored horizon k,
+  // averaged over the targets: what the live view shows as "which expert it trusts now".
+  Accum trust(int e, int k) const {
+    if (k < 0 || k >= scored_ || e < 0 || e >= kExperts || targets_ == 0) return Accum(0);
+    Accum total = 0;
+    for (int t = 0; t < targets_; ++t) {
+      Accum w[kExperts], sum = 0;
+      for (int x = 0; x < kExperts; ++x) {
+        w[x] = !all_known(k, t) ? Accum(1) : Accum(1) / (mse_[idx(x)][idx(k * MaxTargets + t)] + tiny(k, t));
+        sum += w[x];
+      }
+      total += w[e] / sum;
+    }
+    return total / Accum(targets_);
+  }
+  int scored_horizons() const { return scored_; }
+  int scored_horizon(int k) const { return scored_h_[idx(k)]; }
+
+ private:
+  static constexpr int MaxFeatures = MaxChannels * MaxContext;
+  static constexpr int MaxSlots = 2 * MaxHorizon + 1;  // 1 + 2 + 4 + ... < H, and H
+  static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
+
+  const Scalar* frame_back(int k) const {  // k frames before the newest (k < MaxContext)
+    return ring_.data() + idx(static_cast<int>((frames_ - 1 - static_cast<std::uint64_t>(k)) % MaxContext)) * MaxChannels;
+  }
+  Scalar expert(int e, int j, int t) const {
+    return forecasts_[idx(e)][idx((j - 1) * MaxTargets + t)];
+  }
+  bool all_known(int b, int t) const {
+    for (int e = 0; e < kExperts; ++e)
+      if (usable_[idx(e)] && scored_count_[idx(e)][idx(b * MaxTargets + t)] == 0) return false;
+    return true;
+  }
+  // A floor under a mean squared error, so a perfect expert does not take a weight of 1/0: a
+  // millionth of the experts' mean (scale-free), or the smallest normal number.
+  Accum tiny(int b, int t) const {
+    Accum s = 0;
+    for (int e = 0; e < kExperts; ++e) s += mse_[idx(e)][idx(b * MaxTargets + t)];
+    const Accum floor = s * Accum(1e-6) / kExperts;
+    return floor > std::numeric_limits<Accum>::min() ? floor : std::numeric_limits<Accum>::min();
+  }
+  int nearest_scored(int j) const {
+    int best = 0;
+    for (int k = 1; k < scored_; ++k) {
+      const double a = std::abs(std::log(double(scored_h_[idx(k)]) / j));
+      const double b = std::abs(std::log(double(scored_h_[idx(best)]) / j));
+      if (a < b) best = k;
+    }
+    return best;
+  }
+
+  // The errors of the forecasts that aimed at this frame (made h frames ago, h scored).
+  void score(const Scalar* frame) {
+    for (int k = 0; k < scored_; ++k) {
+      const int h = scored_h_[idx(k)];
+      if (frames_ <= static_cast<std::uint64_t>(h)) continue;
+      const std::uint64_t origin = frames_ - 1 - static_cast<std::uint64_t>(h);
+      const int slot = slot_offset_[idx(k)] + static_cast<int>(origin % static_cast<std::uint64_t>(h));
+      if (made_[idx(slot)] != origin + 1) continue;  // no forecast was made at that origin
+      for (int e = 0; e < kExperts; ++e) {
+        if (!kept_usable_[idx(e)][idx(slot)]) continue;
+        const Scalar* f = kept_[idx(e)].data() + idx(slot) * MaxTargets;
+        for (int t = 0; t < targets_; ++t) {
+          const Accum d = Accum(f[t]) - Accum(frame[target_channel_[idx(t)]]);
+          if (!std::isfinite(d)) continue;
+          Accum& m = mse_[idx(e)][idx(k * MaxTargets + t)];
+          std::uint32_t& n = scored_count_[idx(e)][idx(k * MaxTargets + t)];
+          m = n == 0 ? d * d : keep_ * m + (Accum(1) - keep_) * d * d;
+          ++n;
+        }
+        ++stats_.gate_scored;
+      }
+    }
+  }
+
+  // The three experts' forecasts up to horizon_, and those at the scored horizons kept.
+  void forecast_experts() {
+    const int c = settings_.channels, T = targets_;
+    usable_[1] = adaptive_.forecast(horizon_, adaptive_out_.data()) == Status::kOk;
+    for (int j = 1; j <= horizon_; ++j)
+      for (int t = 0; t < T; ++t)
+        forecasts_[1][idx((j - 1) * MaxTargets + t)] = adaptive_out_[idx((j - 1) * T + t)];
+    const PriorView<Scalar>& p = settings_.prior;
+    prior_features(p, [&](int back) { return frame_back(back); }, phi_.data());
+    const std::span<const Scalar> phi(phi_.data(), idx(p.features()));
+    const std::span<const Scalar> newest(frame_back(0), idx(c));
+    usable_[0] = prior_forecast<Scalar>(p, phi, newest, horizon_,
+                                        std::span<Scalar>(prior_out_.data(), idx(horizon_ * c))) ==
+                 Status::kOk;
+    if (!usable_[0]) ++stats_.prior_unusable;
+    usable_[2] = true;
+    for (int j = 1; j <= horizon_; ++j)
+      for (int t = 0; t < T; ++t) {
+        const int ch = target_channel_[idx(t)];
+        forecasts_[0][idx((j - 1) * MaxTargets + t)] = prior_out_[idx((j - 1) * c + ch)];
+        forecasts_[2][idx((j - 1) * MaxTargets + t)] = newest[idx(ch)];
+      }
+    const std::uint64_t origin = frames_ - 1;
+    for (int k = 0; k < scored_; ++k) {
+      const int h = scored_h_[idx(k)];
+      const int slot = slot_offset_[idx(k)] + static_cast<int>(origin % static_cast<std::uint64_t>(h));
+      made_[idx(slot)] = origin + 1;
+      for (int e = 0; e < kExperts; ++e) {
+        kept_usable_[idx(e)][idx(slot)] = usable_[idx(e)];
+        for (int t = 0; t < T; ++t)
+          kept_[idx(e)][idx(slot) * MaxTargets + idx(t)] = forecasts_[idx(e)][idx((h - 1) * MaxTargets + t)];
+      }
+    }
+  }
+
+  Adaptive adaptive_;
+  Settings settings_{};
+  Status status_ = Status::kBadArgument;
+  int targets_ = 0, horizon_ = 0, scored_ = 0;
+  std::array<int, MaxTargets> target_channel_{};
+  std::array<int, max_scored> scored_h_{}, slot_offset_{};
+  Accum keep_ = 0;
+  std::uint64_t frames_ = 0;
+  bool ready_ = false;
+  std::array<Scalar, MaxContext * MaxChannels> ring_{};
+  std::array<Scalar, MaxFeatures> phi_{};
+  std::array<Scalar, MaxHorizon * MaxChannels> prior_out_{};
+  std::array<Scalar, MaxHorizon * MaxTargets> adaptive_out_{};
+  std::array<std::array<Scalar, MaxHorizon * MaxTargets>, kExperts> forecasts_{};
+  std::array<bool, kExperts> usable_{};
+  std::array<Scalar, MaxTargets> lo_{}, hi_{};
+  std::array<std::array<Scalar, MaxSlots * MaxTargets>, kExperts> kept_{};
+  std::array<std::array<bool, MaxSlots>, kExperts> kept_usable_{};
+  std::array<std::uint64_t, MaxSlots> made_{};  // origin + 1 of the forecast in each slot
+  std::array<std::array<Accum, max_scored * MaxTargets>, kExperts> mse_{};
+  std::array<std::array<std::uint32_t, max_scored * MaxTargets>, kExperts> scored_count_{};
+  mutable Stats stats_{};
+};
+
+}  // namespace takens
