@@ -43,6 +43,8 @@ takens_add_test(test_adaptive_anticipator SOURCES core/test_adaptive_anticipator
   LIBS takens::core)
 # The streaming anticipator (issue 3): unit tests, the no-allocation proof, batch equivalence.
 takens_add_test(test_anticipator SOURCES core/test_anticipator.cpp LIBS takens::core)
+# The prior gated with the adaptive DMDd and holding, against a plain reference.
+takens_add_test(test_gated_anticipator SOURCES core/test_gated_anticipator.cpp LIBS takens::core)
 takens_add_test(test_no_alloc SOURCES core/test_no_alloc.cpp LIBS takens::core)
 # The sized cores and the span overloads (issue 14).
 takens_add_test(test_sized SOURCES core/test_sized.cpp LIBS takens::core)

@@ -105,10 +105,9 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
         fs.prior = o.prior->view();
         fs.gate_horizon = *std::max_element(o.horizons.begin(), o.horizons.end());
         if (fs.gate_horizon > o.prior->layout.horizon)
-          throw sim::Failure("horizon " + std::to_string(fs.gate_horizon) +
-                             " frames is beyond the prior's " +
-                             std::to_string(o.prior->layout.horizon) +
-                             " (train it with a longer --horizon)");
+          throw sim::Failure(
+              "horizon " + std::to_string(fs.gate_horizon) + " frames is beyond the prior's " +
+              std::to_string(o.prior->layout.horizon) + " (train it with a longer --horizon)");
       }
       streams.push_back(make_host_forecaster(fs));
     }

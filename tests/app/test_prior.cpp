@@ -72,13 +72,15 @@ TEST(PriorFit, OneGroupIsRidgeAtTheDefaultStrengthOnStandardisedFeatures) {
   const int n = static_cast<int>(s.origins), pf = L.features(), q = L.targets();
   Eigen::MatrixXd F(n, pf), Y(n, q);
   const takens::PriorView<double> v{L.channels(), L.window, L.horizon, L.levels,
-                                    nullptr,       nullptr,  nullptr};
+                                    nullptr,      nullptr,  nullptr};
   for (int t = L.window - 1, i = 0; t + L.horizon < x.cols(); ++t, ++i) {
     Eigen::VectorXd phi(pf);
-    takens::prior_features(v, [&](int back) { return x.col(t - back).data(); }, phi.data());
+    takens::prior_features(
+        v, [&](int back) { return x.col(t - back).data(); }, phi.data());
     F.row(i) = phi.transpose();
     for (int h = 1; h <= L.horizon; ++h)
-      Y.row(i).segment((h - 1) * L.channels(), L.channels()) = (x.col(t + h) - x.col(t)).transpose();
+      Y.row(i).segment((h - 1) * L.channels(), L.channels()) =
+          (x.col(t + h) - x.col(t)).transpose();
   }
   const Eigen::RowVectorXd fm = F.colwise().mean(), ym = Y.colwise().mean();
   const Eigen::MatrixXd Fc = F.rowwise() - fm, Yc = Y.rowwise() - ym;
@@ -115,7 +117,8 @@ TEST(PriorFit, LeaveOneGroupOutChoosesAStrengthAndReportsItsError) {
   double err = 0, hold = 0;
   for (int t = 10; t + 3 < 400; ++t) {
     Eigen::VectorXd phi(v.features()), out(v.targets());
-    takens::prior_features(v, [&](int back) { return x.col(t - back).data(); }, phi.data());
+    takens::prior_features(
+        v, [&](int back) { return x.col(t - back).data(); }, phi.data());
     const Eigen::VectorXd now = x.col(t);
     ASSERT_EQ(takens::prior_forecast<double>(
                   v, std::span<const double>(phi.data(), std::size_t(phi.size())),

@@ -148,8 +148,8 @@ void add_replay_command(CLI::App& app) {
                   "held in proportion to stillness), robust (differences, forward-backward ridge, "
                   "clamp, bag of three embeddings), paper (DMDd as published), both (robust and "
                   "paper) or all (the three)")
-      ->check(CLI::IsMember(
-          {"adaptive", "default", "robust", "paper", "dmdd", "prior", "both", "all"}))
+      ->check(
+          CLI::IsMember({"adaptive", "default", "robust", "paper", "dmdd", "prior", "both", "all"}))
       ->capture_default_str();
   cmd->add_option("--prior", a->prior,
                   "a prior (takens train) for the logs' sites and rate: method prior (the prior "

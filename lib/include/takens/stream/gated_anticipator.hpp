@@ -40,8 +40,8 @@ template <typename Scalar, int MaxChannels, int MaxContext, int MaxColumns, int 
           int MaxTargets = MaxChannels, typename Accum = double>
 class GatedAnticipator {
  public:
-  using Adaptive =
-      AdaptiveAnticipator<Scalar, MaxChannels, MaxContext, MaxColumns, MaxHorizon, MaxTargets, Accum>;
+  using Adaptive = AdaptiveAnticipator<Scalar, MaxChannels, MaxContext, MaxColumns, MaxHorizon,
+                                       MaxTargets, Accum>;
   using scalar_type = Scalar;
   static constexpr int max_channels = MaxChannels;
   static constexpr int max_context = MaxContext;
@@ -64,9 +64,9 @@ class GatedAnticipator {
   };
 
   struct Stats : Adaptive::Stats {
-    std::uint64_t gate_scored = 0;      // errors taken into the means
-    std::uint64_t gate_held = 0;        // mixes replaced by holding (not finite)
-    std::uint64_t prior_unusable = 0;   // frames whose prior features were not finite
+    std::uint64_t gate_scored = 0;     // errors taken into the means
+    std::uint64_t gate_held = 0;       // mixes replaced by holding (not finite)
+    std::uint64_t prior_unusable = 0;  // frames whose prior features were not finite
   };
 
   Status configure(const Settings& s) {
@@ -76,12 +76,14 @@ class GatedAnticipator {
     const PriorView<Scalar>& p = s.prior;
     if (!p.valid() || p.channels != s.channels) return status_;
     if (p.window > MaxContext) return status_ = Status::kCapacityExceeded;
-    horizon_ = s.gate_horizon > 0 ? s.gate_horizon : (p.horizon < MaxHorizon ? p.horizon : MaxHorizon);
+    horizon_ =
+        s.gate_horizon > 0 ? s.gate_horizon : (p.horizon < MaxHorizon ? p.horizon : MaxHorizon);
     if (horizon_ > MaxHorizon) return status_ = Status::kCapacityExceeded;
     if (horizon_ > p.horizon) return status_;
     if (p.features() > MaxFeatures) return status_ = Status::kCapacityExceeded;
     targets_ = s.target_count < 0 ? s.channels : s.target_count;
-    for (int t = 0; t < targets_; ++t) target_channel_[idx(t)] = s.target_count < 0 ? t : s.targets[idx(t)];
+    for (int t = 0; t < targets_; ++t)
+      target_channel_[idx(t)] = s.target_count < 0 ? t : s.targets[idx(t)];
     scored_ = 0;
     int offset = 0;
     for (int h = 1;; h *= 2) {
@@ -174,7 +176,7 @@ class GatedAnticipator {
           const Accum m = mse_[idx(e)][idx(b * MaxTargets + t)];
           // Before an error is known at this horizon, every expert counts alike; an expert
           // without a forecast this frame (the prior's features not finite) counts for none.
-          w[e] = !usable_[idx(e)] ? Accum(0)
+          w[e] = !usable_[idx(e)]   ? Accum(0)
                  : !all_known(b, t) ? Accum(1)
                                     : Accum(1) / ((m + tiny(b, t)) * (m + tiny(b, t)));
           sum += w[e];
@@ -183,7 +185,8 @@ class GatedAnticipator {
         for (int e = 0; e < kExperts; ++e) v += w[e] / sum * Accum(expert(e, j, t));
         const Accum now = Accum(expert(2, j, t));
         if (settings_.mix_still_shrink) v = now + still * (v - now);
-        if (settings_.range_clip) v = v < lo_[idx(t)] ? lo_[idx(t)] : v > hi_[idx(t)] ? hi_[idx(t)] : v;
+        if (settings_.range_clip)
+          v = v < lo_[idx(t)] ? lo_[idx(t)] : v > hi_[idx(t)] ? hi_[idx(t)] : v;
         out[idx((j - 1) * targets_ + t)] = static_cast<Scalar>(v);
         finite = finite && std::isfinite(v);
       }
@@ -204,7 +207,8 @@ class GatedAnticipator {
     for (int t = 0; t < targets_; ++t) {
       Accum w[kExperts], sum = 0;
       for (int x = 0; x < kExperts; ++x) {
-        w[x] = !all_known(k, t) ? Accum(1) : Accum(1) / (mse_[idx(x)][idx(k * MaxTargets + t)] + tiny(k, t));
+        w[x] = !all_known(k, t) ? Accum(1)
+                                : Accum(1) / (mse_[idx(x)][idx(k * MaxTargets + t)] + tiny(k, t));
         sum += w[x];
       }
       total += w[e] / sum;
@@ -220,7 +224,9 @@ class GatedAnticipator {
   static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
 
   const Scalar* frame_back(int k) const {  // k frames before the newest (k < MaxContext)
-    return ring_.data() + idx(static_cast<int>((frames_ - 1 - static_cast<std::uint64_t>(k)) % MaxContext)) * MaxChannels;
+    return ring_.data() +
+           idx(static_cast<int>((frames_ - 1 - static_cast<std::uint64_t>(k)) % MaxContext)) *
+               MaxChannels;
   }
   Scalar expert(int e, int j, int t) const {
     return forecasts_[idx(e)][idx((j - 1) * MaxTargets + t)];
@@ -254,7 +260,8 @@ class GatedAnticipator {
       const int h = scored_h_[idx(k)];
       if (frames_ <= static_cast<std::uint64_t>(h)) continue;
       const std::uint64_t origin = frames_ - 1 - static_cast<std::uint64_t>(h);
-      const int slot = slot_offset_[idx(k)] + static_cast<int>(origin % static_cast<std::uint64_t>(h));
+      const int slot =
+          slot_offset_[idx(k)] + static_cast<int>(origin % static_cast<std::uint64_t>(h));
       if (made_[idx(slot)] != origin + 1) continue;  // no forecast was made at that origin
       for (int e = 0; e < kExperts; ++e) {
         if (!kept_usable_[idx(e)][idx(slot)]) continue;
@@ -280,7 +287,8 @@ class GatedAnticipator {
       for (int t = 0; t < T; ++t)
         forecasts_[1][idx((j - 1) * MaxTargets + t)] = adaptive_out_[idx((j - 1) * T + t)];
     const PriorView<Scalar>& p = settings_.prior;
-    prior_features(p, [&](int back) { return frame_back(back); }, phi_.data());
+    prior_features(
+        p, [&](int back) { return frame_back(back); }, phi_.data());
     const std::span<const Scalar> phi(phi_.data(), idx(p.features()));
     const std::span<const Scalar> newest(frame_back(0), idx(c));
     usable_[0] = prior_forecast<Scalar>(p, phi, newest, horizon_,
@@ -297,12 +305,14 @@ class GatedAnticipator {
     const std::uint64_t origin = frames_ - 1;
     for (int k = 0; k < scored_; ++k) {
       const int h = scored_h_[idx(k)];
-      const int slot = slot_offset_[idx(k)] + static_cast<int>(origin % static_cast<std::uint64_t>(h));
+      const int slot =
+          slot_offset_[idx(k)] + static_cast<int>(origin % static_cast<std::uint64_t>(h));
       made_[idx(slot)] = origin + 1;
       for (int e = 0; e < kExperts; ++e) {
         kept_usable_[idx(e)][idx(slot)] = usable_[idx(e)];
         for (int t = 0; t < T; ++t)
-          kept_[idx(e)][idx(slot) * MaxTargets + idx(t)] = forecasts_[idx(e)][idx((h - 1) * MaxTargets + t)];
+          kept_[idx(e)][idx(slot) * MaxTargets + idx(t)] =
+              forecasts_[idx(e)][idx((h - 1) * MaxTargets + t)];
       }
     }
   }
