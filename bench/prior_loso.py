@@ -52,7 +52,12 @@ def main():
             out = subprocess.run([args.takens, "replay", *logs, "--prior", prior, *replay,
                                   "--predictions", pred, "--format", "json"],
                                  check=True, capture_output=True, text=True)
-            rate_hz = json.loads(out.stdout).get("rate_hz", rate_hz)
+            with open(logs[0]) as f:  # the log's header: "# rate_hz: 100"
+                for line in f:
+                    if not line.startswith("#"):
+                        break
+                    if line.startswith("# rate_hz:"):
+                        rate_hz = float(line.split(":", 1)[1])
             # Squared errors per (log, origin, method) and frame ahead, summed over channels.
             sq = collections.defaultdict(lambda: collections.defaultdict(float))
             counts = collections.defaultdict(lambda: collections.defaultdict(int))
