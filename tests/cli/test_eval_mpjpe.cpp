@@ -1,5 +1,6 @@
 // `takens eval --protocol h36m-mpjpe` end to end: on a small made-up subject (two takes of a
 // walking skeleton written as HDF5), and on S5 where ../shared is present.
+#include "cli_run.hpp"
 #include "data_path.hpp"
 
 #include <gtest/gtest.h>
@@ -16,30 +17,9 @@
 
 namespace {
 
-struct CliRun {
-  int status = -1;
-  std::string out, err;
-};
+using takens::test::CliRun;
 
-CliRun takens(const std::string& args) {
-  static int calls = 0;
-  const std::string err_file = testing::TempDir() + "takens_eval_mpjpe_" +
-                               testing::UnitTest::GetInstance()->current_test_info()->name() +
-                               std::to_string(++calls) + ".stderr";
-  const std::string cmd = std::string("'") + TAKENS_BIN + "' " + args + " 2>'" + err_file + "'";
-  CliRun r;
-  FILE* p = popen(cmd.c_str(), "r");
-  if (!p) return r;
-  std::array<char, 4096> buf{};
-  for (std::size_t n; (n = fread(buf.data(), 1, buf.size(), p)) > 0;) r.out.append(buf.data(), n);
-  const int st = pclose(p);
-  r.status = WIFEXITED(st) ? WEXITSTATUS(st) : -1;
-  std::ifstream e(err_file);
-  std::stringstream ss;
-  ss << e.rdbuf();
-  r.err = ss.str();
-  return r;
-}
+CliRun takens(const std::string& args) { return takens::test::takens_env("", args); }
 
 // A take of `frames` frames at 50 Hz: 32 joints swinging about their parents on sines of
 // their own phase, the body walking forward, 2 mm of marker noise (a noiseless periodic take
