@@ -355,7 +355,7 @@ namespace {
 // header of a type outside 0x50..0x5F (0x61, a newer sensor's 20-byte packet) is counted.
 TEST(WitmotionDecoder, NamedTypesAreKnownAndUnknownHeadersCounted) {
   std::vector<std::uint8_t> bytes;
-  for (std::uint8_t type : {0x57, 0x58}) {
+  for (const std::uint8_t type : {std::uint8_t{0x57}, std::uint8_t{0x58}}) {
     std::array<std::uint8_t, 11> p{0x55, type, 1, 2, 3, 4, 5, 6, 7, 8, 0};
     p[10] = wm::checksum(std::span<const std::uint8_t>(p.data(), 10));
     bytes.insert(bytes.end(), p.begin(), p.end());
