@@ -11,6 +11,11 @@
 //     and anticipate run by default: the adaptive DMDd (adaptive_anticipator.hpp: the robust
 //     core plus the range clip and the stillness weight), on the same frames; issue 11 bounds
 //     it by 4x stream_update.
+//   prior_update/<config>/<scalar>: the same step of method prior (gated_anticipator.hpp: the
+//     adaptive core, a prior of 30 frames of context and 20 ahead, holding, and the gate that
+//     scores all three every frame), on the same frames; issue 23 bounds it by 2x
+//     default_update. Counter prior_bytes = the prior's arrays (the caller's, not in
+//     state_bytes). The prior's weights are fixed numbers: its cost does not depend on them.
 //   naive_refit/<config>/<scalar>: the same step done plainly: the window's explicit delay
 //     matrix ((d+1) m x (n-d)), Eigen's BDCSVD of X, exact DMD (S~ = U^T Y V S^-1, its
 //     eigenpairs, the newest block of the modes, amplitudes on the newest column, clamped
@@ -26,6 +31,7 @@
 #include "takens/sim/h36m.hpp"
 #include "takens/stream/adaptive_anticipator.hpp"
 #include "takens/stream/anticipator.hpp"
+#include "takens/stream/gated_anticipator.hpp"
 #include "takens/stream/robust_anticipator.hpp"
 
 #include <Eigen/Eigenvalues>
@@ -35,6 +41,7 @@
 #include <complex>
 #include <filesystem>
 #include <memory>
+#include <vector>
 
 namespace {
 
@@ -70,8 +77,9 @@ const Frames& frames_of(takens::sim::SiteSet set) {
 }
 
 // push + forecast(20) of `Core` over the take, looping; the core's counters alongside.
-template <typename Core>
-void run_core(benchmark::State& state, takens::sim::SiteSet set) {
+template <typename Core, typename Configure = void (*)(typename Core::Settings&)>
+void run_core(benchmark::State& state, takens::sim::SiteSet set,
+              Configure configure = [](typename Core::Settings&) {}) {
   using Scalar = typename Core::scalar_type;
   constexpr int M = Core::max_channels;
   const Frames& fr = frames_of(set);
@@ -80,6 +88,7 @@ void run_core(benchmark::State& state, takens::sim::SiteSet set) {
   cfg.channels = M;
   cfg.context = kContext;
   cfg.delays = kDelays;
+  configure(cfg);
   auto core = std::make_unique<Core>();
   if (core->configure(cfg) != takens::Status::kOk) state.SkipWithError("configure");
   Eigen::Index k = 0;
@@ -117,6 +126,26 @@ template <typename Scalar, int M>
 void default_update(benchmark::State& state, takens::sim::SiteSet set) {
   run_core<takens::AdaptiveAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state,
                                                                                          set);
+}
+
+// Method prior: the gated core on the adaptive core's capacities, a prior of 30 frames, 20 ahead.
+template <typename Scalar, int M>
+void prior_update(benchmark::State& state, takens::sim::SiteSet set) {
+  constexpr int kWindow = 30;
+  const int features = M * (kWindow - 1), targets = M * kHorizon;
+  std::vector<Scalar> mean(static_cast<std::size_t>(features), Scalar(0)),
+      target_mean(static_cast<std::size_t>(targets), Scalar(0)),
+      weights(static_cast<std::size_t>(features) * static_cast<std::size_t>(targets));
+  for (std::size_t i = 0; i < weights.size(); ++i)
+    weights[i] = Scalar(1e-3) * static_cast<Scalar>(std::sin(0.37 * double(i)));
+  const takens::PriorView<Scalar> view{M,           kWindow,            kHorizon,      false,
+                                       mean.data(), target_mean.data(), weights.data()};
+  run_core<takens::GatedAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(
+      state, set, [&](auto& cfg) {
+        cfg.prior = view;
+        cfg.gate_horizon = kHorizon;
+      });
+  state.counters["prior_bytes"] = static_cast<double>(weights.size() * sizeof(Scalar));
 }
 
 template <typename Scalar, int M>
@@ -193,6 +222,9 @@ const bool registered = [] {
   add("default_update/M5F5/double", default_update<double, 15>, SiteSet::kM5);
   add("default_update/M17F17/float", default_update<float, 51>, SiteSet::kM17);
   add("default_update/M17F17/double", default_update<double, 51>, SiteSet::kM17);
+  add("prior_update/M1F1/float", prior_update<float, 3>, SiteSet::kM1);
+  add("prior_update/M5F5/float", prior_update<float, 15>, SiteSet::kM5);
+  add("prior_update/M5F5/double", prior_update<double, 15>, SiteSet::kM5);
   add("naive_refit/M1F1/float", naive_refit<float, 3>, SiteSet::kM1);
   add("naive_refit/M1F1/double", naive_refit<double, 3>, SiteSet::kM1);
   add("naive_refit/M5F5/float", naive_refit<float, 15>, SiteSet::kM5);
