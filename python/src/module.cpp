@@ -11,6 +11,8 @@
 // naming the argument and its range for a bad value, ValueError with the core's message for
 // input the core refuses (NaN, a malformed log: takens::sim::Failure, "file:line:column: ...").
 #include "takens/app/eval.hpp"
+#include "takens/app/mpjpe.hpp"
+#include "takens/app/prior.hpp"
 #include "takens/app/eval_check.hpp"
 #include "takens/app/forecaster.hpp"
 #include "takens/batch/adaptive_dmdd.hpp"
@@ -524,11 +526,64 @@ void write_log(const std::filesystem::path& path, const Log& log, int precision)
 
 // ---- the paper's protocol -------------------------------------------------------------------
 
+// The field's benchmark (protocol "h36m-mpjpe"), as `takens eval --protocol h36m-mpjpe` runs it.
+py::list eval_mpjpe(const std::filesystem::path& folder, int context, int delays,
+                    const std::string& method, int rate, int threads,
+                    const std::optional<std::filesystem::path>& prior_file) {
+  ta::MpjpeSettings o;
+  if (method == "all") {
+    o.methods = {ta::Method::kZero, ta::Method::kCv};
+    if (prior_file) o.methods.push_back(ta::Method::kPrior);
+    for (auto m : {ta::Method::kDmdd, ta::Method::kRobust, ta::Method::kAdaptive})
+      o.methods.push_back(m);
+  } else {
+    o.methods = {ta::parse_method(method)};
+  }
+  o.context = context;
+  o.delays = delays;
+  o.rate_hz = rate;
+  o.threads = threads;
+  std::optional<ta::Prior> prior;
+  if (prior_file) {
+    if (!std::filesystem::exists(*prior_file)) file_not_found(*prior_file);
+    prior = ta::read_prior(*prior_file);
+    o.prior = &*prior;
+  }
+  std::vector<ta::MpjpeRow> rows;
+  {
+    py::gil_scoped_release release;
+    rows = ta::evaluate_mpjpe(ta::mpjpe_actions(folder), o);
+  }
+  py::list out;
+  for (const auto& r : rows) {
+    py::dict d;
+    d["method"] = r.method;
+    d["action"] = r.action;
+    for (std::size_t h = 0; h < r.mean_mm.size(); ++h)
+      d[("mpjpe_" + str(ta::mpjpe::kHorizonsMs[h]) + "ms").c_str()] = r.mean_mm[h];
+    d["windows"] = r.windows;
+    d["failed"] = r.failed;
+    out.append(d);
+  }
+  return out;
+}
+
 py::list eval_h36m(const std::filesystem::path& folder, int context, int delays,
                    const std::vector<int>& horizons, const std::string& method,
                    const std::optional<std::string>& sites, const std::optional<std::string>& signal,
-                   const std::optional<std::vector<std::string>>& targets, int threads) {
+                   const std::optional<std::vector<std::string>>& targets, int threads,
+                   const std::string& protocol, int rate,
+                   const std::optional<std::filesystem::path>& prior) {
   if (!std::filesystem::exists(folder)) file_not_found(folder);
+  if (protocol == "h36m-mpjpe") {
+    if (sites || signal || targets)
+      throw py::value_error("sites, signal and targets belong to protocol 'paper' (h36m-mpjpe "
+                            "fixes its joints and metric)");
+    return eval_mpjpe(folder, context, delays, method, rate, threads, prior);
+  }
+  if (protocol != "paper")
+    throw py::value_error("protocol '" + protocol + "': 'paper' or 'h36m-mpjpe'");
+  if (prior) throw py::value_error("prior belongs to protocol 'h36m-mpjpe'");
   ta::EvalSettings o;
   o.context = context;
   o.delays = delays;
@@ -894,12 +949,23 @@ targets : list of str, optional
     The sites scored, among the context sites; default: all of them.
 threads : int, default 0
     Worker threads, 0..{eval_threads}; 0: every hardware thread.
+protocol : str, default 'paper'
+    ``'paper'`` (the paper's chunks and MSE) or ``'h36m-mpjpe'`` (the field's benchmark:
+    256 seeded windows per action, MPJPE in mm at 80 ... 1000 ms; then ``method`` may also be
+    ``'prior'`` or ``'all'``, and ``horizons``, ``sites``, ``signal``, ``targets`` do not apply).
+rate : int, default 50
+    h36m-mpjpe: the frames the methods see, 50 (the files) or 25 Hz (give ``context=50,
+    delays=30`` there).
+prior : str or path, optional
+    h36m-mpjpe: a prior file (``takens train --protocol h36m-mpjpe``) for method ``'prior'``.
 
 Returns
 -------
 list of dict
-    One per action, sorted: ``action``, ``windows`` and ``h5``, ``h10``, ... (one per horizon),
-    the CLI's CSV columns.
+    protocol 'paper': one per action, sorted: ``action``, ``windows`` and ``h5``, ``h10``, ...
+    (one per horizon), the CLI's CSV columns. 'h36m-mpjpe': one per method and action (then
+    ``'average'``): ``method``, ``action``, ``mpjpe_80ms`` ... ``mpjpe_1000ms`` (mm),
+    ``windows``, ``failed``.
 
 Raises
 ------
@@ -993,5 +1059,6 @@ PYBIND11_MODULE(_takens, m) {
         py::arg("horizons") = eval.horizons, py::arg("method") = ta::to_string(eval.method),
         py::arg("sites") = py::none(), py::arg("signal") = py::none(),
         py::arg("targets") = py::none(), py::arg("threads") = eval.threads,
+        py::arg("protocol") = "paper", py::arg("rate") = 50, py::arg("prior") = py::none(),
         doc(fill(kEvalDoc)));
 }

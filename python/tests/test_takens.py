@@ -164,6 +164,25 @@ def test_eval_h36m_equals_takens_eval(takens_bin):
                 assert o[h] == pytest.approx(float(c[h]), rel=1e-5)
 
 
+@pytest.mark.skipif(not (SHARED / "h36m" / "S5").is_dir(),
+                    reason=f"Human3.6M not found at {SHARED / 'h36m' / 'S5'} (shared data absent)")
+def test_eval_h36m_mpjpe_equals_takens_eval(takens_bin):
+    folder = SHARED / "h36m" / "S5"
+    out = subprocess.run([takens_bin, "eval", str(folder), "--protocol", "h36m-mpjpe",
+                          "--method", "all", "--format", "csv"],
+                         check=True, capture_output=True, text=True).stdout
+    cli = list(csv.DictReader(io.StringIO(out)))
+    ours = takens.eval_h36m(folder, protocol="h36m-mpjpe", method="all")
+    assert [(r["method"], r["action"]) for r in ours] == [(r["method"], r["action"]) for r in cli]
+    for o, c in zip(ours, cli):
+        assert o["windows"] == (3584 if o["action"] == "average" else 256)
+        for ms in (80, 160, 320, 400, 560, 720, 880, 1000):
+            key = f"mpjpe_{ms}ms"
+            assert o[key] == pytest.approx(float(c[key]), abs=0.006)  # the CLI prints 2 decimals
+    with pytest.raises(ValueError, match="belong to protocol 'paper'"):
+        takens.eval_h36m(folder, protocol="h36m-mpjpe", sites="M5")
+
+
 def test_version_is_the_cmake_project_version():
     text = (SOURCE / "CMakeLists.txt").read_text()
     assert re.search(r"project\(takens VERSION (\S+)", text).group(1) == takens.__version__
