@@ -78,8 +78,9 @@ const Frames& frames_of(takens::sim::SiteSet set) {
 
 // push + forecast(20) of `Core` over the take, looping; the core's counters alongside.
 template <typename Core, typename Configure = void (*)(typename Core::Settings&)>
-void run_core(benchmark::State& state, takens::sim::SiteSet set,
-              Configure configure = [](typename Core::Settings&) {}) {
+void run_core(
+    benchmark::State& state, takens::sim::SiteSet set,
+    Configure configure = [](typename Core::Settings&) {}) {
   using Scalar = typename Core::scalar_type;
   constexpr int M = Core::max_channels;
   const Frames& fr = frames_of(set);
@@ -138,8 +139,8 @@ void prior_update(benchmark::State& state, takens::sim::SiteSet set) {
       weights(static_cast<std::size_t>(features) * static_cast<std::size_t>(targets));
   for (std::size_t i = 0; i < weights.size(); ++i)
     weights[i] = Scalar(1e-3) * static_cast<Scalar>(std::sin(0.37 * double(i)));
-  const takens::PriorView<Scalar> view{M,           kWindow,            kHorizon,      false,
-                                       mean.data(), target_mean.data(), weights.data()};
+  const takens::PriorView<Scalar> view{
+      M, kWindow, kHorizon, false, mean.data(), target_mean.data(), weights.data()};
   run_core<takens::GatedAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(
       state, set, [&](auto& cfg) {
         cfg.prior = view;

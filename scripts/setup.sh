@@ -11,6 +11,7 @@ packages=(
   # the Python module (python/): built offline by CMake under setuptools, with Debian's pybind11, tested with pytest
   python3-dev python3-venv python3-setuptools python3-pybind11 pybind11-dev python3-pytest python3-matplotlib
   python3-build  # the wheel: python3 -m build --wheel --no-isolation python
+  python3-dask python3-distributed  # training a prior on a cluster (python/examples/train_dask.py, its test)
   clang clang-format
   nlohmann-json3-dev liblo-dev  # takens::sinks: the live view's JSON, OSC (issue 16)
   chromium liblo-tools          # its tests: the page in a headless browser; oscdump

@@ -156,6 +156,37 @@ std::size_t add_log(PriorStats& stats, const std::string& path) {
   return stats.add(x);
 }
 
+std::vector<std::vector<std::string>> log_groups(const std::vector<std::string>& inputs) {
+  std::vector<std::vector<std::string>> groups;
+  for (const auto& input : inputs) {
+    if (!std::filesystem::is_directory(input)) {
+      groups.push_back({input});
+      continue;
+    }
+    std::vector<std::string> logs;
+    for (const auto& e : std::filesystem::directory_iterator(input))
+      if (e.is_regular_file() && e.path().extension() == ".csv") logs.push_back(e.path().string());
+    std::sort(logs.begin(), logs.end());
+    if (logs.empty()) throw sim::Failure(input + ": no *.csv logs in this folder");
+    groups.push_back(std::move(logs));
+  }
+  return groups;
+}
+
+PriorStats group_stats(const PriorLayout& layout, const std::string& group,
+                       const std::vector<std::string>& logs) {
+  PriorStats total(layout, group);
+  for (std::size_t i = 0; i < logs.size(); ++i) {
+    PriorStats one(layout, group);
+    add_log(one, logs[i]);
+    if (i == 0)
+      total = std::move(one);
+    else
+      total.merge(one);
+  }
+  return total;
+}
+
 PriorView<double> Prior::view() const {
   return {layout.channels(),   layout.window,      layout.horizon, layout.levels,
           feature_mean.data(), target_mean.data(), weights.data()};

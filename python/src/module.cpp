@@ -11,10 +11,10 @@
 // naming the argument and its range for a bad value, ValueError with the core's message for
 // input the core refuses (NaN, a malformed log: takens::sim::Failure, "file:line:column: ...").
 #include "takens/app/eval.hpp"
-#include "takens/app/mpjpe.hpp"
-#include "takens/app/prior.hpp"
 #include "takens/app/eval_check.hpp"
 #include "takens/app/forecaster.hpp"
+#include "takens/app/mpjpe.hpp"
+#include "takens/app/prior.hpp"
 #include "takens/batch/adaptive_dmdd.hpp"
 #include "takens/batch/dmd.hpp"
 #include "takens/batch/dmd_snapshots.hpp"
@@ -76,11 +76,13 @@ void check_horizon(int horizon, int max) {
 template <typename T>
 Array<T> real_array(const py::handle& obj, const char* name, int ndim, const char* shape) {
   const py::array a = py::array::ensure(obj);
-  if (!a) throw py::type_error(std::string(name) + " must be array_like, not " +
-                               std::string(py::str(obj.get_type().attr("__name__"))));
+  if (!a)
+    throw py::type_error(std::string(name) + " must be array_like, not " +
+                         std::string(py::str(obj.get_type().attr("__name__"))));
   const char kind = a.dtype().kind();
   if (kind != 'f' && kind != 'i' && kind != 'u')
-    throw py::type_error(std::string(name) + " must hold real numbers (a float or int dtype), not " +
+    throw py::type_error(std::string(name) +
+                         " must hold real numbers (a float or int dtype), not " +
                          std::string(py::str(py::handle(a.dtype()))));
   if (a.ndim() != ndim)
     throw py::value_error(std::string(name) + " must be " + std::to_string(ndim) + "-D " + shape +
@@ -93,12 +95,23 @@ const char* doc(std::string text) {
   static std::deque<std::string> kept;
   return kept.emplace_back(std::move(text)).c_str();
 }
-std::string str(int v) { return std::to_string(v); }
+std::string str(int v) {
+  return std::to_string(v);
+}
 
 // ---- batch forecasts ------------------------------------------------------------------------
 
+py::array_t<double> forecast_with_prior(const py::object& window_in, int horizon, int delays,
+                                        const ta::Prior& prior);
+
 py::array_t<double> forecast(const py::object& window_in, int horizon, int delays,
-                             const std::string& method_name) {
+                             const std::string& method_name,
+                             const std::shared_ptr<ta::Prior>& prior) {
+  if (prior) {
+    if (method_name != ta::method_label(ta::kDefaultStreamMethod) && method_name != "prior")
+      throw py::value_error("prior= goes with method 'prior', not '" + method_name + "'");
+    return forecast_with_prior(window_in, horizon, delays, *prior);
+  }
   const Array<double> window = real_array<double>(window_in, "window", 2, "(frames, channels)");
   const auto frames = window.shape(0), channels = window.shape(1);
   if (frames < 1 || channels < 1) throw py::value_error("window is empty");
@@ -109,8 +122,7 @@ py::array_t<double> forecast(const py::object& window_in, int horizon, int delay
   if (delays < 1) throw py::value_error("delays " + str(delays) + ": must be 1 or more");
   const ta::StreamMethod method = ta::parse_stream_method(method_name);
   if (method == ta::StreamMethod::kPrior)
-    throw py::value_error("method 'prior' needs a prior: not yet in the Python module (use "
-                          "`takens replay --prior`)");
+    throw py::value_error("method 'prior' needs prior= (a takens.Prior)");
   const std::string what = "forecast(method='" + method_name + "', delays=" + str(delays) +
                            ") of a window of " + std::to_string(frames) + " frames";
   const Eigen::Map<const Eigen::MatrixXd> x(window.data(), channels, frames);
@@ -166,11 +178,138 @@ py::array_t<double> forecast(const py::object& window_in, int horizon, int delay
   if (st != takens::Status::kOk) fail(what, st);
   Array<double> result({static_cast<py::ssize_t>(horizon), static_cast<py::ssize_t>(channels)});
   std::copy(out.data(), out.data() + out.size(), result.mutable_data());
-  if (held &&
-      PyErr_WarnEx(PyExc_RuntimeWarning, (what + ": no usable model, holding the last frame").c_str(),
-                   1) != 0)
+  if (held && PyErr_WarnEx(PyExc_RuntimeWarning,
+                           (what + ": no usable model, holding the last frame").c_str(), 1) != 0)
     throw py::error_already_set();
   return result;
+}
+
+// The batch form of method prior, as `takens eval --protocol h36m-mpjpe` runs it: the prior
+// gated with the adaptive DMDd (eval.hpp's forecast_window).
+py::array_t<double> forecast_with_prior(const py::object& window_in, int horizon, int delays,
+                                        const ta::Prior& prior) {
+  const Array<double> window = real_array<double>(window_in, "window", 2, "(frames, channels)");
+  const auto frames = window.shape(0), channels = window.shape(1);
+  if (frames > kContext)
+    throw py::value_error("window has " + std::to_string(frames) + " frames; the capacity is " +
+                          str(kContext) + " (MAX_CONTEXT)");
+  check_horizon(horizon, prior.layout.horizon);
+  if (channels != prior.layout.channels())
+    throw py::value_error("window has " + std::to_string(channels) + " channels; the prior " +
+                          str(prior.layout.channels()));
+  if (frames < prior.layout.window)
+    throw py::value_error("window has " + std::to_string(frames) + " frames; the prior reads " +
+                          str(prior.layout.window));
+  if (delays < 1) throw py::value_error("delays " + str(delays) + ": must be 1 or more");
+  ta::WindowMethod wm;
+  wm.method = ta::Method::kPrior;
+  wm.delays = delays;
+  wm.signal = prior.layout.signal == "position" ? ta::Signal::kPosition : ta::Signal::kAcceleration;
+  wm.prior = &prior;
+  const Eigen::Map<const Eigen::MatrixXd> x(window.data(), channels, frames);
+  Eigen::MatrixXd out;
+  bool ok;
+  {
+    py::gil_scoped_release release;
+    ok = ta::forecast_window(x, horizon, wm, out);
+  }
+  Array<double> result({static_cast<py::ssize_t>(horizon), static_cast<py::ssize_t>(channels)});
+  std::copy(out.data(), out.data() + out.size(), result.mutable_data());
+  if (!ok && PyErr_WarnEx(PyExc_RuntimeWarning,
+                          "forecast with a prior: no usable model, holding the last frame", 1) != 0)
+    throw py::error_already_set();
+  return result;
+}
+
+// ---- the prior: statistics, training, the file -----------------------------------------------
+
+ta::PriorStats prior_stats(const std::filesystem::path& log, double window_s, double horizon_s,
+                           bool levels, const std::optional<std::string>& group) {
+  if (!std::filesystem::exists(log)) file_not_found(log);
+  if (!(window_s > 0) || !(horizon_s > 0))
+    throw py::value_error("window and horizon: seconds, more than 0");
+  ta::PriorStats stats;
+  {
+    py::gil_scoped_release release;
+    const ts::LogHeader h = ts::read_log(log.string()).header;
+    ta::PriorLayout layout = ta::log_prior_layout(h.sites, h.rate_hz, window_s, horizon_s);
+    layout.levels = levels;
+    stats = ta::PriorStats(layout, group.value_or(log.string()));
+    ta::add_log(stats, log.string());
+  }
+  return stats;
+}
+
+std::shared_ptr<ta::Prior> fit_prior(const std::vector<const ta::PriorStats*>& groups) {
+  std::vector<ta::PriorStats> copies;
+  for (const auto* g : groups) copies.push_back(*g);
+  py::gil_scoped_release release;
+  return std::make_shared<ta::Prior>(ta::fit_prior(copies));
+}
+
+// takens.train: as `takens train LOG... -o PRIOR` (a folder is one person's group).
+std::shared_ptr<ta::Prior> train(const std::vector<std::filesystem::path>& inputs,
+                                 const std::optional<std::filesystem::path>& output,
+                                 double window_s, double horizon_s, bool levels) {
+  std::vector<std::string> names;
+  for (const auto& i : inputs) {
+    if (!std::filesystem::exists(i)) file_not_found(i);
+    names.push_back(i.string());
+  }
+  if (names.empty()) throw py::value_error("inputs: no logs given");
+  if (!(window_s > 0) || !(horizon_s > 0))
+    throw py::value_error("window and horizon: seconds, more than 0");
+  py::gil_scoped_release release;
+  const auto groups = ta::log_groups(names);
+  const ts::LogHeader h = ts::read_log(groups.front().front()).header;
+  ta::PriorLayout layout = ta::log_prior_layout(h.sites, h.rate_hz, window_s, horizon_s);
+  layout.levels = levels;
+  std::vector<ta::PriorStats> stats;
+  for (std::size_t g = 0; g < groups.size(); ++g)
+    stats.push_back(ta::group_stats(layout, names[g], groups[g]));
+  auto prior = std::make_shared<ta::Prior>(ta::fit_prior(stats));
+  if (output) ta::write_prior(output->string(), *prior);
+  return prior;
+}
+
+// Pickling (for Dask and multiprocessing): the layout and the sums, as numpy arrays.
+py::tuple stats_state(const ta::PriorStats& s) {
+  const auto& l = s.layout;
+  auto vec = [](const Eigen::VectorXd& v) { return py::array_t<double>(v.size(), v.data()); };
+  auto mat = [](const Eigen::MatrixXd& m) {  // column-major
+    return py::array_t<double>(
+        {m.rows(), m.cols()}, {sizeof(double), sizeof(double) * static_cast<std::size_t>(m.rows())},
+        m.data());
+  };
+  return py::make_tuple(l.signal, l.units, l.sites, l.rate_hz, l.window, l.horizon, l.levels,
+                        s.group, s.origins, vec(s.feature_sum), vec(s.target_sum),
+                        vec(s.target_squares), mat(s.feature_gram), mat(s.cross));
+}
+
+ta::PriorStats stats_from_state(const py::tuple& t) {
+  if (t.size() != 14) throw py::value_error("not the state of a PriorStats");
+  ta::PriorLayout l;
+  l.signal = t[0].cast<std::string>();
+  l.units = t[1].cast<std::string>();
+  l.sites = t[2].cast<std::vector<std::string>>();
+  l.rate_hz = t[3].cast<double>();
+  l.window = t[4].cast<int>();
+  l.horizon = t[5].cast<int>();
+  l.levels = t[6].cast<bool>();
+  ta::PriorStats s(l, t[7].cast<std::string>());
+  s.origins = t[8].cast<double>();
+  auto get = [](const py::handle& h, Eigen::Index rows, Eigen::Index cols) {
+    const auto a = py::array_t<double, py::array::f_style | py::array::forcecast>::ensure(h);
+    if (!a || a.size() != rows * cols) throw py::value_error("PriorStats state of the wrong size");
+    return Eigen::MatrixXd(Eigen::Map<const Eigen::MatrixXd>(a.data(), rows, cols));
+  };
+  const Eigen::Index p = l.features(), q = l.targets();
+  s.feature_sum = get(t[9], p, 1);
+  s.target_sum = get(t[10], q, 1);
+  s.target_squares = get(t[11], q, 1);
+  s.feature_gram = get(t[12], p, p);
+  s.cross = get(t[13], p, q);
+  return s;
 }
 
 // ---- streaming cores ------------------------------------------------------------------------
@@ -214,6 +353,11 @@ class Stream {
   virtual py::array run(const py::handle& frames, int horizon, int stride) = 0;
   virtual py::dict stats() = 0;
   virtual void reset() = 0;
+  // What the core reads and does not own (a prior's arrays), kept as long as the stream.
+  void keep(std::shared_ptr<const void> p) { kept_ = std::move(p); }
+
+ private:
+  std::shared_ptr<const void> kept_;
 };
 
 template <typename Core>
@@ -223,12 +367,12 @@ class CoreStream final : public Stream {
  public:
   CoreStream(typename Core::Settings cfg, const char* name) : core_(new Core) {
     if (const takens::Status st = core_->configure(cfg); st != takens::Status::kOk)
-      throw py::value_error(
-          std::string("the ") + name + " anticipator cannot take context " + str(cfg.context) +
-          ", delays " + str(cfg.delays) + ", " + str(cfg.channels) +
-          " channels: " + takens::to_string(st) + " (capacity: " + str(Core::max_channels) +
-          " channels, context " + str(Core::max_context) + ", columns " +
-          str(Core::max_columns) + ", horizon " + str(Core::max_horizon) + ")");
+      throw py::value_error(std::string("the ") + name + " anticipator cannot take context " +
+                            str(cfg.context) + ", delays " + str(cfg.delays) + ", " +
+                            str(cfg.channels) + " channels: " + takens::to_string(st) +
+                            " (capacity: " + str(Core::max_channels) + " channels, context " +
+                            str(Core::max_context) + ", columns " + str(Core::max_columns) +
+                            ", horizon " + str(Core::max_horizon) + ")");
     channels_ = cfg.channels;
     targets_ = core_->config().target_count;
   }
@@ -295,8 +439,8 @@ class CoreStream final : public Stream {
     if (st != takens::Status::kOk)
       check_push(st, channels_, ("frames[" + std::to_string(k) + "]").c_str());
     const auto origins = static_cast<py::ssize_t>(out.size() / (block ? block : 1));
-    Array<Scalar> result({origins, static_cast<py::ssize_t>(horizon),
-                          static_cast<py::ssize_t>(targets_)});
+    Array<Scalar> result(
+        {origins, static_cast<py::ssize_t>(horizon), static_cast<py::ssize_t>(targets_)});
     std::copy(out.begin(), out.end(), result.mutable_data());
     return result;
   }
@@ -340,9 +484,24 @@ class CoreStream final : public Stream {
 // THE method -> core mapping of the streaming methods (names as app::parse_stream_method reads
 // them, settings as app::make_forecaster gives them to `takens replay` and `anticipate`, in
 // either scalar type). A new method is one more case here.
+// A prior's arrays in the core's scalar type, and the view over them.
+template <typename Scalar>
+struct PriorArrays {
+  std::vector<Scalar> feature_mean, target_mean, weights;
+  takens::PriorView<Scalar> view;
+  explicit PriorArrays(const ta::Prior& p)
+      : feature_mean(p.feature_mean.data(), p.feature_mean.data() + p.feature_mean.size()),
+        target_mean(p.target_mean.data(), p.target_mean.data() + p.target_mean.size()),
+        weights(p.weights.data(), p.weights.data() + p.weights.size()) {
+    view = {p.layout.channels(), p.layout.window,    p.layout.horizon, p.layout.levels,
+            feature_mean.data(), target_mean.data(), weights.data()};
+  }
+};
+
 template <typename Scalar>
 std::unique_ptr<Stream> make_stream(ta::StreamMethod method, int channels, int context, int delays,
-                                    const std::vector<int>& targets) {
+                                    const std::vector<int>& targets,
+                                    const std::shared_ptr<ta::Prior>& prior) {
   const ta::ForecasterSettings defaults;
   auto fill = [&](auto cfg, auto core_tag) {
     using Core = typename decltype(core_tag)::type;
@@ -376,9 +535,22 @@ std::unique_ptr<Stream> make_stream(ta::StreamMethod method, int channels, int c
       cfg.range_clip = defaults.range_clip;
       return fill(cfg, std::type_identity<Core>{});
     }
-    case ta::StreamMethod::kPrior:
-      throw py::value_error("method 'prior' needs a prior: not yet in the Python module (use "
-                            "`takens replay --prior`)");
+    case ta::StreamMethod::kPrior: {
+      if (!prior) throw py::value_error("method 'prior' needs prior= (a takens.Prior)");
+      if (prior->layout.channels() != channels)
+        throw py::value_error("prior: trained for " + str(prior->layout.channels()) +
+                              " channels, the anticipator has " + str(channels));
+      using Core = takens::GatedAnticipator<Scalar, kChannels, kRobustContext, kRobustColumns,
+                                            kHorizon, kChannels>;
+      auto arrays = std::make_shared<const PriorArrays<Scalar>>(*prior);
+      typename Core::Settings cfg;
+      cfg.range_clip = defaults.range_clip;
+      cfg.prior = arrays->view;
+      cfg.gate_horizon = std::min(prior->layout.horizon, kHorizon);
+      auto stream = fill(cfg, std::type_identity<Core>{});
+      stream->keep(arrays);
+      return stream;
+    }
   }
   throw py::value_error("unknown streaming method");
 }
@@ -387,10 +559,19 @@ std::unique_ptr<Stream> make_stream(ta::StreamMethod method, int channels, int c
 class Anticipator {
  public:
   Anticipator(int channels, int context, int delays, std::string method,
-              std::optional<std::vector<int>> targets, const py::object& dtype)
-      : channels_(channels), context_(context), delays_(delays), method_(std::move(method)),
-        targets_(std::move(targets)), dtype_(py::dtype::from_args(dtype)) {
+              std::optional<std::vector<int>> targets, const py::object& dtype,
+              std::shared_ptr<ta::Prior> prior)
+      : channels_(channels),
+        context_(context),
+        delays_(delays),
+        method_(std::move(method)),
+        targets_(std::move(targets)),
+        dtype_(py::dtype::from_args(dtype)) {
+    // prior= makes the default method the prior's; another method with it is a mistake.
+    if (prior && method_ == ta::method_label(ta::kDefaultStreamMethod)) method_ = "prior";
     const ta::StreamMethod m = ta::parse_stream_method(method_);
+    if (prior && m != ta::StreamMethod::kPrior)
+      throw py::value_error("prior= goes with method 'prior', not '" + method_ + "'");
     if (channels < 1 || channels > kChannels)
       throw py::value_error("channels " + str(channels) + " outside 1.." + str(kChannels) +
                             " (MAX_CHANNELS)");
@@ -400,11 +581,12 @@ class Anticipator {
         throw py::value_error("targets: " + str(c) + " outside 0.." + str(channels - 1) +
                               " (channels - 1)");
     if (dtype_.is(py::dtype::of<double>()))
-      stream_ = make_stream<double>(m, channels, context, delays, t);
+      stream_ = make_stream<double>(m, channels, context, delays, t, prior);
     else if (dtype_.is(py::dtype::of<float>()))
-      stream_ = make_stream<float>(m, channels, context, delays, t);
+      stream_ = make_stream<float>(m, channels, context, delays, t, prior);
     else
-      throw py::type_error("dtype must be float32 or float64, not " + std::string(py::str(py::handle(dtype_))));
+      throw py::type_error("dtype must be float32 or float64, not " +
+                           std::string(py::str(py::handle(dtype_))));
   }
 
   Stream& stream() { return *stream_; }
@@ -450,8 +632,8 @@ struct Log {
     std::string s;
     for (std::size_t i = 0; i < sites.size(); ++i) s += (i ? ", '" : "'") + sites[i] + "'";
     return "Log(frames=" + std::to_string(t_s.shape(0)) + ", sites=[" + s +
-           "], rate_hz=" + std::string(py::repr(py::float_(rate_hz))) + ", model='" + model +
-           "'" + (truncated ? ", truncated=True" : "") + ")";
+           "], rate_hz=" + std::string(py::repr(py::float_(rate_hz))) + ", model='" + model + "'" +
+           (truncated ? ", truncated=True" : "") + ")";
   }
 };
 
@@ -485,9 +667,9 @@ Log read_log(const std::filesystem::path& path) {
   }
   const auto n = static_cast<py::ssize_t>(in.samples());
   const auto c = static_cast<py::ssize_t>(in.accel.rows());
-  Log log{Array<double>(n), Array<double>({n, c}), in.header.sites, in.header.rate_hz,
-          in.header.model, in.header.frame, in.header.source, in.header.extra, in.truncated,
-          in.header.version};
+  Log log{Array<double>(n), Array<double>({n, c}), in.header.sites,  in.header.rate_hz,
+          in.header.model,  in.header.frame,       in.header.source, in.header.extra,
+          in.truncated,     in.header.version};
   std::copy(in.t_s.data(), in.t_s.data() + n, log.t_s.mutable_data());
   std::copy(in.accel.data(), in.accel.data() + in.accel.size(), log.accel.mutable_data());
   return log;
@@ -570,15 +752,17 @@ py::list eval_mpjpe(const std::filesystem::path& folder, int context, int delays
 
 py::list eval_h36m(const std::filesystem::path& folder, int context, int delays,
                    const std::vector<int>& horizons, const std::string& method,
-                   const std::optional<std::string>& sites, const std::optional<std::string>& signal,
+                   const std::optional<std::string>& sites,
+                   const std::optional<std::string>& signal,
                    const std::optional<std::vector<std::string>>& targets, int threads,
                    const std::string& protocol, int rate,
                    const std::optional<std::filesystem::path>& prior) {
   if (!std::filesystem::exists(folder)) file_not_found(folder);
   if (protocol == "h36m-mpjpe") {
     if (sites || signal || targets)
-      throw py::value_error("sites, signal and targets belong to protocol 'paper' (h36m-mpjpe "
-                            "fixes its joints and metric)");
+      throw py::value_error(
+          "sites, signal and targets belong to protocol 'paper' (h36m-mpjpe "
+          "fixes its joints and metric)");
     return eval_mpjpe(folder, context, delays, method, rate, threads, prior);
   }
   if (protocol != "paper")
@@ -635,7 +819,8 @@ std::string fill(std::string text) {
   return text;
 }
 
-constexpr const char* kForecastDoc = R"(Forecast the ``horizon`` frames that follow ``window``, by a batch method.
+constexpr const char* kForecastDoc =
+    R"(Forecast the ``horizon`` frames that follow ``window``, by a batch method.
 
 Parameters
 ----------
@@ -650,7 +835,12 @@ delays : int, default {delays}
 method : str, default '{method}'
     ``'adaptive'`` (the default of ``takens replay``: the robust DMDd clipped to each channel's
     range and held in proportion to stillness, for accelerations), ``'robust'`` (the robust
-    DMDd) or ``'paper'`` (alias ``'dmdd'``: Algorithm 1 as ``takens eval`` runs it).
+    DMDd) or ``'paper'`` (alias ``'dmdd'``: Algorithm 1 as ``takens eval`` runs it); with
+    ``prior``, ``'prior'``.
+prior : Prior, optional
+    A trained prior (``takens.Prior``, ``takens.train``) for the window's channels: the prior
+    gated with the adaptive DMDd, as ``takens eval --protocol h36m-mpjpe --method prior``;
+    ``horizon`` up to the prior's.
 
 Returns
 -------
@@ -683,7 +873,8 @@ Examples
 True
 )";
 
-constexpr const char* kAnticipatorDoc = R"(A streaming forecaster: fixed memory, its model refitted at every frame.
+constexpr const char* kAnticipatorDoc =
+    R"(A streaming forecaster: fixed memory, its model refitted at every frame.
 
 Parameters
 ----------
@@ -696,7 +887,11 @@ delays : int, default {delays}
     capacity (the error names it).
 method : str, default '{method}' (DEFAULT_METHOD)
     ``'adaptive'``, ``'robust'`` or ``'paper'`` (alias ``'dmdd'``), as ``takens replay
-    --method`` takes them.
+    --method`` takes them; ``'prior'`` with ``prior``.
+prior : Prior, optional
+    A trained prior for these channels: the core is then the gated one (the prior, the
+    adaptive DMDd and holding mixed by their errors on this stream), as ``takens replay
+    --prior``; forecasts up to the prior's horizon.
 targets : sequence of int, optional
     The channel indices forecast, in this order; default: every channel.
 dtype : numpy dtype or its name, default 'float32'
@@ -784,7 +979,8 @@ Examples
 [9.8100004196167, 9.8100004196167, 9.8100004196167, 9.8100004196167, 9.8100004196167]
 )";
 
-constexpr const char* kRunDoc = R"(Push every frame and forecast at every ``stride``-th origin, in one call.
+constexpr const char* kRunDoc =
+    R"(Push every frame and forecast at every ``stride``-th origin, in one call.
 
 The same as the loop (and equal to it, value for value)::
 
@@ -895,7 +1091,8 @@ array([[0.  , 0.  , 9.81],
        [0.1 , 0.  , 9.8 ]])
 )";
 
-constexpr const char* kWriteLogDoc = R"(Write a log (docs/log-format.md), replacing ``path`` once whole.
+constexpr const char* kWriteLogDoc =
+    R"(Write a log (docs/log-format.md), replacing ``path`` once whole.
 
 Parameters
 ----------
@@ -921,7 +1118,8 @@ Examples
 '0,0,0,9.81'
 )";
 
-constexpr const char* kEvalDoc = R"(The paper's protocol (``takens eval``) on the Human3.6M takes of a folder.
+constexpr const char* kEvalDoc =
+    R"(The paper's protocol (``takens eval``) on the Human3.6M takes of a folder.
 
 Each take is cut into chunks of ``context + {chunk_extra}`` frames (50 Hz); a chunk's error at horizon h is
 the mean squared difference over the targets' coordinates and the h forecast frames, and an
@@ -981,6 +1179,143 @@ Examples
 {'action': 'Directions', 'windows': ..., 'h5': ..., 'h10': ..., 'h20': ...}
 )";
 
+constexpr const char* kPriorDoc =
+    R"(A trained prior (``takens train``): a linear map from a stream's recent window to its next frames.
+
+Parameters
+----------
+path : str or path
+    A prior file (docs/prior-format.md). A missing file raises FileNotFoundError; a corrupt,
+    truncated or foreign one ValueError naming it.
+
+Notes
+-----
+``sites``, ``rate_hz``, ``window`` and ``horizon`` (frames), ``signal``, ``units``, ``groups``
+(what it was trained on), ``ridge`` and ``heldout_rms`` (per horizon) say what it is;
+``save(path)`` writes it. Give it to ``Anticipator(..., prior=)`` or ``forecast(..., prior=)``.
+
+Examples
+--------
+>>> import os, tempfile, numpy as np, takens
+>>> d = tempfile.mkdtemp(); t = np.arange(600) / 100.0
+>>> for i in range(2):
+...     a = np.stack([np.sin(3 * t + i), np.cos(2 * t), 9.81 + 0 * t], axis=1)
+...     takens.write_log(os.path.join(d, f"{i}.csv"), takens.Log(t, a, sites=["Root"], rate_hz=100))
+>>> prior = takens.train([os.path.join(d, "0.csv"), os.path.join(d, "1.csv")])
+>>> prior.save(os.path.join(d, "walk.prior"))
+>>> takens.Prior(os.path.join(d, "walk.prior")).horizon
+100
+)";
+
+constexpr const char* kPriorStatsDoc =
+    R"(The sufficient statistics of one log for a prior: they merge by adding.
+
+Made by ``prior_stats(log, ...)``; ``merge(other)`` adds another's (the same layout: else
+ValueError); ``fit_prior([...])`` fits a prior from a list of groups' statistics, one group per
+person (leave-one-group-out chooses the ridge strength). They pickle, so the statistics of many
+files can be made on a cluster (python/examples/train_dask.py) and merged there.
+
+Parameters
+----------
+state : tuple
+    Only for unpickling; make them with ``prior_stats``.
+
+Examples
+--------
+>>> import os, tempfile, numpy as np, takens
+>>> d = tempfile.mkdtemp(); t = np.arange(400) / 100.0
+>>> takens.write_log(os.path.join(d, "a.csv"), takens.Log(t, np.stack(
+...     [np.sin(3 * t), np.cos(3 * t), 0 * t], axis=1), sites=["Root"], rate_hz=100))
+>>> s = takens.prior_stats(os.path.join(d, "a.csv"), horizon=0.2)
+>>> s.origins
+351.0
+)";
+
+constexpr const char* kPriorStatsFnDoc =
+    R"(The statistics of one accelerometer log for training a prior.
+
+Parameters
+----------
+log : str or path
+    A log (docs/log-format.md); its sites and rate are the prior's.
+window : float, default 0.3
+    Seconds of context the prior reads.
+horizon : float, default 1.0
+    Seconds ahead it forecasts.
+levels : bool, default False
+    Whether the newest frame itself is a feature (False: its changes only).
+group : str, optional
+    The group (person) these origins belong to; default: the log's path.
+
+Returns
+-------
+PriorStats
+
+Examples
+--------
+>>> import os, tempfile, numpy as np, takens
+>>> d = tempfile.mkdtemp(); t = np.arange(300) / 100.0
+>>> takens.write_log(os.path.join(d, "a.csv"), takens.Log(t, np.stack(
+...     [np.sin(3 * t), 0 * t, 0 * t], axis=1), sites=["Root"], rate_hz=100))
+>>> takens.prior_stats(os.path.join(d, "a.csv"), window=0.1, horizon=0.1).origins
+281.0
+)";
+
+constexpr const char* kFitPriorDoc = R"(Fit a prior from groups' statistics (one group per person).
+
+Parameters
+----------
+groups : list of PriorStats
+    Merge a person's files into one group first; with one group the default ridge strength is
+    taken, with several the strength per horizon is chosen by leaving each group out.
+
+Returns
+-------
+Prior
+
+Examples
+--------
+>>> import os, tempfile, numpy as np, takens
+>>> d = tempfile.mkdtemp(); t = np.arange(500) / 100.0
+>>> paths = [os.path.join(d, f"{i}.csv") for i in range(2)]
+>>> for i, p in enumerate(paths):
+...     takens.write_log(p, takens.Log(t, np.stack([np.sin(2 * t + i), 0 * t, 0 * t], axis=1),
+...                                   sites=["Root"], rate_hz=100))
+>>> prior = takens.fit_prior([takens.prior_stats(p, horizon=0.2) for p in paths])
+>>> len(prior.ridge)
+20
+)";
+
+constexpr const char* kTrainDoc =
+    R"(Train a prior from accelerometer logs, as ``takens train`` does.
+
+Parameters
+----------
+inputs : list of str or path
+    Logs, or folders of logs: a folder is one group (one person), a file its own.
+output : str or path, optional
+    Where to write the prior file too.
+window : float, default 0.3
+    Seconds of context.
+horizon : float, default 1.0
+    Seconds ahead.
+levels : bool, default False
+    The newest frame as a feature too.
+
+Returns
+-------
+Prior
+
+Examples
+--------
+>>> import os, tempfile, numpy as np, takens
+>>> d = tempfile.mkdtemp(); t = np.arange(500) / 100.0
+>>> takens.write_log(os.path.join(d, "a.csv"), takens.Log(t, np.stack(
+...     [np.sin(2 * t), 0 * t, 0 * t], axis=1), sites=["Root"], rate_hz=100))
+>>> takens.train([os.path.join(d, "a.csv")], horizon=0.5).horizon
+50
+)";
+
 }  // namespace
 
 PYBIND11_MODULE(_takens, m) {
@@ -998,31 +1333,120 @@ PYBIND11_MODULE(_takens, m) {
   m.attr("MAX_CONTEXT") = kContext;
   m.attr("MAX_HORIZON") = kHorizon;
 
+  py::class_<ta::Prior, std::shared_ptr<ta::Prior>>(m, "Prior", doc(fill(kPriorDoc)))
+      .def(py::init([](const std::filesystem::path& path) {
+             if (!std::filesystem::exists(path)) file_not_found(path);
+             return std::make_shared<ta::Prior>(ta::read_prior(path));
+           }),
+           py::arg("path"))
+      .def(
+          "save",
+          [](const ta::Prior& p, const std::filesystem::path& path) {
+            ta::write_prior(path.string(), p);
+          },
+          py::arg("path"), "Write the prior file (atomically: a failure keeps the old file).")
+      .def_property_readonly(
+          "sites", [](const ta::Prior& p) { return p.layout.sites; }, "Its sites, 3 channels each.")
+      .def_property_readonly(
+          "rate_hz", [](const ta::Prior& p) { return p.layout.rate_hz; },
+          "The rate it was trained at, Hz.")
+      .def_property_readonly(
+          "window", [](const ta::Prior& p) { return p.layout.window; },
+          "Frames of context it reads.")
+      .def_property_readonly(
+          "horizon", [](const ta::Prior& p) { return p.layout.horizon; },
+          "Frames ahead it forecasts.")
+      .def_property_readonly(
+          "signal", [](const ta::Prior& p) { return p.layout.signal; },
+          "'acceleration' or 'position'.")
+      .def_property_readonly(
+          "units", [](const ta::Prior& p) { return p.layout.units; }, "The units of its channels.")
+      .def_property_readonly(
+          "groups", [](const ta::Prior& p) { return p.groups; },
+          "What it was trained on, one group per person or file.")
+      .def_property_readonly(
+          "ridge", [](const ta::Prior& p) { return p.ridge; },
+          "The ridge strength per horizon (relative to feature variance).")
+      .def_property_readonly(
+          "heldout_rms", [](const ta::Prior& p) { return p.heldout_rms; },
+          "Leave-one-group-out RMS error per horizon (NaN: not scored).")
+      .def_property_readonly(
+          "weights",
+          [](const ta::Prior& p) {
+            return py::array_t<double>({p.weights.rows(), p.weights.cols()}, p.weights.data());
+          },
+          "The weights, (features, channels x horizon), a copy.")
+      .def("__repr__", [](const ta::Prior& p) {
+        std::string sites;
+        for (const auto& x : p.layout.sites) sites += (sites.empty() ? "'" : ", '") + x + "'";
+        return "Prior(sites=[" + sites +
+               "], rate_hz=" + std::string(py::str(py::float_(p.layout.rate_hz))) +
+               ", window=" + str(p.layout.window) + ", horizon=" + str(p.layout.horizon) + ")";
+      });
+
+  py::class_<ta::PriorStats>(m, "PriorStats", doc(fill(kPriorStatsDoc)))
+      .def(
+          "merge", [](ta::PriorStats& s, const ta::PriorStats& o) { s.merge(o); }, py::arg("other"),
+          "Add another group's sums (the same layout).")
+      .def_property_readonly(
+          "origins", [](const ta::PriorStats& s) { return s.origins; }, "Origins summed.")
+      .def_property_readonly(
+          "group", [](const ta::PriorStats& s) { return s.group; }, "The group they belong to.")
+      .def_property_readonly(
+          "sites", [](const ta::PriorStats& s) { return s.layout.sites; }, "The sites.")
+      .def_property_readonly(
+          "rate_hz", [](const ta::PriorStats& s) { return s.layout.rate_hz; }, "The rate, Hz.")
+      .def(py::pickle([](const ta::PriorStats& s) { return stats_state(s); },
+                      [](const py::tuple& t) { return stats_from_state(t); }))
+      .def("__repr__", [](const ta::PriorStats& s) {
+        return "PriorStats(group='" + s.group +
+               "', origins=" + std::to_string(static_cast<long long>(s.origins)) + ")";
+      });
+
+  m.def("prior_stats", &prior_stats, py::arg("log"), py::kw_only(),
+        py::arg("window") = ta::kDefaultPriorWindowS,
+        py::arg("horizon") = ta::kDefaultPriorHorizonS, py::arg("levels") = false,
+        py::arg("group") = py::none(), doc(fill(kPriorStatsFnDoc)));
+  m.def("fit_prior", &fit_prior, py::arg("groups"), doc(fill(kFitPriorDoc)));
+  m.def("train", &train, py::arg("inputs"), py::arg("output") = py::none(), py::kw_only(),
+        py::arg("window") = ta::kDefaultPriorWindowS,
+        py::arg("horizon") = ta::kDefaultPriorHorizonS, py::arg("levels") = false,
+        doc(fill(kTrainDoc)));
+
   m.def("forecast", &forecast, py::arg("window"), py::arg("horizon"), py::kw_only(),
         py::arg("delays") = takens::defaults::kDelays,
-        py::arg("method") = ta::method_label(ta::kDefaultStreamMethod), doc(fill(kForecastDoc)));
+        py::arg("method") = ta::method_label(ta::kDefaultStreamMethod),
+        py::arg("prior") = py::none(), doc(fill(kForecastDoc)));
 
   py::class_<Anticipator>(m, "Anticipator", doc(fill(kAnticipatorDoc)))
-      .def(py::init<int, int, int, std::string, std::optional<std::vector<int>>, py::object>(),
+      .def(py::init<int, int, int, std::string, std::optional<std::vector<int>>, py::object,
+                    std::shared_ptr<ta::Prior>>(),
            py::arg("channels"), py::arg("context") = takens::defaults::kContext,
            py::arg("delays") = takens::defaults::kDelays, py::kw_only(),
            py::arg("method") = ta::method_label(ta::kDefaultStreamMethod),
-           py::arg("targets") = py::none(), py::arg("dtype") = "float32")
-      .def("push", [](Anticipator& a, const py::object& f) { a.stream().push(f); },
-           py::arg("frame"), doc(fill(kPushDoc)))
-      .def("forecast", [](Anticipator& a, int h) { return a.stream().forecast(h); },
-           py::arg("horizon"), doc(fill(kStreamForecastDoc)))
-      .def("run",
-           [](Anticipator& a, const py::object& frames, int h, int stride) {
-             return a.stream().run(frames, h, stride);
-           },
-           py::arg("frames"), py::arg("horizon"), py::arg("stride") = 1, doc(fill(kRunDoc)))
-      .def("reset", [](Anticipator& a) { a.stream().reset(); },
-           "Forget every frame (a gap in the stream); the counters stay.")
-      .def_property_readonly("ready", [](Anticipator& a) { return a.stream().ready(); },
-                             "True once ``context`` frames are held.")
-      .def_property_readonly("stats", [](Anticipator& a) { return a.stream().stats(); },
-                             "The core's counters (dict of int).")
+           py::arg("targets") = py::none(), py::arg("dtype") = "float32",
+           py::arg("prior") = py::none())
+      .def(
+          "push", [](Anticipator& a, const py::object& f) { a.stream().push(f); }, py::arg("frame"),
+          doc(fill(kPushDoc)))
+      .def(
+          "forecast", [](Anticipator& a, int h) { return a.stream().forecast(h); },
+          py::arg("horizon"), doc(fill(kStreamForecastDoc)))
+      .def(
+          "run",
+          [](Anticipator& a, const py::object& frames, int h, int stride) {
+            return a.stream().run(frames, h, stride);
+          },
+          py::arg("frames"), py::arg("horizon"), py::arg("stride") = 1, doc(fill(kRunDoc)))
+      .def(
+          "reset", [](Anticipator& a) { a.stream().reset(); },
+          "Forget every frame (a gap in the stream); the counters stay.")
+      .def_property_readonly(
+          "ready", [](Anticipator& a) { return a.stream().ready(); },
+          "True once ``context`` frames are held.")
+      .def_property_readonly(
+          "stats", [](Anticipator& a) { return a.stream().stats(); },
+          "The core's counters (dict of int).")
       .def_property_readonly("channels", &Anticipator::channels, "Values per frame.")
       .def_property_readonly("context", &Anticipator::context, "Frames the model sees.")
       .def_property_readonly("delays", &Anticipator::delays, "Delays of the embedding.")
@@ -1038,7 +1462,8 @@ PYBIND11_MODULE(_takens, m) {
            py::arg("source") = "python",
            py::arg("extra") = std::vector<std::pair<std::string, std::string>>{})
       .def_readonly("t_s", &Log::t_s, "Timestamps, s, (frames,).")
-      .def_readonly("accel", &Log::accel, "Accelerations, m/s^2, (frames, 3 x sites); NaN: dropped.")
+      .def_readonly("accel", &Log::accel,
+                    "Accelerations, m/s^2, (frames, 3 x sites); NaN: dropped.")
       .def_readonly("sites", &Log::sites, "Site names, in column order.")
       .def_readonly("rate_hz", &Log::rate_hz, "Nominal sample rate, Hz.")
       .def_readonly("model", &Log::model, "How the values were made.")

@@ -313,7 +313,8 @@ def test_reprs_are_short():
 
 PUBLIC = [takens.forecast, takens.Anticipator, takens.Anticipator.push,
           takens.Anticipator.forecast, takens.Anticipator.run, takens.Log, takens.read_log,
-          takens.write_log, takens.eval_h36m]
+          takens.write_log, takens.eval_h36m, takens.Prior, takens.PriorStats,
+          takens.prior_stats, takens.fit_prior, takens.train]
 
 
 def test_docstrings_are_numpydoc_with_an_example_that_runs():

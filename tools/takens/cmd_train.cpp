@@ -24,17 +24,6 @@ struct TrainArgs {
   std::string levels = "auto";
 };
 
-// The logs of an input: a file, or the logs (*.csv) of a folder, sorted.
-std::vector<std::string> logs_of(const std::string& input) {
-  if (!std::filesystem::is_directory(input)) return {input};
-  std::vector<std::string> out;
-  for (const auto& e : std::filesystem::directory_iterator(input))
-    if (e.is_regular_file() && e.path().extension() == ".csv") out.push_back(e.path().string());
-  std::sort(out.begin(), out.end());
-  if (out.empty()) throw sim::Failure(input + ": no *.csv logs in this folder");
-  return out;
-}
-
 }  // namespace
 
 void add_train_command(CLI::App& app) {
@@ -74,14 +63,12 @@ void add_train_command(CLI::App& app) {
         a->window_s > 0 ? a->window_s : (h36m ? 0.4 : app::kDefaultPriorWindowS);
     std::vector<std::string> every_input;
     std::vector<std::vector<std::string>> groups;  // logs per group
-    for (const auto& in : a->inputs) {
-      if (h36m) {
-        groups.push_back({in});
-      } else {
-        groups.push_back(logs_of(in));
-      }
-      for (const auto& f : groups.back()) every_input.push_back(f);
-    }
+    if (h36m)
+      for (const auto& in : a->inputs) groups.push_back({in});
+    else
+      groups = app::log_groups(a->inputs);
+    for (const auto& g : groups)
+      for (const auto& f : g) every_input.push_back(f);
     sim::refuse_inputs(a->out, every_input);
     app::PriorLayout layout;
     if (h36m) {
@@ -97,15 +84,10 @@ void add_train_command(CLI::App& app) {
     std::vector<app::PriorStats> stats;
     std::size_t done = 0;
     for (std::size_t g = 0; g < groups.size(); ++g) {
-      stats.emplace_back(layout, a->inputs[g]);
-      for (const auto& f : groups[g]) {
-        if (h36m)
-          stats.back() = app::mpjpe_prior_stats(f, layout);
-        else
-          app::add_log(stats.back(), f);
-        ++done;
-        if (tty) std::fprintf(stderr, "\rtakens: read %zu/%zu inputs ", done, every_input.size());
-      }
+      stats.push_back(h36m ? app::mpjpe_prior_stats(groups[g].front(), layout)
+                           : app::group_stats(layout, a->inputs[g], groups[g]));
+      done += groups[g].size();
+      if (tty) std::fprintf(stderr, "\rtakens: read %zu/%zu inputs ", done, every_input.size());
     }
     if (tty) std::fprintf(stderr, "\n");
     const app::Prior prior = app::fit_prior(stats, [tty](int d, int total) {

@@ -94,6 +94,15 @@ PriorLayout log_prior_layout(const std::vector<std::string>& sites, double rate_
 // dropped sample is, and no origin spans one. Returns the origins added.
 std::size_t add_log(PriorStats& stats, const std::string& path);
 
+// The groups of `inputs` for training on logs: a folder is one group (one person: its *.csv
+// logs, sorted), a file its own. Throws Failure for a folder without logs.
+std::vector<std::vector<std::string>> log_groups(const std::vector<std::string>& inputs);
+
+// One group's statistics: each log's on its own (add_log), merged in the order given, the same
+// sums a cluster that makes each file's statistics and merges them in that order gets.
+PriorStats group_stats(const PriorLayout& layout, const std::string& group,
+                       const std::vector<std::string>& logs);
+
 // Fits the prior from the groups' statistics (at least one origin in all). `progress`, when
 // set, is called with steps done and total.
 Prior fit_prior(const std::vector<PriorStats>& groups,

@@ -84,6 +84,7 @@ class GatedAnticipator {
     targets_ = s.target_count < 0 ? s.channels : s.target_count;
     for (int t = 0; t < targets_; ++t)
       target_channel_[idx(t)] = s.target_count < 0 ? t : s.targets[idx(t)];
+    settings_.target_count = targets_;
     scored_ = 0;
     int offset = 0;
     for (int h = 1;; h *= 2) {
@@ -101,7 +102,9 @@ class GatedAnticipator {
     return status_;
   }
   Status config_status() const { return status_; }
-  const Settings& settings() const { return settings_; }
+  // The settings as configured, target_count resolved (every channel: the channel count).
+  const Settings& config() const { return settings_; }
+  bool ready() const { return ready_; }
   const Stats& stats() const {
     static_cast<typename Adaptive::Stats&>(stats_) = adaptive_.stats();
     return stats_;
