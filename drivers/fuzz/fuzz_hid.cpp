@@ -39,6 +39,6 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
     if (auto v = dec.decode(reports.subspan(i, std::min(step, reports.size() - i))))
       for (double x : v->accel_mps2) FUZZ_CHECK(std::isfinite(x));
   const auto& s = dec.stats();
-  FUZZ_CHECK(s.reports_ok + s.other_report_id + s.too_short == calls);
+  FUZZ_CHECK(s.reports_ok + s.other_report_id + s.too_short + s.out_of_range == calls);
   return 0;
 }
