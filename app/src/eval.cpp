@@ -196,12 +196,12 @@ void gate_with_dmdd(const Prior& prior, int step, const Eigen::MatrixXd& dmdd,
                     Eigen::MatrixXd& pred) {
   const Eigen::Index sites = pred.rows() / 3;
   for (Eigen::Index j = 0; j < pred.cols(); ++j) {
-    double sigma = expected_rms(prior, step, static_cast<int>(j + 1));
+    const double sigma = expected_rms(prior, step, static_cast<int>(j + 1));
     for (Eigen::Index s = 0; s < sites; ++s) {
       const auto p = pred.col(j).segment(3 * s, 3);
       const auto d = dmdd.col(j).segment(3 * s, 3);
       const double dist2 = (d - p).squaredNorm();
-      // Without a held-out error, the prior's own predicted motion is the scale.
+      // Without a held-out error (a prior trained on one group) nothing bounds the DMDd's share.
       const double scale2 = std::isfinite(sigma) ? 3 * sigma * sigma : 1e300;
       const double tolerance2 = 9 * scale2;
       const double share = 0.5 * (dist2 > tolerance2 ? tolerance2 / dist2 : 1.0);

@@ -7,10 +7,11 @@
 // each one aimed at arrives, its squared error per target goes into an exponentially weighted
 // mean with a memory of `memory` frames (by default the context: the gate remembers as far back
 // as the models do). A forecast j frames ahead mixes the experts with weights inversely
-// proportional to their mean squared errors at the scored horizon nearest j (in ratio): the
-// minimum-variance combination of independent estimates, and scale-free. Before an expert's
-// first error at a horizon, the three count equally. The adaptive method keeps its own guards
-// (range clip, stillness, runaway); holding is in the mix, so an expert that fails on this
+// proportional to the square of their mean squared errors at the scored horizon nearest j (in
+// ratio): scale-free, and sharper than inverse-variance weighting, which on the gait
+// recordings averaged the best expert away (docs: README, the prior and its gate). Before an
+// expert's first error at a horizon, the three count equally. The adaptive method keeps its own
+// guards (range clip, stillness, runaway); holding is in the mix, so an expert that fails on this
 // person loses its weight within a memory's span; a mix that is not finite is replaced by
 // holding (counted).
 //
@@ -174,18 +175,10 @@ class GatedAnticipator {
     for (int j = 1; j <= h; ++j) {
       const int b = nearest_scored(j);
       for (int t = 0; t < targets_; ++t) {
-        Accum w[kExperts], sum = 0;
-        for (int e = 0; e < kExperts; ++e) {
-          const Accum m = mse_[idx(e)][idx(b * MaxTargets + t)];
-          // Before an error is known at this horizon, every expert counts alike; an expert
-          // without a forecast this frame (the prior's features not finite) counts for none.
-          w[e] = !usable_[idx(e)]   ? Accum(0)
-                 : !all_known(b, t) ? Accum(1)
-                                    : Accum(1) / ((m + tiny(b, t)) * (m + tiny(b, t)));
-          sum += w[e];
-        }
+        Accum w[kExperts];
+        mix_weights(b, t, w);
         Accum v = 0;
-        for (int e = 0; e < kExperts; ++e) v += w[e] / sum * Accum(expert(e, j, t));
+        for (int e = 0; e < kExperts; ++e) v += w[e] * Accum(expert(e, j, t));
         const Accum now = Accum(expert(2, j, t));
         if (settings_.mix_still_shrink) v = now + still * (v - now);
         if (settings_.range_clip)
@@ -208,13 +201,9 @@ class GatedAnticipator {
     if (k < 0 || k >= scored_ || e < 0 || e >= kExperts || targets_ == 0) return Accum(0);
     Accum total = 0;
     for (int t = 0; t < targets_; ++t) {
-      Accum w[kExperts], sum = 0;
-      for (int x = 0; x < kExperts; ++x) {
-        w[x] = !all_known(k, t) ? Accum(1)
-                                : Accum(1) / (mse_[idx(x)][idx(k * MaxTargets + t)] + tiny(k, t));
-        sum += w[x];
-      }
-      total += w[e] / sum;
+      Accum w[kExperts];
+      mix_weights(k, t, w);
+      total += w[e];
     }
     return total / Accum(targets_);
   }
@@ -233,6 +222,18 @@ class GatedAnticipator {
   }
   Scalar expert(int e, int j, int t) const {
     return forecasts_[idx(e)][idx((j - 1) * MaxTargets + t)];
+  }
+  // The experts' shares (summing to 1) for target t at scored horizon b: inversely proportional
+  // to the square of their mean squared errors; alike before every error is known there; none
+  // for an expert without a forecast this frame (the prior's features not finite).
+  void mix_weights(int b, int t, Accum* w) const {
+    Accum sum = 0;
+    for (int e = 0; e < kExperts; ++e) {
+      const Accum m = mse_[idx(e)][idx(b * MaxTargets + t)] + tiny(b, t);
+      w[e] = !usable_[idx(e)] ? Accum(0) : !all_known(b, t) ? Accum(1) : Accum(1) / (m * m);
+      sum += w[e];
+    }
+    for (int e = 0; e < kExperts; ++e) w[e] /= sum;
   }
   bool all_known(int b, int t) const {
     for (int e = 0; e < kExperts; ++e)
