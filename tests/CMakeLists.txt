@@ -30,6 +30,8 @@ takens_add_test(test_sim SOURCES sim/test_h36m.cpp LIBS takens::app)
 takens_add_test(test_app SOURCES app/test_replay.cpp app/test_stream_runner.cpp app/test_mpjpe.cpp
   app/test_prior.cpp
   LIBS takens::app)
+find_package(ZLIB REQUIRED)  # test_prior writes a version-1 prior file, CRC and all
+target_link_libraries(test_app PRIVATE ZLIB::ZLIB)
 # test_h36m writes small HDF5 files of the wrong shapes.
 find_package(HDF5 REQUIRED COMPONENTS C)
 target_include_directories(test_sim PRIVATE ${HDF5_INCLUDE_DIRS})

@@ -188,8 +188,15 @@ PriorStats group_stats(const PriorLayout& layout, const std::string& group,
 }
 
 PriorView<double> Prior::view() const {
-  return {layout.channels(),   layout.window,      layout.horizon, layout.levels,
-          feature_mean.data(), target_mean.data(), weights.data()};
+  return {layout.channels(),
+          layout.window,
+          layout.horizon,
+          layout.levels,
+          feature_mean.data(),
+          target_mean.data(),
+          weights.data(),
+          rank,
+          rank > 0 ? basis.data() : nullptr};
 }
 
 namespace {
@@ -199,8 +206,9 @@ namespace {
 struct Solved {
   double n = 0;
   Eigen::VectorXd feature_mean, target_mean, inv_scale, eigenvalues;
-  Eigen::MatrixXd basis;  // inv_scale V: features x features
-  Eigen::MatrixXd coef;   // V^T (standardised cross / n): features x targets
+  Eigen::MatrixXd basis;         // inv_scale V: features x features
+  Eigen::MatrixXd coef;          // V^T (standardised cross / n): features x targets
+  Eigen::VectorXd target_scale;  // per target: the RMS spread of its horizon's targets
 };
 
 Solved solve(const PriorStats& s) {
@@ -221,6 +229,14 @@ Solved solve(const PriorStats& s) {
   r.eigenvalues = eig.eigenvalues().cwiseMax(0.0);
   r.basis = r.inv_scale.asDiagonal() * eig.eigenvectors();
   r.coef = eig.eigenvectors().transpose() * (r.inv_scale.asDiagonal() * b) / n;
+  const int c = s.layout.channels();
+  const Eigen::ArrayXd target_var =
+      (s.target_squares.array() / n - r.target_mean.array().square()).max(0.0);
+  r.target_scale.resize(target_var.size());
+  for (Eigen::Index h = 0; h * c < target_var.size(); ++h) {
+    const double v = target_var.segment(h * c, c).mean();
+    r.target_scale.segment(h * c, c).setConstant(v > 0 ? std::sqrt(v) : 1.0);
+  }
   return r;
 }
 
@@ -249,6 +265,89 @@ std::vector<int> scored_horizons(int horizon) {
 
 }  // namespace
 
+namespace {
+
+// A fold of leave-one-group-out: the prior fitted without group g, and g's sums in that fit's
+// standardised eigenbasis (centred on the fit's means), at the scored targets `cols`. For
+// weights in that basis, wt (features x cols), g's squared error per column is
+// yg - 2 colsum(wt .* ct) + colsum(wt .* (m wt)).
+struct Fold {
+  Solved fit;
+  Eigen::MatrixXd m, ct;
+  Eigen::ArrayXd yg;
+};
+
+Fold make_fold(const PriorStats& total, const PriorStats& part, const std::vector<int>& cols) {
+  Fold f;
+  f.fit = solve(difference(total, part));
+  const double ng = part.origins;
+  const Eigen::VectorXd& mf = f.fit.feature_mean;
+  const Eigen::VectorXd mt = f.fit.target_mean(cols);
+  Eigen::MatrixXd gg = part.feature_gram.selfadjointView<Eigen::Lower>();
+  gg += -part.feature_sum * mf.transpose() - mf * part.feature_sum.transpose() +
+        ng * mf * mf.transpose();
+  const Eigen::MatrixXd cg = part.cross(Eigen::all, cols) - part.feature_sum * mt.transpose() -
+                             mf * part.target_sum(cols).transpose() + ng * mf * mt.transpose();
+  f.yg = part.target_squares(cols).array() - 2 * mt.array() * part.target_sum(cols).array() +
+         ng * mt.array().square();
+  f.m = f.fit.basis.transpose() * gg * f.fit.basis;
+  f.ct = f.fit.basis.transpose() * cg;
+  return f;
+}
+
+// Held-out squared error per scored horizon (c columns each) of weights wt in the fold's basis.
+std::vector<double> fold_error(const Fold& f, const Eigen::MatrixXd& wt, int c) {
+  const Eigen::ArrayXd e = f.yg - 2 * (wt.array() * f.ct.array()).colwise().sum().transpose() +
+                           (wt.array() * (f.m * wt).array()).colwise().sum().transpose();
+  std::vector<double> out(static_cast<std::size_t>(e.size() / c));
+  for (std::size_t k = 0; k < out.size(); ++k)
+    out[k] = e.segment(static_cast<Eigen::Index>(k) * c, c).sum();
+  return out;
+}
+
+// The weights of a fit in its eigenbasis at every target, each horizon at its own strength.
+Eigen::MatrixXd basis_weights(const Solved& fit, const std::vector<double>& ridge_per_horizon,
+                              int c) {
+  Eigen::MatrixXd wt(fit.coef.rows(), fit.coef.cols());
+  for (std::size_t h = 0; h < ridge_per_horizon.size(); ++h) {
+    const Eigen::VectorXd shrink = (fit.eigenvalues.array() + ridge_per_horizon[h]).inverse();
+    const auto at = static_cast<Eigen::Index>(h) * c;
+    wt.middleCols(at, c) = shrink.asDiagonal() * fit.coef.middleCols(at, c);
+  }
+  return wt;
+}
+
+// The target patterns of a fit, strongest first: the right singular vectors of its fitted values
+// over the training origins, each horizon's divided by that horizon's spread (targets x
+// patterns, orthonormal in that scaled space). The scaling makes every horizon count alike, as
+// the rank's held-out criterion counts them: unscaled, the far horizons' larger displacements
+// would take every pattern. In the eigenbasis the fitted values' Gram is wt^T diag(eigenvalues)
+// wt, so A = diag(sqrt(eigenvalues)) wt / scale is their square root, and its left singular
+// vectors (from A A^T, features^2) give the patterns A^T u / sigma. For weights of rank r:
+// wt diag(1 / scale) V_r V_r^T diag(scale).
+Eigen::MatrixXd target_patterns(const Solved& fit, const Eigen::MatrixXd& wt) {
+  const Eigen::MatrixXd a =
+      fit.eigenvalues.cwiseSqrt().asDiagonal() * wt * fit.target_scale.cwiseInverse().asDiagonal();
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(a * a.transpose());
+  const Eigen::VectorXd s2 = eig.eigenvalues().reverse();
+  const Eigen::MatrixXd u = eig.eigenvectors().rowwise().reverse();
+  Eigen::Index kept = 0;  // patterns above the numerical noise of the largest
+  while (kept < s2.size() && s2(kept) > std::max(s2(0), 1e-300) * 1e-12) ++kept;
+  return a.transpose() * u.leftCols(kept) * s2.head(kept).cwiseSqrt().cwiseInverse().asDiagonal();
+}
+
+// Ranks tried for the prior's factored weights: about 1.5x apart, as the scored horizons are.
+std::vector<int> rank_grid(int full) {
+  std::vector<int> out;
+  for (double r = 1; r < full; r *= 1.5) {
+    const int k = static_cast<int>(std::lround(r));
+    if (out.empty() || out.back() != k) out.push_back(k);
+  }
+  return out;
+}
+
+}  // namespace
+
 Prior fit_prior(const std::vector<PriorStats>& groups,
                 const std::function<void(int, int)>& progress) {
   if (groups.empty()) throw sim::Failure("no recordings to train on");
@@ -264,82 +363,68 @@ Prior fit_prior(const std::vector<PriorStats>& groups,
   std::vector<int> cols;  // the targets scored: every channel at the scored horizons
   for (int h : scored)
     for (int ch = 0; ch < c; ++ch) cols.push_back((h - 1) * c + ch);
-  const int steps = static_cast<int>(groups.size()) + 1;
-  // err[k][i]: held-out squared error summed over groups, at scored horizon k, grid strength i.
-  std::vector<std::vector<double>> err(scored.size(), std::vector<double>(kRidgeGrid.size(), 0.0));
-  double heldout_origins = 0;
-  const bool cross_validate = groups.size() >= 2;
-  if (cross_validate) {
-    std::vector<std::vector<std::vector<double>>> per_group(groups.size(), err);
-    std::atomic<int> done{0};
-    std::mutex progress_mutex;
-    auto score = [&](std::size_t g) {
-      const PriorStats& part = groups[g];
-      if (part.origins <= 0) return;
-      const Solved tr = solve(difference(total, part));
-      if (tr.n <= 0) return;
-      const double ng = part.origins;
-      const Eigen::VectorXd& mf = tr.feature_mean;
-      const Eigen::VectorXd mt = tr.target_mean(cols);
-      Eigen::MatrixXd gg = part.feature_gram.selfadjointView<Eigen::Lower>();
-      gg += -part.feature_sum * mf.transpose() - mf * part.feature_sum.transpose() +
-            ng * mf * mf.transpose();
-      const Eigen::MatrixXd cg = part.cross(Eigen::all, cols) - part.feature_sum * mt.transpose() -
-                                 mf * part.target_sum(cols).transpose() + ng * mf * mt.transpose();
-      const Eigen::ArrayXd yg = part.target_squares(cols).array() -
-                                2 * mt.array() * part.target_sum(cols).array() +
-                                ng * mt.array().square();
-      const Eigen::MatrixXd m = tr.basis.transpose() * gg * tr.basis;
-      const Eigen::MatrixXd ct = tr.basis.transpose() * cg;
-      const Eigen::MatrixXd a = tr.coef(Eigen::all, cols);
-      for (std::size_t i = 0; i < kRidgeGrid.size(); ++i) {
-        const Eigen::VectorXd shrink = (tr.eigenvalues.array() + kRidgeGrid[i]).inverse();
-        const Eigen::MatrixXd wt = shrink.asDiagonal() * a;
-        const Eigen::ArrayXd e = yg - 2 * (wt.array() * ct.array()).colwise().sum().transpose() +
-                                 (wt.array() * (m * wt).array()).colwise().sum().transpose();
-        for (std::size_t k = 0; k < scored.size(); ++k)
-          per_group[g][k][i] = e.segment(static_cast<Eigen::Index>(k) * c, c).sum();
-      }
-      const int d = done.fetch_add(1) + 1;
-      if (progress) {
-        std::lock_guard lock(progress_mutex);
-        progress(d, steps);
-      }
-    };
-    // The groups on the machine's cores (each holds a few features^2 matrices).
-    const unsigned n_threads =
-        std::max(1u, std::min<unsigned>(std::thread::hardware_concurrency(),
-                                        static_cast<unsigned>(groups.size())));
+  const std::size_t G = groups.size();
+  const bool cross_validate = G >= 2;
+  const int steps = cross_validate ? 2 * static_cast<int>(G) + 1 : 1;
+  std::atomic<int> done{0};
+  std::mutex progress_mutex;
+  auto step_done = [&] {
+    const int d = done.fetch_add(1) + 1;
+    if (progress) {
+      std::lock_guard lock(progress_mutex);
+      progress(d, steps);
+    }
+  };
+  // Each group in turn on the machine's cores (each holds a few features^2 matrices).
+  auto each_group = [&](const std::function<void(std::size_t)>& work) {
+    const unsigned n_threads = std::max(
+        1u, std::min<unsigned>(std::thread::hardware_concurrency(), static_cast<unsigned>(G)));
     std::atomic<std::size_t> next{0};
     std::vector<std::thread> pool;
     auto worker = [&] {
-      for (std::size_t g; (g = next.fetch_add(1)) < groups.size();) score(g);
+      for (std::size_t g; (g = next.fetch_add(1)) < G;) {
+        if (groups[g].origins > 0) work(g);
+        step_done();
+      }
     };
     for (unsigned t = 1; t < n_threads; ++t) pool.emplace_back(worker);
     worker();
     for (auto& t : pool) t.join();
-    for (std::size_t g = 0; g < groups.size(); ++g) {
-      heldout_origins += groups[g].origins;
-      for (std::size_t k = 0; k < scored.size(); ++k)
-        for (std::size_t i = 0; i < kRidgeGrid.size(); ++i) err[k][i] += per_group[g][k][i];
-    }
-  }
+  };
 
+  // 1. The ridge strength per scored horizon: the grid's least held-out error summed over groups.
+  // err[g][i][k]: group g's held-out squared error at grid strength i, scored horizon k.
+  std::vector<Fold> folds(G);
+  std::vector<std::vector<std::vector<double>>> err(
+      G, std::vector<std::vector<double>>(kRidgeGrid.size(), std::vector<double>(scored.size())));
+  double heldout_origins = 0;
+  if (cross_validate) {
+    each_group([&](std::size_t g) {
+      folds[g] = make_fold(total, groups[g], cols);
+      const Eigen::MatrixXd a = folds[g].fit.coef(Eigen::all, cols);
+      for (std::size_t i = 0; i < kRidgeGrid.size(); ++i) {
+        const Eigen::VectorXd shrink = (folds[g].fit.eigenvalues.array() + kRidgeGrid[i]).inverse();
+        err[g][i] = fold_error(folds[g], shrink.asDiagonal() * a, c);
+      }
+    });
+    for (const auto& g : groups) heldout_origins += g.origins;
+  }
+  std::vector<double> best_ridge(scored.size(), kDefaultRidge), best_rms(scored.size(), NAN);
+  if (cross_validate)
+    for (std::size_t k = 0; k < scored.size(); ++k) {
+      std::size_t best = 0;
+      std::vector<double> sum(kRidgeGrid.size(), 0.0);
+      for (std::size_t i = 0; i < kRidgeGrid.size(); ++i) {
+        for (std::size_t g = 0; g < G; ++g) sum[i] += err[g][i][k];
+        if (sum[i] < sum[best]) best = i;
+      }
+      best_ridge[k] = kRidgeGrid[best];
+      best_rms[k] = std::sqrt(std::max(sum[best], 0.0) / (heldout_origins * c));
+    }
   Prior prior;
   prior.layout = L;
   prior.origins = total.origins;
   for (const auto& g : groups) prior.groups.push_back(g.group);
-  std::vector<double> best_ridge(scored.size(), kDefaultRidge), best_rms(scored.size(), NAN);
-  if (cross_validate)
-    for (std::size_t k = 0; k < scored.size(); ++k) {
-      const auto it = std::min_element(err[k].begin(), err[k].end());
-      best_ridge[k] = kRidgeGrid[static_cast<std::size_t>(it - err[k].begin())];
-      best_rms[k] = std::sqrt(std::max(*it, 0.0) / (heldout_origins * c));
-    }
-  const Solved all = solve(total);
-  prior.feature_mean = all.feature_mean;
-  prior.target_mean = all.target_mean;
-  prior.weights.resize(p, L.targets());
   for (int h = 1; h <= H; ++h) {
     std::size_t k = 0;  // the scored horizon nearest in ratio
     for (std::size_t j = 1; j < scored.size(); ++j)
@@ -347,14 +432,74 @@ Prior fit_prior(const std::vector<PriorStats>& groups,
         k = j;
     prior.ridge.push_back(best_ridge[k]);
     prior.heldout_rms.push_back(scored[k] == h ? best_rms[k] : NAN);
-    const Eigen::VectorXd shrink = (all.eigenvalues.array() + best_ridge[k]).inverse();
-    prior.weights.middleCols((h - 1) * c, c) =
-        all.basis * (shrink.asDiagonal() * all.coef.middleCols((h - 1) * c, c));
+  }
+
+  // 2. The rank: the targets of all horizons are forecast through their strongest few patterns
+  // (reduced-rank ridge). Each fold scores every rank of the grid, relative to its own full-rank
+  // error, averaged over the scored horizons (so no horizon's scale dominates); the rank taken is
+  // the smallest whose mean over groups is within one standard error of the best's (the
+  // one-standard-error rule: the simplest model the held-out people cannot tell from the best).
+  const int full_rank = std::min(p, L.targets());
+  const std::vector<int> ranks = rank_grid(full_rank);
+  std::vector<std::vector<double>> relative(G, std::vector<double>(ranks.size() + 1, NAN));
+  if (cross_validate) {
+    each_group([&](std::size_t g) {
+      const Fold& f = folds[g];
+      const Eigen::MatrixXd wt = basis_weights(f.fit, prior.ridge, c);
+      const std::vector<double> full = fold_error(f, wt(Eigen::all, cols), c);
+      const Eigen::MatrixXd v = target_patterns(f.fit, wt);
+      const Eigen::MatrixXd wv = wt * f.fit.target_scale.cwiseInverse().asDiagonal() * v;
+      const Eigen::MatrixXd vc = (f.fit.target_scale.asDiagonal() * v)(cols, Eigen::all);
+      for (std::size_t i = 0; i <= ranks.size(); ++i) {
+        const auto r = i < ranks.size() ? std::min<Eigen::Index>(ranks[i], v.cols()) : v.cols();
+        const std::vector<double> e =
+            i < ranks.size() ? fold_error(f, wv.leftCols(r) * vc.leftCols(r).transpose(), c) : full;
+        double rel = 0;
+        for (std::size_t k = 0; k < e.size(); ++k) rel += full[k] > 0 ? e[k] / full[k] : 1.0;
+        relative[g][i] = rel / static_cast<double>(e.size());
+      }
+    });
+    const double n = static_cast<double>(G);
+    std::vector<double> mean(ranks.size() + 1, 0.0), se(ranks.size() + 1, 0.0);
+    std::size_t best = ranks.size();
+    for (std::size_t i = 0; i <= ranks.size(); ++i) {
+      for (std::size_t g = 0; g < G; ++g) mean[i] += relative[g][i] / n;
+      for (std::size_t g = 0; g < G; ++g) se[i] += std::pow(relative[g][i] - mean[i], 2);
+      se[i] = std::sqrt(se[i] / (n - 1) / n);
+      if (mean[i] < mean[best]) best = i;
+    }
+    std::size_t chosen = best;
+    for (std::size_t i = 0; i < best; ++i)
+      if (mean[i] <= mean[best] + se[best]) {
+        chosen = i;
+        break;
+      }
+    prior.rank = chosen < ranks.size() ? ranks[chosen] : 0;
+    prior.rank_relative_error = mean[chosen];
+  }
+
+  const Solved all = solve(total);
+  prior.feature_mean = all.feature_mean;
+  prior.target_mean = all.target_mean;
+  const Eigen::MatrixXd wt = basis_weights(all, prior.ridge, c);
+  if (prior.rank > 0) {
+    const Eigen::MatrixXd v = target_patterns(all, wt);
+    prior.rank = static_cast<int>(std::min<Eigen::Index>(prior.rank, v.cols()));
+    const Eigen::MatrixXd vr = v.leftCols(prior.rank);
+    prior.weights = all.basis * (wt * all.target_scale.cwiseInverse().asDiagonal() * vr);
+    prior.basis = (all.target_scale.asDiagonal() * vr).transpose();
+  } else {
+    prior.weights = all.basis * wt;
   }
   if (progress) progress(steps, steps);
-  if (!prior.weights.allFinite() || !prior.target_mean.allFinite())
+  if (!prior.weights.allFinite() || !prior.basis.allFinite() || !prior.target_mean.allFinite())
     throw sim::Failure("the fitted prior is not finite (recordings with values too large?)");
   return prior;
+}
+
+Eigen::MatrixXd Prior::full_weights() const {
+  if (rank == 0) return weights;
+  return weights * basis;
 }
 
 // --- the file --------------------------------------------------------------------------------
@@ -403,11 +548,15 @@ void write_prior(const std::string& path, const Prior& prior) {
       {"levels", L.levels},
       {"features", L.features()},
       {"targets", L.targets()},
+      {"rank", prior.rank},
       {"normalisation", "ridge on features standardised by their training variance"},
       {"training",
        {{"groups", prior.groups},
         {"origins", prior.origins},
         {"ridge_per_horizon", prior.ridge},
+        {"rank_heldout_relative_error", std::isfinite(prior.rank_relative_error)
+                                            ? nlohmann::json(prior.rank_relative_error)
+                                            : nlohmann::json(nullptr)},
         {"heldout_rms_per_horizon", nan_as_null(prior.heldout_rms)}}}};
   const std::string text = header.dump();
   std::string out(kMagic, sizeof kMagic);
@@ -417,6 +566,8 @@ void write_prior(const std::string& path, const Prior& prior) {
   put_doubles(out, prior.feature_mean.data(), static_cast<std::size_t>(prior.feature_mean.size()));
   put_doubles(out, prior.target_mean.data(), static_cast<std::size_t>(prior.target_mean.size()));
   put_doubles(out, prior.weights.data(), static_cast<std::size_t>(prior.weights.size()));
+  if (prior.rank > 0)
+    put_doubles(out, prior.basis.data(), static_cast<std::size_t>(prior.basis.size()));
   put_u32(out, crc_of(out, out.size()));
   sim::OutputFile file(path);
   file.stream().write(out.data(), static_cast<std::streamsize>(out.size()));
@@ -443,7 +594,7 @@ Prior read_prior(const std::filesystem::path& path) {
   if (bytes.size() < 16 || std::memcmp(bytes.data(), kMagic, 8) != 0)
     throw sim::Failure(where + "not a Takens prior (no TAKPRIOR magic)");
   const std::uint32_t version = get_u32(u + 8);
-  if (version != kPriorFormatVersion)
+  if (version != kPriorFormatVersion && version != 1)
     throw sim::Failure(where + "prior format version " + std::to_string(version) +
                        "; this Takens reads version " + std::to_string(kPriorFormatVersion));
   const std::size_t header_bytes = get_u32(u + 12);
@@ -466,10 +617,13 @@ Prior read_prior(const std::filesystem::path& path) {
     p.layout.window = h.at("window_frames").get<int>();
     p.layout.horizon = h.at("horizon_frames").get<int>();
     p.layout.levels = h.at("levels").get<bool>();
+    if (version >= 2) p.rank = h.at("rank").get<int>();
     const auto& t = h.at("training");
     p.groups = t.at("groups").get<std::vector<std::string>>();
     p.origins = t.at("origins").get<double>();
     p.ridge = t.at("ridge_per_horizon").get<std::vector<double>>();
+    if (version >= 2 && !t.at("rank_heldout_relative_error").is_null())
+      p.rank_relative_error = t.at("rank_heldout_relative_error").get<double>();
     for (const auto& v : t.at("heldout_rms_per_horizon"))
       p.heldout_rms.push_back(v.is_null() ? NAN : v.get<double>());
   } catch (const std::exception& e) {
@@ -477,11 +631,13 @@ Prior read_prior(const std::filesystem::path& path) {
   }
   const PriorLayout& L = p.layout;
   if (L.sites.empty() || L.window < 2 || L.horizon < 1 || !(L.rate_hz > 0) ||
-      L.features() > 100000 || L.targets() > 100000)
+      L.features() > 100000 || L.targets() > 100000 || p.rank < 0 ||
+      p.rank > std::min(L.features(), L.targets()))
     throw sim::Failure(where + "header sizes out of range");
   const std::size_t pf = static_cast<std::size_t>(L.features()),
-                    q = static_cast<std::size_t>(L.targets());
-  const std::size_t doubles = pf + q + pf * q;
+                    q = static_cast<std::size_t>(L.targets()), r = static_cast<std::size_t>(p.rank),
+                    cols = r > 0 ? r : q;
+  const std::size_t doubles = pf + q + pf * cols + r * q;
   if (16 + header_bytes + 8 * doubles + 4 != bytes.size())
     throw sim::Failure(where + "size does not match its header (" + std::to_string(bytes.size()) +
                        " bytes)");
@@ -495,11 +651,14 @@ Prior read_prior(const std::filesystem::path& path) {
   };
   p.feature_mean.resize(static_cast<Eigen::Index>(pf));
   p.target_mean.resize(static_cast<Eigen::Index>(q));
-  p.weights.resize(static_cast<Eigen::Index>(pf), static_cast<Eigen::Index>(q));
+  p.weights.resize(static_cast<Eigen::Index>(pf), static_cast<Eigen::Index>(cols));
+  p.basis.resize(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(q));
   take(p.feature_mean.data(), pf);
   take(p.target_mean.data(), q);
-  take(p.weights.data(), pf * q);
-  if (!p.feature_mean.allFinite() || !p.target_mean.allFinite() || !p.weights.allFinite())
+  take(p.weights.data(), pf * cols);
+  take(p.basis.data(), r * q);
+  if (!p.feature_mean.allFinite() || !p.target_mean.allFinite() || !p.weights.allFinite() ||
+      !p.basis.allFinite())
     throw sim::Failure(where + "holds NaN or infinite values");
   return p;
 }

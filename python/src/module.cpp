@@ -487,14 +487,22 @@ class CoreStream final : public Stream {
 // A prior's arrays in the core's scalar type, and the view over them.
 template <typename Scalar>
 struct PriorArrays {
-  std::vector<Scalar> feature_mean, target_mean, weights;
+  std::vector<Scalar> feature_mean, target_mean, weights, basis;
   takens::PriorView<Scalar> view;
   explicit PriorArrays(const ta::Prior& p)
       : feature_mean(p.feature_mean.data(), p.feature_mean.data() + p.feature_mean.size()),
         target_mean(p.target_mean.data(), p.target_mean.data() + p.target_mean.size()),
-        weights(p.weights.data(), p.weights.data() + p.weights.size()) {
-    view = {p.layout.channels(), p.layout.window,    p.layout.horizon, p.layout.levels,
-            feature_mean.data(), target_mean.data(), weights.data()};
+        weights(p.weights.data(), p.weights.data() + p.weights.size()),
+        basis(p.basis.data(), p.basis.data() + p.basis.size()) {
+    view = {p.layout.channels(),
+            p.layout.window,
+            p.layout.horizon,
+            p.layout.levels,
+            feature_mean.data(),
+            target_mean.data(),
+            weights.data(),
+            p.rank,
+            p.rank > 0 ? basis.data() : nullptr};
   }
 };
 
@@ -1373,9 +1381,14 @@ PYBIND11_MODULE(_takens, m) {
       .def_property_readonly(
           "weights",
           [](const ta::Prior& p) {
-            return py::array_t<double>({p.weights.rows(), p.weights.cols()}, p.weights.data());
+            const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> w =
+                p.full_weights();
+            return py::array_t<double>({w.rows(), w.cols()}, w.data());
           },
-          "The weights, (features, channels x horizon), a copy.")
+          "The weights, (features, channels x horizon), a copy (a rank's factors multiplied out).")
+      .def_property_readonly(
+          "rank", [](const ta::Prior& p) { return p.rank; },
+          "Target patterns the weights are factored through (0: full weights).")
       .def("__repr__", [](const ta::Prior& p) {
         std::string sites;
         for (const auto& x : p.layout.sites) sites += (sites.empty() ? "'" : ", '") + x + "'";

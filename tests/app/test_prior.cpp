@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include <zlib.h>
 #include <Eigen/Dense>
 
 #include <cmath>
@@ -131,6 +132,108 @@ TEST(PriorFit, LeaveOneGroupOutChoosesAStrengthAndReportsItsError) {
   EXPECT_LT(err, 0.5 * hold);
 }
 
+// Six channels that are mixtures of two tones (a state of four dimensions) and a little noise:
+// every horizon's targets move along a few patterns, so a rank below full serves held-out groups.
+Eigen::MatrixXd low_rank_recording(int frames, std::uint32_t seed) {
+  std::mt19937 gen(seed);
+  std::normal_distribution<double> noise(0, 0.02);
+  Eigen::MatrixXd x(6, frames);
+  for (int k = 0; k < frames; ++k)
+    for (int c = 0; c < 6; ++c)
+      x(c, k) = (1 + 0.2 * c) * std::sin(0.07 * k + seed) + (0.5 - 0.1 * c) * std::cos(0.19 * k) +
+                noise(gen);
+  return x;
+}
+
+PriorLayout long_layout() {
+  PriorLayout l = small_layout();
+  l.window = 5;
+  l.horizon = 12;
+  return l;
+}
+
+TEST(PriorFit, TheRankIsReducedRankRidgeOfTheFittedValues) {
+  std::vector<PriorStats> groups;
+  std::vector<Eigen::MatrixXd> xs;
+  for (std::uint32_t g = 0; g < 4; ++g) {
+    xs.push_back(low_rank_recording(900, 30 + g));
+    groups.emplace_back(long_layout(), "g" + std::to_string(g));
+    groups.back().add(xs.back());
+  }
+  const Prior p = fit_prior(groups);
+  const PriorLayout L = long_layout();
+  const int pf = L.features(), q = L.targets(), c = L.channels();
+  ASSERT_GT(p.rank, 0);
+  ASSERT_LT(p.rank, std::min(pf, q));
+  EXPECT_TRUE(std::isfinite(p.rank_relative_error));
+  EXPECT_EQ(p.weights.rows(), pf);
+  EXPECT_EQ(p.weights.cols(), p.rank);
+  EXPECT_EQ(p.basis.rows(), p.rank);
+  EXPECT_EQ(p.basis.cols(), q);
+  // The plain reference: every origin of every group stacked, centred and standardised; ridge
+  // per horizon at the prior's strengths; the fitted values, each horizon's divided by the RMS
+  // spread of its targets (D), and their r strongest right singular vectors V_r; the weights
+  // W D^-1 V_r V_r^T D.
+  std::vector<Eigen::VectorXd> fs, ys;
+  const takens::PriorView<double> v{c, L.window, L.horizon, L.levels, nullptr, nullptr, nullptr};
+  for (const auto& x : xs)
+    for (int t = L.window - 1; t + L.horizon < x.cols(); ++t) {
+      Eigen::VectorXd phi(pf), y(q);
+      takens::prior_features(
+          v, [&](int back) { return x.col(t - back).data(); }, phi.data());
+      for (int h = 1; h <= L.horizon; ++h) y.segment((h - 1) * c, c) = x.col(t + h) - x.col(t);
+      fs.push_back(phi);
+      ys.push_back(y);
+    }
+  const int n = static_cast<int>(fs.size());
+  ASSERT_EQ(n, static_cast<int>(p.origins));
+  Eigen::MatrixXd F(n, pf), Y(n, q);
+  for (int i = 0; i < n; ++i) {
+    F.row(i) = fs[static_cast<std::size_t>(i)].transpose();
+    Y.row(i) = ys[static_cast<std::size_t>(i)].transpose();
+  }
+  const Eigen::MatrixXd Fc = F.rowwise() - F.colwise().mean();
+  const Eigen::MatrixXd Yc = Y.rowwise() - Y.colwise().mean();
+  const Eigen::VectorXd sd = (Fc.colwise().squaredNorm() / n).cwiseSqrt().transpose();
+  const Eigen::MatrixXd Fs = Fc * sd.cwiseInverse().asDiagonal();
+  Eigen::MatrixXd Ws(pf, q);
+  for (int h = 1; h <= L.horizon; ++h)
+    Ws.middleCols((h - 1) * c, c) =
+        (Fs.transpose() * Fs / n + p.ridge[std::size_t(h - 1)] * Eigen::MatrixXd::Identity(pf, pf))
+            .ldlt()
+            .solve(Fs.transpose() * Yc.middleCols((h - 1) * c, c) / n);
+  Eigen::VectorXd spread(q);
+  for (int h = 0; h < L.horizon; ++h)
+    spread.segment(h * c, c).setConstant(
+        std::sqrt(Yc.middleCols(h * c, c).squaredNorm() / (double(n) * c)));
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Fs * Ws * spread.cwiseInverse().asDiagonal(),
+                                        Eigen::ComputeThinV);
+  const Eigen::MatrixXd Vr = svd.matrixV().leftCols(p.rank);
+  const Eigen::MatrixXd W = sd.cwiseInverse().asDiagonal() * Ws *
+                            spread.cwiseInverse().asDiagonal() * Vr * Vr.transpose() *
+                            spread.asDiagonal();
+  EXPECT_LT((p.full_weights() - W).cwiseAbs().maxCoeff(), 1e-7 * W.cwiseAbs().maxCoeff());
+  // The factored forecast through lib's view is the product's.
+  const auto fv = p.view();
+  ASSERT_EQ(fv.rank, p.rank);
+  const Eigen::MatrixXd full = p.full_weights();
+  takens::PriorView<double> pv = fv;
+  pv.rank = 0;
+  pv.basis = nullptr;
+  const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> full_rows = full;
+  pv.weights = full_rows.data();
+  const Eigen::VectorXd phi = fs[100], now = xs[0].col(100 + L.window - 1);
+  std::vector<double> a(static_cast<std::size_t>(q)), b(static_cast<std::size_t>(q));
+  const std::span<const double> phis(phi.data(), std::size_t(pf)), nows(now.data(), 6);
+  ASSERT_EQ(takens::prior_forecast<double>(fv, phis, nows, L.horizon, a), takens::Status::kOk);
+  ASSERT_EQ(takens::prior_forecast<double>(pv, phis, nows, L.horizon, b), takens::Status::kOk);
+  for (int j = 0; j < q; ++j) EXPECT_NEAR(a[std::size_t(j)], b[std::size_t(j)], 1e-12) << j;
+  // Fewer forecast frames read the first c h targets of each pattern alone.
+  std::vector<double> few(static_cast<std::size_t>(3 * c));
+  ASSERT_EQ(takens::prior_forecast<double>(fv, phis, nows, 3, few), takens::Status::kOk);
+  for (int j = 0; j < 3 * c; ++j) EXPECT_NEAR(few[std::size_t(j)], a[std::size_t(j)], 1e-12);
+}
+
 TEST(PriorForecast, RefusesSizesAndNonFiniteInput) {
   PriorStats s(small_layout(), "one");
   s.add(recording(300, 4, false));
@@ -174,6 +277,8 @@ TEST(PriorFile, RoundTripsExactlyAndRefusesCorruptTruncatedOrForeignFiles) {
   EXPECT_EQ(r.layout.sites, p.layout.sites);
   EXPECT_EQ(r.layout.levels, true);
   EXPECT_EQ(r.weights, p.weights);  // bit for bit
+  EXPECT_EQ(r.rank, p.rank);
+  EXPECT_EQ(r.basis, p.basis);
   EXPECT_EQ(r.target_mean, p.target_mean);
   EXPECT_EQ(r.groups, p.groups);
   const std::string good = slurp(path);
@@ -192,6 +297,42 @@ TEST(PriorFile, RoundTripsExactlyAndRefusesCorruptTruncatedOrForeignFiles) {
   spit(path, bad);
   EXPECT_NE(error_reading(path).find("version 9"), std::string::npos) << error_reading(path);
   EXPECT_NE(error_reading(path + ".absent").find("cannot open"), std::string::npos);
+}
+
+// A version-1 file (full weights, no rank in its header) reads as a prior of rank 0.
+TEST(PriorFile, ReadsVersionOneFiles) {
+  PriorStats s(small_layout(), "one");
+  s.add(recording(400, 5, false));
+  const Prior p = fit_prior({s});
+  ASSERT_EQ(p.rank, 0);
+  const std::string path = testing::TempDir() + "takens_test_v1.prior";
+  write_prior(path, p);
+  std::string bytes = slurp(path);
+  const std::uint32_t header_bytes = std::uint8_t(bytes[12]) | std::uint8_t(bytes[13]) << 8 |
+                                     std::uint8_t(bytes[14]) << 16 |
+                                     std::uint32_t(std::uint8_t(bytes[15])) << 24;
+  std::string header = bytes.substr(16, header_bytes);
+  const auto at = header.find("\"rank\":0,");
+  ASSERT_NE(at, std::string::npos) << header;
+  header.erase(at, 9);
+  const auto at2 = header.find("\"rank_heldout_relative_error\":null,");
+  ASSERT_NE(at2, std::string::npos) << header;
+  header.erase(at2, 35);
+  std::string v1 = bytes.substr(0, 8);
+  auto put = [&](std::uint32_t v) {
+    for (int i = 0; i < 4; ++i) v1 += static_cast<char>((v >> (8 * i)) & 0xFF);
+  };
+  put(1);
+  put(static_cast<std::uint32_t>(header.size()));
+  v1 += header;
+  v1 += bytes.substr(16 + header_bytes, bytes.size() - 16 - header_bytes - 4);
+  put(static_cast<std::uint32_t>(
+      crc32(0L, reinterpret_cast<const Bytef*>(v1.data()), static_cast<uInt>(v1.size()))));
+  spit(path, v1);
+  const Prior r = read_prior(path);
+  EXPECT_EQ(r.rank, 0);
+  EXPECT_EQ(r.weights, p.weights);
+  EXPECT_TRUE(std::isnan(r.rank_relative_error));
 }
 
 TEST(PriorLayoutCheck, ThePriorSaysWhatDiffers) {

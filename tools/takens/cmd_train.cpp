@@ -6,6 +6,7 @@
 #include "takens/sim/log.hpp"
 #include "takens/sim/output_file.hpp"
 
+#include <algorithm>
 #include <cstdio>
 #include <filesystem>
 #include <iomanip>
@@ -106,6 +107,15 @@ void add_train_command(CLI::App& app) {
         std::cerr << " " << h + 1 << ":" << std::setprecision(3) << prior.heldout_rms[h] << "@"
                   << prior.ridge[h];
     std::cerr << "\n";
+    if (prior.rank > 0)
+      std::cerr << "takens: rank " << prior.rank << " of "
+                << std::min(layout.features(), layout.targets()) << " (held-out error "
+                << std::setprecision(3) << prior.rank_relative_error << " of full rank's)\n";
+    else
+      std::cerr << "takens: full rank ("
+                << (stats.size() < 2 ? "one group: nothing to leave out"
+                                     : "no smaller rank served the held-out groups as well")
+                << ")\n";
   });
 }
 

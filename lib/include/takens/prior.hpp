@@ -7,12 +7,15 @@
 //   levels:  x_t                                      (c values; only when `levels` is set)
 //   changes: x_t - x_{t-1}, ..., x_{t-w+2} - x_{t-w+1} (c (w - 1) values, newest first)
 // Targets: x_{t+h} - x_t for h = 1 .. horizon, frame-major (h - 1) c + channel. The forecast is
-//   x_{t+h} = x_t + target_mean + (phi - feature_mean)^T weights, for every h up to `horizon`.
+//   x_{t+h} = x_t + target_mean + (phi - feature_mean)^T weights, for every h up to `horizon`;
+// with a rank r > 0 the weights are factored, features x r times `basis` (r x targets): the
+// targets of every horizon move together along r patterns, so a forecast costs r (features +
+// c h) multiply-adds instead of features x c h.
 // Changes, not levels, by default: a sensor's offsets (gravity in its frame, where it was
 // strapped) differ between people; its changes carry the motion.
 //
-// Cost: building phi is c w operations; a forecast of h frames is features x c h multiply-adds
-// (M5, 30 frames, 20 ahead: 450 x 300). No allocation, no state: a view over the caller's arrays.
+// Cost: building phi is c w operations; a forecast of h frames is features x c h multiply-adds,
+// or r (features + c h) with a rank. No allocation, no state: a view over the caller's arrays.
 #pragma once
 
 #include "takens/status.hpp"
@@ -31,13 +34,17 @@ struct PriorView {
   bool levels = false;
   const Scalar* feature_mean = nullptr;  // features()
   const Scalar* target_mean = nullptr;   // channels x horizon
-  const Scalar* weights = nullptr;       // features() x (channels horizon), row-major
+  const Scalar* weights = nullptr;       // features() x columns(), row-major
+  int rank = 0;                          // 0: weights are features() x targets()
+  const Scalar* basis = nullptr;         // rank x targets(), row-major (rank > 0 only)
 
   int features() const { return channels * ((levels ? 1 : 0) + window - 1); }
   int targets() const { return channels * horizon; }
+  int columns() const { return rank > 0 ? rank : targets(); }
   // Sizes positive, arrays present: what every use checks first.
   bool valid() const {
-    return channels > 0 && window >= 2 && horizon > 0 && feature_mean && target_mean && weights;
+    return channels > 0 && window >= 2 && horizon > 0 && feature_mean && target_mean && weights &&
+           rank >= 0 && (rank == 0 || basis);
   }
 };
 
@@ -72,10 +79,23 @@ Status prior_forecast(const PriorView<Scalar>& p, std::span<const Scalar> phi,
   const int n = h * p.channels;
   const int q = p.targets();
   for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] = p.target_mean[j];
-  for (int f = 0; f < p.features(); ++f) {
-    const Scalar d = phi[static_cast<std::size_t>(f)] - p.feature_mean[f];
-    const Scalar* row = p.weights + static_cast<std::ptrdiff_t>(f) * q;
-    for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] += d * row[j];
+  if (p.rank > 0) {
+    // One pattern at a time: its coordinate z (a pass down the weights' column), then z times
+    // the pattern's first n targets; no scratch beyond a scalar.
+    for (int r = 0; r < p.rank; ++r) {
+      Scalar z = 0;
+      for (int f = 0; f < p.features(); ++f)
+        z += (phi[static_cast<std::size_t>(f)] - p.feature_mean[f]) *
+             p.weights[static_cast<std::ptrdiff_t>(f) * p.rank + r];
+      const Scalar* row = p.basis + static_cast<std::ptrdiff_t>(r) * q;
+      for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] += z * row[j];
+    }
+  } else {
+    for (int f = 0; f < p.features(); ++f) {
+      const Scalar d = phi[static_cast<std::size_t>(f)] - p.feature_mean[f];
+      const Scalar* row = p.weights + static_cast<std::ptrdiff_t>(f) * q;
+      for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] += d * row[j];
+    }
   }
   for (int j = 0; j < n; ++j)
     out[static_cast<std::size_t>(j)] += newest[static_cast<std::size_t>(j % p.channels)];

@@ -25,6 +25,7 @@
 #include <Eigen/Core>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <filesystem>
 #include <functional>
@@ -77,12 +78,16 @@ struct PriorStats {
 struct Prior {
   PriorLayout layout;
   Eigen::VectorXd feature_mean, target_mean;
-  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weights;
-  std::vector<double> ridge;        // per horizon, relative to feature variance
-  std::vector<double> heldout_rms;  // per horizon: leave-one-group-out RMS error (NaN: none)
-  std::vector<std::string> groups;  // what it was trained on
+  // features x targets, or with a rank r > 0 features x r and `basis` r x targets.
+  Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weights, basis;
+  int rank = 0;
+  double rank_relative_error = NAN;  // held-out error at that rank / at full rank (NaN: none)
+  std::vector<double> ridge;         // per horizon, relative to feature variance
+  std::vector<double> heldout_rms;   // per horizon: leave-one-group-out RMS error (NaN: none)
+  std::vector<std::string> groups;   // what it was trained on
   double origins = 0;
   PriorView<double> view() const;
+  Eigen::MatrixXd full_weights() const;  // features x targets, the factors multiplied out
 };
 
 // A prior's layout for accelerometer logs with these sites and rate: window and horizon given
@@ -112,7 +117,7 @@ Prior fit_prior(const std::vector<PriorStats>& groups,
 // the arrays as little-endian float64, a CRC-32 of everything before it. read_prior() throws
 // Failure naming the file for a wrong magic or version, a truncated or corrupt file, a checksum
 // that does not match, or non-finite values.
-inline constexpr std::uint32_t kPriorFormatVersion = 1;
+inline constexpr std::uint32_t kPriorFormatVersion = 2;  // reads 1 (no rank) too
 void write_prior(const std::string& path, const Prior& prior);
 Prior read_prior(const std::filesystem::path& path);
 
