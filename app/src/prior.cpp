@@ -437,8 +437,9 @@ Prior fit_prior(const std::vector<PriorStats>& groups,
   // 2. The rank: the targets of all horizons are forecast through their strongest few patterns
   // (reduced-rank ridge). Each fold scores every rank of the grid, relative to its own full-rank
   // error, averaged over the scored horizons (so no horizon's scale dominates); the rank taken is
-  // the smallest whose mean over groups is within one standard error of the best's (the
-  // one-standard-error rule: the simplest model the held-out people cannot tell from the best).
+  // the one whose worst-served held-out group fares best (minimax over the people left out; the
+  // smaller rank on a tie, full rank when no rank does better than it for every group): the
+  // prior serves people it has not seen, and the worst of them is the one to guard.
   const int full_rank = std::min(p, L.targets());
   const std::vector<int> ranks = rank_grid(full_rank);
   std::vector<std::vector<double>> relative(G, std::vector<double>(ranks.size() + 1, NAN));
@@ -459,23 +460,15 @@ Prior fit_prior(const std::vector<PriorStats>& groups,
         relative[g][i] = rel / static_cast<double>(e.size());
       }
     });
-    const double n = static_cast<double>(G);
-    std::vector<double> mean(ranks.size() + 1, 0.0), se(ranks.size() + 1, 0.0);
-    std::size_t best = ranks.size();
-    for (std::size_t i = 0; i <= ranks.size(); ++i) {
-      for (std::size_t g = 0; g < G; ++g) mean[i] += relative[g][i] / n;
-      for (std::size_t g = 0; g < G; ++g) se[i] += std::pow(relative[g][i] - mean[i], 2);
-      se[i] = std::sqrt(se[i] / (n - 1) / n);
-      if (mean[i] < mean[best]) best = i;
-    }
-    std::size_t chosen = best;
-    for (std::size_t i = 0; i < best; ++i)
-      if (mean[i] <= mean[best] + se[best]) {
-        chosen = i;
-        break;
-      }
+    std::vector<double> worst(ranks.size() + 1, 0.0);
+    std::size_t chosen = ranks.size();
+    for (std::size_t i = 0; i <= ranks.size(); ++i)
+      for (std::size_t g = 0; g < G; ++g)
+        if (groups[g].origins > 0) worst[i] = std::max(worst[i], relative[g][i]);
+    for (std::size_t i = 0; i < ranks.size(); ++i)
+      if (worst[i] < worst[chosen]) chosen = i;  // strictly: the smaller rank on a tie
     prior.rank = chosen < ranks.size() ? ranks[chosen] : 0;
-    prior.rank_relative_error = mean[chosen];
+    prior.rank_relative_error = worst[chosen];
   }
 
   const Solved all = solve(total);

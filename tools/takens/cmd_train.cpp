@@ -109,8 +109,9 @@ void add_train_command(CLI::App& app) {
     std::cerr << "\n";
     if (prior.rank > 0)
       std::cerr << "takens: rank " << prior.rank << " of "
-                << std::min(layout.features(), layout.targets()) << " (held-out error "
-                << std::setprecision(3) << prior.rank_relative_error << " of full rank's)\n";
+                << std::min(layout.features(), layout.targets())
+                << " (the worst held-out group's error " << std::setprecision(3)
+                << prior.rank_relative_error << " of full rank's)\n";
     else
       std::cerr << "takens: full rank ("
                 << (stats.size() < 2 ? "one group: nothing to leave out"

@@ -81,7 +81,7 @@ struct Prior {
   // features x targets, or with a rank r > 0 features x r and `basis` r x targets.
   Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> weights, basis;
   int rank = 0;
-  double rank_relative_error = NAN;  // held-out error at that rank / at full rank (NaN: none)
+  double rank_relative_error = NAN;  // the worst held-out group's error there / at full rank
   std::vector<double> ridge;         // per horizon, relative to feature variance
   std::vector<double> heldout_rms;   // per horizon: leave-one-group-out RMS error (NaN: none)
   std::vector<std::string> groups;   // what it was trained on
