@@ -1,8 +1,9 @@
+# SPDX-License-Identifier: Apache-2.0
 cmake_minimum_required(VERSION 3.25)
 project(takens VERSION 0.1.0 LANGUAGES C CXX
   DESCRIPTION "Short-term anticipation of human body motion by DMD with delays")
 
-# A good subproject (issue 14): nothing is forced on a parent project. The build type defaults
+# A good subproject: nothing is forced on a parent project. The build type defaults
 # to Release only when Takens is the top-level project; tests, benchmarks, the `takens` program
 # and the install rules default to on only then; a parent's `all` builds only the Takens
 # libraries it links (EXCLUDE_FROM_ALL below).
@@ -16,7 +17,7 @@ if(PROJECT_IS_TOP_LEVEL)
   set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 endif()
 
-option(TAKENS_BUILD_SIM "Build takens::sim (needs HDF5)" ON)
+option(TAKENS_BUILD_SIM "Build Takens::sim (needs HDF5)" ON)
 option(TAKENS_BUILD_DRIVERS "Build the hardware drivers (libserialport, hidapi, libusb)" ON)
 option(TAKENS_BUILD_TOOLS "Build the takens program (needs TAKENS_BUILD_SIM and CLI11)"
   ${PROJECT_IS_TOP_LEVEL})
@@ -69,7 +70,7 @@ if(TAKENS_BUILD_DRIVERS AND EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/drivers/CMakeList
   add_subdirectory(drivers ${takens_exclude})
 endif()
 if(TAKENS_BUILD_TOOLS)
-  add_subdirectory(sinks)  # the live view and OSC of `takens anticipate` (issue 16)
+  add_subdirectory(sinks)  # the live view and OSC of `takens anticipate`
   add_subdirectory(tools)
 endif()
 

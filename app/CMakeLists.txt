@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Takens::app: what the host tools do with motion and logs: the paper's evaluation (eval.hpp),
 # the streaming methods behind one interface (forecaster.hpp) and the replay of logs through them
 # (replay.hpp) over the stream runner that `takens anticipate` shares (stream_runner.hpp). Used by `takens eval`, `takens replay`, `takens anticipate`, the Python module.
@@ -17,13 +18,12 @@ add_library(takens_app STATIC
   src/replay.cpp
   src/stream_runner.cpp
 )
-add_library(takens::app ALIAS takens_app)
 add_library(Takens::app ALIAS takens_app)
 set_target_properties(takens_app PROPERTIES EXPORT_NAME app POSITION_INDEPENDENT_CODE ON)
 target_include_directories(takens_app PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # the prior file's CRC-32
-target_link_libraries(takens_app PUBLIC takens::core takens::sim
+target_link_libraries(takens_app PUBLIC Takens::core Takens::sim
   PRIVATE Threads::Threads $<BUILD_INTERFACE:nlohmann_json::nlohmann_json> ZLIB::ZLIB
   $<BUILD_INTERFACE:takens_warnings>)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens_bench: speed of the core, each fast path beside the plain reference it replaces.
 //
 //   batch_fit_forecast/<solver>/<scalar>: one window's DMDd fit and a 20-frame forecast, M17,

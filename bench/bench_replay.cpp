@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens_bench, replay: the parts of `takens replay` timed alone, for bench/replay_speed.sh.
 //
 //   replay_model/<method>: push one frame and forecast 20 frames ahead, every frame, through the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens_bench, streaming: one frame of the fixed-memory anticipator against the naive refit.
 //
 //   stream_update/<config>/<scalar>: push one frame (which refits the model) and forecast(20),
@@ -6,14 +7,14 @@
 //     says which). Counter state_bytes = sizeof(anticipator).
 //   robust_update/<config>/<scalar>: the same step of the robust DMDd (robust_anticipator.hpp,
 //     the default of replay and anticipate: three models of 10, 20 and 30 delay vectors on
-//     frame differences), on the same frames; issue 6 bounds it by 4x stream_update.
+//     frame differences), on the same frames; its bound is 4x stream_update.
 //   default_update/<config>/<scalar>: the same step of the default method, exactly what replay
 //     and anticipate run by default: the adaptive DMDd (adaptive_anticipator.hpp: the robust
-//     core plus the range clip and the stillness weight), on the same frames; issue 11 bounds
-//     it by 4x stream_update.
+//     core plus the range clip and the stillness weight), on the same frames; its bound is
+//     4x stream_update.
 //   prior_update/<config>/<scalar>: the same step of method prior (gated_anticipator.hpp: the
 //     adaptive core, a prior of 30 frames of context and 20 ahead, holding, and the gate that
-//     scores all three every frame), on the same frames; issue 23 bounds it by 2x
+//     scores all three every frame), on the same frames; its bound is 2x
 //     default_update. Counter prior_bytes = the prior's arrays (the caller's, not in
 //     state_bytes). The prior's weights are fixed numbers: its cost does not depend on them.
 //   naive_refit/<config>/<scalar>: the same step done plainly: the window's explicit delay
@@ -21,7 +22,7 @@
 //     eigenpairs, the newest block of the modes, amplitudes on the newest column, clamped
 //     eigenvalues) and the 20-frame forecast. Counter state_bytes = its working set (window +
 //     delay matrix; heap).
-// Configs (PROTOCOL.md sites): M1F1 = right hand (3 channels), M5F5 = hands, feet, root (15),
+// Configs (docs/protocol.md sites): M1F1 = right hand (3 channels), M5F5 = hands, feet, root (15),
 // M17F17 = all 17 joints (51); F = M: every channel forecast.
 #include "paths.hpp"
 

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # An accelerometer log of SECONDS seconds at 100 Hz (M5, ideal model, 10 Hz low-pass): the bundled
 # CMU walk simulated once and repeated end to end, the timestamps running on (the seams are jumps
 # in the signal, as a real recording has at a turn). For the whole-process replay figures.

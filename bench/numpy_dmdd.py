@@ -1,7 +1,8 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Plain numpy DMDd: the reference the C++ evaluation is timed and checked against.
 
-Implements PROTOCOL.md's Table 4 protocol (non-overlapping chunks of context+50 frames, M17,
+Implements docs/protocol.md's Table 4 protocol (non-overlapping chunks of context+50 frames, M17,
 exact DMD on the delay-embedded window, MSE over all observables and predicted frames) with
 numpy's LAPACK SVD and eigensolver, window by window, single-threaded.
 

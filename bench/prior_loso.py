@@ -1,4 +1,5 @@
 #!/usr/bin/python3
+# SPDX-License-Identifier: Apache-2.0
 """Leave-one-subject-out evaluation of the trained prior on accelerometer logs.
 
 For each subject folder S (a folder of logs: one person), `takens train` a prior on every other

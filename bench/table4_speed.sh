@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The whole Table 4 run at 80 delays (565 windows of Human3.6M S5): takens eval against the plain
 # numpy implementation (bench/numpy_dmdd.py), in the same run, on the same windows. Both time
 # only their evaluation loop (the files already read); each is the best of REPEAT runs. numpy runs

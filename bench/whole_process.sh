@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
-# Whole-process figures (issue 17), as a user times the commands, one after the other:
+# SPDX-License-Identifier: Apache-2.0
+# Whole-process figures, as a user times the commands, one after the other:
 #   1. start-up: `takens --version`, CPU time (user + system, perf stat's task-clock, mean of 50)
 #   2. eval: `takens eval S5 --context 100 --delays 80 --format csv` (the default method, dmdd)
 #      against the plain numpy implementation (bench/numpy_dmdd.py: h5py, numpy's LAPACK SVD, one
@@ -11,7 +12,7 @@
 #   3. replay: `takens replay` of an hour-long M5 log at 100 Hz (bench/long_log.sh) with the
 #      default method (adaptive; REPLAY_METHOD=robust|paper for another) against its model alone:
 #      takens_bench's replay_model/<method> (push + 20-frame forecast per frame, replay's
-#      capacities, the same log's frames) x the log's frames, and against the issue's yardstick,
+#      capacities, the same log's frames) x the log's frames, and against a yardstick,
 #      default_update/M5F5/double (the default core sized for M5F5) x the log's frames; and the
 #      log's parse rate (takens_bench log_parse).
 # Wall and CPU (user + system) times are both given, each the least of REPEAT runs: on a shared,
@@ -103,7 +104,7 @@ echo "replay, hour-long M5 log ($frames frames, $mb MB), --method $method: ${w_r
      "ratio wall $(awk -v t="$w_replay" -v u="$model_wall_us" -v n="$frames" 'BEGIN { printf "%.2f", t / (u * n / 1e6) }')," \
      "CPU $(awk -v t="$c_replay" -v u="$model_cpu_us" -v n="$frames" 'BEGIN { printf "%.2f", t / (u * n / 1e6) }');" \
      "log parsed at $parse MB/s (log_parse)"
-# The issue's yardstick: the default core sized for M5F5 (default_update/M5F5/double, replay's
+# The yardstick: the default core sized for M5F5 (default_update/M5F5/double, replay's
 # scalar type; a Human3.6M walk's frames) x the log's frames.
 echo "replay against default_update/M5F5/double (${core_cpu_us} us) x $frames frames:" \
      "$(awk -v u="$core_cpu_us" -v n="$frames" 'BEGIN { printf "%.2f", u * n / 1e6 }') s CPU;" \

@@ -1,4 +1,5 @@
-# Install rules (issue 14): headers, the libraries, the `takens` program, a CMake package
+# SPDX-License-Identifier: Apache-2.0
+# Install rules: headers, the libraries, the `takens` program, a CMake package
 # (TakensConfig.cmake: find_package(Takens CONFIG COMPONENTS core sim app drivers), targets
 # Takens::core, Takens::sim, Takens::app, Takens::drivers) and pkg-config files (takens.pc for the
 # core, takens-sim.pc, takens-app.pc, takens-drivers.pc), in the GNUInstallDirs places. Included by the root
@@ -39,6 +40,10 @@ endif()
 if(TARGET takens_cli)
   install(TARGETS takens_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 endif()
+# The licence, NOTICE and the third-party licence texts it names, in share/doc/takens.
+install(FILES ${PROJECT_SOURCE_DIR}/LICENSE ${PROJECT_SOURCE_DIR}/NOTICE
+  DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(DIRECTORY ${PROJECT_SOURCE_DIR}/LICENSES DESTINATION ${CMAKE_INSTALL_DOCDIR})
 
 configure_package_config_file(${CMAKE_CURRENT_LIST_DIR}/TakensConfig.cmake.in
   ${PROJECT_BINARY_DIR}/TakensConfig.cmake INSTALL_DESTINATION ${TAKENS_CMAKE_DIR})

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Takens::drivers: pure protocol decoders/encoders (WitMotion, Xsens Xbus, HID sensors, the Takens
 # suit protocol), a frame assembler, and the transports (libserialport, hidapi, libusb-1.0).
 find_package(PkgConfig REQUIRED)
@@ -36,7 +37,6 @@ add_library(takens_drivers STATIC
   src/session.cpp      # the transports and the pure parts joined: reader threads, reconnection
   src/fake_device.cpp  # the encoders on pseudo-terminals: what `takens fake-device` serves
 )
-add_library(takens::drivers ALIAS takens_drivers)
 add_library(Takens::drivers ALIAS takens_drivers)
 set_target_properties(takens_drivers PROPERTIES EXPORT_NAME drivers)
 target_include_directories(takens_drivers PUBLIC

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # firmware/: the streaming anticipator on a Cortex-M4F, run under QEMU (mps2-an386).
 #
 # Two roles in one file:
@@ -75,7 +76,7 @@ add_custom_command(OUTPUT ${fw_table}
 # The host reference: the same workload (walk_run.hpp), built by the host compiler.
 add_executable(fw_reference src/reference.cpp ${fw_table})
 target_include_directories(fw_reference PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(fw_reference PRIVATE takens::core takens_warnings)
+target_link_libraries(fw_reference PRIVATE Takens::core takens_warnings)
 target_compile_definitions(fw_reference PRIVATE
   $<$<BOOL:${TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE}>:TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE>)
 target_compile_options(fw_reference PRIVATE -ffp-contract=off)  # as the firmware (-march=native would fuse)
@@ -83,7 +84,7 @@ target_compile_options(fw_reference PRIVATE -ffp-contract=off)  # as the firmwar
 # fw_quality: the device configuration of the default method against the host's on logs
 # (README, Firmware; not a test: the logs come from ../shared/data through `takens`).
 add_executable(fw_quality src/quality.cpp)
-target_link_libraries(fw_quality PRIVATE takens::core takens_warnings)
+target_link_libraries(fw_quality PRIVATE Takens::core takens_warnings)
 
 include(ExternalProject)
 set(fw_dir ${CMAKE_CURRENT_BINARY_DIR}/m4f)

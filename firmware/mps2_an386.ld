@@ -1,3 +1,4 @@
+/* SPDX-License-Identifier: Apache-2.0 */
 /* Linker script: the firmware on QEMU's mps2-an386 (Arm MPS2 with the AN386 FPGA image,
  * Cortex-M4 with FPU). QEMU maps ZBT SSRAM1 at 0x00000000 (4 MiB; the vector table is read at
  * 0, VTOR's reset value) and ZBT SSRAM2&3 at 0x20000000 (4 MiB). The regions below are cut to

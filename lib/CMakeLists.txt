@@ -1,6 +1,6 @@
+# SPDX-License-Identifier: Apache-2.0
 # Takens::core: the DMDd core. Header-only, Eigen only, no I/O.
 add_library(takens_core INTERFACE)
-add_library(takens::core ALIAS takens_core)
 add_library(Takens::core ALIAS takens_core)
 set_target_properties(takens_core PROPERTIES EXPORT_NAME core)
 target_include_directories(takens_core INTERFACE

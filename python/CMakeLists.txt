@@ -1,5 +1,6 @@
+# SPDX-License-Identifier: Apache-2.0
 # The Python package `takens` (python/): this file builds its extension, takens._takens
-# (src/module.cpp over takens::app and takens::sim), for TAKENS_PYTHON. It is the one build of
+# (src/module.cpp over Takens::app and Takens::sim), for TAKENS_PYTHON. It is the one build of
 # the extension, reached two ways:
 # - the project's own build: the module lands in <build>/python/takens beside copies of
 #   python/takens/*, so PYTHONPATH=<build>/python imports the package; the CTest tests below use it.
@@ -24,7 +25,7 @@ set_target_properties(takens_python_module PROPERTIES OUTPUT_NAME _takens
 # takens.__version__ is the project's version (as the wheel's, which setup.py reads from the
 # project() line of the top CMakeLists.txt).
 target_compile_definitions(takens_python_module PRIVATE TAKENS_VERSION="${PROJECT_VERSION}")
-target_link_libraries(takens_python_module PRIVATE takens::app takens::sim
+target_link_libraries(takens_python_module PRIVATE Takens::app Takens::sim
   $<BUILD_INTERFACE:takens_warnings>)
 
 # The pure-Python files beside the module (copied again when one changes).
@@ -47,6 +48,10 @@ if(TAKENS_BUILD_TESTS)
   add_test(NAME python.readme COMMAND ${TAKENS_PYTHON} -m doctest -o ELLIPSIS
            -o NORMALIZE_WHITESPACE ${CMAKE_CURRENT_SOURCE_DIR}/README.md
            WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
+  # The top README's Python example, the same way.
+  add_test(NAME python.front_readme COMMAND ${TAKENS_PYTHON} -m doctest -o ELLIPSIS
+           -o NORMALIZE_WHITESPACE ${PROJECT_SOURCE_DIR}/README.md
+           WORKING_DIRECTORY ${PROJECT_SOURCE_DIR})
   # The documented installs, run as a user would: a copy of the sources with no build folder,
   # python/README's install commands in it (pip into a fresh venv), then its wheel commands
   # (python -m build, the wheel into another fresh venv); both compile the extension from
@@ -55,7 +60,9 @@ if(TAKENS_BUILD_TESTS)
            COMMAND ${TAKENS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tests/install_check.py
                    ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/install-check
                    "${CMAKE_CXX_COMPILER_LAUNCHER}")
-  set_tests_properties(python.pytest python.gil python.readme PROPERTIES ENVIRONMENT "${py_env}")
-  set_tests_properties(python.pytest python.gil python.readme PROPERTIES TIMEOUT 300)
+  set_tests_properties(python.pytest python.gil python.readme python.front_readme PROPERTIES
+  ENVIRONMENT "${py_env}")
+  set_tests_properties(python.pytest python.gil python.readme python.front_readme PROPERTIES
+  TIMEOUT 300)
   set_tests_properties(python.install PROPERTIES TIMEOUT 1800)
 endif()

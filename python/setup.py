@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The takens wheel's build: setuptools (pyproject.toml's backend) asks the project's CMake to
 build the extension takens._takens (python/CMakeLists.txt, the one build of it) and packs the
 file with python/takens/. The version and description are the project() line's in the top

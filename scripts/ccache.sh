@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Sourced by the build scripts: compile through ccache (Debian's ccache, installed by setup.sh)
 # so that a rebuild, or a build of another clone of the same code, reuses what was compiled.
 # CCACHE_BASEDIR: paths inside the clone are hashed relative to the build folder, so two clones

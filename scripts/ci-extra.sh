@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # What CI checks beyond the README's tests: the core and its tests under AddressSanitizer and
 # UndefinedBehaviorSanitizer; the core cross-built for a Cortex-M4F and run under QEMU; the
 # decoders' libFuzzer targets for a few seconds each; the core installed on its own (Eigen alone)
@@ -6,7 +7,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 source scripts/ccache.sh
-# Packaging (issue 14; the full install is the CTest test package.install_downstream): the core
+# Packaging (the full install is the CTest test package.install_downstream): the core
 # alone, configured with every other dependency hidden, installed into a fresh prefix, and
 # examples/downstream built against it with find_package(Takens CONFIG REQUIRED) and run. ~15 s.
 rm -rf build-pkg-ci

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The main job on the bundled sample: simulate five body-worn accelerometers (hands, feet, root)
 # from the bundled CMU walk, replay the log through the anticipator, and report the errors of
 # default (adaptive) DMDd, of the robust DMDd and of the paper's DMDd beside zero-order hold and

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # README command 1: install, build, and run the main job on the bundled CMU walk.
 set -euo pipefail
 cd "$(dirname "$0")/.."

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Human3.6M S5 (../shared/data/h36m/S5, research licence: read from there, never copied): every
 # take simulated as five ideal accelerometers (M5) at 100 Hz with `takens simulate`, then all
 # 28 logs replayed pooled with context 1 s, 80 delays, an origin every 0.5 s, 0.1/0.2/0.4 s ahead,

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # The paper's Figures 3 and 4 on Human3.6M S5: the right hand forecast from itself (M1F1), from
 # the five accelerometer sites (M5F1) and from all 17 joints (M17F1), for positions (mm^2) and
 # for ideal accelerations (A*F1: second time difference of the positions, (mm/frame^2)^2 at

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Reproduces the paper's Tables 1, 3 and 4 and Figure 2 on Human3.6M S5 with `takens eval`,
 # writing CSVs (ours beside the paper's) under docs/results/ and the figure as PNG (gnuplot).
 # usage: scripts/reproduce-paper.sh [BUILD_DIR] [S5_DIR]

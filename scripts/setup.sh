@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs every Debian package Takens needs. Idempotent; run as root (or with sudo) on Debian 12.
 set -euo pipefail
 packages=(
@@ -13,7 +14,7 @@ packages=(
   python3-build  # the wheel: python3 -m build --wheel --no-isolation python
   python3-dask python3-distributed  # training a prior on a cluster (python/examples/train_dask.py, its test)
   clang clang-format
-  nlohmann-json3-dev liblo-dev  # takens::sinks: the live view's JSON, OSC (issue 16)
+  nlohmann-json3-dev liblo-dev  # takens::sinks: the live view's JSON, OSC
   chromium liblo-tools          # its tests: the page in a headless browser; oscdump
 )
 if [ "${TAKENS_FIRMWARE:-0}" = 1 ]; then

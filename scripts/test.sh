@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # README command 2: install what is missing, build everything with tests, run the tests.
 # Tests that need ../shared/data skip, saying so, when it is absent.
 set -euo pipefail

@@ -1,4 +1,5 @@
-# takens::sinks: where forecasts go besides stdout (issue 16): the live view (an HTTP server for
+# SPDX-License-Identifier: Apache-2.0
+# Takens::sinks: where forecasts go besides stdout: the live view (an HTTP server for
 # the page and its Server-Sent Events) and OSC over UDP (liblo).
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
@@ -22,7 +23,7 @@ add_library(takens_sinks STATIC
   src/live_outputs.cpp
   ${web_cpp}
 )
-add_library(takens::sinks ALIAS takens_sinks)
+add_library(Takens::sinks ALIAS takens_sinks)
 target_include_directories(takens_sinks PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_compile_features(takens_sinks PUBLIC cxx_std_20)

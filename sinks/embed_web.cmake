@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # cmake -DWEB_DIR=... -DOUT=... -P embed_web.cmake: sinks/web/index.html with style.css and app.js
 # put inline (in place of its <link> and <script src> lines), written as the bytes of a C++ array
 # in OUT, the definition of takens::sinks::web_page() (web_page.hpp).

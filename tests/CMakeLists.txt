@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
@@ -24,41 +25,42 @@ function(takens_add_test name)
 endfunction()
 
 takens_add_test(test_core SOURCES core/test_delay_embedding.cpp core/test_dmd.cpp
-  core/test_dmd_operator.cpp core/test_baselines.cpp LIBS takens::core)
-takens_add_test(test_sim SOURCES sim/test_h36m.cpp LIBS takens::app)
-# Replay and the stream runner it shares with `takens anticipate` (issue 12).
+  core/test_dmd_operator.cpp core/test_baselines.cpp LIBS Takens::core)
+takens_add_test(test_sim SOURCES sim/test_h36m.cpp LIBS Takens::app)
+# Replay and the stream runner it shares with `takens anticipate`.
 takens_add_test(test_app SOURCES app/test_replay.cpp app/test_stream_runner.cpp app/test_mpjpe.cpp
   app/test_prior.cpp
-  LIBS takens::app)
+  LIBS Takens::app)
 # test_h36m writes small HDF5 files of the wrong shapes.
 find_package(HDF5 REQUIRED COMPONENTS C)
 target_include_directories(test_sim PRIVATE ${HDF5_INCLUDE_DIRS})
 target_link_libraries(test_sim PRIVATE ${HDF5_C_LIBRARIES})
-takens_add_test(test_paper SOURCES paper/test_table4.cpp paper/test_replay_vs_eval.cpp LIBS takens::app)
-takens_add_test(test_robust_dmdd SOURCES core/test_robust_dmdd.cpp LIBS takens::core)
-# Its streaming form (issue 6): equal to the batch at every origin, bad input.
-takens_add_test(test_robust_anticipator SOURCES core/test_robust_anticipator.cpp LIBS takens::core)
-# The default, adaptive DMDd (issue 11): the stream against the plain reference, its decisions.
+takens_add_test(test_paper SOURCES paper/test_table4.cpp paper/test_replay_vs_eval.cpp
+  LIBS Takens::app)
+takens_add_test(test_robust_dmdd SOURCES core/test_robust_dmdd.cpp LIBS Takens::core)
+# Its streaming form: equal to the batch at every origin, bad input.
+takens_add_test(test_robust_anticipator SOURCES core/test_robust_anticipator.cpp LIBS Takens::core)
+# The default, adaptive DMDd: the stream against the plain reference, its decisions.
 takens_add_test(test_adaptive_anticipator SOURCES core/test_adaptive_anticipator.cpp
-  LIBS takens::core)
-# The streaming anticipator (issue 3): unit tests, the no-allocation proof, batch equivalence.
-takens_add_test(test_anticipator SOURCES core/test_anticipator.cpp LIBS takens::core)
+  LIBS Takens::core)
+# The streaming anticipator: unit tests, the no-allocation proof, batch equivalence.
+takens_add_test(test_anticipator SOURCES core/test_anticipator.cpp LIBS Takens::core)
 # The prior gated with the adaptive DMDd and holding, against a plain reference.
-takens_add_test(test_gated_anticipator SOURCES core/test_gated_anticipator.cpp LIBS takens::core)
-takens_add_test(test_no_alloc SOURCES core/test_no_alloc.cpp LIBS takens::core)
-# The sized cores and the span overloads (issue 14).
-takens_add_test(test_sized SOURCES core/test_sized.cpp LIBS takens::core)
-# The contract every streaming core keeps, one typed suite over all of them (issue 12).
-takens_add_test(test_stream_contract SOURCES core/test_stream_contract.cpp LIBS takens::core)
+takens_add_test(test_gated_anticipator SOURCES core/test_gated_anticipator.cpp LIBS Takens::core)
+takens_add_test(test_no_alloc SOURCES core/test_no_alloc.cpp LIBS Takens::core)
+# The sized cores and the span overloads.
+takens_add_test(test_sized SOURCES core/test_sized.cpp LIBS Takens::core)
+# The contract every streaming core keeps, one typed suite over all of them.
+takens_add_test(test_stream_contract SOURCES core/test_stream_contract.cpp LIBS Takens::core)
 target_compile_definitions(test_no_alloc PRIVATE EIGEN_RUNTIME_NO_MALLOC)
-takens_add_test(test_stream_equivalence SOURCES paper/test_stream_equivalence.cpp LIBS takens::app)
+takens_add_test(test_stream_equivalence SOURCES paper/test_stream_equivalence.cpp LIBS Takens::app)
 # The core without exceptions, RTTI or iostream, as the firmware builds it.
 add_executable(nostd_check core/nostd_check.cpp)
-target_link_libraries(nostd_check PRIVATE takens::core takens_warnings)
+target_link_libraries(nostd_check PRIVATE Takens::core takens_warnings)
 target_compile_options(nostd_check PRIVATE -fno-exceptions -fno-rtti)
 add_test(NAME core.nostd_check COMMAND nostd_check)
 takens_add_test(test_sim_io SOURCES sim/test_bvh.cpp sim/test_accelerometer.cpp
-  sim/test_log.cpp sim/test_xsens_text.cpp sim/test_float_accum.cpp LIBS takens::app)
+  sim/test_log.cpp sim/test_xsens_text.cpp sim/test_float_accum.cpp LIBS Takens::app)
 
 # The command-line program end to end.
 takens_add_test(test_cli SOURCES cli/test_cli.cpp)
@@ -82,5 +84,13 @@ if(TARGET takens_sinks)
   add_subdirectory(sinks)
 endif()
 
-# Packaging (issue 14): install + find_package + pkg-config, and Takens as a subproject.
+# Packaging: install + find_package + pkg-config, and Takens as a subproject.
 add_subdirectory(package)
+
+# The repository itself: every source file names its licence (SPDX), every relative link of the
+# Markdown files leads to a file and heading that exist.
+find_package(Python3 REQUIRED COMPONENTS Interpreter)
+add_test(NAME repo.spdx
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-spdx.py ${PROJECT_SOURCE_DIR})
+add_test(NAME repo.links
+  COMMAND ${Python3_EXECUTABLE} ${PROJECT_SOURCE_DIR}/scripts/check-links.py ${PROJECT_SOURCE_DIR})

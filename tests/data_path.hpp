@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Where tests find data: the project's bundled samples, and ../shared/data when present.
 #pragma once
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The `takens` command-line program: one binary, one source file per subcommand. The target is
 # takens_cli (a parent project may have its own `takens`); the file it builds is `takens`.
 find_package(CLI11 REQUIRED)
@@ -13,14 +14,14 @@ add_executable(takens_cli
   takens/cmd_train.cpp
 )
 set_target_properties(takens_cli PROPERTIES OUTPUT_NAME takens)
-target_link_libraries(takens_cli PRIVATE takens::core takens::app CLI11::CLI11 Threads::Threads
+target_link_libraries(takens_cli PRIVATE Takens::core Takens::app CLI11::CLI11 Threads::Threads
   nlohmann_json::nlohmann_json takens_warnings)
 # `takens --version` prints project(VERSION) of the top CMakeLists.txt.
 target_compile_definitions(takens_cli PRIVATE TAKENS_VERSION="${PROJECT_VERSION}")
-if(TARGET takens::drivers)
-  target_link_libraries(takens_cli PRIVATE takens::drivers takens::sinks)
+if(TARGET Takens::drivers)
+  target_link_libraries(takens_cli PRIVATE Takens::drivers Takens::sinks)
   target_compile_definitions(takens_cli PRIVATE TAKENS_HAVE_DRIVERS=1)
-  # The live-device subcommands (issue 5): devices, record, anticipate, fake-device.
+  # The live-device subcommands: devices, record, anticipate, fake-device.
   target_sources(takens_cli PRIVATE
     takens/live.cpp
     takens/cmd_devices.cpp

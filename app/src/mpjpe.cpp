@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/app/mpjpe.hpp"
 
 #include "takens/app/eval_check.hpp"

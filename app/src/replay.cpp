@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Replay: logs streamed through the anticipators and scored (see replay.hpp): the log side of a
 // StreamRunner.
 #include "takens/app/replay.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Stream runner: frames through the forecasters, scored (see stream_runner.hpp).
 #include "takens/app/stream_runner.hpp"
 

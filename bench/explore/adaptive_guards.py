@@ -1,11 +1,13 @@
 #!/usr/bin/env python3
-"""The decisions of the adaptive DMDd (issue 11), tried on the robust DMDd's own forecasts.
+# SPDX-License-Identifier: Apache-2.0
+"""The decisions of the adaptive DMDd, tried on the robust DMDd's own forecasts.
 
 Takes the logs a `takens replay --method robust --predictions P.csv` run read and that CSV, and
 re-scores the robust forecast at every origin after a candidate decision made from the origin's
 context window alone (what the streaming core sees). Prints, per candidate, mean and median
 over origins and the worst origin against zero-order hold at each horizon, like `takens replay`.
-docs/beyond-the-paper.md ("Issue 11") gives the commands and the table they print.
+docs/beyond-the-paper.md ("a default that knows when to hold") gives the commands and the table
+they print.
 
 usage: adaptive_guards.py PREDICTIONS.csv CONTEXT DELAYS LOG... (logs in replay's order)
 """

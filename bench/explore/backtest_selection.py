@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Issue 6: can a window choose its own number of delays? Human3.6M S5, M17, context 100, 0.4 s.
+# SPDX-License-Identifier: Apache-2.0
+"""Can a window choose its own number of delays? Human3.6M S5, M17, context 100, 0.4 s.
 
 For every chunk and d in 40..80 (the paper's DMDd, AR form) prints the mean over actions of:
 each fixed d; the hindsight best d per window (the oracle, 1122 against DMDd80's 1338); d chosen

@@ -1,4 +1,5 @@
-// Cross-check of takens::forecast_robust_dmdd against the numpy exploration (issue 6).
+// SPDX-License-Identifier: Apache-2.0
+// Cross-check of takens::forecast_robust_dmdd against the numpy exploration.
 //
 // Reads a file written by bench/explore/dump_windows.py (windows, truths, numpy forecasts),
 // forecasts every window in C++ and prints the largest |C++ - numpy| relative to the forecast's

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Exploration for issue 6: variants of DMDd on real IMU gait logs and Human3.6M, in plain numpy.
+# SPDX-License-Identifier: Apache-2.0
+"""Exploration: variants of DMDd on real IMU gait logs and Human3.6M, in plain numpy.
 
 DMDd with the amplitudes fitted on the newest delay vector, when X has full column rank, is a
 scalar AR(p) recurrence on the frames (p = n - d - 1 regressors, coefficients k shared by all
@@ -72,7 +73,7 @@ def read_log(path):
 def gait_windows(logs, context, stride, hmax, closed_up=False):
     """Origins exactly as `takens replay`: a frame with a dropped sample restarts the stream,
     an origin whose future holds a dropped sample or runs past the log is not scored.
-    closed_up: drop the incomplete frames and concatenate (the issue's first measurement)."""
+    closed_up: drop the incomplete frames and concatenate."""
     out = []
     for path in logs:
         x = read_log(path)

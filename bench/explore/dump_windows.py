@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Dumps windows, truths and the numpy forecasts of the chosen method (issue 6) for the C++ cross-check
+# SPDX-License-Identifier: Apache-2.0
+"""Dumps windows, truths and the numpy forecasts of the chosen method for the C++ cross-check
 (bench/explore/check_robust_dmdd.cpp). usage: dump_windows.py  (needs /tmp/gait6/*.csv, see
 docs/beyond-the-paper.md); writes /tmp/h36m.bin and /tmp/gait.bin."""
 import os, sys; sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

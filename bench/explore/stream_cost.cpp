@@ -1,4 +1,5 @@
-// Per-frame cost of the robust DMDd in streaming form against the paper's, same code (issue 6).
+// SPDX-License-Identifier: Apache-2.0
+// Per-frame cost of the robust DMDd in streaming form against the paper's, same code.
 //
 // A prototype of what a fixed-memory streaming core does per frame, written the same way for
 // both methods so that their ratio is meaningful (it is not the streaming core): frame inner

@@ -1,5 +1,6 @@
 #!/usr/bin/python3
-"""Issue 6: is the forecast independent of where the world origin is? Human3.6M S5, M17, 0.4 s.
+# SPDX-License-Identifier: Apache-2.0
+"""Is the forecast independent of where the world origin is? Human3.6M S5, M17, 0.4 s.
 
 Moves every joint 3 m along x, forecasts, moves back: the paper's DMDd (levels) changes
 (1338 to 1413 mm^2), the chosen method (differences) does not. usage: translation_invariance.py

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Throughput of the protocol decoders on realistic byte streams (bytes/s and messages/s), and of
 // the frame assembler. Run: takens_bench_decoders [--benchmark_filter=...]
 #include <benchmark/benchmark.h>

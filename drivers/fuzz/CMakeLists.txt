@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # libFuzzer targets, one per decoder (clang only; see run.sh). The pure sources are compiled
 # again here with the fuzzer and sanitizer instrumentation.
 set(TAKENS_FUZZ_FLAGS -fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A check that stays on in every build type: a violated invariant is a crash libFuzzer reports.
 #pragma once
 #include <cstdio>

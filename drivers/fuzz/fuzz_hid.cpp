@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // HID: the first half of the input is a report descriptor, the second a stream of reports; checks
 // the layout's invariants and decodes every report.
 #include <cmath>

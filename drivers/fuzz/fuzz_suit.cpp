@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Suit protocol: the streaming decoder on arbitrary bytes (byte accounting, every message
 // re-encodes to a frame that decodes to the same header), and COBS decode/encode round trip.
 #include <array>

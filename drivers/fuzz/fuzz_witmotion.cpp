@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Feeds arbitrary bytes, split at a data-chosen point, to the WitMotion decoder; checks that every
 // byte is accounted for and every packet it returns verifies.
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Xbus: the streaming decoder (byte accounting, every message verifies), MTData2 decoding of
 // every message and of the raw input, and the configuration state machine driven by the
 // decoded messages.

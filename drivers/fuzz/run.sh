@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Builds the libFuzzer targets of the decoders with clang (ASan + UBSan) and runs each for
 # SECONDS seconds (default 20), seeded with the real captured bytes. Exits non-zero on the first
 # crash or invariant violation. Usage: drivers/fuzz/run.sh [SECONDS] [BUILD_DIR]; CI

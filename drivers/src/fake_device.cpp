@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/drivers/fake_device.hpp"
 
 #include "takens/drivers/io/usb.hpp"

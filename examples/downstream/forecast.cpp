@@ -1,6 +1,7 @@
+// SPDX-License-Identifier: Apache-2.0
 // Forecasts 0.2 s of a wrist accelerometer's three axes with the default streaming core (the
-// adaptive DMDd) and prints the largest error of the forecast, in m/s^2. The README's quick
-// start is this file.
+// adaptive DMDd) and prints the largest error of the forecast, in m/s^2. The README's C++
+// example is lines of this file.
 #include <takens/sized.hpp>
 
 #include <array>

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Toolchain file: bare-metal Cortex-M4F with Debian's gcc-arm-none-eabi and newlib.
 #   cmake -S firmware -B build-m4f --toolchain cmake/arm-none-eabi.cmake   (relative to firmware/)
 # Hard-float ABI on the single-precision FPU (fpv4-sp-d16): float runs on the FPU, double is

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # CTest driver of firmware.no_heap: the ELF must hold no allocator, no exception machinery and
 # no RTTI, whatever a later change pulls in (a newlib syscall stub would let malloc link).
 #   cmake -DNM=arm-none-eabi-nm -DELF=fw.elf -P check_symbols.cmake

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Turns an accelerometer log (docs/log-format.md) into a C++ header of float constants:
 #   cmake -DIN=log.csv -DOUT=table.hpp -P make_table.cmake
 # Every row's values after t_s become one frame; a dropped sample (empty cells) is an error

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # CTest driver of firmware.qemu: runs the ELF under QEMU's mps2-an386 (Cortex-M4 with FPU) with
 # semihosting and exact instruction counting, then lets the host reference compare the output.
 #   cmake -DQEMU=qemu-system-arm -DELF=fw.elf -DREFERENCE=fw_reference -DOUT=fw-output.txt -P run_qemu.cmake

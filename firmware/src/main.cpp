@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The firmware program: streams the compiled-in M5 walk (walk_m5_table.hpp) through the
 // anticipator frame by frame, as a wearable would at 100 Hz, and writes every forecast through
 // semihosting (protocol in walk_run.hpp), once per run of kRuns (method, refit period). Each

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // fw_quality: how far the firmware's configuration of the default method is from the host's.
 // Streams accelerometer logs (takens-accel-log CSV, up to 15 channels: M5, or the 3 gait
 // sites) through three AdaptiveAnticipators of the firmware's capacities (walk_run.hpp),

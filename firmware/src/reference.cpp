@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // fw_reference: the host side of firmware.qemu. Runs the firmware's workload (walk_run.hpp:
 // the same anticipator types, configs and frames) with the host compiler and compares it with
 // the firmware's output (what QEMU's semihosting console wrote):

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Semihosting: the two ARM semihosting calls the firmware needs (SYS_WRITE0, SYS_EXIT), made
 // directly with BKPT 0xAB (M profile), without newlib's rdimon. Under
 // `qemu-system-arm -semihosting-config enable=on,target=native` the text goes to QEMU's stdout

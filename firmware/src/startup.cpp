@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Startup for the Cortex-M4F (mps2-an386 under QEMU): vector table, reset handler, faults.
 //
 // Reset_Handler enables the FPU (CPACR: full access to CP10/CP11) before any floating-point

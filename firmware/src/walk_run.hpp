@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The firmware's workload, shared by the Cortex-M4F program (main.cpp) and the host reference
 // (reference.cpp) so that both run the same anticipators on the same frames: M5F5 (five sites,
 // 15 channels, all forecast), float frames, context 100, 80 delays, horizon 20, the library's
@@ -62,7 +63,7 @@ inline const char* accum_name(Method m) {
   return m == Method::kPaper ? "double" : TAKENS_FW_ADAPTIVE_ACCUM_NAME;
 }
 
-// The bars of issue 15, per frame that forecasts (half and all of a 10 ms frame at 64 MHz).
+// The firmware's bars, per frame that forecasts (half and all of a 10 ms frame at 64 MHz).
 inline constexpr double kInstructionBar = 320000;     // average
 inline constexpr double kMaxInstructionBar = 640000;  // any single frame
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The example of python/README.md: the bundled simulated walk (five accelerometers, 100 Hz)
 streamed through the default anticipator; every 20 frames the right hand's next 0.2 s are
 forecast and drawn over what came. Writes docs/results/python-example.png (or the path given).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Train a prior on a Dask cluster: each log's sufficient statistics on a worker, merged per
 person, the prior fitted once from the merged sums (the same prior as one process would fit).
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens._takens: the pybind11 module that is the `takens` Python package's API (python/takens
 // re-exports it; python/takens/_takens.pyi is its typed stub).
 //
@@ -1123,7 +1124,7 @@ constexpr const char* kEvalDoc =
 
 Each take is cut into chunks of ``context + {chunk_extra}`` frames (50 Hz); a chunk's error at horizon h is
 the mean squared difference over the targets' coordinates and the h forecast frames, and an
-action's error the mean over its chunks (PROTOCOL.md). The same settings are refused as by
+action's error the mean over its chunks (docs/protocol.md). The same settings are refused as by
 ``takens eval``.
 
 Parameters

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Takens: short-term forecasts of human body motion by DMD with delays, numpy in and out.
 
 Arrays are shaped (frames, channels). The C++ core (takens._takens) does the work, with the GIL

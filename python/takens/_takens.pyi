@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Typed stub of the extension takens._takens (python/src/module.cpp). python/tests/test_stub.py
 # checks it against the built module: the same names, parameters, keyword-only markers and
 # defaults (written `...` here: their values are the module's).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Paths the tests share: the repository, the `takens` program, the shared data sets."""
 import os
 import pathlib

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The documented installs of the takens package, run as a user would (CTest: python.install).
 
 usage: install_check.py SOURCE WORK [COMPILER_LAUNCHER]
@@ -6,8 +7,9 @@ Copies SOURCE's files (git's tracked and untracked-but-not-ignored ones: a clean
 work tree, with no build folder) into WORK/clone, then runs, with bash in that copy, the
 fenced ```sh blocks of python/README.md's "Install" section: pip into a fresh venv of Debian's
 Python, then the wheel built by `python -m build` into another fresh venv. After each it imports
-the package from outside the copy and checks its version, a forecast and, for the wheel, that it
-holds the stub and py.typed. COMPILER_LAUNCHER (e.g. ccache) reaches CMake as CMAKE_ARGS.
+the package from outside the copy and checks its version, a forecast, that it holds the stub and
+py.typed, and that its .dist-info holds LICENSE, NOTICE and the texts in LICENSES/.
+COMPILER_LAUNCHER (e.g. ccache) reaches CMake as CMAKE_ARGS.
 """
 import os
 import pathlib
@@ -24,7 +26,10 @@ shutil.rmtree(work, ignore_errors=True)
 files = subprocess.run(["git", "-C", str(source), "ls-files", "-z", "--cached", "--others",
                         "--exclude-standard"], check=True, capture_output=True).stdout
 for name in filter(None, files.decode().split("\0")):
-    if (source / name).is_file():
+    if (source / name).is_symlink():  # as git checks them out (python/LICENSE -> ../LICENSE)
+        (clone / name).parent.mkdir(parents=True, exist_ok=True)
+        os.symlink(os.readlink(source / name), clone / name)
+    elif (source / name).is_file():
         (clone / name).parent.mkdir(parents=True, exist_ok=True)
         shutil.copy2(source / name, clone / name)
 
@@ -47,6 +52,8 @@ print("takens", takens.__version__, "from", takens.__file__)
 assert takens.forecast(np.ones((50, 3)), 5, delays=20).shape == (5, 3)
 files = {f.name for f in importlib.resources.files("takens").iterdir()}
 assert {"py.typed", "_takens.pyi"} <= files, files
+licences = {p.name for p in importlib.metadata.distribution("takens").files}
+assert {"LICENSE", "NOTICE", "MIT.txt", "GPL-2.0-or-later.txt"} <= licences, licences
 """
 for block, venv in zip(blocks, ("venv", "venv-wheel")):
     for left in ("python/build", "python/dist", "python/takens.egg-info"):  # each from scratch

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Every call that computes releases the GIL while it does: a second, pure-Python thread runs
 while the call is under way.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The prior from Python: per-file statistics that merge exactly (on a Dask cluster too), the
 file, the streaming gated core and the batch form, and their errors."""
 import os

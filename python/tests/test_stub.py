@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """python/takens/_takens.pyi against the built module: the same public names; for each function,
 method and constructor the same parameters in the same order, the same keyword-only marker and a
 default exactly where the module has one; properties where the module has properties."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The Python package against the C++ CLI and an independent numpy Algorithm 1."""
 import csv
 import doctest

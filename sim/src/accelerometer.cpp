@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Accelerometer simulator: see accelerometer.hpp.
 #include "takens/sim/accelerometer.hpp"
 
@@ -320,7 +321,7 @@ AccelerometerLog run(const Motion& motion, const std::vector<int>& joints,
   return log;
 }
 
-// Human3.6M segment frames, by position in h36m_joint_names() (PROTOCOL.md's order: 0 root,
+// Human3.6M segment frames, by position in h36m_joint_names() (docs/protocol.md's order: 0 root,
 // 1-3 right hip/knee/foot, 4-6 left hip/knee/foot, 7 spine, 8 thorax, 9 neck, 10 head, 11-13 left
 // shoulder/elbow/hand, 14-16 right shoulder/elbow/hand): {origin, along, plane}.
 constexpr std::array<std::array<int, 3>, 17> kH36mSegments{{

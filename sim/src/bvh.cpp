@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // BVH reader: see bvh.hpp.
 #include "takens/sim/bvh.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/sim/h36m.hpp"
 
 #include "hdf5_lazy.hpp"

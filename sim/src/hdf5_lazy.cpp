@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // HDF5 loaded on first use: see hdf5_lazy.hpp.
 #include "hdf5_lazy.hpp"
 

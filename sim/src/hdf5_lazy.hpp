@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // HDF5 loaded when first needed (dlopen), not at program start: libhdf5 pulls in libcurl, TLS,
 // Kerberos and LDAP (about 35 shared libraries), which every `takens` start would otherwise load
 // and relocate, though only the Human3.6M reader uses it. The SONAME comes from the library

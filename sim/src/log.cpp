@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Accelerometer log writer and streaming reader: see log.hpp and docs/log-format.md.
 #include "takens/sim/log.hpp"
 

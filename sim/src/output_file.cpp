@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Atomic output files, input/output identity, scratch directories: see output_file.hpp.
 #include "takens/sim/output_file.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Bounded whole-file text reads: see text_file.hpp.
 #include "takens/sim/text_file.hpp"
 

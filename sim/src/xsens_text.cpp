@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Xsens MT Manager text exports: see xsens_text.hpp.
 #include "takens/sim/xsens_text.hpp"
 

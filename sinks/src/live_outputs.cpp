@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/sinks/live_outputs.hpp"
 
 #include "takens/sinks/event_json.hpp"

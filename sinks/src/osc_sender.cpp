@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/sinks/osc_sender.hpp"
 
 #include <lo/lo.h>

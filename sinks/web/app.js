@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The live view: keeps the last few seconds of each site's measured acceleration and of the
 // forecasts (drawn at the time they are for, so they run ahead of the measurement), and draws
 // them on the canvas. window.takensView holds the counts the browser test reads.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The field's MPJPE benchmark: its window generator, the joint rebuild, the scoring, and the
 // numbers on S5 against the independent numpy implementation (where ../shared is present).
 #include "data_path.hpp"

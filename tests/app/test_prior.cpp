@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The trained prior: its statistics merge exactly, its fit against a plain least-squares
 // reference, its file (round trip, corruption, truncation), the layout checks, and on Human3.6M
 // the benchmark's bars (trained on S1, S6, S8; tested on S5) where ../shared is present.

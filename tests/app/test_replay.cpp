@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/app/replay.hpp"
 
 #include <gtest/gtest.h>
@@ -157,7 +158,7 @@ double exact_median(std::vector<double> v) {
   return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
 }
 
-// Issue 13 (6): the fixed-memory median is within its stated bound of the exact one.
+// The fixed-memory median is within its stated bound of the exact one.
 TEST(MedianHistogram, IsWithinItsBoundOfTheExactMedian) {
   std::mt19937_64 rng(7);
   std::lognormal_distribution<double> spread(0.0, 4.0);  // squared errors span decades
@@ -178,7 +179,7 @@ TEST(MedianHistogram, IsWithinItsBoundOfTheExactMedian) {
           << n << " values: " << got << " against " << exact;
     }
   }
-  EXPECT_LE(takens::app::MedianHistogram::kRelativeError, 1e-3);  // the issue's bar
+  EXPECT_LE(takens::app::MedianHistogram::kRelativeError, 1e-3);  // the bar it is held to
   takens::app::MedianHistogram empty;
   EXPECT_TRUE(std::isnan(empty.median()));
   EXPECT_FALSE(empty.add(std::nan("")));
@@ -227,7 +228,7 @@ TEST(Replay, MediansMatchTheExactOnesWithinTheBound) {
   }
 }
 
-// Issue 13 (7): --realtime does not sleep through a jump in the timestamps; it says so.
+// --realtime does not sleep through a jump in the timestamps; it says so.
 TEST(Replay, RealtimeDoesNotSleepThroughAHugeTimeJump) {
   AccelerometerLog log;
   log.header.sites = {"Root"};
@@ -259,7 +260,7 @@ TEST(Replay, RealtimeDoesNotSleepThroughAHugeTimeJump) {
   EXPECT_EQ(r.frames, n);
 }
 
-// Issue 13 (7): replay takes as many sensors as record writes (32 = 96 channels).
+// Replay takes as many sensors as record writes (32 = 96 channels).
 TEST(Replay, TakesThirtyTwoSensors) {
   AccelerometerLog log;
   const int sensors = 32, n = 140;

@@ -1,4 +1,5 @@
-// The stream runner of replay and anticipate (issue 12): its scoring on synthetic streams with
+// SPDX-License-Identifier: Apache-2.0
+// The stream runner of replay and anticipate: its scoring on synthetic streams with
 // known answers, gaps, and the M<n>F<k> parser. No log, no device: frames pushed directly.
 #include "takens/app/stream_runner.hpp"
 

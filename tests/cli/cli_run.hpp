@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Runs the `takens` program (TAKENS_BIN, set by CMake) as a user's shell would, for the CLI
 // tests: its exit status, standard output and standard error.
 #pragma once

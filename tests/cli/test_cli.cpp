@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The `takens` program end to end: its output as a user sees it.
 #include "cli_run.hpp"
 #include "data_path.hpp"
@@ -181,7 +182,7 @@ TEST(Cli, EvalReportsTheWorstWindowAgainstHolding) {
 }  // namespace
 
 // ---------------------------------------------------------------------------------------------
-// Issue 13: outputs, write errors, nothing scored, JSON, pipes, limits and conventions.
+// Outputs, write errors, nothing scored, JSON, pipes, limits and conventions.
 
 #include <nlohmann/json.hpp>
 
@@ -209,7 +210,7 @@ std::string walk_log(const std::string& dir_name) {
 }
 
 // (1) An output that is one of the inputs is refused, whatever path names it.
-TEST(CliIssue13, AnOutputThatIsAnInputIsRefused) {
+TEST(CliConventions, AnOutputThatIsAnInputIsRefused) {
   const std::string log = walk_log("cli13_same");
   const std::string before = slurp(log);
   const std::string dir = std::filesystem::path(log).parent_path().string();
@@ -234,7 +235,7 @@ TEST(CliIssue13, AnOutputThatIsAnInputIsRefused) {
 }
 
 // (1) --plot leaves nothing but the picture, and paths with spaces and quotes work.
-TEST(CliIssue13, PlotKeepsScratchFilesOutOfTheUsersFolders) {
+TEST(CliConventions, PlotKeepsScratchFilesOutOfTheUsersFolders) {
   const std::string log = walk_log("cli13_plot");
   const std::string dir = std::filesystem::path(log).parent_path().string() + "/q dir";
   std::filesystem::create_directories(dir);
@@ -259,7 +260,7 @@ TEST(CliIssue13, PlotKeepsScratchFilesOutOfTheUsersFolders) {
 }
 
 // (2) A failed write is an error, exit 1.
-TEST(CliIssue13, FailedWritesAreErrors) {
+TEST(CliConventions, FailedWritesAreErrors) {
   const std::string log = walk_log("cli13_full");
   CliRun r = takens("replay '" + log + "' > /dev/full");
   EXPECT_EQ(r.status, 1);
@@ -279,7 +280,7 @@ TEST(CliIssue13, FailedWritesAreErrors) {
 }
 
 // (3) Nothing scored is not success.
-TEST(CliIssue13, NothingScoredIsAnError) {
+TEST(CliConventions, NothingScoredIsAnError) {
   const std::string log = walk_log("cli13_empty");
   std::string text = slurp(log);
   const std::string header_only = log + ".header.csv";
@@ -303,7 +304,7 @@ TEST(CliIssue13, NothingScoredIsAnError) {
 }
 
 // (4) JSON through a JSON library: valid, names escaped; CSV names quoted.
-TEST(CliIssue13, JsonIsValidAndNamesAreEscaped) {
+TEST(CliConventions, JsonIsValidAndNamesAreEscaped) {
   const std::string dir = testing::TempDir() + "cli13_json";
   std::filesystem::create_directories(dir);
   const std::string log = dir + "/q.csv";
@@ -339,7 +340,7 @@ TEST(CliIssue13, JsonIsValidAndNamesAreEscaped) {
 }
 
 // (5) A log is read once: from a pipe too.
-TEST(CliIssue13, ReplayReadsAPipe) {
+TEST(CliConventions, ReplayReadsAPipe) {
   CliRun r = takens("simulate '" + sample() + "' --sites M5 --rate 100 -o - | '" +
                     std::string(TAKENS_BIN) + "' replay - --format csv");
   ASSERT_EQ(r.status, 0) << r.err;
@@ -349,7 +350,7 @@ TEST(CliIssue13, ReplayReadsAPipe) {
 }
 
 // (7) Usage errors exit 2, runtime errors 1, both prefixed "takens:", no binary path.
-TEST(CliIssue13, UsageErrorsExitTwoAndRuntimeErrorsOne) {
+TEST(CliConventions, UsageErrorsExitTwoAndRuntimeErrorsOne) {
   const std::string log = walk_log("cli13_usage");
   struct Case {
     std::string args;
@@ -384,7 +385,7 @@ TEST(CliIssue13, UsageErrorsExitTwoAndRuntimeErrorsOne) {
 }
 
 // (7) The version printed is project(VERSION) of CMakeLists.txt.
-TEST(CliIssue13, VersionComesFromTheProject) {
+TEST(CliConventions, VersionComesFromTheProject) {
   const std::string cmake = slurp((takens::test::source_dir() / "CMakeLists.txt").string());
   std::smatch m;
   ASSERT_TRUE(std::regex_search(cmake, m, std::regex(R"(project\(takens VERSION ([0-9.]+))")));
@@ -394,7 +395,7 @@ TEST(CliIssue13, VersionComesFromTheProject) {
 }
 
 // (7) A log with a UTF-8 byte-order mark replays; a CR-only one gives a one-line error.
-TEST(CliIssue13, ByteOrderMarkAndCarriageReturns) {
+TEST(CliConventions, ByteOrderMarkAndCarriageReturns) {
   const std::string log = walk_log("cli13_bom");
   const std::string text = slurp(log);
   std::ofstream(log + ".bom.csv", std::ios::binary) << "\xEF\xBB\xBF" << text;
@@ -415,9 +416,9 @@ TEST(CliIssue13, ByteOrderMarkAndCarriageReturns) {
 
 namespace {
 
-// Issue 17: HDF5 (and the ~35 libraries it pulls in: libcurl, TLS, Kerberos) is loaded when a
+// HDF5 (and the tens of libraries it pulls in: libcurl, TLS, Kerberos) is loaded when a
 // Human3.6M take is read, not at every start of the program.
-TEST(CliIssue17, HdfFiveIsNotLoadedAtStart) {
+TEST(CliStartup, HdfFiveIsNotLoadedAtStart) {
   FILE* p = popen((std::string("ldd '") + TAKENS_BIN + "'").c_str(), "r");
   ASSERT_NE(p, nullptr);
   std::string out;

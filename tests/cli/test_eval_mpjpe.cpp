@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `takens eval --protocol h36m-mpjpe` end to end: on a small made-up subject (two takes of a
 // walking skeleton written as HDF5), and on S5 where ../shared is present.
 #include "cli_run.hpp"

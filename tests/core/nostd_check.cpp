@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The streaming core as the firmware builds it: -fno-exceptions -fno-rtti (set in
 // tests/CMakeLists.txt), no iostream, no heap in the loop. Compiling this file is most of the
 // check; running it (CTest core.nostd_check) forecasts a two-tone signal and exits non-zero

@@ -1,4 +1,5 @@
-// The adaptive DMDd (issue 11): its streaming form (adaptive_anticipator.hpp) against the plain
+// SPDX-License-Identifier: Apache-2.0
+// The adaptive DMDd: its streaming form (adaptive_anticipator.hpp) against the plain
 // reference (adaptive_dmdd.hpp: the robust batch refitted from the raw frames of the window,
 // then the range and the stillness weight computed by naive loops over the same frames) at
 // every origin of sliding streams with gaps; the two decisions on inputs made to need them; bad

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The streaming anticipator: configuration checks, the fallback and rejection paths, exact
 // forecasts of noise-free signals, degenerate and badly scaled windows, agreement with the
 // batch DMDd, clamping and the runaway guard. Typed over float and double.

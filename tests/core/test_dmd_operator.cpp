@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // DMDd in operator form (dmd_operator.hpp) and the method of snapshots (dmd_snapshots.hpp)
 // against the plain SVD reference, fit_dmd(): the same forecasts, the same refusals, the clamp.
 #include "takens/batch/dmd_operator.hpp"

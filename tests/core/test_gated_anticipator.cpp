@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // GatedAnticipator: against a plain reference written from its header's description (the three
 // experts run separately, every forecast kept, the errors' means and the mix recomputed), in
 // double and float; and its refusals.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Proof that the streaming anticipators (the paper's and the robust one) never allocate after
 // construction, and that the batch DmdOperator does not once its buffers have a window's size.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The streaming robust DMDd (robust_anticipator.hpp) against the batch one (robust_dmdd.hpp):
 // the same forecasts at every origin of a sliding stream, and its handling of bad input.
 // The contract every streaming core keeps (not ready, NaN frames, reset, gaps, finite forecasts,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/batch/robust_dmdd.hpp"
 
 #include "takens/batch/baselines.hpp"

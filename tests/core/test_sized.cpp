@@ -1,4 +1,5 @@
-// The sized cores (sized.hpp) and the std::span overloads of push/forecast (issue 14).
+// SPDX-License-Identifier: Apache-2.0
+// The sized cores (sized.hpp) and the std::span overloads of push/forecast.
 #include "takens/sized.hpp"
 
 #include <gtest/gtest.h>

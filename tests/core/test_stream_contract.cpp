@@ -1,4 +1,5 @@
-// The contract every streaming core keeps (issue 12), one typed suite run against each: the
+// SPDX-License-Identifier: Apache-2.0
+// The contract every streaming core keeps, one typed suite run against each: the
 // paper's (Anticipator), the robust (RobustAnticipator) and the adaptive (AdaptiveAnticipator)
 // cores, in float and double, raw and through the sized.hpp aliases. Not ready before `context`
 // frames; a NaN/inf frame rejected, counted and the state unchanged; reset and gaps start over

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 takens_add_test(test_drivers
   SOURCES
     proto/test_witmotion.cpp
@@ -8,7 +9,7 @@ takens_add_test(test_drivers
     test_no_alloc.cpp
     test_end_to_end.cpp
     test_live_path.cpp
-  LIBS takens::drivers)
+  LIBS Takens::drivers)
 target_compile_definitions(test_drivers PRIVATE
   TAKENS_DRIVERS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
 # data_path.hpp (tests/), test_util.hpp (tests/drivers)
@@ -18,7 +19,7 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(UMOCKDEV IMPORTED_TARGET umockdev-1.0)
 if(UMOCKDEV_FOUND)
   takens_add_test(test_drivers_transport SOURCES io/test_transport.cpp io/test_usb_umockdev.cpp
-    LIBS takens::drivers PkgConfig::UMOCKDEV)
+    LIBS Takens::drivers PkgConfig::UMOCKDEV)
   target_include_directories(test_drivers_transport PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
   target_compile_definitions(test_drivers_transport PRIVATE
     TAKENS_DRIVERS_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data")
@@ -54,7 +55,7 @@ if(TARGET takens_cli)
     LiveCli.ThreeOutagesOfASuitHubSlipNoSample LiveCli.AnotherSuitHubAtTheSameLinkIsRefused
     LiveCli.AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack)
   list(JOIN kill_tests ":" kill_filter)
-  takens_add_test(test_live_cli SOURCES test_live_cli.cpp LIBS takens::app
+  takens_add_test(test_live_cli SOURCES test_live_cli.cpp LIBS Takens::app
     TEST_FILTER "-${kill_filter}")
   foreach(kill_test IN LISTS kill_tests)
     add_test(NAME ${kill_test} COMMAND test_live_cli --gtest_filter=${kill_test})

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The whole driver stack without hardware: a fake sensor writes WitMotion, Xbus and suit bytes
 // into a pseudo-terminal (with garbage and a corrupted packet), SerialPort reads the slave end,
 // the decoders turn the bytes back into samples (to the protocol's quantisation) and the frame

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The live subcommands end to end, without hardware: `takens fake-device` streams a simulated M5
 // log of the bundled walk through pseudo-terminals as WitMotion, Xsens (Xbus) or suit-hub bytes;
 // `takens record` of it gives the same samples back to the protocol's quantisation, `takens
@@ -388,7 +389,7 @@ TEST(LiveCli, XbusConfigurationThatIsNeverAcknowledgedFails) {
       << slurp(err_file);
 }
 
-// Issue 13.9: without --configure an MTi is still asked for its DeviceID at the opening; a
+// Without --configure an MTi is still asked for its DeviceID at the opening; a
 // stream that acknowledges nothing (here WitMotion bytes read as Xbus) is not an error: it is
 // recorded, and the summary says its identity was not checked.
 TEST(LiveCli, AnXbusStreamThatAnswersNothingIsRecordedWithItsIdentityNotChecked) {
@@ -644,7 +645,7 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
               r[0].second - r[0].first + 1, empty_between, r[1].second - r[1].first + 1);
 }
 
-// Issue 13.8: a suit hub killed and restarted three times on the same --link in one recording.
+// A suit hub killed and restarted three times on the same --link in one recording.
 // Before the fix the re-based clock sat up to a period early, the assembler's offset crept up,
 // and the samples slipped a frame (an empty row mid-stream; late or unused samples). Now within
 // every stretch of connection the log rows follow the source rows one for one, and the
@@ -713,7 +714,7 @@ TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
       summary_count(err, "late"));
 }
 
-// Issue 13.2: a failed write to stdout is an error (exit 1, said on stderr), for anticipate and
+// A failed write to stdout is an error (exit 1, said on stderr), for anticipate and
 // for record's `-o -`.
 TEST(LiveCli, WritingToAFullDeviceIsAnError) {
   Child fake({"fake-device", "--protocol", "suit", "--loop", m5_log()}, tmp("full_fake.err"));
@@ -730,7 +731,7 @@ TEST(LiveCli, WritingToAFullDeviceIsAnError) {
       << slurp(tmp("full_rec.err"));
 }
 
-// Issue 13.5: `| head -3` ends anticipate (and record -o -) at once, exit 0, long before
+// `| head -3` ends anticipate (and record -o -) at once, exit 0, long before
 // --seconds.
 TEST(LiveCli, AClosedPipeEndsTheLiveCommandsAtOnce) {
   Child fake({"fake-device", "--protocol", "suit", "--loop", m5_log()}, tmp("pipe_fake.err"));
@@ -767,7 +768,7 @@ TEST(LiveCli, AClosedPipeEndsTheLiveCommandsAtOnce) {
   }
 }
 
-// Issue 13.9: another suit hub (another serial) restarted on the same --link is not taken for
+// Another suit hub (another serial) restarted on the same --link is not taken for
 // the first: its Identity is checked, the reopening refused and said so, and nothing it sends
 // after that Identity is written. (On a pseudo-terminal its power-up Identity is lost to the
 // reopening's flush, so up to one Identity period, 5 s, of its samples come before it is known.)
@@ -803,7 +804,7 @@ TEST(LiveCli, AnotherSuitHubAtTheSameLinkIsRefused) {
   EXPECT_GT(summary_count(err, "samples of another device dropped)"), 0) << err;
 }
 
-// Issue 13.9: another MTi (another DeviceID) restarted on the same --link is refused at the
+// Another MTi (another DeviceID) restarted on the same --link is refused at the
 // reopening, before a sample of it is read, and the session waits for the first: when the first
 // MTi comes back on the link it is reconnected and recorded. The other MTi streams another
 // site's column, so a row of it in the log would be far from the recorded site's values.

@@ -1,5 +1,6 @@
-// The pure pieces of the live path (issue 12): device specs, device clock re-basing (with the
-// frame assembler behind it: issue 13.8), the reconnect policy, link identity, and the protocol
+// SPDX-License-Identifier: Apache-2.0
+// The pure pieces of the live path: device specs, device clock re-basing (with the
+// frame assembler behind it), the reconnect policy, link identity, and the protocol
 // glue (SampleSource) fed real captured bytes (Xbus MTi-300, the AMD SFH HID descriptor) and the
 // fake device's encoders (WitMotion, suit), without pseudo-terminals.
 #include <gtest/gtest.h>
@@ -207,7 +208,7 @@ TEST(DeviceClock, FinishReleasesWhatIsHeld) {
   EXPECT_EQ(out[2].device_time_us - out[1].device_time_us, 10000u);
 }
 
-// Issue 13.8: a device restarted three times, at phases of the frame grid that made the old
+// A device restarted three times, at phases of the frame grid that made the old
 // re-basing (its step rounded down to whole periods) leave the clock up to a period early; the
 // assembler's offset then crept up at the drift allowance and every later sample slipped a frame.
 // Now: every sample received is used, one per frame, none late, none unused, and within each
@@ -301,7 +302,7 @@ TEST(ReconnectPolicy, DoublesToTheCapAndResetsOnConnection) {
 
 // --- link identity -----------------------------------------------------------------------
 
-// Issue 13.9: the first identity given is the device's; after a reopening another one, or none
+// The first identity given is the device's; after a reopening another one, or none
 // where there was one, is refused (session.cpp: an MTi's DeviceID, a suit hub's serial).
 TEST(IdentityCheck, TheFirstIsKeptAndLaterOnesAreJudgedAgainstIt) {
   using V = td::IdentityCheck::Verdict;
@@ -461,7 +462,7 @@ TEST(SampleSource, XbusRealMtiG710Streams) {
         if (!m->is(takens::drivers::xbus::Mid::kMtData2)) continue;
         takens::drivers::xbus::MtData2 v;
         takens::drivers::xbus::decode_mtdata2(m->data, v);
-        // Only sensor-frame Acceleration is recorded (issue 13.11), never FreeAcceleration.
+        // Only sensor-frame Acceleration is recorded, never FreeAcceleration.
         if (v.acceleration_mps2 && !v.gnss_only) expected.push_back(v.acceleration_mps2->v);
       }
     }
@@ -669,7 +670,7 @@ TEST(SampleSource, XbusFreeAccelerationOnlyIsRefusedNotRecorded) {
   EXPECT_FALSE(src.take_refusal().has_value());  // said once
 }
 
-// Issue 13.9: each fake MTi port answers ReqDID with its own DeviceID, in config mode only (the
+// Each fake MTi port answers ReqDID with its own DeviceID, in config mode only (the
 // session asks for it after GoToConfig), so that a test can put another MTi at the same name.
 TEST(FakeEncoder, XbusPortsAnswerReqDidWithTheirDeviceIdInConfigMode) {
   td::FakeDeviceSettings fs;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The per-byte and per-report paths must not allocate: global operator new is counted here and
 // each decoder's hot loop is run between two readings of the counter.
 #include <gtest/gtest.h>

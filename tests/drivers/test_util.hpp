@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Helpers for the driver tests: reading hex files, building streams.
 #pragma once
 

@@ -1,4 +1,5 @@
-# Packaging checks (issue 14), each a CMake script that configures and builds a small separate
+# SPDX-License-Identifier: Apache-2.0
+# Packaging checks, each a CMake script that configures and builds a small separate
 # project, so they test what a user of Takens sees:
 #  - package.install_downstream: `cmake --install` of this build into a fresh prefix, then
 #    examples/downstream built against it (find_package(Takens CONFIG REQUIRED)) and run, the
@@ -9,8 +10,10 @@
 #    the core configures with Eigen alone (HDF5, CLI11, GTest, benchmark, pkg-config hidden).
 set(pkg_args -DCMAKE_GENERATOR=${CMAKE_GENERATOR} -DCXX=${CMAKE_CXX_COMPILER}
   -DSOURCE=${PROJECT_SOURCE_DIR} -DHERE=${CMAKE_CURRENT_SOURCE_DIR})
+include(GNUInstallDirs)  # the places the install rules use (cmake/TakensInstall.cmake)
 add_test(NAME package.install_downstream
   COMMAND ${CMAKE_COMMAND} ${pkg_args} -DBUILD=${PROJECT_BINARY_DIR}
+          -DLIBDIR=${CMAKE_INSTALL_LIBDIR} -DDOCDIR=${CMAKE_INSTALL_DOCDIR}
           -DWORK=${CMAKE_CURRENT_BINARY_DIR}/install -P ${CMAKE_CURRENT_SOURCE_DIR}/install_downstream.cmake)
 add_test(NAME package.subproject
   COMMAND ${CMAKE_COMMAND} ${pkg_args} -DWORK=${CMAKE_CURRENT_BINARY_DIR}/subproject

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # run(<what> COMMAND...): runs a command, fails the test with its output when it exits non-zero;
 # its standard output is left in run_out.
 function(run what)

@@ -1,20 +1,19 @@
+# SPDX-License-Identifier: Apache-2.0
 # See CMakeLists.txt. Arguments: BUILD (a Takens build tree, built), WORK, SOURCE, HERE,
-# CMAKE_GENERATOR, CXX.
+# CMAKE_GENERATOR, CXX, LIBDIR and DOCDIR (GNUInstallDirs' CMAKE_INSTALL_LIBDIR, _DOCDIR).
 include(${HERE}/common.cmake)
 set(prefix ${WORK}/prefix)
 file(REMOVE_RECURSE ${WORK})
 run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD} --prefix ${prefix})
+set(pcs ${prefix}/${LIBDIR}/pkgconfig/takens.pc)
 foreach(f bin/takens include/takens/stream/anticipator.hpp include/takens/sim/log.hpp include/takens/app/replay.hpp
-          include/takens/drivers/frame_assembler.hpp)
+          include/takens/drivers/frame_assembler.hpp ${LIBDIR}/cmake/Takens/TakensConfig.cmake
+          ${LIBDIR}/pkgconfig/takens.pc ${DOCDIR}/LICENSE ${DOCDIR}/NOTICE
+          ${DOCDIR}/LICENSES/MIT.txt ${DOCDIR}/LICENSES/GPL-2.0-or-later.txt)
   if(NOT EXISTS ${prefix}/${f})
     message(FATAL_ERROR "not installed: ${f}")
   endif()
 endforeach()
-file(GLOB_RECURSE config ${prefix}/*/TakensConfig.cmake)
-file(GLOB_RECURSE pcs ${prefix}/*/takens.pc)
-if(NOT config OR NOT pcs)
-  message(FATAL_ERROR "no TakensConfig.cmake or takens.pc under ${prefix}")
-endif()
 
 # examples/downstream against the prefix: builds, runs, prints one finite number.
 run("downstream configure" ${CMAKE_COMMAND} -S ${SOURCE}/examples/downstream -B ${WORK}/downstream
@@ -59,11 +58,21 @@ foreach(case "VERSION=0.2" "COMPONENTS=nonsense")
   endif()
   file(REMOVE_RECURSE ${WORK}/fail)
 endforeach()
-# The README's quick start is this program, verbatim (so what it shows is compiled and run).
+# The README's C++ example is a run of this program's lines, verbatim (so what it shows is
+# compiled and run).
 file(READ ${SOURCE}/examples/downstream/forecast.cpp program)
 file(READ ${SOURCE}/README.md readme)
-string(FIND "${readme}" "```cpp\n${program}```" at)
+string(FIND "${readme}" "```cpp\n" at)
 if(at EQUAL -1)
-  message(FATAL_ERROR "README.md's quick start is not examples/downstream/forecast.cpp verbatim")
+  message(FATAL_ERROR "README.md has no ```cpp example")
+endif()
+math(EXPR at "${at} + 7")
+string(SUBSTRING "${readme}" ${at} -1 example)
+string(FIND "${example}" "```" end)
+string(SUBSTRING "${example}" 0 ${end} example)
+string(FIND "${program}" "${example}" at)
+if(at EQUAL -1 OR example STREQUAL "")
+  message(FATAL_ERROR "README.md's C++ example is not lines of examples/downstream/forecast.cpp "
+                      "verbatim:\n${example}")
 endif()
 message(STATUS "install + downstream ok: ${cmake_number}")

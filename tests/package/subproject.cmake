@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # See CMakeLists.txt. Arguments: WORK, SOURCE, HERE, CMAKE_GENERATOR, CXX.
 include(${HERE}/common.cmake)
 file(REMOVE_RECURSE ${WORK})
@@ -10,8 +11,9 @@ if(NOT build_type MATCHES "^CMAKE_BUILD_TYPE:[A-Z]+=$")
   message(FATAL_ERROR "the consumer's build type was changed: ${build_type}")
 endif()
 run("build" ${CMAKE_COMMAND} --build ${b})
-# Only what the consumer links (the header-only core) was built: no Takens library or program.
-file(GLOB_RECURSE built ${b}/takens/*.a ${b}/takens/*.so ${b}/takens/*/takens)
+# Only what the consumer links (the header-only core) was built: no Takens library (each in its
+# folder's build folder) or program (tools/takens).
+file(GLOB built ${b}/takens/*/*.a ${b}/takens/*/*.so ${b}/takens/*/*/takens)
 if(built)
   message(FATAL_ERROR "the consumer's build made Takens files it does not link: ${built}")
 endif()

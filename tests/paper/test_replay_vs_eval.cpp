@@ -1,7 +1,8 @@
+// SPDX-License-Identifier: Apache-2.0
 // Replaying a simulated log and `takens eval` on the same motion give the same DMDd errors where
-// the settings match (issue 4): Human3.6M Walking, ideal accelerometers at the take's own 50 Hz,
+// the settings match: Human3.6M Walking, ideal accelerometers at the take's own 50 Hz,
 // M5 seen, the right hand scored, origins every 150 frames as eval's chunks; for the paper's
-// DMDd, for the robust one (issue 6) and for the adaptive default (issue 11), whose streaming
+// DMDd, for the robust one and for the adaptive default, whose streaming
 // forms replay runs.
 #include "data_path.hpp"
 #include "takens/sim/accelerometer.hpp"
@@ -69,7 +70,7 @@ TEST(ReplayVsEval, SameRobustErrorsOnTheSameMotion) {
   compare(takens::app::Method::kRobust, takens::app::StreamMethod::kRobust, "robust");
 }
 
-// The default, adaptive method (issue 11): its decisions need only the window, so the stream in
+// The default, adaptive method: its decisions need only the window, so the stream in
 // replay and the batch in eval (on accelerations) agree too.
 TEST(ReplayVsEval, SameAdaptiveErrorsOnTheSameMotion) {
   compare(takens::app::Method::kAdaptive, takens::app::StreamMethod::kAdaptive, "adaptive");

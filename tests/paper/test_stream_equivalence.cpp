@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The streaming anticipator against the batch DMDd on every protocol window of Human3.6M S5
 // (context 100, 80 delays, h = 20), where ../shared/data is present.
 //
@@ -5,7 +6,7 @@
 // when a protocol window's 100 frames are in, its forecast(20) is compared with fit_dmd's on
 // the same window. Double: within 1e-6 relative with clamping off (the paper's setting), and
 // with clamping on against the batch's clamp. Float: the Table 4 d = 80 mean over actions
-// within 5 % of double's. The same for the robust DMDd (issue 6): its streaming core against
+// within 5 % of double's. The same for the robust DMDd: its streaming core against
 // forecast_robust_dmdd on every window, and its Table 4 mean no worse than the paper's DMDd80.
 #include "data_path.hpp"
 #include "takens/stream/anticipator.hpp"

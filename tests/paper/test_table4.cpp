@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The paper's Table 4 (2 s context) reproduced on Human3.6M S5, where ../shared/data is present.
 #include "data_path.hpp"
 #include "takens/app/eval.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Accelerometer simulator: second differences of known trajectories, resampling, the imu model's
 // gravity, frames, noise, bias, clipping, quantisation and drops, and the bundled CMU walk.
 #include "takens/sim/accelerometer.hpp"
@@ -242,7 +243,7 @@ TEST(AccelerometerImu, AccelerationAndGravityRotateTogether) {
 // A standing Human3.6M-like skeleton (17 joints, mm, z up), arms hanging.
 Motion standing_h36m(int frames) {
   const auto& names = takens::sim::h36m_joint_names();
-  // Positions in PROTOCOL.md's order (x right-to-left, y forward, z up).
+  // Positions in docs/protocol.md's order (x right-to-left, y forward, z up).
   const double p[17][3] = {{0, 0, 900},      {-120, 0, 900}, {-120, 20, 480}, {-120, 0, 80},
                            {120, 0, 900},    {120, 20, 480}, {120, 0, 80},    {0, 0, 1150},
                            {0, 0, 1400},     {0, 0, 1500},   {0, 0, 1650},    {180, 0, 1400},

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // BVH reader: forward kinematics on hand-written skeletons, malformed files, the CMU takes.
 #include "takens/sim/bvh.hpp"
 

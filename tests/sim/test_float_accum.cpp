@@ -1,6 +1,7 @@
+// SPDX-License-Identifier: Apache-2.0
 // The firmware's configuration of the default method (AdaptiveAnticipator with float frames and
 // Accum = float, capacities of firmware/src/walk_run.hpp) on a real gait trial, against the
-// host's double core (issue 15). Gait trial 4-1 is one where the float root finder's warm start
+// host's double core. Gait trial 4-1 is one where the float root finder's warm start
 // used to overflow (a root thrown far out overflows the degree-29 Horner evaluation in float):
 // two models were dropped and one forecast moved 44 % from the host's.
 #include "takens/stream/adaptive_anticipator.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "data_path.hpp"
 #include "takens/sim/h36m.hpp"
 

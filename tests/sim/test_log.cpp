@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Log format: round trips, the streaming reader on good, malformed and truncated logs.
 #include "takens/sim/log.hpp"
 
@@ -357,8 +358,8 @@ TEST(Log, DocumentedExampleReads) {
 
 namespace {
 
-// Issue 13 (7): a UTF-8 byte-order mark (as Windows editors write) is not part of the log.
-TEST(LogIssue13, AByteOrderMarkIsSkipped) {
+// A UTF-8 byte-order mark (as Windows editors write) is not part of the log.
+TEST(LogInput, AByteOrderMarkIsSkipped) {
   std::istringstream in("\xEF\xBB\xBF" + kHeaderText + "0.01,1,2,3,4,5,6\n");
   LogReader r(in, "bom.csv");
   EXPECT_EQ(r.header().sites, (std::vector<std::string>{"RightHand", "Root"}));
@@ -368,7 +369,7 @@ TEST(LogIssue13, AByteOrderMarkIsSkipped) {
 }
 
 // A file with CR-only line ends is one long line: the error says so, on one short line.
-TEST(LogIssue13, CarriageReturnOnlyLineEndsGiveAOneLineError) {
+TEST(LogInput, CarriageReturnOnlyLineEndsGiveAOneLineError) {
   std::string text = kHeaderText + "0.01,1,2,3,4,5,6\n0.02,1,2,3,4,5,6\n";
   for (char& c : text)
     if (c == '\n') c = '\r';
@@ -388,7 +389,7 @@ TEST(LogIssue13, CarriageReturnOnlyLineEndsGiveAOneLineError) {
 }
 
 // A value whose square overflows (or any beyond the documented bound) is refused where it is.
-TEST(LogIssue13, AnAccelerationBeyondTheBoundIsRefusedWithLineAndColumn) {
+TEST(LogInput, AnAccelerationBeyondTheBoundIsRefusedWithLineAndColumn) {
   std::istringstream in(kHeaderText + "0.01,1,2,3,4,5,6\n0.02,1,2,3,4,1e300,6\n");
   LogReader r(in, "big.csv");
   LogRow row;
@@ -412,7 +413,7 @@ TEST(LogIssue13, AnAccelerationBeyondTheBoundIsRefusedWithLineAndColumn) {
 }
 
 // The reader reads a file of many buffers, and a pipe, once, in one pass.
-TEST(LogIssue13, ReadsLargeFilesAndPipesInOnePass) {
+TEST(LogInput, ReadsLargeFilesAndPipesInOnePass) {
   const auto path = temp_file("big_rows.csv");
   {
     std::ofstream out(path, std::ios::binary);
@@ -448,7 +449,7 @@ TEST(LogIssue13, ReadsLargeFilesAndPipesInOnePass) {
 }
 
 // write_log replaces a file whole: a failed write leaves the old one as it was.
-TEST(LogIssue13, WriteLogLeavesTheOldFileWhenItFails) {
+TEST(LogInput, WriteLogLeavesTheOldFileWhenItFails) {
   const auto path = temp_file("keep.csv");
   std::ofstream(path) << "precious\n";
   AccelerometerLog log;

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Xsens MT Manager text exports: counter alignment, gaps as dropped samples, a real gait trial.
 #include "takens/sim/xsens_text.hpp"
 

@@ -1,8 +1,9 @@
-# takens::sinks (issue 16): the JSON form and the HTTP server over loopback; OSC end to end; the
+# SPDX-License-Identifier: Apache-2.0
+# Takens::sinks: the JSON form and the HTTP server over loopback; OSC end to end; the
 # page in a headless browser.
 find_package(nlohmann_json 3 REQUIRED)
 takens_add_test(test_sinks SOURCES test_event_json.cpp test_event_server.cpp
-  LIBS takens::sinks nlohmann_json::nlohmann_json)
+  LIBS Takens::sinks nlohmann_json::nlohmann_json)
 
 if(TARGET takens_cli AND TARGET takens_drivers)  # `takens anticipate` and `fake-device`
   find_package(PkgConfig REQUIRED)

@@ -1,5 +1,6 @@
 #!/usr/bin/env python3
-"""The live view in a real headless browser (CTest sinks.browser, issue 16).
+# SPDX-License-Identifier: Apache-2.0
+"""The live view in a real headless browser (CTest sinks.browser).
 
 `takens fake-device` streams the simulated walk through a pseudo-terminal; `takens anticipate
 --serve 127.0.0.1:0` forecasts it and serves the page; headless Chromium, driven over the DevTools

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The JSON form of the live events (takens/sinks/event_json.hpp): the fields the page and other
 // readers rely on, site order kept, non-finite numbers as null.
 #include "takens/sinks/event_json.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The live view's HTTP server (takens/sinks/event_server.hpp) over loopback: the two paths, the
 // methods, what it binds, the bounded per-client queue and its dropped-events counter, clients that
 // vanish, stall or come too many. Every socket here is on 127.0.0.x.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // `takens anticipate --osc` end to end: a fake suit hub streams the simulated walk, anticipate
 // sends every forecast as OSC to a UDP socket of this test on 127.0.0.1, and what arrives must be
 // the CSV that the same run printed: one /takens/forecast/<Site> ffff message per site and row,

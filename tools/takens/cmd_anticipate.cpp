@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens anticipate: live devices through a streaming anticipator, forecasts as they are made.
 //
 // The session's assembled frames go through app::StreamRunner (takens/app/stream_runner.hpp),

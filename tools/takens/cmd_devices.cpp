@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens devices: the serial ports, HID accelerometers and suit hubs of this machine (and the
 // running fake devices), each with the spec that addresses it in `record` and `anticipate`.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens eval: the paper's evaluation (docs/protocol.md) over every Human3.6M take in a folder,
 // or the field's MPJPE benchmark (--protocol h36m-mpjpe).
 #include "commands.hpp"

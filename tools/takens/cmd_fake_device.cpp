@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens fake-device: a log streamed as a WitMotion, Xsens (Xbus) or suit-hub device would send
 // it, through pseudo-terminals, at the log's rate: what `record` and `anticipate` run against
 // without hardware. The encoding and the ports are drivers::FakeDevice (fake_device.hpp); this

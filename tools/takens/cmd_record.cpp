@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens record: live devices into a Takens log, one synchronous row per frame, each row flushed.
 #include "commands.hpp"
 #include "live.hpp"

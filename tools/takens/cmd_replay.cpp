@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens replay: logs streamed through the anticipator, scored against what they hold next.
 #include "commands.hpp"
 #include "sites.hpp"

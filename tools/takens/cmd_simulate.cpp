@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens simulate: accelerometer readings from motion capture (BVH or Human3.6M HDF5).
 #include "commands.hpp"
 #include "sites.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens train: a prior (docs/prior-format.md) from accelerometer logs or Human3.6M subjects.
 #include "commands.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The subcommands of the `takens` program: each file cmd_<name>.cpp adds one to the app.
 #pragma once
 

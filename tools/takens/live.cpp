@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The live commands' command-line glue: the session opened from specs, stdout.
 #include "live.hpp"
 #include "commands.hpp"

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The live commands' shared command-line glue (record, anticipate, fake-device): a
 // drivers::Session opened from the command line's specs with its device events
 // printed on stderr. Everything else of the live path is in drivers/ (session.hpp).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens: anticipate human body motion from body-worn accelerometers (DMD with delays).
 //
 // Exit status: 0 success; 1 a runtime error (a bad file, a failed write, nothing to score);
@@ -173,7 +174,7 @@ int main(int argc, char** argv) {
   try {
     app.parse(argc, argv);
     // Everything printed reached its destination, or the run failed; a reader that closed its
-    // end (`| head`) ends the program, which is not a failure (issue 13.5).
+    // end (`| head`) ends the program, which is not a failure.
     errno = 0;
     std::cout.flush();
     if (!std::cout || std::fflush(stdout) != 0 || std::ferror(stdout)) {

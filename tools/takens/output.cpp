@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // CSV fields, JSON, gnuplot: see output.hpp.
 #include "output.hpp"
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What the subcommands print and draw: CSV fields, JSON, gnuplot.
 #pragma once
 
@@ -15,7 +16,7 @@ class OutputFile;
 namespace takens::cli {
 
 // Standard output's reader closed its end (EPIPE, `| head`): the command that saw it ends, and
-// main() then exits 0 instead of reporting the failed write (issue 13.5).
+// main() then exits 0 instead of reporting the failed write.
 inline bool& stdout_closed() {
   static bool closed = false;
   return closed;

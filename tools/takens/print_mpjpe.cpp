@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // takens eval --protocol h36m-mpjpe: the benchmark's table, CSV, JSON and plot (see
 // print_mpjpe.hpp).
 #include "print_mpjpe.hpp"

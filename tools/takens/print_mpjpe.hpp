@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What `takens eval --protocol h36m-mpjpe` prints and draws: the benchmark's table (means per
 // action, medians, the share of windows worse than zero-velocity, ratios to it), the CSV of the
 // field (`method,action,mpjpe_80ms,...,mpjpe_1000ms`), JSON with every figure, and the PNG of

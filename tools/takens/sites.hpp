@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Site lists on the command line: a site set (M1, M5, M17) or comma-separated site names.
 #pragma once
 

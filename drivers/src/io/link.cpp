@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/drivers/io/link.hpp"
 
 #include "takens/drivers/proto/hid_descriptor.hpp"

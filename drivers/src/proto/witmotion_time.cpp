@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "takens/drivers/proto/witmotion_time.hpp"
 
 namespace takens::drivers::witmotion {

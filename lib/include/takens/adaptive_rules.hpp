@@ -1,4 +1,5 @@
-// The adaptive DMDd's two rules as plain functions (issue 11): the frames left out of a
+// SPDX-License-Identifier: Apache-2.0
+// The adaptive DMDd's two rules as plain functions: the frames left out of a
 // channel's range, its trimmed range, and the stillness lengths. Shared by the batch form
 // (adaptive_dmdd.hpp) and the streaming core (adaptive_anticipator.hpp); no Eigen, no
 // allocation, no exceptions, so the firmware builds it.

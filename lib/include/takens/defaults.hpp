@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Each method's defaults, defined once: the batch functions (batch/), the streaming cores
 // (stream/) and the host forecaster take theirs from here.
 //
@@ -6,9 +7,9 @@
 //   must not diverge) and not where the paper is reproduced (the batch fit_dmd() and the replay
 //   of `--method paper`, whose numbers are the paper's protocol).
 // - The paper's rank tolerance is relative to s_max on the singular values of X in the batch
-//   (numpy's matrix_rank default, max(rows, cols) eps; PROTOCOL.md) and relative to the largest
-//   diagonal on the Cholesky pivots of G_XX = X^T X in the stream (squared singular values, so a
-//   different quantity; 1e4 eps of the Gram's type).
+//   (numpy's matrix_rank default, max(rows, cols) eps; docs/protocol.md) and relative to the
+//   largest diagonal on the Cholesky pivots of G_XX = X^T X in the stream (squared singular values,
+//   so a different quantity; 1e4 eps of the Gram's type).
 // - The runaway guard exists only in the streaming cores (a batch forecast is one call the
 //   caller inspects); the paper's replay turns it off with the clamp.
 // No state, no cost: constants only.

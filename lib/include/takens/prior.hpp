@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A trained prior: a linear map, learnt offline from other people's recordings, from the recent
 // window of a stream to its next `horizon` frames. The core only reads it; training (sums of
 // sufficient statistics, ridge strengths by leave-one-group-out) and the file format are the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Sized anticipators: the streaming cores with their capacities derived, at compile time, from
 // the sizes a user knows: channels per frame, context (frames in the window), delays, the
 // longest horizon to forecast, and how many channels to forecast.

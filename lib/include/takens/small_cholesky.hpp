@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Small dense Cholesky: factor and solve a p x p symmetric positive definite system in place.
 //
 // The streaming cores refit an AR model per frame from a p x p normal matrix (p = delay vectors

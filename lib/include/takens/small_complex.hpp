@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // SmallComplex: the few complex operations the streaming core needs, without <complex>.
 //
 // libstdc++'s <complex> pulls in <sstream> (and with it the stream library) for operator<<;
@@ -53,7 +54,8 @@ struct SmallComplex {
 template <typename T>
 T abs(SmallComplex<T> z) {
   return std::sqrt(z.re * z.re + z.im * z.im);
-}  // not hypot: 10x slower, and our magnitudes are far from overflow
+}  // not hypot: its overflow guard costs several times more, and our magnitudes are far from
+   // overflow
 
 template <typename T>
 bool isfinite(SmallComplex<T> z) {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Status: the small, closed set of outcomes every core call reports instead of throwing.
 //
 // The core (lib/) is built without exceptions for firmware, so each call that can fail returns

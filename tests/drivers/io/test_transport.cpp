@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Transport tests without hardware: umockdev stands in for a ttyUSB serial port (an FTDI adapter)
 // and a hidraw accelerometer. They need the umockdev preload library, so they skip unless run
 // under `umockdev-wrapper` (CTest does that: test drivers.transport.umockdev). The pure error

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The suit hub over USB without hardware: umockdev describes the hub in sysfs and the test
 // process answers libusb's usbdevfs ioctls (usbfs_emulation.hpp), so libusb enumerates it,
 // UsbBulkDevice claims its interface and reads its bulk IN endpoint, and the bytes (suit-protocol

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A USB device for libusb under umockdev: the usbdevfs ioctls libusb's Linux backend makes on
 // /dev/bus/usb/BBB/DDD (GET_CAPABILITIES, CLAIMINTERFACE, DISCONNECT_CLAIM, SUBMITURB,
 // REAPURBNDELAY, DISCARDURB, ...) answered in the test process through umockdev's ioctl

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -211,7 +212,7 @@ TEST(HidDescriptor, RandomAndMutatedDescriptorsNeverBreakInvariants) {
   }
 }
 
-// --- Issue 13: units as the HID Sensor Usages document gives them --------------------------
+// --- Units as the HID Sensor Usages document gives them --------------------------
 
 namespace {
 
@@ -293,7 +294,7 @@ TEST(HidSensorSpec, BundledCopyMatchesSharedData) {
             read_descriptor(takens::test::shared_data() / "hid" / "sensor-usages-accel3.hex"));
 }
 
-// Decision (issue 13): acceleration usages declared Input(Const, Var, Abs) inside a vendor
+// Decision: acceleration usages declared Input(Const, Var, Abs) inside a vendor
 // collection (as a real gamepad does) are not read: Constant says "not data", and the scale of
 // such vendor counts is not in the descriptor. The status says so.
 TEST(HidSensor, ConstantAxesInVendorCollectionAreNotRead) {

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include <gtest/gtest.h>
 
 #include <random>
@@ -100,7 +101,7 @@ TEST(WitMotion, OtherTypesScaleAsDocumented) {
   EXPECT_EQ(t->hour, 0x0c);
   EXPECT_EQ(t->millisecond, 500);
   EXPECT_EQ(d.stats().frames_ok, 5u);
-  EXPECT_EQ(d.stats().frames_unknown_type, 0u);  // 0x54 magnetic is decoded (issue 13)
+  EXPECT_EQ(d.stats().frames_unknown_type, 0u);  // 0x54 magnetic is decoded
 }
 
 // Real WitMotion output interleaves magnetometer, port status, pressure and GPS accuracy

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -493,7 +494,7 @@ TEST(XbusConfigurator, RejectsEmptySettings) {
   EXPECT_TRUE(c.poll(0).empty());
 }
 
-// Issue 13.9: the DeviceID tells one MTi from another at a reconnection.
+// The DeviceID tells one MTi from another at a reconnection.
 TEST(XbusConfigurator, IdentifyOnlyAsksForTheDeviceIdAndReturnsToMeasurement) {
   xb::Configurator c(xb::identify_settings());
   c.start(0);
@@ -645,7 +646,7 @@ TEST(Xbus, AcksErrorsAndMtData2EncoderRoundTrip) {
   EXPECT_EQ(xb::encode_mtdata2_acceleration(1, 2, {0, 0, 0}, small), 0u);
 }
 
-// --- Issue 13: what real MTi output carries, and which acceleration a sample is ------------
+// --- What real MTi output carries, and which acceleration a sample is ------------
 
 namespace {
 

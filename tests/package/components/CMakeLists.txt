@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # find_package(Takens) with the app (and so sim) and drivers components (package.install_downstream).
 cmake_minimum_required(VERSION 3.25)
 project(takens_components LANGUAGES CXX)

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Links Takens::app (and so Takens::sim) and Takens::drivers from an installed prefix: writes a two-row log and reads
 // it back (sim), and pops a frame from an empty assembler (drivers), so both libraries' code is
 // linked in.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # A consumer that add_subdirectory()s Takens with nothing switched off (package.subproject).
 cmake_minimum_required(VERSION 3.25)
 project(takens_consumer LANGUAGES CXX)

@@ -1,4 +1,5 @@
-// The paper's evaluation protocol (PROTOCOL.md) over a set of Human3.6M takes.
+// SPDX-License-Identifier: Apache-2.0
+// The paper's evaluation protocol (docs/protocol.md) over a set of Human3.6M takes.
 //
 // Each take is cut into consecutive, non-overlapping chunks of context + 50 frames from frame
 // 0 (a last partial chunk is dropped). The first `context` frames are the model's input; the
@@ -22,7 +23,7 @@
 
 namespace takens::app {
 
-// robust: the robust DMDd of issue 6 (robust_dmdd.hpp, batch; replay and anticipate stream it).
+// robust: the robust DMDd (robust_dmdd.hpp, batch; replay and anticipate stream it).
 // adaptive: the default of replay and anticipate (adaptive_dmdd.hpp, batch): the robust DMDd
 // with the range clip (accelerations only) and the stillness weight, from the context alone.
 // prior: a trained prior (prior.hpp) with the gate that decides, window by window, how far to
@@ -32,9 +33,10 @@ struct Prior;
 enum class Metric { kMse, kPskl };
 enum class Signal { kPosition, kAcceleration };
 // How a window's DMDd is computed: the explicit delay matrix's SVD (fit_dmd, the reference),
-// the method of snapshots (fit_dmd_snapshots, the same model about 30x faster in double), or
-// automatic: snapshots, redone with the SVD when the kept singular values span more than
-// kSnapshotsMaxCondition (there the Gram's squared condition number leaves too few digits).
+// the method of snapshots (fit_dmd_snapshots: the same model from the small Gram matrix of the
+// columns, far cheaper), or automatic: snapshots, redone with the SVD when the kept singular values
+// span more than kSnapshotsMaxCondition (there the Gram's squared condition number leaves too few
+// digits).
 enum class Solver { kAutomatic, kSvd, kSnapshots };
 inline constexpr double kSnapshotsMaxCondition = 1e6;
 

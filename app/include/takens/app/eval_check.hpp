@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The checks of EvalSettings that each caller of evaluate() makes before it: `takens eval` and
 // the Python module's eval_h36m call this one function, so both refuse the same settings with
 // the same words. Each message starts with the setting's name as the caller spells it without

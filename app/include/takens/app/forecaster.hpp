@@ -1,9 +1,10 @@
+// SPDX-License-Identifier: Apache-2.0
 // The host's streaming methods: their names, and make_forecaster(), which builds one behind the
 // Forecaster interface (lib: takens/stream/forecaster.hpp) for the host tools that let the user
 // choose (`takens replay --method`, `takens anticipate --method`, the Python module).
 //
-// Three methods: `adaptive` (the default: adaptive_anticipator.hpp, issue 11: the robust model
-// told when to hold), `robust` (robust_anticipator.hpp, issue 6) and `paper` (the published
+// Three methods: `adaptive` (the default: adaptive_anticipator.hpp: the robust model
+// told when to hold), `robust` (robust_anticipator.hpp) and `paper` (the published
 // DMDd: anticipator.hpp, unchanged). All are fixed-capacity cores; make_forecaster()
 // builds one on the heap (a few MB for the host's capacities) and turns a configuration it
 // cannot take into a sim::Failure that names the capacity. A virtual call per frame costs nothing

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // MedianHistogram: the median of a stream of non-negative numbers in fixed memory, to within a
 // stated relative error.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The field's short-term benchmark: mean per-joint position error (MPJPE, mm) on Human3.6M at
 // 80 ... 1000 ms, as the trained motion predictors report it (docs/protocol.md, "Human3.6M
 // MPJPE"): the 32 joints rebuilt on the standard skeleton, root-relative and each frame in its

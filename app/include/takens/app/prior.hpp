@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Training a prior (lib's takens/prior.hpp) from recordings, and its file.
 //
 // Training is a sum: each group of recordings (a subject's folder, or a file) gives its

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Replay: a recorded accelerometer log streamed through the anticipator as live sensors would be.
 //
 // Rows are read one at a time (sim::LogReader), mapped to the context sites and handed to a

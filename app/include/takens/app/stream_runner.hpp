@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Stream runner: frames -> channel map -> forecasters -> scorer -> sinks, the one loop of both
 // `takens replay` (frames from logs, replay.hpp) and `takens anticipate` (frames the live
 // drivers::Session assembled; the tool adapts them, so app does not depend on drivers).

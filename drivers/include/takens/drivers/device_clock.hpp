@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Device clock re-basing: one sensor's device timestamps kept continuous across a device restart.
 //
 // A device clock that goes back (the device restarted, or a new one answers on the port) or leaps
@@ -11,7 +12,7 @@
 // (Rounding the step down to whole frame periods, as this did before, left the new clock up to a
 // period early; the assembler's offset then crept up by that much at the drift allowance, and
 // once it had crept past half a period every later sample slipped one frame: an empty row in the
-// middle of the stream and, where the slip met a frame already out, late samples. Issue 13.8.)
+// middle of the stream and, where the slip met a frame already out, late samples.)
 // Samples without a device time pass through unchanged.
 //
 // Cost: pure (the caller passes arrival times); O(1) per sample, plus a scan of the held samples

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A fake device: rows of accelerometer samples in, the bytes a WitMotion sensor, an Xsens MTi
 // (Xbus) or a suit hub would send out, through pseudo-terminals; what `takens fake-device`
 // serves and what `record` and `anticipate` are tested against without hardware.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The frame assembler: per-sensor timestamped samples in (five sensors on five ports, or one
 // hub), synchronous frames at a fixed rate out. Each sensor's samples are put on the host clock:
 // with device timestamps, through an offset that follows the lower envelope of

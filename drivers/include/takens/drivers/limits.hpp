@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The drivers' shared capacity: sensors per session, per frame and per suit hub. One constant so
 // that the frame assembler, the suit protocol and the session cannot disagree.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The reconnect policy of a live device: how long to wait before the next attempt to reopen it,
 // and which device it may take back. After a disconnect the reader waits the current back-off,
 // then tries; each failed attempt doubles it (0.1 s doubling to 2 s by default); a connection

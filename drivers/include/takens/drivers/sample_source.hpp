@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The protocol glue: bytes from one device, with their host arrival time, in; timed
 // accelerometer samples out, one per sensor per output cycle. One class for the four protocols:
 // WitMotion (a 0x50 time packet before a 0x51 acceleration packet gives the sample its device

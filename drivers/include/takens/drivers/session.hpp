@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A live session: every device of the command line read on its own thread, its samples put on
 // one clock and assembled into synchronous frames on the caller's thread.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Device specs: the text that addresses one device on the command line, parsed and formatted.
 //
 // `witmotion:/dev/ttyUSB0@115200`, `xbus:/dev/ttyUSB1@921600`, `hid:/dev/hidraw3`,

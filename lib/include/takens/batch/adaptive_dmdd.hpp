@@ -1,5 +1,6 @@
+// SPDX-License-Identifier: Apache-2.0
 // Adaptive DMDd, batch form: the robust DMDd (robust_dmdd.hpp) told, from the window itself, how
-// far to trust it against holding the last frame (issue 11). The default method of `takens
+// far to trust it against holding the last frame. The default method of `takens
 // replay` and `takens anticipate`; adaptive_anticipator.hpp is its fixed-memory streaming form,
 // equal to this function to rounding on every window.
 //

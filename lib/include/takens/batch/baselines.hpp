@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The two baselines every forecast is measured against.
 //
 // Zero-order hold repeats the last frame; constant velocity extrapolates the last difference

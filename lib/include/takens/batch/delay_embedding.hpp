@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Delay embedding: the Hankel-block matrix of a window of frames.
 //
 // For a window x_1..x_n (m channels, one frame per column) and d delays, the delay matrix has

@@ -1,6 +1,7 @@
+// SPDX-License-Identifier: Apache-2.0
 // Batch DMD with delays (DMDd): one window in, one exact-DMD model out, forecasts out.
 //
-// This is Algorithm 1 of Enes et al. (Sensors 2020, 20, 976) as PROTOCOL.md pins it down, kept
+// This is Algorithm 1 of Enes et al. (Sensors 2020, 20, 976) as docs/protocol.md pins it down, kept
 // plain so that it is obviously right: it builds the explicit delay matrix H ((d+1) m rows,
 // n-d columns), takes the SVD of X = H[:, 0..c-2] (c = n-d), keeps the numerical rank
 // r (singular values above max(rows, cols) * eps * s_max unless told otherwise), forms
@@ -41,7 +42,7 @@ struct DmdSettings {
   // singular values that pass the tolerance). The same knob as Anticipator::Settings::max_rank.
   int max_rank = 0;
   // Singular values <= rank_tolerance * s_max are dropped. Negative: max(rows, cols) * eps,
-  // numpy's matrix_rank default and PROTOCOL.md's (defaults::batch_rank_tolerance).
+  // numpy's matrix_rank default and docs/protocol.md's (defaults::batch_rank_tolerance).
   Scalar rank_tolerance = Scalar(-1);
   AmplitudeFit amplitudes = AmplitudeFit::kSecondColumn;
   // Scale eigenvalues with |l| > 1 back onto the unit circle. Off for the paper's reproduction.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Batch DMDd in operator form: fit_dmd_snapshots()'s model and forecasts, without the
 // eigendecomposition, in buffers kept from one window to the next.
 //

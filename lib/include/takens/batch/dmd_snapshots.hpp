@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Batch DMDd by the method of snapshots: the same model as fit_dmd(), from small Gram matrices.
 //
 // Every quantity exact DMD needs is an inner product of delay vectors, and an inner product of

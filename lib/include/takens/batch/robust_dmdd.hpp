@@ -1,4 +1,5 @@
-// Robust DMDd: the paper's DMD with delays made safe for real, noisy accelerometers (issue 6).
+// SPDX-License-Identifier: Apache-2.0
+// Robust DMDd: the paper's DMD with delays made safe for real, noisy accelerometers.
 //
 // What it is. With its amplitudes fitted on the newest delay vector and X of full column rank,
 // DMDd is a scalar AR(p) recurrence on the frames, p = n - d - 1 coefficients shared by every

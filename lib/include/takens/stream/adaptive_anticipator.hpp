@@ -1,5 +1,6 @@
+// SPDX-License-Identifier: Apache-2.0
 // AdaptiveAnticipator: the fixed-memory streaming form of the adaptive DMDd (adaptive_dmdd.hpp),
-// the default forecaster of `takens replay` and `takens anticipate` (issue 11).
+// the default forecaster of `takens replay` and `takens anticipate`.
 //
 // What it is. A RobustAnticipator (robust_anticipator.hpp) whose every forecast goes through
 // the two decisions of adaptive_dmdd.hpp, made from the frames that have arrived only: each

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Anticipator: the fixed-memory streaming DMDd forecaster (the paper's method) a wearable runs
 // at every frame.
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ArModel: one AR(p) / companion-form model of a streaming DMDd core: its fit from a normal
 // matrix, its stability test and unit-circle clamp, and its forecast recurrence.
 //

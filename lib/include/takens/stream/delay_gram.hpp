@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // DelayGram: the rings and the incremental delay-vector Gram a streaming DMDd core keeps.
 //
 // What it is. A ring of the newest `cmax` vectors (frames, or frame differences) of m values, a

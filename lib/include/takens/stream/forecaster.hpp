@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Forecaster: any streaming core (anticipator.hpp, robust_anticipator.hpp,
 // adaptive_anticipator.hpp) behind one virtual interface, for code that picks the method at run
 // time (the host tools' --method). Capacity-free: the sizes are the core's, fixed at compile time.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // GatedAnticipator: a trained prior (prior.hpp), the adaptive DMDd (adaptive_anticipator.hpp)
 // and holding the last frame, mixed per target channel and horizon by how each has done on this
 // stream so far: the default method wherever a prior is given.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The checks every streaming core (anticipator.hpp, robust_anticipator.hpp) shares: its settings
 // against its capacities, a frame's values, and a forecast's plausibility before it leaves.
 //

@@ -1,5 +1,6 @@
+// SPDX-License-Identifier: Apache-2.0
 // RobustAnticipator: the fixed-memory streaming form of the robust DMDd (robust_dmdd.hpp), the
-// default forecaster of `takens replay` and `takens anticipate` (issue 6).
+// default forecaster of `takens replay` and `takens anticipate`.
 //
 // What it is. The same model as forecast_robust_dmdd() on the latest `context` frames, kept
 // up to date frame by frame: AR/DMDd models of the frame differences u_t = x_t - x_{t-1}

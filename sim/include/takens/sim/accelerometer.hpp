@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Simulated body-worn accelerometers: marker or joint positions in, accelerometer readings out.
 //
 // Two sensor models:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // BVH (Biovision hierarchy) reader: skeleton, motion, forward kinematics to world positions.
 //
 // read_bvh() parses the HIERARCHY (ROOT / JOINT / End Site, OFFSET, CHANNELS in the order each
@@ -15,10 +16,9 @@
 //   rotation R_j = R_parent * local_j. An End Site is a point at OFFSET from its parent joint,
 //   with the parent's rotation.
 //
-// Cost: the whole file is read into memory; parsing and kinematics are O(frames x joints): a
-// CMU take of 885 frames and 38 joints (05_06) reads in 30-50 ms on a busy 2-core machine, about
-// 40 us per frame. Memory: the file's text, plus 3 + 4 doubles per joint
-// and frame. Bad input throws takens::sim::Failure with a one-line message "file:line: problem".
+// Cost: the whole file is read into memory; parsing and kinematics are O(frames x joints).
+// Memory: the file's text, plus 3 + 4 doubles per joint and frame. Bad input throws
+// takens::sim::Failure with a one-line message "file:line: problem".
 #pragma once
 
 #include "takens/sim/motion.hpp"

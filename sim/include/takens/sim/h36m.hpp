@@ -1,8 +1,9 @@
+// SPDX-License-Identifier: Apache-2.0
 // Human3.6M reader: the `3D_positions` dataset of a take, as the paper's 17 joints.
 //
 // A take is an HDF5 file with one dataset `3D_positions`, shape (96, N) float64: 32 joints x
 // (x, y, z) in millimetres, world frame, z up, 50 Hz, one frame per column. read_h36m() keeps the
-// 17 joints of PROTOCOL.md in its order (m = 51 rows) and names them with h36m_joint_names().
+// 17 joints of docs/protocol.md in its order (m = 51 rows) and names them with h36m_joint_names().
 // Cost: one HDF5 read of the 51 rows kept (51 N doubles, the other 45 rows are not read) and one
 // transposing copy into the column-major positions; the file is closed before it returns.
 // read_h36m_rows() is the same read without the copy, into a buffer the caller keeps and reuses.
@@ -18,7 +19,7 @@
 
 namespace takens::sim {
 
-// The 0-based ids, among Human3.6M's 32 joints, of the 17 joints kept, in PROTOCOL.md's order.
+// The 0-based ids, among Human3.6M's 32 joints, of the 17 joints kept, in docs/protocol.md's order.
 const std::vector<int>& h36m_joint_ids();
 
 // The largest position a take holds, mm (100 km): beyond it the squared errors of a forecast

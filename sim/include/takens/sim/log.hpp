@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Accelerometer logs: one CSV format for every source (simulator, recorder, converters).
 //
 // A log is a self-describing header of '#' comment lines (format version, sites, rate, units,

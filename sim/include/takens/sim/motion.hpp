@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Motion: joint positions over time, the common currency of every motion source.
 //
 // A Motion holds J named joints' positions, one frame per column: rows 3j..3j+2 are joint j's
@@ -34,15 +35,15 @@ struct Motion {
   int joint_index(const std::string& name) const;
 };
 
-// The paper's site sets (PROTOCOL.md): M1 = right hand; M5 = right hand, left hand, right foot,
-// left foot, root; M17 = all 17 Human3.6M joints. Site names are the canonical names below.
+// The paper's site sets (docs/protocol.md): M1 = right hand; M5 = right hand, left hand, right
+// foot, left foot, root; M17 = all 17 Human3.6M joints. Site names are the canonical names below.
 enum class SiteSet { kM1, kM5, kM17 };
 
 // Parses "M1", "M5", "M17" (case-insensitive); throws Failure otherwise.
 SiteSet parse_site_set(const std::string& name);
 const char* to_string(SiteSet set);
 
-// Canonical names of the 17 Human3.6M joints in PROTOCOL.md's order.
+// Canonical names of the 17 Human3.6M joints in docs/protocol.md's order.
 const std::vector<std::string>& h36m_joint_names();
 // Canonical site names of a set: M1 {"RightHand"}, M5 {"RightHand","LeftHand","RightFoot",
 // "LeftFoot","Root"}, M17 = h36m_joint_names().

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Output files that never destroy what a user owns: one helper for every file the tools write.
 //
 // OutputFile writes to a temporary file in the target's own folder (".<name>.takens-XXXXXX") and

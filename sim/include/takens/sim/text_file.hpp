@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Text inputs read whole (BVH, Xsens MT Manager exports), bounded as the log reader is: a line
 // longer than kMaxLineBytes, a file larger than kMaxTextFileBytes, or a NUL byte (binary data:
 // /dev/zero, /dev/urandom, an image) is an error naming the file and line, found while reading,

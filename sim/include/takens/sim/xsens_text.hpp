@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Xsens MT Manager text exports (MTw Awinda) into accelerometer logs.
 //
 // An export is one file per sensor: a line "Acquisition frequency: 100 Hz", a tab-separated

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The JSON form of the events (forecast_event.hpp), one object on one line, as /events sends it
 // (`data: {JSON}`) and the README ("See it live") describes:
 //   {"type":"forecast","t_s":..,"forecast_t_s":..,"sites":[..],"forecast":{"Site":[ax,ay,az]},

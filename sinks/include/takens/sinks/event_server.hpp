@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A small HTTP/1.1 server for the live view: GET / is the page (web_page.hpp, compiled in), GET
 // /events a Server-Sent Events stream (text/event-stream) with one `data: {JSON}` line per
 // published event. Nothing else: any other path is 404, any other method 405.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What the anticipator tells the world: one forecast (ForecastEvent) and the state of its devices
 // (DevicesEvent). Plain values, no I/O; the sinks (event_json.hpp, event_server.hpp,
 // osc_sender.hpp) turn them into JSON, Server-Sent Events and OSC.

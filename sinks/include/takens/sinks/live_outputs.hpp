@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What `takens anticipate --serve HOST:PORT --osc HOST:PORT` adds: the live view (event_server.hpp,
 // the page and /events) and OSC (osc_sender.hpp), fed one call per forecast. The devices' state
 // is polled every 100 ms on a thread of its own (a device that vanished makes no forecasts, so

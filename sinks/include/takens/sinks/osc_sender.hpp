@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Forecasts as OSC messages over UDP (liblo), for programs that use them live (a synthesiser, a
 // game engine, a robot loop). Per forecast:
 //   /takens/forecast/<Site> ffff  t ax ay az   (t = forecast_t_s, the time the values are for)

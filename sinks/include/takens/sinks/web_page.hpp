@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The live view's page: sinks/web/index.html with style.css and app.js put inline, compiled into
 // the program at build time (sinks/embed_web.cmake writes the bytes into a generated .cpp), so
 // that one path, /, serves everything and nothing is fetched at run time.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One small error type for every transport: a closed enum of what went wrong, the library's or
 // OS's own code, and its message kept verbatim. One function per library maps into it
 // (libserialport's sp_return + sp_last_error_message, hidapi's -1 + hid_error, libusb's codes,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // HID devices through hidapi, either backend: hidraw (/dev/hidrawN nodes) and libusb (USB HID
 // interfaces with no hidraw node, such as a sensor hub whose kernel driver, hid-sensor-hub,
 // starts the device without hidraw). Enumeration recognises the accelerometers by parsing each

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The transport of one live device, whichever it is: a serial port (WitMotion, Xbus, a suit hub
 // on a serial line; ptys of fake devices), a HID device (hidraw or hidapi's libusb backend) or
 // the suit hub's USB bulk interface. Opened from a spec; read with a time-out; closed. A link

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A pseudo-terminal for fake devices: the master end is written with a protocol's bytes as a
 // sensor would send them; the slave path (/dev/pts/N) is what `record` or `anticipate` open as a
 // serial port (through SerialPort's termios fallback). The slave is put in raw mode and kept open

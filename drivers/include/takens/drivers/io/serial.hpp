@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Serial ports: listing (with USB ids and description) and a byte-stream handle. Opening goes
 // through libserialport; when libserialport cannot open the port (pseudo-terminals: 0.1.1 fails
 // on them) it falls back to plain POSIX termios. A low-latency option asks the kernel for

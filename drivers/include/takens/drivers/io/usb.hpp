@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // USB through libusb-1.0: enumeration of the devices IMUs come through, identified by vendor and
 // product id (FTDI, CP210x, CH340 serial adapters, Xsens devices, the Takens suit hub), and
 // hot-plug notifications where the platform supports them.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A USB HID report descriptor parser (HID 1.11 section 6.2.2): main, global and local items,
 // usage pages and extended 32-bit usages, usage ranges, report ids, report size and count,
 // logical and physical ranges, units and unit exponents, push/pop, collections, long items.

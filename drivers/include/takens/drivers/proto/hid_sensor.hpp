@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // HID sensor accelerometers (HID Sensor Usage Tables: usage page 0x20, Accelerometer 3D 0x73,
 // Acceleration Axis X/Y/Z 0x0453..0x0455): finds the three axes in a parsed report descriptor
 // and decodes input reports to m/s^2. Units follow the HID Sensor Usages document, not HID

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Takens suit protocol (docs/suit-protocol.md): a hub streams several body-worn sensors in
 // sync over USB bulk or a serial line. Frames are COBS-encoded (payload + CRC-16/CCITT-FALSE)
 // and end with a 0x00 delimiter; the payload is a 12-byte header (version, type, sequence number,

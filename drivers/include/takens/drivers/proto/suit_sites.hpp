@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The suit protocol's body-site ids (docs/suit-protocol.md, section 3.2) and Takens' site names.
 //
 // Cost: pure; a linear search of 26 entries.

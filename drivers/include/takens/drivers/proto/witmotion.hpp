@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // WitMotion serial protocol (WT901, JY901, HWT905 and kin): a streaming decoder of the 11-byte
 // packets `55 5x d0..d7 SUM` and an encoder of the `FF AA reg lo hi` configuration writes.
 //

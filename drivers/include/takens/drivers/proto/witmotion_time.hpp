@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // WitMotion's 0x50 time packet as a device clock: YY MM DD hh mm ss ms(LE) to microseconds and
 // back. The sensors' real-time clock is used as a monotonic clock only (the host lines samples up
 // by it; the calendar date means nothing here), so the month and year are ignored on decode and

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Xsens Xbus protocol (MTi 1/10/100/600 series, MTw): a streaming decoder of the messages
 // `FA FF MID LEN [LENH LENL when LEN = 0xFF] data CS`, a decoder of MTData2 (0x36) data items
 // into SI values, and encoders of the configuration messages.
@@ -219,7 +220,7 @@ MtData2Status decode_mtdata2(std::span<const std::uint8_t> data, MtData2& out);
 
 // The recorder's choice for one MTData2 message, per device connection (reset() on a new one):
 // a log of `frame: sensor` holds Acceleration (sensor axes, gravity included), never
-// FreeAcceleration. Decision (issue 13): a device that sends acceleration but no Acceleration is
+// FreeAcceleration. Decision: a device that sends acceleration but no Acceleration is
 // refused with a message saying what to configure, rather than recorded with another frame:
 // one log has one frame for all its devices, and everything downstream (the simulator's imu
 // model, the forecasts' scores) assumes gravity is in the values. AccelerationHR is sensor-frame

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Xbus configuration sequence GoToConfig -> [ReqDID] -> [SetOutputConfiguration] ->
 // GoToMeasurement as a pure state machine: it is fed decoded messages and the current time and
 // says which bytes to send next. Each request waits for its acknowledgement (MID + 1) for

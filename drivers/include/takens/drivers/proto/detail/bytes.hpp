@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Byte-order helpers shared by the decoders: read and write fixed-width integers and IEEE floats
 // at a position in a byte span, little or big endian. The caller checks the bounds before
 // calling (every function reads exactly sizeof(T) bytes at p).
