@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-# takens_bench: Google Benchmark binaries. Figures go into the README with the machine they ran on.
+# takens_bench: Google Benchmark binaries. Figures go into docs/results.md with the machine they
+# ran on.
 find_package(benchmark REQUIRED)
 # The clone's paths in one generated file (paths.cpp.in), not on every compile line.
 configure_file(paths.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/bench_paths.cpp @ONLY)

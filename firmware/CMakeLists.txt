@@ -82,7 +82,7 @@ target_compile_definitions(fw_reference PRIVATE
 target_compile_options(fw_reference PRIVATE -ffp-contract=off)  # as the firmware (-march=native would fuse)
 
 # fw_quality: the device configuration of the default method against the host's on logs
-# (README, Firmware; not a test: the logs come from ../shared/data through `takens`).
+# (docs/firmware.md; not a test: the logs come from ../shared/data through `takens`).
 add_executable(fw_quality src/quality.cpp)
 target_link_libraries(fw_quality PRIVATE Takens::core takens_warnings)
 

@@ -2,7 +2,7 @@
 # SPDX-License-Identifier: Apache-2.0
 # The real Xsens MTw gait recordings (../shared/data/xsens-mtw-gait: subjects 1-5, 28 trials,
 # lower back and both feet, 100 Hz): converted into logs, replayed per subject and all pooled,
-# with the setting of the README (context 2 s, 160 delays, an origin every 2.4 s, 0.1/0.2/0.4 s
+# with the setting of docs/results.md (context 2 s, 160 delays, an origin every 2.4 s, 0.1/0.2/0.4 s
 # ahead), every streaming method and both baselines.
 # Writes docs/results/gait-replay-all.csv (pooled), gait-replay-subjects.csv (per subject, all
 # channels) and gait-replay.png (error statistics only: the recordings themselves may not be

@@ -5,7 +5,7 @@
 // default Settings otherwise. Two methods:
 //  - adaptive: AdaptiveAnticipator (adaptive_anticipator.hpp), the method `takens replay` and
 //    `takens anticipate` run by default, with Accum = float (the M4F's FPU; the robust family's
-//    Gram of differences with a ridge is well conditioned: README, Firmware) unless
+//    Gram of differences with a ridge is well conditioned: docs/firmware.md) unless
 //    -DTAKENS_FW_ADAPTIVE_ACCUM_DOUBLE;
 //  - paper: the paper's core Anticipator (anticipator.hpp), Accum = double (its uncentred Gram
 //    needs it), software-emulated on the M4F.

@@ -70,7 +70,7 @@ TEST(FloatAccumReal, GaitTrial4FloatAccumulationStaysWithTheHost) {
   EXPECT_EQ(device.stats().root_failures, 0u);
   EXPECT_EQ(device.stats().clamped_models, host.stats().clamped_models);
   EXPECT_EQ(device.stats().failed_models, 0u);
-  // Near-unit clamped roots still amplify float rounding in a forecast or two (README, Firmware).
+  // Near-unit clamped roots still amplify float rounding in a forecast or two (docs/firmware.md).
   EXPECT_LE(over, 2) << "forecasts more than 1 % from the host's; largest " << worst;
 }
 

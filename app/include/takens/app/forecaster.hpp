@@ -162,7 +162,7 @@ std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
 // module): 32 sensors (96 channels: as many as the frame assembler and `record` take), windows up
 // to 1000 frames (10 s at 100 Hz) with up to 160 delay vectors (the robust core's largest model:
 // 241), forecasts up to 500 frames ahead. The cores' loops run over the runtime sizes; the
-// memory is allocated once per forecaster (README, `takens replay`, has the figures).
+// memory is allocated once per forecaster (docs/results.md, Speed, has the figures).
 inline constexpr int kHostMaxChannels = 96;
 inline constexpr int kHostMaxContext = 1000;
 inline constexpr int kHostMaxColumns = 160;  // context - delays

@@ -32,9 +32,10 @@
 // outside the unit circle, its eigenvectors and the modal response (O(p^3 + p^2 h)); then one
 // m x L x h product for the forecast. The three models cost about (1/8 + 1 + 27/8) = 4.5 times
 // the p^3 work of one DMDd of the same delays, the Gram about 3 times, the forecast 1.5 times
-// (L = 3c/2 against p = c - 1); the measured ratios: README ("The robust anticipator"). The Gram of differences is well
-// conditioned (no offset, and the ridge bounds its condition number by about p / ridge), so
-// unlike the paper's uncentred Gram it survives the method of snapshots, and float. This batch
+// (L = 3c/2 against p = c - 1); the measured ratios: docs/library.md ("The robust
+// anticipator"). The Gram of differences is well conditioned (no offset, and the ridge bounds its
+// condition number by about p / ridge), so unlike the paper's uncentred Gram it survives the
+// method of snapshots, and float. This batch
 // function allocates (Eigen dynamic matrices); its fixed-memory streaming form, equal to it to
 // rounding, is robust_anticipator.hpp.
 #pragma once

@@ -20,7 +20,7 @@
 // What it costs. On top of the robust core: per frame 2 m subtractions and squares into Accum
 // and, per target, a binary search and a move of up to `context` values; per forecast 2 L adds
 // and h x targets clips and multiply-adds. Memory: the robust core plus context x (channels +
-// targets) Scalars and 2 context Accums (sizeof; README, Speed).
+// targets) Scalars and 2 context Accums (sizeof; docs/library.md).
 // Nothing is allocated after construction, no exceptions, no RTTI, no iostream.
 #pragma once
 

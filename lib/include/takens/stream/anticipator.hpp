@@ -25,7 +25,7 @@
 // products, the Gram and the solve run in `Accum` (double by default) whatever Scalar is. A
 // product of two floats is exact in double, so float frames lose nothing there; frames are
 // stored and the AR forecast run in Scalar. The alternatives tried (the Gram in float, a
-// reference frame subtracted, a ridge) and what float frames cost: README, "The streaming
+// reference frame subtracted, a ridge) and what float frames cost: docs/library.md, "The streaming
 // anticipator".
 //
 // Degenerate windows: when a Cholesky pivot of G_XX falls below rank_tolerance times its
@@ -48,8 +48,8 @@
 // (sizeof): c MaxChannels Scalars of frames, MaxContext MaxColumns + MaxColumns^2 Accums of
 // band and Gram, 4 (MaxColumns - 1)^2 Accums of Cholesky and eigen workspace, the AR model
 // (ar_model.hpp) and (MaxColumns - 1 + MaxHorizon) MaxTargets Scalars for the recurrence. On a
-// Cortex-M4F Accum = double is soft-float. Measured times and sizes: README ("The streaming
-// anticipator", "Firmware") and bench/bench_stream.cpp.
+// Cortex-M4F Accum = double is soft-float. Measured times and sizes: docs/library.md ("The
+// streaming anticipator"), docs/firmware.md and bench/bench_stream.cpp.
 #pragma once
 
 #include "takens/defaults.hpp"

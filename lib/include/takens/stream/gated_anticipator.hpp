@@ -10,7 +10,7 @@
 // as the models do). A forecast j frames ahead mixes the experts with weights inversely
 // proportional to the square of their mean squared errors at the scored horizon nearest j (in
 // ratio): scale-free, and sharper than inverse-variance weighting, which on the gait
-// recordings averaged the best expert away (docs: README, the prior and its gate). Before an
+// recordings averaged the best expert away (docs/results.md, "The prior and its gate"). Before an
 // expert's first error at a horizon, the three count equally. The adaptive method keeps its own
 // guards (range clip, stillness, runaway); holding is in the mix, so an expert that fails on this
 // person loses its weight within a memory's span; a mix that is not finite is replaced by

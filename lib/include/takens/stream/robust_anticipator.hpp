@@ -36,8 +36,8 @@
 // (MaxColumns - 1)^2 Accums for one model's factor, three AR models (ar_model.hpp) and
 // (MaxColumns - 1 + 3 MaxHorizon) MaxTargets Scalars for the recurrences. MaxColumns must hold
 // the largest model's columns, round(3c/2). Nothing is allocated after construction, no
-// exceptions, no RTTI, no iostream. Measured times and sizes: README ("The robust anticipator")
-// and bench/bench_stream.cpp.
+// exceptions, no RTTI, no iostream. Measured times and sizes: docs/library.md ("The robust
+// anticipator") and bench/bench_stream.cpp.
 //
 // Precision: the Gram of differences has no offset and the ridge bounds its condition number
 // (about p / ridge), so unlike the paper's uncentred Gram it is also usable in float; Accum is

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The JSON form of the events (forecast_event.hpp), one object on one line, as /events sends it
-// (`data: {JSON}`) and the README ("See it live") describes:
+// (`data: {JSON}`) and docs/devices.md ("See it live") describes:
 //   {"type":"forecast","t_s":..,"forecast_t_s":..,"sites":[..],"forecast":{"Site":[ax,ay,az]},
 //    "measured":{"Site":[ax,ay,az]},"score":{"method":..,"model_mse":..,"hold_mse":..,
 //    "scored":n},"latency_us":..,"status":"ok"|"hold"}

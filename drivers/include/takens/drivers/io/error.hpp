@@ -17,7 +17,7 @@ namespace takens::drivers {
 enum class Errc {
   kInvalidArgument,   // the caller's bug (SP_ERR_ARG, LIBUSB_ERROR_INVALID_PARAM, EINVAL)
   kNotFound,          // no such device or port (ENOENT, LIBUSB_ERROR_NOT_FOUND)
-  kPermissionDenied,  // EACCES, LIBUSB_ERROR_ACCESS: see the udev rules in the README
+  kPermissionDenied,  // EACCES, LIBUSB_ERROR_ACCESS: a udev rule or group grants access
   kBusy,              // another process has it (EBUSY, LIBUSB_ERROR_BUSY)
   kTimeout,
   kDisconnected,  // the device went away (ENODEV, EIO on a tty, LIBUSB_ERROR_NO_DEVICE)
