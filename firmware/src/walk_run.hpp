@@ -1,10 +1,11 @@
+// SPDX-License-Identifier: Apache-2.0
 // The firmware's workload, shared by the Cortex-M4F program (main.cpp) and the host reference
 // (reference.cpp) so that both run the same anticipators on the same frames: M5F5 (five sites,
 // 15 channels, all forecast), float frames, context 100, 80 delays, horizon 20, the library's
 // default Settings otherwise. Two methods:
 //  - adaptive: AdaptiveAnticipator (adaptive_anticipator.hpp), the method `takens replay` and
 //    `takens anticipate` run by default, with Accum = float (the M4F's FPU; the robust family's
-//    Gram of differences with a ridge is well conditioned: README, Firmware) unless
+//    Gram of differences with a ridge is well conditioned: docs/firmware.md) unless
 //    -DTAKENS_FW_ADAPTIVE_ACCUM_DOUBLE;
 //  - paper: the paper's core Anticipator (anticipator.hpp), Accum = double (its uncentred Gram
 //    needs it), software-emulated on the M4F.
@@ -62,7 +63,7 @@ inline const char* accum_name(Method m) {
   return m == Method::kPaper ? "double" : TAKENS_FW_ADAPTIVE_ACCUM_NAME;
 }
 
-// The bars of issue 15, per frame that forecasts (half and all of a 10 ms frame at 64 MHz).
+// The firmware's bars, per frame that forecasts (half and all of a 10 ms frame at 64 MHz).
 inline constexpr double kInstructionBar = 320000;     // average
 inline constexpr double kMaxInstructionBar = 640000;  // any single frame
 

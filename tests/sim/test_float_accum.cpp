@@ -1,6 +1,7 @@
+// SPDX-License-Identifier: Apache-2.0
 // The firmware's configuration of the default method (AdaptiveAnticipator with float frames and
 // Accum = float, capacities of firmware/src/walk_run.hpp) on a real gait trial, against the
-// host's double core (issue 15). Gait trial 4-1 is one where the float root finder's warm start
+// host's double core. Gait trial 4-1 is one where the float root finder's warm start
 // used to overflow (a root thrown far out overflows the degree-29 Horner evaluation in float):
 // two models were dropped and one forecast moved 44 % from the host's.
 #include "takens/stream/adaptive_anticipator.hpp"
@@ -69,7 +70,7 @@ TEST(FloatAccumReal, GaitTrial4FloatAccumulationStaysWithTheHost) {
   EXPECT_EQ(device.stats().root_failures, 0u);
   EXPECT_EQ(device.stats().clamped_models, host.stats().clamped_models);
   EXPECT_EQ(device.stats().failed_models, 0u);
-  // Near-unit clamped roots still amplify float rounding in a forecast or two (README, Firmware).
+  // Near-unit clamped roots still amplify float rounding in a forecast or two (docs/firmware.md).
   EXPECT_LE(over, 2) << "forecasts more than 1 % from the host's; largest " << worst;
 }
 

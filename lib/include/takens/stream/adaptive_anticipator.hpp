@@ -1,5 +1,6 @@
+// SPDX-License-Identifier: Apache-2.0
 // AdaptiveAnticipator: the fixed-memory streaming form of the adaptive DMDd (adaptive_dmdd.hpp),
-// the default forecaster of `takens replay` and `takens anticipate` (issue 11).
+// the default forecaster of `takens replay` and `takens anticipate`.
 //
 // What it is. A RobustAnticipator (robust_anticipator.hpp) whose every forecast goes through
 // the two decisions of adaptive_dmdd.hpp, made from the frames that have arrived only: each
@@ -19,7 +20,7 @@
 // What it costs. On top of the robust core: per frame 2 m subtractions and squares into Accum
 // and, per target, a binary search and a move of up to `context` values; per forecast 2 L adds
 // and h x targets clips and multiply-adds. Memory: the robust core plus context x (channels +
-// targets) Scalars and 2 context Accums (sizeof; README, Speed).
+// targets) Scalars and 2 context Accums (sizeof; docs/library.md).
 // Nothing is allocated after construction, no exceptions, no RTTI, no iostream.
 #pragma once
 

@@ -1,5 +1,6 @@
+// SPDX-License-Identifier: Apache-2.0
 // RobustAnticipator: the fixed-memory streaming form of the robust DMDd (robust_dmdd.hpp), the
-// default forecaster of `takens replay` and `takens anticipate` (issue 6).
+// default forecaster of `takens replay` and `takens anticipate`.
 //
 // What it is. The same model as forecast_robust_dmdd() on the latest `context` frames, kept
 // up to date frame by frame: AR/DMDd models of the frame differences u_t = x_t - x_{t-1}
@@ -35,8 +36,8 @@
 // (MaxColumns - 1)^2 Accums for one model's factor, three AR models (ar_model.hpp) and
 // (MaxColumns - 1 + 3 MaxHorizon) MaxTargets Scalars for the recurrences. MaxColumns must hold
 // the largest model's columns, round(3c/2). Nothing is allocated after construction, no
-// exceptions, no RTTI, no iostream. Measured times and sizes: README ("The robust anticipator")
-// and bench/bench_stream.cpp.
+// exceptions, no RTTI, no iostream. Measured times and sizes: docs/library.md ("The robust
+// anticipator") and bench/bench_stream.cpp.
 //
 // Precision: the Gram of differences has no offset and the ridge bounds its condition number
 // (about p / ridge), so unlike the paper's uncentred Gram it is also usable in float; Accum is
