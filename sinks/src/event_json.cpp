@@ -44,6 +44,18 @@ std::string to_json(const ForecastEvent& e) {
                 {"scored", e.scored}};
   j["latency_us"] = number(e.latency_us);
   j["status"] = e.held ? "hold" : "ok";
+  if (!e.experts.empty()) {
+    const std::size_t n = e.experts.size();
+    Json trust = Json::object();
+    for (std::size_t s = 0; s <= e.sites.size(); ++s) {
+      Json shares = Json::object();
+      for (std::size_t k = 0; k < n; ++k)
+        shares[e.experts[k]] = n * s + k < e.trust.size() ? number(e.trust[n * s + k]) : Json();
+      trust[s < e.sites.size() ? e.sites[s] : std::string("all")] = std::move(shares);
+    }
+    j["gate"] = {
+        {"horizon_frames", e.gate_horizon}, {"experts", e.experts}, {"trust", std::move(trust)}};
+  }
   // Invalid UTF-8 in a site name or spec (from the command line) is replaced, not thrown on.
   return j.dump(-1, ' ', false, Json::error_handler_t::replace);
 }

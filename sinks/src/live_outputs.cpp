@@ -86,9 +86,17 @@ void LiveOutputs::poll_devices() {
   }
 }
 
+void LiveOutputs::set_gate(std::vector<std::string> experts, int horizon_frames) {
+  event_.trust.assign(experts.size() * (sites_.size() + 1),
+                      std::numeric_limits<double>::quiet_NaN());
+  event_.experts = std::move(experts);
+  event_.gate_horizon = horizon_frames;
+}
+
 void LiveOutputs::forecast(double t_s, double forecast_t_s, const double* forecast_mps2,
                            const double* measured_mps2, double se_model, double se_hold,
-                           std::uint64_t scored, double latency_us, bool held) {
+                           std::uint64_t scored, double latency_us, bool held,
+                           const double* trust) {
   if (!server_ && !osc_) return;
   const std::size_t n = 3 * sites_.size();
   event_.t_s = t_s;
@@ -102,6 +110,7 @@ void LiveOutputs::forecast(double t_s, double forecast_t_s, const double* foreca
   event_.scored = scored;
   event_.latency_us = latency_us;
   event_.held = held;
+  if (trust != nullptr) event_.trust.assign(trust, trust + event_.trust.size());
   if (server_) server_->publish(to_json(event_));
   if (osc_) {
     std::lock_guard<std::mutex> lock(mutex_);

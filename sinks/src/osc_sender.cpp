@@ -31,6 +31,24 @@ void OscSender::send(const ForecastEvent& e) {
     count(lo_send(a, path.c_str(), "ffff", static_cast<float>(e.forecast_t_s),
                   static_cast<float>(v[0]), static_cast<float>(v[1]), static_cast<float>(v[2])));
   }
+  // The gate's shares: one message per site, then one over every site.
+  const std::size_t n = e.experts.size();
+  for (std::size_t s = 0; n > 0 && s <= e.sites.size() && n * (s + 1) <= e.trust.size(); ++s) {
+    const double* w = &e.trust[n * s];
+    bool finite = std::isfinite(e.t_s);
+    for (std::size_t k = 0; k < n; ++k) finite = finite && std::isfinite(w[k]);
+    if (!finite) {
+      ++skipped_;
+      continue;
+    }
+    const std::string path =
+        s < e.sites.size() ? "/takens/trust/" + e.sites[s] : std::string("/takens/trust");
+    lo_message m = lo_message_new();
+    lo_message_add_float(m, static_cast<float>(e.t_s));
+    for (std::size_t k = 0; k < n; ++k) lo_message_add_float(m, static_cast<float>(w[k]));
+    count(lo_send_message(a, path.c_str(), m));
+    lo_message_free(m);
+  }
   if (e.scored > 0) {
     if (std::isfinite(e.score_model_mse) && std::isfinite(e.score_hold_mse))
       count(lo_send(a, "/takens/score", "fff", static_cast<float>(e.t_s),

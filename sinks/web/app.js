@@ -7,7 +7,7 @@ const KEEP = 2000;           // points kept per site and kind
 const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
 const view = window.takensView = {
   events: 0, forecasts: 0, opens: 0, reconnects: 0, open: false, lastT: null, sites: [],
-  devices: [], awayBands: [], drawn: 0,
+  devices: [], awayBands: [], drawn: 0, method: null, trust: null,
 };
 const data = {};             // site -> {measured: [[t, ax, ay, az]], forecast: [[t, ...]]}
 let latest = null;           // the last forecast event
@@ -30,6 +30,8 @@ function onForecast(e) {
   if (view.lastT !== null && e.t_s < view.lastT - 0.5) reset();
   view.lastT = e.t_s;
   view.sites = e.sites;
+  view.method = e.score.method;
+  view.trust = e.gate ? e.gate.trust : null;
   view.forecasts++;
   latest = e;
   for (const s of e.sites) {
@@ -145,9 +147,19 @@ function drawSite(ctx, s, x0, y0, w, h, tEnd) {
   for (let k = 1; k <= 3; ++k) line(d.forecast, k, [5, 3], 1.2);
   ctx.fillStyle = "#1d2330"; ctx.font = "bold 13px system-ui, sans-serif";
   ctx.fillText(s, x0 + 8, y0 + 16);
+  if (latest && latest.gate && latest.gate.trust[s]) {  // which expert the gate trusts here
+    ctx.fillStyle = "#374151"; ctx.font = "11px system-ui, sans-serif";
+    ctx.fillText(trustText(latest.gate.trust[s]), x0 + 16 + ctx.measureText(s).width * 1.2, y0 + 16);
+  }
   ctx.fillStyle = "#6b7280"; ctx.font = "11px system-ui, sans-serif";
   ctx.fillText(`${hi.toFixed(1)} m/s²`, x0 + 8, y0 + 30);
   ctx.fillText(`${lo.toFixed(1)} m/s²`, x0 + 8, y0 + h - 6);
+}
+
+// The gate's shares as "prior 62% · adaptive 30% · hold 8%".
+function trustText(shares) {
+  return Object.entries(shares)
+    .map(([k, v]) => `${k} ${v === null ? "–" : Math.round(100 * v) + "%"}`).join(" · ");
 }
 
 function draw() {
@@ -181,6 +193,11 @@ function draw() {
   $("latency").textContent = med === null ? "–"
     : `${(latest.latency_us / 1000).toFixed(2)} ms (median ${(med / 1000).toFixed(2)} ms)`;
   $("events").textContent = String(view.events);
+  $("method").textContent = sc.method;
+  $("gate-stat").hidden = !latest.gate;
+  if (latest.gate) {
+    $("gate").textContent = `${trustText(latest.gate.trust.all)} (${latest.gate.horizon_frames} frames ahead)`;
+  }
   view.drawn++;
 }
 

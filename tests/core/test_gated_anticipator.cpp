@@ -162,6 +162,17 @@ void expect_equal_to_the_reference(double tol) {
   // Trust is a distribution over the experts at each scored horizon.
   for (int k = 0; k < core->scored_horizons(); ++k)
     EXPECT_NEAR(core->trust(0, k) + core->trust(1, k) + core->trust(2, k), 1.0, 1e-9);
+  // A range of targets (one site's axes) is the mean of its targets' shares; the mean over all
+  // targets is trust(e, k).
+  for (int k = 0; k < core->scored_horizons(); ++k)
+    for (int e = 0; e < 3; ++e) {
+      double sum = 0;
+      for (int t = 0; t < kC; ++t) sum += double(core->trust(e, k, t, 1));
+      EXPECT_NEAR(sum / kC, double(core->trust(e, k)), 1e-9);
+      EXPECT_NEAR(double(core->trust(e, k, 0, 2)),
+                  (double(core->trust(e, k, 0, 1)) + double(core->trust(e, k, 1, 1))) / 2, 1e-9);
+    }
+  EXPECT_EQ(core->trust(0, 0, kC - 1, 2), 0) << "a range past the targets";
 }
 
 TEST(GatedAnticipator, DoubleEqualsThePlainReference) {

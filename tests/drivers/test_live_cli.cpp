@@ -1018,3 +1018,45 @@ TEST(LiveCli, RecordReplacesItsOutputOnlyWhenItEnds) {
   EXPECT_NE(slurp(tmp("atomic_self.err")).find("is also an input"), std::string::npos)
       << slurp(tmp("atomic_self.err"));
 }
+
+// anticipate --prior: the prior is read and matched to the stream before any device is opened
+// (the device here does not exist): a prior for other sites, another rate or a shorter horizon
+// is a usage error (exit 2) that says what differs; a file that is no prior is an error naming
+// it (exit 1), not a device error.
+TEST(LiveCli, APriorForAnotherStreamIsRefusedBeforeAnyDeviceIsOpened) {
+  const std::string prior = tmp("m5.prior");
+  // 2.8 s of walk: a short window and horizon (60 features, 250 origins).
+  ASSERT_EQ(
+      run({"train", m5_log(), "--window", "0.05", "--horizon", "0.3", "-o", prior}, nullptr, 60s),
+      0);
+  const std::string absent = "witmotion:" + tmp("absent-tty");
+  struct Case {
+    std::vector<std::string> args;
+    int status;
+    std::string says;
+  };
+  const std::string not_prior = m5_log();  // a log, not a prior
+  const std::vector<Case> cases = {
+      {{"--prior", prior, "--config", "M17F1"},
+       2,
+       "does not fit: it was trained for sites RightHand,LeftHand,RightFoot,LeftFoot,Root, the "
+       "stream has Root,"},
+      {{"--prior", prior, "--rate", "50"}, 2, "does not fit: it was trained at 100 Hz"},
+      {{"--prior", prior, "--rate", "200"}, 2, "does not fit: it was trained at 100 Hz, --rate"},
+      {{"--prior", prior, "--horizon", "40"}, 2, "--horizon 40 frames is beyond the prior's 30"},
+      {{"--prior", prior, "--method", "robust"}, 2, "--prior is the prior of --method prior"},
+      {{"--method", "prior"}, 2, "--method prior needs --prior FILE"},
+      {{"--prior", not_prior}, 1, not_prior},
+      {{"--prior", tmp("absent.prior")}, 1, tmp("absent.prior")},
+  };
+  for (const auto& c : cases) {
+    std::vector<std::string> args = {"anticipate", absent};
+    args.insert(args.end(), c.args.begin(), c.args.end());
+    Child child(args, tmp("prior_opt.err"), tmp("prior_opt.out"));
+    EXPECT_EQ(child.wait(20s), c.status) << c.says;
+    const std::string err = slurp(tmp("prior_opt.err"));
+    EXPECT_EQ(err.rfind("takens: ", 0), 0u) << err;
+    EXPECT_NE(err.find(c.says), std::string::npos) << err;
+    EXPECT_EQ(err.find("absent-tty"), std::string::npos) << "the device was opened: " << err;
+  }
+}

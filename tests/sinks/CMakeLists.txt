@@ -7,7 +7,8 @@ takens_add_test(test_sinks SOURCES test_event_json.cpp test_event_server.cpp
 if(TARGET takens_cli AND TARGET takens_drivers)  # `takens anticipate` and `fake-device`
   find_package(PkgConfig REQUIRED)
   pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
-  takens_add_test(test_osc_live SOURCES test_osc_live.cpp LIBS PkgConfig::LIBLO)
+  takens_add_test(test_osc_live SOURCES test_osc_live.cpp LIBS PkgConfig::LIBLO
+    nlohmann_json::nlohmann_json)
   target_compile_definitions(test_osc_live PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
   target_include_directories(test_osc_live PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)  # data_path.hpp
   add_dependencies(test_osc_live takens_cli)

@@ -51,6 +51,24 @@ TEST(EventJson, ForecastHasItsFieldsOnOneLine) {
   EXPECT_LT(text.find("\"RightHand\":[1"), text.find("\"LeftFoot\":[4"));
 }
 
+// Method prior: the gate's shares per site (in site order) and over all sites; none otherwise.
+TEST(EventJson, TheGatesSharesPerSiteAndOverAll) {
+  ForecastEvent e = two_sites();
+  EXPECT_FALSE(nlohmann::json::parse(to_json(e)).contains("gate"));
+  e.experts = {"prior", "adaptive", "hold"};
+  e.gate_horizon = 20;
+  e.trust = {0.5, 0.3, 0.2, 0.1, 0.1, 0.8, 0.3, 0.2, std::numeric_limits<double>::quiet_NaN()};
+  const std::string text = to_json(e);
+  const auto j = nlohmann::json::parse(text);
+  EXPECT_EQ(j["gate"]["horizon_frames"], 20);
+  EXPECT_EQ(j["gate"]["experts"], nlohmann::json({"prior", "adaptive", "hold"}));
+  EXPECT_DOUBLE_EQ(j["gate"]["trust"]["RightHand"]["prior"].get<double>(), 0.5);
+  EXPECT_DOUBLE_EQ(j["gate"]["trust"]["LeftFoot"]["hold"].get<double>(), 0.8);
+  EXPECT_DOUBLE_EQ(j["gate"]["trust"]["all"]["adaptive"].get<double>(), 0.2);
+  EXPECT_TRUE(j["gate"]["trust"]["all"]["hold"].is_null());
+  EXPECT_LT(text.find("\"RightHand\":{\"prior\""), text.find("\"LeftFoot\":{\"prior\""));
+}
+
 TEST(EventJson, NonFiniteNumbersAreNull) {
   ForecastEvent e = two_sites();
   const double nan = std::numeric_limits<double>::quiet_NaN();

@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 #include <lo/lo.h>
+#include <nlohmann/json.hpp>
 
 #include <arpa/inet.h>
 #include <fcntl.h>
@@ -21,6 +22,8 @@
 #include <chrono>
 #include <cmath>
 #include <csignal>
+#include <cstdio>
+#include <cstdlib>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -290,4 +293,229 @@ TEST(OscLive, BadAddressesAreClearErrors) {
         << c.args[1] << ": " << slurp(tmp("bad.err"));
   }
   close(sock);
+}
+
+namespace {
+
+// OSC datagrams to a UDP socket on 127.0.0.1 (any free port), decoded by liblo on a thread of
+// their own until stop().
+class OscReceiver {
+ public:
+  OscReceiver() {
+    sock_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    if (bind(sock_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) return;
+    socklen_t len = sizeof a;
+    getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len);
+    port_ = ntohs(a.sin_port);
+    thread_ = std::thread([this] {
+      std::vector<char> buf(65536);
+      while (!stop_) {
+        pollfd p{sock_, POLLIN, 0};
+        if (poll(&p, 1, 50) <= 0) continue;
+        const ssize_t n = recv(sock_, buf.data(), buf.size(), 0);
+        if (n <= 0) continue;
+        int err = 0;
+        lo_message m = lo_message_deserialise(buf.data(), static_cast<std::size_t>(n), &err);
+        if (!m) {
+          ++undecodable_;
+          continue;
+        }
+        OscMessage o;
+        o.path = lo_get_path(buf.data(), static_cast<ssize_t>(n));
+        o.types = lo_message_get_types(m);
+        lo_arg** argv = lo_message_get_argv(m);
+        for (std::size_t k = 0; k < o.types.size(); ++k) {
+          if (o.types[k] == 'f') o.f.push_back(argv[k]->f);
+          if (o.types[k] == 'i') o.i.push_back(argv[k]->i);
+          if (o.types[k] == 's') o.s.push_back(&argv[k]->s);
+        }
+        lo_message_free(m);
+        got_.push_back(std::move(o));
+      }
+    });
+  }
+  ~OscReceiver() {
+    stop();
+    if (sock_ >= 0) close(sock_);
+  }
+  OscReceiver(const OscReceiver&) = delete;
+  OscReceiver& operator=(const OscReceiver&) = delete;
+  int port() const { return port_; }
+  // Stops reading; the messages are then got().
+  void stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  const std::vector<OscMessage>& got() const { return got_; }
+  std::size_t undecodable() const { return undecodable_; }
+
+ private:
+  int sock_ = -1, port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::vector<OscMessage> got_;
+  std::size_t undecodable_ = 0;
+};
+
+// The port of the live view from anticipate's stderr ("live view at http://127.0.0.1:PORT/"),
+// waiting up to `timeout` for the line; 0 when it does not come.
+int live_view_port(const std::string& err_file, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  const std::string mark = "live view at http://127.0.0.1:";
+  while (std::chrono::steady_clock::now() < deadline) {
+    const std::string e = slurp(err_file);
+    if (const auto p = e.find(mark);
+        p != std::string::npos && e.find('/', p + mark.size()) != std::string::npos)
+      return std::atoi(e.c_str() + p + mark.size());
+    std::this_thread::sleep_for(20ms);
+  }
+  return 0;
+}
+
+// GET /events on 127.0.0.1:port, read until the server closes the stream or `timeout`: the
+// JSON of every `data:` line.
+std::vector<std::string> read_events(int port, std::chrono::milliseconds timeout) {
+  std::vector<std::string> events;
+  const int s = socket(AF_INET, SOCK_STREAM | SOCK_CLOEXEC, 0);
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<std::uint16_t>(port));
+  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+  if (connect(s, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) {
+    close(s);
+    return events;
+  }
+  const std::string req = "GET /events HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n";
+  if (write(s, req.data(), req.size()) != static_cast<ssize_t>(req.size())) {
+    close(s);
+    return events;
+  }
+  std::string buf;
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  char b[8192];
+  while (std::chrono::steady_clock::now() < deadline) {
+    pollfd p{s, POLLIN, 0};
+    if (poll(&p, 1, 100) <= 0) continue;
+    const ssize_t n = read(s, b, sizeof b);
+    if (n <= 0) break;
+    buf.append(b, static_cast<std::size_t>(n));
+  }
+  close(s);
+  for (std::size_t at = buf.find("data: "); at != std::string::npos;
+       at = buf.find("data: ", at + 1)) {
+    const auto nl = buf.find('\n', at);
+    if (nl == std::string::npos) break;
+    events.push_back(buf.substr(at + 6, nl - at - 6));
+  }
+  return events;
+}
+
+}  // namespace
+
+// `anticipate --prior`: a prior trained (`takens train`) on the simulated walk, the fake suit
+// hub streaming the same walk; the page's events and OSC say which expert the gate trusts, per
+// site and over every site, at the horizon forecast: three shares summing to 1, the same in
+// both, and the final shares on stderr equal to the last ones sent.
+TEST(OscLive, MethodPriorShowsWhichExpertTheGateTrusts) {
+  const std::string log = tmp("walk3.csv"), prior = tmp("walk3.prior");
+  {
+    Child sim(
+        {"simulate", (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string(),
+         "--sites", "M5", "--rate", "100", "--lowpass", "10", "-o", log},
+        tmp("sim3.err"), tmp("sim3.out"));
+    ASSERT_EQ(sim.wait(30s), 0) << slurp(tmp("sim3.err"));
+    // 2.8 s of walk: a short window and horizon (60 features, 250 origins).
+    Child train({"train", log, "--window", "0.05", "--horizon", "0.3", "-o", prior},
+                tmp("train3.err"), tmp("train3.out"));
+    ASSERT_EQ(train.wait(60s), 0) << slurp(tmp("train3.err"));
+  }
+  Child fake({"fake-device", "--protocol", "suit", "--loop", log}, tmp("fake3.err"), "");
+  const auto cols = split(fake.line(10s), '\t');
+  ASSERT_EQ(cols.size(), 2u) << slurp(tmp("fake3.err"));
+  OscReceiver osc;
+  ASSERT_GT(osc.port(), 0);
+  const std::string csv = tmp("ant3.csv"), err = tmp("ant3.err");
+  Child ant({"anticipate", cols[1], "--prior", prior, "--horizon", "20", "--serve", "127.0.0.1:0",
+             "--osc", "127.0.0.1:" + std::to_string(osc.port()), "--seconds", "4"},
+            err, csv);
+  const int port = live_view_port(err, 10s);
+  ASSERT_GT(port, 0) << slurp(err);
+  const auto events = read_events(port, 8s);  // until anticipate ends and closes the stream
+  ASSERT_EQ(ant.wait(30s), 0) << slurp(err);
+  std::this_thread::sleep_for(300ms);  // the last datagrams
+  osc.stop();
+  const std::string e = slurp(err);
+
+  const std::vector<std::string> sites = {"RightHand", "LeftHand", "RightFoot", "LeftFoot", "Root"};
+  const std::vector<std::string> experts = {"prior", "adaptive", "hold"};
+  std::size_t forecasts = 0, moved = 0;
+  std::vector<double> last_all;
+  for (const auto& text : events) {
+    const auto j = nlohmann::json::parse(text);
+    if (j["type"] != "forecast") continue;
+    ++forecasts;
+    EXPECT_EQ(j["score"]["method"], "prior, gated");
+    ASSERT_TRUE(j.contains("gate")) << text;
+    EXPECT_EQ(j["gate"]["horizon_frames"], 20);
+    EXPECT_EQ(j["gate"]["experts"], experts);
+    std::vector<std::string> keys = sites;
+    keys.push_back("all");
+    for (const auto& site : keys) {
+      const auto& shares = j["gate"]["trust"][site];
+      ASSERT_TRUE(shares.is_object()) << site << ": " << text;
+      double sum = 0;
+      for (const auto& x : experts) {
+        ASSERT_TRUE(shares[x].is_number()) << site << " " << x << ": " << text;
+        const double w = shares[x];
+        EXPECT_GE(w, 0.0);
+        EXPECT_LE(w, 1.0);
+        sum += w;
+      }
+      EXPECT_NEAR(sum, 1.0, 1e-9) << site;
+    }
+    last_all.clear();
+    for (const auto& x : experts) last_all.push_back(j["gate"]["trust"]["all"][x]);
+    // Once errors are known the shares are no longer a third each.
+    moved += std::abs(last_all[0] - 1.0 / 3) > 1e-3 ? 1 : 0;
+  }
+  ASSERT_GE(forecasts, 100u) << e;
+  EXPECT_GT(moved, forecasts / 2) << "the gate never weighed its experts by their errors";
+
+  // OSC: per forecast one /takens/trust/<Site> per site and one /takens/trust, each t_s and the
+  // three shares (float32).
+  EXPECT_EQ(osc.undecodable(), 0u);
+  std::map<std::string, std::size_t> trust_messages;
+  const OscMessage* last = nullptr;
+  for (const auto& m : osc.got()) {
+    if (m.path.rfind("/takens/trust", 0) != 0) continue;
+    EXPECT_EQ(m.types, "ffff") << m.path;
+    if (m.f.size() != 4) continue;
+    ++trust_messages[m.path];
+    EXPECT_NEAR(double(m.f[1]) + m.f[2] + m.f[3], 1.0, 1e-5) << m.path;
+    if (m.path == "/takens/trust") last = &m;
+  }
+  const std::size_t rows = split(slurp(csv), '\n').size() - 1;
+  EXPECT_EQ(trust_messages["/takens/trust"], rows);
+  for (const auto& site : sites) EXPECT_EQ(trust_messages["/takens/trust/" + site], rows) << site;
+  ASSERT_NE(last, nullptr);
+  // The shares printed at the end (%.3f) are the last ones sent.
+  const auto p = e.find("over every site: prior ");
+  ASSERT_NE(p, std::string::npos) << e;
+  double prior_w = 0, adaptive_w = 0, hold_w = 0;
+  ASSERT_EQ(std::sscanf(e.c_str() + p, "over every site: prior %lf, adaptive %lf, hold %lf",
+                        &prior_w, &adaptive_w, &hold_w),
+            3)
+      << e;
+  EXPECT_NEAR(last->f[1], prior_w, 6e-4);
+  EXPECT_NEAR(last->f[2], adaptive_w, 6e-4);
+  EXPECT_NEAR(last->f[3], hold_w, 6e-4);
+  ASSERT_FALSE(last_all.empty());
+  EXPECT_NEAR(last_all[0], prior_w, 6e-4);
+  std::printf(
+      "[ figures  ] method prior live: %zu forecasts; the gate's shares at the end "
+      "(h=20): prior %.3f, adaptive %.3f, hold %.3f\n",
+      forecasts, prior_w, adaptive_w, hold_w);
 }

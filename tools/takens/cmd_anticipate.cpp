@@ -3,7 +3,8 @@
 // The session's assembled frames go through app::StreamRunner (takens/app/stream_runner.hpp),
 // the loop `takens replay` runs on logs: the context sites mapped to channels, the fixed-memory
 // core of the method chosen (forecaster.hpp: the adaptive DMDd by default, the paper's with
-// --method paper) fed frame by frame; once it holds `context` frames, every frame gives a
+// --method paper, a trained prior gated with the adaptive DMDd and holding with --prior) fed
+// frame by frame; once it holds `context` frames, every frame gives a
 // forecast `horizon` frames ahead of the target sites, scored `horizon` frames later against
 // zero-order hold and constant velocity as replay scores it. A frame with a context site missing
 // (or a frame index skipped) restarts the window: nothing is filled in. The latency is measured
@@ -14,6 +15,7 @@
 #include "commands.hpp"
 #include "live.hpp"
 
+#include "takens/app/prior.hpp"
 #include "takens/app/stream_runner.hpp"
 #include "takens/defaults.hpp"
 #include "takens/sim/motion.hpp"
@@ -22,9 +24,12 @@
 #include <algorithm>
 #include <cstdio>
 #include <memory>
+#include <optional>
 
 namespace takens::cli {
 namespace {
+
+using HostGate = app::HostGatedCore;
 
 // A refit every frame is the default; every hour at 100 Hz the rarest that means anything.
 constexpr int kMaxRefitFrames = 360000;
@@ -38,6 +43,7 @@ struct AnticipateArgs {
   int refit = 1;
   bool clamp = takens::defaults::kPaperClampStream;
   std::string method = "adaptive";
+  std::string prior;  // a prior file (takens train): method prior
   std::string output = "csv";
   double rate_hz = 100;
   double seconds = 0;
@@ -45,6 +51,12 @@ struct AnticipateArgs {
   bool configure = false;
   std::string serve, osc;  // HOST:PORT of the live view and of the OSC receiver
 };
+
+std::string hz(double rate_hz) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%g Hz", rate_hz);
+  return b;
+}
 
 double percentile(std::vector<double> v, double q) {
   if (v.empty()) return 0;
@@ -59,6 +71,7 @@ struct LiveForecast {
   double latency_us = 0, frame_age_us = 0;
   bool held = false;                   // the core held the last frame (no fit yet, or guarded)
   const double* accel_mps2 = nullptr;  // 3 per target site, at forecast_t_s
+  const double* trust = nullptr;       // method prior: the gate's 3 shares over every site
 };
 
 // The sinks of the forecasts: stdout (CSV, or a terminal line four times a second). Every
@@ -91,7 +104,11 @@ class ForecastSinks {
     for (std::size_t s = 0; s < sites_.size(); ++s)
       std::printf("  %s (%6.2f %6.2f %6.2f)", sites_[s].c_str(), v[3 * s], v[3 * s + 1],
                   v[3 * s + 2]);
-    std::printf("  m/s^2, latency %.2f ms%s\n", f.latency_us * 1e-3, f.held ? " (hold)" : "");
+    std::printf("  m/s^2, latency %.2f ms%s", f.latency_us * 1e-3, f.held ? " (hold)" : "");
+    if (f.trust != nullptr)
+      std::printf(", trusting prior %.0f%% adaptive %.0f%% hold %.0f%%", 100 * f.trust[0],
+                  100 * f.trust[1], 100 * f.trust[2]);
+    std::printf("\n");
     return live::stdout_ok();
   }
 
@@ -129,8 +146,12 @@ void add_anticipate_command(CLI::App& app) {
                   "adaptive (the default: the robust DMDd clipped to the context's range and "
                   "held in proportion to stillness), robust (differences, forward-backward ridge, "
                   "clamp, bag of three embeddings) or paper (DMDd as published)")
-      ->check(CLI::IsMember({"adaptive", "default", "robust", "paper", "dmdd"}))
+      ->check(CLI::IsMember({"adaptive", "default", "robust", "paper", "dmdd", "prior"}))
       ->capture_default_str();
+  cmd->add_option("--prior", a->prior,
+                  "a prior (takens train) for the context sites and --rate: method prior (the "
+                  "prior gated with the adaptive DMDd and holding; the page and OSC show which "
+                  "it trusts)");
   cmd->add_flag("!--no-clamp", a->clamp,
                 "--method paper: keep unstable eigenvalues (as the paper does)");
   cmd->add_option("--output", a->output, "csv (one line per forecast) or terminal")
@@ -147,16 +168,40 @@ void add_anticipate_command(CLI::App& app) {
   cmd->add_flag("--configure", a->configure, "configure the devices at every connection");
   cmd->add_option("--serve", a->serve, "HOST:PORT: the live view in a browser (127.0.0.1:8080)");
   cmd->add_option("--osc", a->osc, "HOST:PORT: each forecast as OSC messages over UDP");
-  cmd->callback([a] {
+  cmd->callback([a, cmd] {
     install_stop_signals();
     // Every option is checked before a device is opened (usage errors).
+    if (!a->prior.empty() && cmd->count("--method") == 0) a->method = "prior";
     const app::StreamMethod method = app::parse_stream_method(a->method);
+    if (method == app::StreamMethod::kPrior && a->prior.empty())
+      throw UsageError("--method prior needs --prior FILE (takens train)");
+    if (method != app::StreamMethod::kPrior && !a->prior.empty())
+      throw UsageError("--prior is the prior of --method prior, not of --method " + a->method);
     if (!a->clamp && method != app::StreamMethod::kPaper)
       throw UsageError("--no-clamp applies to --method paper (the robust method always clamps)");
     const app::SiteSelection config =
         usage_checked("--config", [&] { return app::parse_site_config(a->config); });
     if (const std::string p = app::stream_window_problem(a->context, a->delays); !p.empty())
       throw UsageError(p);
+    // The prior is read and matched to the stream (the context sites in order, --rate, the
+    // horizon) before a device is opened: a prior for another stream is a usage error.
+    std::optional<app::Prior> prior;
+    if (!a->prior.empty()) {
+      prior = app::read_prior(a->prior);
+      app::PriorLayout stream = prior->layout;
+      stream.sites = config.sites;
+      stream.rate_hz = a->rate_hz;
+      stream.signal = "acceleration";
+      stream.units = "m/s^2";
+      std::string why = prior->layout.mismatch(stream);
+      if (why.empty() && a->rate_hz != prior->layout.rate_hz)
+        why = "it was trained at " + hz(prior->layout.rate_hz) + ", --rate is " + hz(a->rate_hz);
+      if (!why.empty()) throw UsageError("--prior " + a->prior + " does not fit: " + why);
+      if (a->horizon > prior->layout.horizon)
+        throw UsageError("--horizon " + std::to_string(a->horizon) +
+                         " frames is beyond the prior's " + std::to_string(prior->layout.horizon) +
+                         " (train it with a longer --horizon)");
+    }
 
     const auto specs = live::parse_specs(a->specs);
     const auto session = live::open_session(specs, a->rate_hz, a->max_latency_s, a->configure);
@@ -175,6 +220,10 @@ void add_anticipate_command(CLI::App& app) {
     cc.refit_period = a->refit;
     cc.clamp_unstable = a->clamp;
     cc.runaway_factor = takens::defaults::kRunawayFactor;  // a live forecast never runs away
+    if (prior) {
+      cc.prior = prior->view();
+      cc.gate_horizon = a->horizon;
+    }
     app::StreamRunner::Settings rs;
     rs.sites = static_cast<int>(config.sites.size());
     rs.context = a->context;
@@ -197,6 +246,22 @@ void add_anticipate_command(CLI::App& app) {
                              d->counters().reconnects});
       return e;
     });
+    // Method prior: which expert the gate trusts, at the horizon forecast (a scored horizon of
+    // the gate, as gate_horizon is), per target site and over all of them.
+    static_assert(HostGate::kExperts == 3, "the experts' names, in the gate's order");
+    const std::vector<std::string> experts = {"prior", "adaptive", "hold"};
+    std::vector<double> trust;
+    const HostGate* gate = app::host_gate(runner.method(0));
+    int gate_k = -1;
+    if (gate != nullptr) {
+      for (int k = 0; k < gate->scored_horizons(); ++k)
+        if (gate->scored_horizon(k) == a->horizon) gate_k = k;
+      if (gate_k < 0)
+        throw sim::Failure("the gate scores no forecast " + std::to_string(a->horizon) +
+                           " frames ahead");
+      trust.resize(experts.size() * (config.targets.size() + 1));
+      outputs.set_gate(experts, a->horizon);
+    }
     const double channels = 3.0 * static_cast<double>(config.targets.size());
     std::vector<double> frame(static_cast<std::size_t>(map.channels()));
     const double period_s = static_cast<double>(session->period_us()) * 1e-6;
@@ -227,12 +292,20 @@ void add_anticipate_command(CLI::App& app) {
           ages.push_back(age);
           const double* forecast = f->forecasts[0].col(a->horizon - 1).data();
           const double* measured = f->forecasts[1].col(a->horizon - 1).data();  // held
+          if (gate != nullptr) {
+            const int sites = static_cast<int>(config.targets.size());
+            for (int s = 0; s <= sites; ++s)
+              for (int e = 0; e < HostGate::kExperts; ++e)
+                trust[static_cast<std::size_t>(HostGate::kExperts * s + e)] =
+                    s < sites ? gate->trust(e, gate_k, 3 * s, 3) : gate->trust(e, gate_k);
+          }
           const std::int64_t n = scorer.scored();
           const double se = n > 0 ? static_cast<double>(n) * channels : 0.0;
           outputs.forecast(t, t + a->horizon * period_s, forecast, measured,
                            n > 0 ? scorer.mean(0, config.targets.size(), 0) * se : 0.0,
                            n > 0 ? scorer.mean(1, config.targets.size(), 0) * se : 0.0,
-                           static_cast<std::uint64_t>(n), latency, f->held[0] != 0);
+                           static_cast<std::uint64_t>(n), latency, f->held[0] != 0,
+                           gate != nullptr ? trust.data() : nullptr);
           LiveForecast lf;
           lf.t_s = t;
           lf.forecast_t_s = t + a->horizon * period_s;
@@ -240,6 +313,7 @@ void add_anticipate_command(CLI::App& app) {
           lf.frame_age_us = age;
           lf.held = f->held[0] != 0;
           lf.accel_mps2 = forecast;
+          if (gate != nullptr) lf.trust = trust.data() + 3 * config.targets.size();
           if (!sinks.on_forecast(lf, done)) output_closed = true;
         },
         [&] {
@@ -257,6 +331,13 @@ void add_anticipate_command(CLI::App& app) {
                    static_cast<long long>(scorer.scored()), a->horizon, a->horizon, label.c_str(),
                    scorer.mean(0, all, 0), scorer.mean(1, all, 0), scorer.mean(2, all, 0),
                    scorer.median(0, all, 0), scorer.median(1, all, 0), scorer.median(2, all, 0));
+    if (gate != nullptr && !latencies.empty()) {
+      const std::size_t all3 = 3 * all;
+      std::fprintf(stderr,
+                   "takens: the gate's shares at the end, %d frames ahead, over every site: "
+                   "prior %.3f, adaptive %.3f, hold %.3f\n",
+                   a->horizon, trust[all3], trust[all3 + 1], trust[all3 + 2]);
+    }
     std::fprintf(stderr,
                  "takens: %zu forecasts (%llu held the last frame), %llu window restarts for "
                  "missing samples, %llu refits; latency from sample arrival to forecast: median "

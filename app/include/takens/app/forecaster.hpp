@@ -121,6 +121,14 @@ std::unique_ptr<Forecaster> make_core(const ForecasterSettings& s, typename Core
 // model (and so the adaptive one's) needs round(3 (context - delays) / 2), so it gets
 // MaxColumns * 3 / 2 + 1.
 template <int MaxChannels, int MaxContext, int MaxColumns, int MaxHorizon>
+struct RobustCapacity {
+  static constexpr int columns = MaxColumns * 3 / 2 + 1;
+  static constexpr int context = MaxContext > columns ? MaxContext : columns;
+  // The core of method prior (its gate is read through GatedAnticipator::trust).
+  using Gated = GatedAnticipator<double, MaxChannels, context, columns, MaxHorizon>;
+};
+
+template <int MaxChannels, int MaxContext, int MaxColumns, int MaxHorizon>
 std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
   if (s.method == StreamMethod::kPaper) {
     using Core = Anticipator<double, MaxChannels, MaxContext, MaxColumns, MaxHorizon>;
@@ -129,10 +137,11 @@ std::unique_ptr<Forecaster> make_forecaster(const ForecasterSettings& s) {
     cfg.runaway_factor = s.runaway_factor;
     return detail::make_core<Core>(s, cfg, "context - delays");
   }
-  constexpr int kRobustColumns = MaxColumns * 3 / 2 + 1;
-  constexpr int kRobustContext = MaxContext > kRobustColumns ? MaxContext : kRobustColumns;
+  using Capacity = RobustCapacity<MaxChannels, MaxContext, MaxColumns, MaxHorizon>;
+  constexpr int kRobustColumns = Capacity::columns;
+  constexpr int kRobustContext = Capacity::context;
   if (s.method == StreamMethod::kPrior) {
-    using Core = GatedAnticipator<double, MaxChannels, kRobustContext, kRobustColumns, MaxHorizon>;
+    using Core = typename Capacity::Gated;
     typename Core::Settings cfg;
     cfg.range_clip = s.range_clip;
     cfg.prior = s.prior;
@@ -193,6 +202,15 @@ inline std::string stream_window_problem(int context, int delays) {
 
 inline std::unique_ptr<Forecaster> make_host_forecaster(const ForecasterSettings& s) {
   return make_forecaster<kHostMaxChannels, kHostMaxContext, kHostMaxColumns, kHostMaxHorizon>(s);
+}
+
+// The gated core inside a host forecaster of method prior, to read its gate; nullptr for any
+// other method.
+using HostGatedCore =
+    RobustCapacity<kHostMaxChannels, kHostMaxContext, kHostMaxColumns, kHostMaxHorizon>::Gated;
+inline const HostGatedCore* host_gate(const Forecaster& f) {
+  const auto* core = dynamic_cast<const CoreForecaster<HostGatedCore>*>(&f);
+  return core != nullptr ? &core->core() : nullptr;
 }
 
 }  // namespace takens::app

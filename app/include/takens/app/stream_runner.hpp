@@ -146,6 +146,9 @@ class StreamRunner {
 
   std::function<void(const OriginForecast&)> on_scored;
 
+  // Streaming method k (in the scorer's order), to read what it exposes (a gate's trust).
+  const Forecaster& method(std::size_t k) const { return *methods_.at(k); }
+
   std::int64_t gaps() const { return gaps_; }  // frames that restarted the stream
   std::int64_t dropped_future() const { return dropped_future_; }  // origins not scored
   std::int64_t failed_fits() const { return failed_fits_; }        // forecasts that held

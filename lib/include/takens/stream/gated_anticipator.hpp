@@ -196,16 +196,20 @@ class GatedAnticipator {
   }
 
   // The weight the gate gives expert e (0 prior, 1 adaptive, 2 hold) at scored horizon k,
-  // averaged over the targets: what the live view shows as "which expert it trusts now".
-  Accum trust(int e, int k) const {
-    if (k < 0 || k >= scored_ || e < 0 || e >= kExperts || targets_ == 0) return Accum(0);
+  // averaged over the targets (or over `count` targets from `first`: one site's three axes):
+  // what the live view shows as "which expert it trusts now".
+  Accum trust(int e, int k) const { return trust(e, k, 0, targets_); }
+  Accum trust(int e, int k, int first, int count) const {
+    if (k < 0 || k >= scored_ || e < 0 || e >= kExperts || first < 0 || count < 1 ||
+        first + count > targets_)
+      return Accum(0);
     Accum total = 0;
-    for (int t = 0; t < targets_; ++t) {
+    for (int t = first; t < first + count; ++t) {
       Accum w[kExperts];
       mix_weights(k, t, w);
       total += w[e];
     }
-    return total / Accum(targets_);
+    return total / Accum(count);
   }
   int scored_horizons() const { return scored_; }
   int scored_horizon(int k) const { return scored_h_[idx(k)]; }

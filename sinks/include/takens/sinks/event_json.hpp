@@ -2,7 +2,10 @@
 // (`data: {JSON}`) and the README ("See it live") describes:
 //   {"type":"forecast","t_s":..,"forecast_t_s":..,"sites":[..],"forecast":{"Site":[ax,ay,az]},
 //    "measured":{"Site":[ax,ay,az]},"score":{"method":..,"model_mse":..,"hold_mse":..,
-//    "scored":n},"latency_us":..,"status":"ok"|"hold"}
+//    "scored":n},"latency_us":..,"status":"ok"|"hold",
+//    "gate":{"horizon_frames":h,"experts":["prior","adaptive","hold"],
+//            "trust":{"Site":{"prior":..,"adaptive":..,"hold":..},...,"all":{..}}}}
+//   ("gate" with method prior only; docs/live.md describes every field)
 //   {"type":"devices","devices":[{"spec":..,"connected":true,"disconnects":n,"reconnects":n}]}
 // Every number is finite or null: a NaN or infinity becomes null, never a token JSON lacks.
 //

@@ -24,9 +24,16 @@ struct ForecastEvent {
   double score_model_mse = 0;
   double score_hold_mse = 0;
   std::uint64_t scored = 0;  // forecasts scored
-  std::string method;        // "robust DMDd" or "DMDd"
+  std::string method;        // "adaptive DMDd", "DMDd (paper)", "prior, gated", ...
   double latency_us = 0;     // sample arrival to forecast
   bool held = false;         // the core held the last frame (no model yet / guard)
+  // The gate of method prior (empty for the other methods): its experts ("prior", "adaptive",
+  // "hold"), and their shares of the forecast gate_horizon frames ahead (each site's mean over
+  // its three axes; they sum to 1): experts.size() per site in site order, then the same over
+  // every site.
+  std::vector<std::string> experts;
+  std::vector<double> trust;
+  int gate_horizon = 0;  // frames
 };
 
 // Whether each device is connected, sent when that changes (and to every new browser).

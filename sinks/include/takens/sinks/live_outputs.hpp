@@ -32,12 +32,17 @@ class LiveOutputs {
   LiveOutputs(const LiveOutputs&) = delete;
   LiveOutputs& operator=(const LiveOutputs&) = delete;
 
+  // The method is gated (method prior): every forecast then carries the experts' shares
+  // (ForecastEvent::experts, trust) of the forecast `horizon_frames` ahead.
+  void set_gate(std::vector<std::string> experts, int horizon_frames);
+
   // One forecast: 3 values per site each in forecast_mps2 (at forecast_t_s) and measured_mps2
   // (the frame at t_s); se_model and se_hold are the sums of squared errors over `scored`
-  // forecasts of every site and axis (the means are computed here).
+  // forecasts of every site and axis (the means are computed here). trust: with a gate,
+  // ForecastEvent::trust's values (experts per site, then over all sites), else ignored.
   void forecast(double t_s, double forecast_t_s, const double* forecast_mps2,
                 const double* measured_mps2, double se_model, double se_hold, std::uint64_t scored,
-                double latency_us, bool held);
+                double latency_us, bool held, const double* trust = nullptr);
 
   const EventServer* server() const { return server_.get(); }
 

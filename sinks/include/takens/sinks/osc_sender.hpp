@@ -2,6 +2,8 @@
 // game engine, a robot loop). Per forecast:
 //   /takens/forecast/<Site> ffff  t ax ay az   (t = forecast_t_s, the time the values are for)
 //   /takens/score           fff   t_s model_mse hold_mse   (once a forecast has been scored)
+//   /takens/trust/<Site>    ffff  t_s prior adaptive hold  (method prior: the gate's shares)
+//   /takens/trust           ffff  t_s prior adaptive hold  (the same over every site)
 // and when a device connects or disconnects:
 //   /takens/device          si    spec connected(1|0)
 // Floats are OSC's float32; a non-finite value is never sent (that message is skipped and
