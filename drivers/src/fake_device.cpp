@@ -128,8 +128,10 @@ void FakeEncoder::row(std::uint64_t device_us, std::span<const std::array<double
     } else {
       std::array<std::uint8_t, 64> m{};
       append(p.bytes, m,
-             xbus::encode_mtdata2_acceleration(counter, static_cast<std::uint32_t>(device_us / 100),
-                                               accel[s], m));
+             xbus::encode_mtdata2_acceleration(
+                 counter, static_cast<std::uint32_t>(device_us / 100), accel[s], m,
+                 s_.xbus_free_acceleration ? xbus::data_id::kFreeAcceleration
+                                           : xbus::data_id::kAcceleration));
     }
   }
 }

@@ -62,13 +62,14 @@ void FrameAssembler::push(std::size_t sensor, const TimedSample& s) {
   }
   // Too late for frames already emitted?
   if (started_ && next_ > 0 && host_time(sensor, p) < frame_time(next_) - tolerance_us_) {
-    ++stats_.samples_late;
+    ++(stale(sensor, p) ? stats_.samples_stale : stats_.samples_late);
     return;
   }
   Queue& q = queues_[sensor];
   if (q.size == kQueueCapacity) {
+    // A backlog's burst before frame 0 overflows the queue: its oldest samples are stale.
+    ++(stale(sensor, q.at(0)) ? stats_.samples_stale : stats_.queue_overflows);
     q.pop_front();
-    ++stats_.queue_overflows;
   }
   q.at(q.size++) = p;
   if (!seen_[sensor] || p.raw_us > newest_[sensor].raw_us) newest_[sensor] = p;
@@ -78,9 +79,23 @@ void FrameAssembler::push(std::size_t sensor, const TimedSample& s) {
 std::optional<Frame> FrameAssembler::pop(std::uint64_t now_us) {
   if (!any_) return std::nullopt;
   if (!started_) {
-    // Let the clock offsets settle, then put frame 0 at the earliest pending sample.
+    // Let the clock offsets settle, drop what is from before the start, then put frame 0 at the
+    // earliest pending sample.
     if (now_us < first_arrival_us_ + settings_.max_latency_us) return std::nullopt;
     bool have = false;
+    for (std::size_t i = 0; i < settings_.sensors; ++i) {
+      Queue& q = queues_[i];
+      std::size_t kept = 0;
+      for (std::size_t j = 0; j < q.size; ++j) {
+        if (stale(i, q.at(j))) {
+          ++stats_.samples_stale;
+          continue;
+        }
+        q.at(kept++) = q.at(j);
+      }
+      q.size = kept;
+      if (seen_[i] && stale(i, newest_[i])) seen_[i] = false;
+    }
     for (std::size_t i = 0; i < settings_.sensors; ++i)
       for (std::size_t j = 0; j < queues_[i].size; ++j) {
         const std::int64_t t = host_time(i, queues_[i].at(j));

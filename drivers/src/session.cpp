@@ -22,7 +22,9 @@ std::uint64_t host_now_us() {
 // --- a device ----------------------------------------------------------------------------
 
 Device::Device(const DeviceSpec& spec, Session& session)
-    : spec_(spec), session_(session), source_(spec.protocol) {}
+    : spec_(spec), session_(session), source_(spec.protocol) {
+  source_.set_rate_hz(session.settings_.rate_hz);
+}
 
 Device::~Device() {
   stop();
@@ -322,6 +324,9 @@ Result<std::unique_ptr<Session>> Session::open(const std::vector<DeviceSpec>& sp
     return bad("--rate: expected a rate in Hz, 0 < rate <= " +
                std::to_string(static_cast<int>(kMaxRateHz)));
   std::unique_ptr<Session> s(new Session(settings));
+  // The session starts now: each port is flushed at its opening, and what a device sends later
+  // from before now (its own backlog) is stale (the assembler drops it, counted).
+  const std::uint64_t start_us = host_now_us();
   for (const auto& spec : specs) {
     s->devices_.push_back(std::make_unique<Device>(spec, *s));
     Device& d = *s->devices_.back();
@@ -336,6 +341,7 @@ Result<std::unique_ptr<Session>> Session::open(const std::vector<DeviceSpec>& sp
   as.rate_hz = settings.rate_hz;
   as.sensors = s->sensors_;
   as.max_latency_us = settings.max_latency_us;
+  as.start_us = start_us;
   s->assembler_.emplace(as);
   return s;
 }
@@ -429,7 +435,7 @@ void Session::run(const std::function<void(const Frame&, std::uint64_t)>& on_fra
   auto pending = [&] {
     const auto& st = assembler_->stats();
     return st.samples_in - st.samples_used - st.samples_unused - st.samples_late -
-           st.queue_overflows - st.bad_sensor;
+           st.queue_overflows - st.samples_stale - st.bad_sensor;
   };
   const std::uint64_t far = host_now_us() + 3600ull * 1000000;
   for (int k = 0; k < 100000 && pending() > 0; ++k)

@@ -253,3 +253,46 @@ TEST(FrameAssembler, SeventeenAndMaxSensorsLineUp) {
   a->push(td::kMaxSensors, sample(0, 0, 0, 0));
   EXPECT_EQ(a->stats().bad_sensor, 1u);
 }
+
+// A device left streaming unread sends its backlog in a burst once the port is read: 4 s of
+// samples from before the session's start arrive within 50 ms of it, then the stream goes on in
+// real time. The backlog is stale: dropped and counted (never frames), frame 0 is at the start,
+// and every sample is accounted for.
+TEST(FrameAssembler, ABacklogFromBeforeTheStartIsStaleNotFrames) {
+  td::AssemblerSettings set;
+  set.rate_hz = 100;
+  set.sensors = 1;
+  const std::uint64_t start = 10'000'000, period = 10'000, latency = 2'000;
+  set.start_us = start;
+  td::FrameAssembler a(set);
+  // Device time d is host time d + latency when fresh; the backlog's 400 samples (device times
+  // start - 4 s .. start) all arrive in the burst.
+  std::uint64_t k = 0, now = start, frames = 0, first_frame_us = 0;
+  auto pop_all = [&] {
+    while (auto f = a.pop(now)) {
+      if (frames++ == 0) first_frame_us = f->time_us;
+      if (f->present[0])
+        EXPECT_GE(f->accel_mps2[0][1], 400.0) << "a backlog sample in frame " << f->index;
+    }
+  };
+  for (; k < 400; ++k) {
+    now = start + 5'000 + k * 100;  // 400 samples in 40 ms
+    a.push(0, sample(0, k, start - 4'000'000 + k * period - latency, now));
+    if (k % 20 == 0) pop_all();
+  }
+  for (; k < 600; ++k) {  // then fresh, in real time
+    now = std::max(now, start + (k - 400) * period + latency);
+    a.push(0, sample(0, k, start + (k - 400) * period, now));
+    pop_all();
+  }
+  const std::uint64_t frames_of_data = frames;
+  now += 1'000'000;
+  pop_all();  // the frames after the data: missing
+  const auto& st = a.stats();
+  EXPECT_EQ(st.samples_stale, 400u);
+  EXPECT_EQ(st.samples_used, 200u);
+  EXPECT_EQ(st.samples_in, st.samples_used + st.samples_unused + st.samples_late +
+                               st.queue_overflows + st.samples_stale);
+  EXPECT_LE(frames_of_data, 201u);
+  EXPECT_NEAR(static_cast<double>(first_frame_us), static_cast<double>(start + latency), 5'000.0);
+}

@@ -759,7 +759,7 @@ TEST(LiveCli, AClosedPipeEndsTheLiveCommandsAtOnce) {
       EXPECT_EQ(summary_count(e, "samples received"),
                 summary_count(e, "written") + summary_count(e, "late") +
                     summary_count(e, "unused") + summary_count(e, "overflowed") +
-                    summary_count(e, "dropped at a closed output"))
+                    summary_count(e, "stale") + summary_count(e, "dropped at a closed output"))
           << e;
     }
     std::printf("[ figures  ] %s | head -3: ended after %.1f s\n",
@@ -1059,4 +1059,63 @@ TEST(LiveCli, APriorForAnotherStreamIsRefusedBeforeAnyDeviceIsOpened) {
     EXPECT_NE(err.find(c.says), std::string::npos) << err;
     EXPECT_EQ(err.find("absent-tty"), std::string::npos) << "the device was opened: " << err;
   }
+}
+
+// A device left streaming unread sends its backlog once the port is read (the fake suit hub, as
+// a device with its own buffer, catches up on the samples it could not send): a recording
+// started then holds only what was sent from its start, and the backlog is counted as stale.
+TEST(LiveCli, ARecordingStartedLateDropsTheDevicesStaleBacklog) {
+  Child fake({"fake-device", "--protocol", "suit", "--loop", m5_log()}, tmp("stale_fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("stale_fake.err"));
+  // Five sites of suit batches fill the unread pseudo-terminal within about 2 s.
+  std::this_thread::sleep_for(4s);
+  const std::string rec = tmp("stale_rec.csv");
+  std::string out;
+  ASSERT_EQ(
+      run({"record", split(lines[0], '\t').at(1), "--seconds", "2", "-q", "-o", rec}, &out, 30s),
+      0);
+  const std::string err = slurp(tmp("run.err"));
+  const auto got = takens::sim::read_log(rec);
+  // 2 s at 100 Hz from the start (plus the frames the last samples complete).
+  EXPECT_LE(got.samples(), 215) << err;
+  EXPECT_GE(got.samples(), 150) << err;
+  EXPECT_GT(summary_count(err, "stale"), 0) << err;
+  EXPECT_EQ(summary_count(err, "samples received"),
+            summary_count(err, "written") + summary_count(err, "late") +
+                summary_count(err, "unused") + summary_count(err, "overflowed") +
+                summary_count(err, "stale") + summary_count(err, "dropped at a closed output"))
+      << err;
+  std::printf("[ figures  ] recording started after 4 s unread: %d rows in 2 s, %lld stale\n",
+              got.samples(), summary_count(err, "stale"));
+}
+
+// An MTi that sends FreeAcceleration only (gravity removed, earth frame) is refused within a few
+// frames of its first data, not after a second of it: exit 1, the reason on stderr, and no log
+// (never one labelled `frame: sensor`). The fake MTi sends 0.5 s of data and then nothing more:
+// a refusal that waited for a second of data would come only at the recording's end (20 s).
+TEST(LiveCli, AnMtiSendingOnlyFreeAccelerationIsRefusedWithinAFewFrames) {
+  Child fake({"fake-device", "--protocol", "xbus", "--sites", "Root", "--free-acceleration",
+              "--delay", "1.5", "--seconds", "0.5", "--linger", "30", m5_log()},
+             tmp("free_fake.err"));
+  const auto lines = fake.lines(1, 10s);
+  ASSERT_EQ(lines.size(), 1u) << slurp(tmp("free_fake.err"));
+  const std::string rec = tmp("free_rec.csv");
+  Child record({"record", split(lines[0], '\t').at(1), "--seconds", "20", "-o", rec},
+               tmp("free_rec.err"), tmp("free_rec.out"));
+  const auto t0 = std::chrono::steady_clock::now();
+  EXPECT_EQ(record.wait(12s), 1) << slurp(tmp("free_rec.err"));
+  const double secs = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  const std::string err = slurp(tmp("free_rec.err"));
+  EXPECT_NE(err.find("sends FreeAcceleration (0x4030: earth frame, gravity removed) and no "
+                     "Acceleration"),
+            std::string::npos)
+      << err;
+  EXPECT_NE(err.find("no log written"), std::string::npos) << err;
+  EXPECT_FALSE(fs::exists(rec)) << slurp(rec);
+  EXPECT_LT(secs, 10.0) << "refused only at the recording's end";
+  std::printf(
+      "[ figures  ] FreeAcceleration only: refused after %.1f s (1.5 s of it the fake's "
+      "delay)\n",
+      secs);
 }

@@ -46,6 +46,7 @@ struct FakeArgs {
   double delay = 0;
   std::string hub_serial = "FAKE0001";
   std::string device_id = "03F00001";
+  bool free_acceleration = false;
 };
 
 // The directory where running fake devices announce themselves to `takens devices`.
@@ -85,6 +86,9 @@ void add_fake_device_command(CLI::App& app) {
         return hex ? std::string() : "expected 1 to 8 hex digits";
       })
       ->capture_default_str();
+  cmd->add_flag("--free-acceleration", a->free_acceleration,
+                "xbus: send FreeAcceleration (0x4030) in place of Acceleration, as an MTi "
+                "configured for it does (a recorder must refuse it)");
   cmd->add_option("--seconds", a->seconds,
                   "stop after this long (0: at the log's end, or never "
                   "with --loop)")
@@ -98,6 +102,8 @@ void add_fake_device_command(CLI::App& app) {
       ->capture_default_str();
   cmd->callback([a] {
     install_stop_signals();
+    if (a->free_acceleration && a->protocol != "xbus")
+      throw UsageError("--free-acceleration is an Xbus output (--protocol xbus)");
     auto reader = std::make_unique<sim::LogReader>(a->log);
     const sim::LogHeader header = reader->header();
     std::vector<std::size_t> chosen;
@@ -122,6 +128,7 @@ void add_fake_device_command(CLI::App& app) {
     fs_.hub_serial = a->hub_serial;
     fs_.xbus_device_id = static_cast<std::uint32_t>(std::stoul(a->device_id, nullptr, 16));
     fs_.sample_period_us = static_cast<std::uint32_t>(period_us);
+    fs_.xbus_free_acceleration = a->free_acceleration;
     auto dev = td::FakeDevice::open(fs_, a->link);
     if (!dev) throw sim::Failure(dev.error().message);
     td::FakeDevice& fake = *dev;

@@ -171,13 +171,15 @@ void add_record_command(CLI::App& app) {
     const double secs = static_cast<double>(drivers::host_now_us() - start) * 1e-6;
     const auto& st = session->assembler_stats();
     const drivers::DecodeDrops drops = session->decode_drops();
-    // received = written + late + unused + overflowed + dropped at a closed output, exactly (the
+    // received = written + late + unused + overflowed + stale + dropped at a closed output,
+    // exactly (the
     // assembler drains every sample it was given before run() returns).
     std::fprintf(
         stderr,
         "%stakens: wrote %s: %llu rows of %zu sites in %.1f s (%.1f rows/s), %llu samples "
         "received, %llu written, %llu missing samples (empty cells), %llu late, %llu unused, "
-        "%llu overflowed, %llu dropped at a closed output, %llu checksum errors, %llu samples "
+        "%llu overflowed, %llu stale (a device's backlog from before the start), %llu "
+        "dropped at a closed output, %llu checksum errors, %llu samples "
         "lost by the devices, %llu disconnects, %llu reconnects, %llu reopenings refused "
         "(another device); dropped in decoding: %llu Xbus items of a wrong size, %llu not "
         "finite, %llu Xbus messages cut off, %llu WitMotion packets of an unknown type, %llu HID "
@@ -189,6 +191,7 @@ void add_record_command(CLI::App& app) {
         static_cast<unsigned long long>(st.samples_late),
         static_cast<unsigned long long>(st.samples_unused),
         static_cast<unsigned long long>(st.queue_overflows),
+        static_cast<unsigned long long>(st.samples_stale),
         static_cast<unsigned long long>(unwritten),
         static_cast<unsigned long long>(session->checksum_errors()),
         static_cast<unsigned long long>(session->sequence_gaps()),

@@ -404,7 +404,7 @@ AccelerationPicker::Pick AccelerationPicker::pick(const MtData2& m) {
   bool refuse = without_ >= kRefuseAfterMessages;
   if (m.sample_time_fine) {  // device time, when there is one (unsigned: the clock's wrap)
     if (!first_without_ticks_) first_without_ticks_ = *m.sample_time_fine;
-    refuse = *m.sample_time_fine - *first_without_ticks_ >= kRefuseAfterTicks;
+    refuse = *m.sample_time_fine - *first_without_ticks_ >= refuse_after_ticks_;
   }
   last_without_ = out.quantity;
   if (!refuse) return out;
@@ -422,6 +422,14 @@ const char* AccelerationPicker::refusal_message(AccelQuantity q) {
              : "the device sends AccelerationHR (0x4040) and no Acceleration (0x4020): configure "
                "Acceleration output at the recording rate (takens record --configure does; or MT "
                "Manager, Device Settings, Output Configuration, Inertial Data, Acceleration)";
+}
+
+void AccelerationPicker::set_rate_hz(double rate_hz) {
+  if (!(rate_hz > 0)) return;
+  const double ticks = std::ceil(kRefuseAfterPeriods * 10000.0 / rate_hz);
+  refuse_after_ticks_ = ticks >= kRefuseAfterTicks
+                            ? kRefuseAfterTicks
+                            : static_cast<std::uint32_t>(ticks < 1 ? 1 : ticks);
 }
 
 const char* AccelerationPicker::refusal_at_end() const {
@@ -497,7 +505,7 @@ std::size_t encode_device_id(const DeviceId& id, std::span<std::uint8_t> out) {
 std::size_t encode_mtdata2_acceleration(std::uint16_t packet_counter,
                                         std::uint32_t sample_time_fine,
                                         const std::array<double, 3>& accel_mps2,
-                                        std::span<std::uint8_t> out) {
+                                        std::span<std::uint8_t> out, std::uint16_t accel_id) {
   std::array<std::uint8_t, 5 + 7 + 15> d{};
   std::size_t i = 0;
   auto put16 = [&](std::uint16_t v) {
@@ -514,7 +522,7 @@ std::size_t encode_mtdata2_acceleration(std::uint16_t packet_counter,
   put16(data_id::kSampleTimeFine);
   d[i++] = 4;
   put32(sample_time_fine);
-  put16(data_id::kAcceleration);
+  put16(accel_id);
   d[i++] = 12;
   for (double a : accel_mps2) put32(std::bit_cast<std::uint32_t>(static_cast<float>(a)));
   return encode_message(static_cast<std::uint8_t>(Mid::kMtData2), d, out);

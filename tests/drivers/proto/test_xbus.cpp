@@ -978,6 +978,46 @@ TEST(XbusAccelerationPicker, FreeAccelerationOnlyIsRefusedNeverRecorded) {
   EXPECT_EQ(picker.skipped_free(), 0u);
 }
 
+// With the recording's rate known, a device without Acceleration is refused within
+// kRefuseAfterPeriods frames (at 100 Hz: 500 ticks, the 6th message of 100 Hz free output),
+// while Acceleration at the recording's rate beside 1 kHz AccelerationHR (at 100 Hz and at 10 Hz)
+// is never refused.
+TEST(XbusAccelerationPicker, KnowingTheRateRefusesWithinAFewFrames) {
+  using A = xb::AccelerationPicker::Action;
+  xb::AccelerationPicker picker;
+  picker.set_rate_hz(100);
+  int skipped = 0;
+  xb::AccelerationPicker::Pick p;
+  for (std::uint32_t k = 0; k < 200 && p.action != A::kRefuse; ++k) {
+    std::vector<std::uint8_t> d;
+    put_item(d, xb::data_id::kSampleTimeFine, be32(1000 + 100 * k));
+    put_item(d, xb::data_id::kFreeAcceleration, f32x3(0.1f, 0.2f, 0.3f));
+    xb::MtData2 m;
+    ASSERT_TRUE(xb::decode_mtdata2(d, m).ok());
+    p = picker.pick(m);
+    if (p.action != A::kRefuse) ++skipped;
+  }
+  EXPECT_EQ(p.action, A::kRefuse);
+  EXPECT_EQ(skipped, 5);
+  picker.reset();  // a new connection: the window stays the recording's
+  EXPECT_EQ(picker.pick(xb::MtData2{}).action, A::kSkip);
+  for (const double rate : {100.0, 10.0}) {
+    xb::AccelerationPicker hr;
+    hr.set_rate_hz(rate);
+    const auto every = static_cast<std::uint32_t>(1000 / rate);  // HR-only messages between
+    for (std::uint32_t k = 0; k < 5000; ++k) {
+      std::vector<std::uint8_t> d;
+      put_item(d, xb::data_id::kSampleTimeFine, be32(10 * k + 5));
+      put_item(d, xb::data_id::kAccelerationHr, f32x3(1, 2, 3));
+      if (k % every == every - 1) put_item(d, xb::data_id::kAcceleration, f32x3(4, 5, 6));
+      xb::MtData2 m;
+      ASSERT_TRUE(xb::decode_mtdata2(d, m).ok());
+      ASSERT_NE(hr.pick(m).action, A::kRefuse) << rate << " Hz, message " << k;
+    }
+    EXPECT_EQ(hr.recorded(), 5000u / every);
+  }
+}
+
 TEST(XbusAccelerationPicker, HighRateBesideAccelerationRecordsOnlyAcceleration) {
   // 1 kHz AccelerationHR with Acceleration in every 10th message (as an MTi interleaves them):
   // only the Acceleration samples are recorded, the HR-only ones skipped and counted, no refusal.

@@ -40,6 +40,9 @@ struct FakeDeviceSettings {
   std::uint32_t sample_period_us = 10000;     // suit: the batches' sample period
   std::string hub_serial = "FAKE0001";        // suit: the Identity's serial
   std::uint32_t xbus_device_id = 0x03F00001;  // Xbus: port p answers ReqDID with this + p
+  // Xbus: FreeAcceleration (0x4030) in place of Acceleration, as an MTi configured for it sends
+  // (whatever a SetOutputConfiguration asks): a device a recorder must refuse.
+  bool xbus_free_acceleration = false;
 };
 
 // The pure half: rows in, each port's bytes out. Its errors (too many sites, a batch beyond the

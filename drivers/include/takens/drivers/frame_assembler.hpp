@@ -8,7 +8,10 @@
 // is emitted once every sensor has delivered past it, or when it is `max_latency_us` old.
 // Device times are mapped onto the host clock when a frame is built (with the offset estimate of
 // that moment), and the first frame waits `max_latency_us` after the first sample, so the offset
-// estimate has settled before frame times are fixed.
+// estimate has settled before frame times are fixed. A sample whose time on the host clock is
+// before the session's start (`start_us`: a device's own backlog, sent late in a burst once the
+// port is read, as a device left streaming unread does) is stale: dropped and counted, and frame 0
+// is never before the start.
 //
 // Cost: fixed capacity (kMaxSensors sensors, kQueueCapacity pending samples each: its size is
 // in drivers/README.md, Sizes; allocate it once rather than on a small stack), no allocation;
@@ -31,6 +34,7 @@ struct AssemblerSettings {
   std::uint32_t tolerance_us = 0;         // 0: half the frame period
   std::uint32_t max_latency_us = 100000;  // emit a frame at most this long after its time
   double max_drift_ppm = 1000.0;          // how fast a device clock may drift against the host's
+  std::uint64_t start_us = 0;             // host clock: the session's start (0: none)
 };
 
 struct TimedSample {
@@ -57,6 +61,7 @@ struct AssemblerStats {
   std::uint64_t samples_unused = 0;   // not nearest to any frame (faster sensor, duplicates)
   std::uint64_t samples_late = 0;     // arrived after their frame was emitted
   std::uint64_t queue_overflows = 0;  // oldest pending sample dropped: pop() not called enough
+  std::uint64_t samples_stale = 0;    // from before start_us (a backlog), dropped
   std::uint64_t frames_out = 0;
   std::uint64_t missing = 0;     // sensor slots marked missing, over all frames
   std::uint64_t bad_sensor = 0;  // push() with an index >= sensors
@@ -98,6 +103,10 @@ class FrameAssembler {
     std::uint64_t last_device_us = 0;
   };
   std::int64_t frame_time(std::uint64_t k) const;
+  bool stale(std::size_t sensor, const Pending& p) const {
+    return settings_.start_us > 0 &&
+           host_time(sensor, p) < static_cast<std::int64_t>(settings_.start_us) - tolerance_us_;
+  }
   std::int64_t host_time(std::size_t sensor, const Pending& p) const {
     return p.device ? p.raw_us + clocks_[sensor].offset_us : p.raw_us;
   }

@@ -53,6 +53,9 @@ class SampleSource {
   // A new connection: partial messages of the old one are not continued (the counters carry on;
   // a suit hub keeps the sensors its first batch named).
   void renew();
+  // The recording's frame rate: an Xbus device that sends no Acceleration is refused within a
+  // few frames of it (xbus::AccelerationPicker::set_rate_hz).
+  void set_rate_hz(double rate_hz) { xb_pick_.set_rate_hz(rate_hz); }
   void feed(std::span<const std::uint8_t> bytes, std::uint64_t arrival_us,
             std::vector<SourceSample>& out);
 

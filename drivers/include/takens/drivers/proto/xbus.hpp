@@ -245,16 +245,25 @@ class AccelerationPicker {
   };
   // Messages with acceleration but no Acceleration, spanning this much SampleTimeFine (this
   // many messages when they carry no time) with no Acceleration since reset(), refuse the
-  // device: one second, so Acceleration at 1 Hz or more beside faster HR or free output passes.
+  // device: one second when the recording's rate is not known, so Acceleration at 1 Hz or more
+  // beside faster HR or free output passes; kRefuseAfterPeriods frame periods of the recording
+  // when it is (set_rate_hz): a recording needs Acceleration at its own rate, and a device that
+  // sends none is refused within a few frames, not after a second of data.
   static constexpr std::uint32_t kRefuseAfterTicks = 10000;
   static constexpr std::uint32_t kRefuseAfterMessages = 100;
+  static constexpr std::uint32_t kRefuseAfterPeriods = 5;
+  void set_rate_hz(double rate_hz);
 
   Pick pick(const MtData2& m);
   // When the stream ends before the refusal's span: the refusal's message if every message with
   // acceleration held none of it as Acceleration (a short stream of FreeAcceleration is refused
   // too, not recorded as nothing); nullptr otherwise.
   const char* refusal_at_end() const;
-  void reset() { *this = AccelerationPicker{}; }
+  void reset() {
+    const std::uint32_t window = refuse_after_ticks_;
+    *this = AccelerationPicker{};
+    refuse_after_ticks_ = window;
+  }
   std::uint64_t recorded() const { return recorded_; }
   std::uint64_t skipped_free() const { return skipped_free_; }  // FreeAcceleration only
   std::uint64_t skipped_hr() const { return skipped_hr_; }      // AccelerationHR only
@@ -262,6 +271,7 @@ class AccelerationPicker {
 
  private:
   static const char* refusal_message(AccelQuantity q);
+  std::uint32_t refuse_after_ticks_ = kRefuseAfterTicks;
   bool seen_acceleration_ = false;
   std::uint32_t without_ = 0;  // messages with acceleration, none of it Acceleration
   AccelQuantity last_without_ = AccelQuantity::kNone;  // what the last of them held
@@ -306,11 +316,13 @@ struct OutputSetting {
   std::uint16_t rate_hz = 0;  // 0xFFFF: every sample (counters, status)
 };
 // An MTData2 message as an MTi sends it in measurement mode: PacketCounter, SampleTimeFine
-// (10 kHz ticks) and Acceleration (float32, ENU): 32 bytes on the wire; 0 when out is too small.
+// (10 kHz ticks) and Acceleration (float32, ENU; or another 3-float item given as `accel_id`,
+// e.g. data_id::kFreeAcceleration): 32 bytes on the wire; 0 when out is too small.
 std::size_t encode_mtdata2_acceleration(std::uint16_t packet_counter,
                                         std::uint32_t sample_time_fine,
                                         const std::array<double, 3>& accel_mps2,
-                                        std::span<std::uint8_t> out);
+                                        std::span<std::uint8_t> out,
+                                        std::uint16_t accel_id = data_id::kAcceleration);
 
 // SetOutputConfiguration (0xC0) with (data id, rate) pairs; 0 when out is too small.
 std::size_t set_output_configuration(std::span<const OutputSetting> settings,
