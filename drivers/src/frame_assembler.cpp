@@ -81,7 +81,10 @@ std::optional<Frame> FrameAssembler::pop(std::uint64_t now_us) {
   if (!started_) {
     // Let the clock offsets settle, drop what is from before the start, then put frame 0 at the
     // earliest pending sample.
-    if (now_us < first_arrival_us_ + settings_.max_latency_us) return std::nullopt;
+    // (At most half the queue's span: a longer wait would overflow the queues before frame 0.)
+    const std::uint64_t settle_us =
+        std::min<std::uint64_t>(settings_.max_latency_us, kQueueCapacity / 2 * period_us_);
+    if (now_us < first_arrival_us_ + settle_us) return std::nullopt;
     bool have = false;
     for (std::size_t i = 0; i < settings_.sensors; ++i) {
       Queue& q = queues_[i];

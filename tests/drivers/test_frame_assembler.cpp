@@ -296,3 +296,21 @@ TEST(FrameAssembler, ABacklogFromBeforeTheStartIsStaleNotFrames) {
   EXPECT_LE(frames_of_data, 201u);
   EXPECT_NEAR(static_cast<double>(first_frame_us), static_cast<double>(start + latency), 5'000.0);
 }
+
+// A latency bound longer than the queue's span (2 s at 100 Hz; 128 samples are 1.28 s) does not
+// make frame 0 wait until the queue overflows.
+TEST(FrameAssembler, ALongLatencyBoundOverflowsNothingBeforeFrameZero) {
+  td::AssemblerSettings set;
+  set.rate_hz = 100;
+  set.sensors = 1;
+  set.max_latency_us = 2'000'000;
+  td::FrameAssembler a(set);
+  std::uint64_t now = 0, frames = 0;
+  for (std::uint64_t k = 0; k < 300; ++k) {
+    now = 1'000'000 + k * 10'000 + 2'000;
+    a.push(0, sample(0, k, k * 10'000, now));
+    while (auto f = a.pop(now)) frames += f->present[0] ? 1 : 0;
+  }
+  EXPECT_EQ(a.stats().queue_overflows, 0u);
+  EXPECT_GE(frames, 290u);
+}

@@ -128,13 +128,58 @@ class Child {
   }
   bool started() const { return pid_ > 0; }
 
+  // Reads what stdout has for at most `ms` into everything(): a child writing into a pipe nobody
+  // drains would block.
+  void pump(std::chrono::milliseconds ms) {
+    if (out_ < 0) return;
+    pollfd p{out_, POLLIN, 0};
+    if (poll(&p, 1, static_cast<int>(ms.count())) <= 0) return;
+    char b[8192];
+    const ssize_t r = read(out_, b, sizeof b);
+    if (r <= 0) {
+      close(out_);
+      out_ = -1;
+      return;
+    }
+    all_.append(b, static_cast<std::size_t>(r));
+  }
+  // Everything pump() read from stdout; the lines in it.
+  const std::string& everything() const { return all_; }
+  std::size_t lines_read() const {
+    return static_cast<std::size_t>(std::count(all_.begin(), all_.end(), '\n'));
+  }
+  // Pumps stdout until `done()` is true (true) or `timeout` passes (false).
+  template <typename Done>
+  bool until(const Done& done, std::chrono::milliseconds timeout) {
+    const auto deadline = std::chrono::steady_clock::now() + timeout;
+    while (!done()) {
+      if (std::chrono::steady_clock::now() > deadline) return false;
+      if (out_ >= 0)
+        pump(20ms);
+      else
+        std::this_thread::sleep_for(20ms);
+    }
+    return true;
+  }
+  // Pumps stdout to its end (the child closed it), at most `timeout`.
+  void drain(std::chrono::milliseconds timeout) {
+    until([&] { return out_ < 0; }, timeout);
+  }
+
  private:
   pid_t pid_ = -1;
   int out_ = -1;
   bool exited_ = false;
   int status_ = -1;
-  std::string buf_;
+  std::string buf_, all_;
 };
+
+// How often `what` occurs in `text`.
+std::size_t occurrences(const std::string& text, const std::string& what) {
+  std::size_t n = 0;
+  for (auto p = text.find(what); p != std::string::npos; p = text.find(what, p + 1)) ++n;
+  return n;
+}
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path);
@@ -584,75 +629,122 @@ TEST(LiveCli, FakeDeviceLinkReplacesOnlyItsOwnStaleLinks) {
   EXPECT_EQ(leftovers(stale), 0);
 }
 
+// Stretches of a recording of a looping source: `ms` (match()) split where the log skips rows
+// (an outage: empty rows between) and checked within each: the log row and the source row
+// (modulo the log) advance together. Returns the stretches as [first, last] indices into ms.
+struct Stretches {
+  std::vector<std::pair<std::size_t, std::size_t>> at;
+  int slipped = 0;  // a log row holding another source row than the one after the previous
+};
+Stretches stretches(const std::vector<Match>& ms, int source_rows) {
+  Stretches st;
+  for (std::size_t i = 0; i < ms.size(); ++i) {
+    if (i == 0 || ms[i].row - ms[i - 1].row >= 2) {
+      st.at.push_back({i, i});
+      continue;
+    }
+    st.at.back().second = i;
+    const int ds = ((ms[i].source - ms[i - 1].source) % source_rows + source_rows) % source_rows;
+    if (ds != 1) {
+      ++st.slipped;
+      ADD_FAILURE() << "log row " << ms[i].row << " holds source row " << ms[i].source
+                    << ", log row " << ms[i - 1].row << " held " << ms[i - 1].source;
+    }
+  }
+  return st;
+}
+
+// Five WitMotion sensors killed at once and restarted at their links mid-recording: every
+// sample received is in the log, each device is reported gone and back, and within each stretch
+// of connection the log follows the source row for row. Driven by events, not by sleeps: the
+// rows the recorder writes to a pipe, its device events on stderr. The frames wait up to 2 s
+// for a late sensor, so that a stall of a loaded machine makes no sample late. CTest runs this
+// test alone (tests/drivers/CMakeLists.txt): the pty numbers freed by the kill must not go to
+// another test's fake device.
 TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
   const std::string link = tmp("imu");
-  const std::string rec = tmp("kill_rec.csv");
-  auto fake = std::make_unique<Child>(
-      std::vector<std::string>{"fake-device", "--protocol", "witmotion", "--loop", "--link", link,
-                               "--delay", "1", m5_log()},
-      tmp("fake_a.err"));
+  auto start_fake = [&](int i) {
+    return std::make_unique<Child>(
+        std::vector<std::string>{"fake-device", "--protocol", "witmotion", "--loop", "--link", link,
+                                 "--delay", "1", m5_log()},
+        tmp("kill_fake" + std::to_string(i) + ".err"));
+  };
+  auto fake = start_fake(0);
   const auto lines = fake->lines(5, 10s);
-  ASSERT_EQ(lines.size(), 5u) << slurp(tmp("fake_a.err"));
-  std::vector<std::string> args = {"record"};
-  for (const auto& l : lines) args.push_back(split(l, '\t').at(1));
-  EXPECT_EQ(args[1], "witmotion:" + link + "-RightHand@115200=RightHand");
-  // 7 s: room for one more back-off step (2.5 s + 1.6 or 3.2 s to the reconnection). CTest runs
-  // this test alone (tests/drivers/CMakeLists.txt): the pty numbers freed by the kill must not go
-  // to another test's fake device.
-  for (const char* a : {"--seconds", "7", "-o"}) args.push_back(a);
-  args.push_back(rec);
-  Child record(args, tmp("kill_rec.err"), tmp("kill_rec.out"));
-  std::this_thread::sleep_for(2500ms);  // 1.5 s of samples
+  ASSERT_EQ(lines.size(), 5u) << slurp(tmp("kill_fake0.err"));
+  std::vector<std::string> args = {"record"}, specs;
+  for (const auto& l : lines) specs.push_back(split(l, '\t').at(1));
+  EXPECT_EQ(specs[0], "witmotion:" + link + "-RightHand@115200=RightHand");
+  args.insert(args.end(), specs.begin(), specs.end());
+  for (const char* a : {"--max-latency", "2", "-o", "-"}) args.push_back(a);
+  const std::string err_file = tmp("kill_rec.err");
+  Child record(args, err_file);
+  const std::size_t header = 10;  // the log's header lines
+  ASSERT_TRUE(record.until([&] { return record.lines_read() >= header + 150; }, 30s))
+      << slurp(err_file);
   fake->signal(SIGKILL);
   fake->wait(5s);
-  std::this_thread::sleep_for(1000ms);  // the device is away for a second
-  // Once through (no --loop): a wrap of the log would be a third run of source rows.
-  fake = std::make_unique<Child>(
-      std::vector<std::string>{"fake-device", "--protocol", "witmotion", "--link", link, m5_log()},
-      tmp("fake_b.err"));
-  ASSERT_EQ(fake->lines(5, 10s).size(), 5u) << slurp(tmp("fake_b.err"));
-  ASSERT_EQ(record.wait(20s), 0) << slurp(tmp("kill_rec.err"));
+  auto every = [&](const std::string& event) {
+    const std::string err = slurp(err_file);
+    for (const auto& spec : specs)
+      if (err.find(spec + ": " + event) == std::string::npos) return false;
+    return true;
+  };
+  ASSERT_TRUE(record.until([&] { return every("disconnected"); }, 20s)) << slurp(err_file);
+  fake = start_fake(1);
+  ASSERT_EQ(fake->lines(5, 10s).size(), 5u) << slurp(tmp("kill_fake1.err"));
+  ASSERT_TRUE(record.until([&] { return every("reconnected, resuming"); }, 30s)) << slurp(err_file);
+  const std::size_t at_reconnection = record.lines_read();
+  ASSERT_TRUE(record.until([&] { return record.lines_read() >= at_reconnection + 150; }, 30s))
+      << slurp(err_file);
+  record.signal(SIGINT);
+  record.drain(10s);
+  ASSERT_EQ(record.wait(10s), 0) << slurp(err_file);
   fake->signal(SIGTERM);
   fake->wait(5s);
-  const std::string err = slurp(tmp("kill_rec.err"));
-  EXPECT_NE(err.find("disconnected"), std::string::npos) << err;
-  EXPECT_NE(err.find("reconnected, resuming"), std::string::npos) << err;
+  const std::string err = slurp(err_file);
+  const std::string rec = tmp("kill_rec.csv");
+  std::ofstream(rec) << record.everything();
   const auto src = takens::sim::read_log(m5_log());
   const auto got = takens::sim::read_log(rec);
   EXPECT_FALSE(got.truncated);
+  ASSERT_EQ(got.header.sites, src.header.sites);
   const auto ms = match(src, got);
-  const auto r = runs(ms);
-  // Before the kill: the log from its first row, every sample; the outage: empty rows; after the
-  // restart: the log again (the restarted device starts over), every sample.
-  ASSERT_EQ(r.size(), 2u) << err;
-  EXPECT_EQ(r[0].first, 0);
-  EXPECT_GE(r[0].second, 100);  // ~150 rows were sent before the kill
-  EXPECT_GE(r[1].second - r[1].first, 100);
-  int empty_between = 0;
-  for (std::size_t i = 1; i < ms.size(); ++i)
-    if (ms[i].source != ms[i - 1].source + 1) empty_between = ms[i].row - ms[i - 1].row - 1;
-  EXPECT_GE(empty_between, 50) << "the outage (about a second) should be empty rows";
+  // Before the kill and after the restart, each stretch follows the source; the outage between
+  // is empty rows. (The restarted devices start the log over, at a row no test can foresee.)
+  const Stretches st = stretches(ms, src.samples());
+  ASSERT_EQ(st.at.size(), 2u) << err;
+  EXPECT_EQ(st.slipped, 0) << err;
+  for (const auto& [first, last] : st.at) EXPECT_GE(last - first, 100u) << err;
+  const int empty_between = ms[st.at[1].first].row - ms[st.at[0].second].row - 1;
+  EXPECT_GE(empty_between, 1) << "the outage is no empty row";
   double worst = 0;
   for (const auto& m : ms) worst = std::max(worst, m.error);
   EXPECT_LE(worst, kInt16Step / 2 + 1e-9);
+  // Per device: its samples on both sides of the outage.
+  for (int s = 0; s < got.sites(); ++s)
+    for (const auto& [first, last] : st.at) {
+      int present = 0;
+      for (std::size_t i = first; i <= last; ++i) present += got.present(s, ms[i].row) ? 1 : 0;
+      EXPECT_GE(present, 100) << got.header.sites[static_cast<std::size_t>(s)];
+    }
   // Every sample received is in the log.
   EXPECT_EQ(summary_count(err, "samples received"), summary_count(err, "written")) << err;
-  // Each of the five devices came back at least once (a device can be seen to drop twice while
-  // the fake restarts: the count of reconnects depends on timing, what was received does not).
   EXPECT_GE(summary_count(err, "reconnects"), 5) << err;
-  std::printf("[ figures  ] kill/restart: %d rows before, %d empty rows, %d rows after\n",
-              r[0].second - r[0].first + 1, empty_between, r[1].second - r[1].first + 1);
+  std::printf("[ figures  ] kill/restart: %zu rows before, %d empty rows, %zu rows after\n",
+              st.at[0].second - st.at[0].first + 1, empty_between,
+              st.at[1].second - st.at[1].first + 1);
 }
 
 // Issue 13.8: a suit hub killed and restarted three times on the same --link in one recording.
 // Before the fix the re-based clock sat up to a period early, the assembler's offset crept up,
 // and the samples slipped a frame (an empty row mid-stream; late or unused samples). Now within
 // every stretch of connection the log rows follow the source rows one for one, and the
-// summary's counts add up: received = written + late, nothing unused. (Late samples are ones a
-// stall of the loaded test machine held past their frame's latency bound: 0 on a quiet one.)
+// summary's counts add up: received = written, nothing late or unused. Driven by events (the
+// rows on the recorder's stdout, its device events on stderr), the frames waiting up to 2 s
+// for a late sensor: a stall of a loaded machine changes nothing.
 TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
   const std::string link = tmp("hub");
-  const std::string rec = tmp("outage_rec.csv");
   auto start_fake = [&](int i) {
     return std::make_unique<Child>(std::vector<std::string>{"fake-device", "--protocol", "suit",
                                                             "--loop", "--link", link, m5_log()},
@@ -661,56 +753,56 @@ TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
   auto fake = start_fake(0);
   const auto lines = fake->lines(1, 10s);
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("outage_fake0.err"));
-  Child record({"record", split(lines[0], '\t').at(1), "--seconds", "13", "-o", rec},
-               tmp("outage_rec.err"), tmp("outage_rec.out"));
-  for (int i = 1; i <= 3; ++i) {
-    std::this_thread::sleep_for(2500ms);
+  const std::string spec = split(lines[0], '\t').at(1);
+  const std::string err_file = tmp("outage_rec.err");
+  Child record({"record", spec, "--max-latency", "2", "-o", "-"}, err_file);
+  for (std::size_t i = 1; i <= 3; ++i) {
+    const std::size_t before = record.lines_read();
+    ASSERT_TRUE(record.until([&] { return record.lines_read() >= before + 100; }, 30s))
+        << slurp(err_file);
     fake->signal(SIGKILL);
     fake->wait(5s);
-    std::this_thread::sleep_for(700ms);
-    fake = start_fake(i);
+    ASSERT_TRUE(record.until(
+        [&] { return occurrences(slurp(err_file), spec + ": disconnected") >= i; }, 20s))
+        << slurp(err_file);
+    fake = start_fake(static_cast<int>(i));
     ASSERT_EQ(fake->lines(1, 10s).size(), 1u)
         << slurp(tmp("outage_fake" + std::to_string(i) + ".err"));
+    ASSERT_TRUE(record.until(
+        [&] { return occurrences(slurp(err_file), spec + ": reconnected, resuming") >= i; }, 30s))
+        << slurp(err_file);
   }
-  ASSERT_EQ(record.wait(30s), 0) << slurp(tmp("outage_rec.err"));
+  const std::size_t before = record.lines_read();
+  ASSERT_TRUE(record.until([&] { return record.lines_read() >= before + 100; }, 30s))
+      << slurp(err_file);
+  record.signal(SIGINT);
+  record.drain(10s);
+  ASSERT_EQ(record.wait(10s), 0) << slurp(err_file);
   fake->signal(SIGTERM);
   fake->wait(5s);
-  const std::string err = slurp(tmp("outage_rec.err"));
+  const std::string err = slurp(err_file);
   EXPECT_GE(summary_count(err, "reconnects"), 3) << err;
+  const std::string rec = tmp("outage_rec.csv");
+  std::ofstream(rec) << record.everything();
   const auto src = takens::sim::read_log(m5_log());
   const auto got = takens::sim::read_log(rec);
   const auto ms = match(src, got);
-  // Within a stretch of connection the log row and the source row advance together (the looping
-  // source wraps from its last row to its first); a jump of 50 rows or more is an outage. A
-  // frame lost to a stall of the loaded machine (its samples counted late) skips a source row and
-  // a log row alike; a slip advances one without the other.
-  int stretches = 1, partial = 0, slipped = 0;
-  for (std::size_t i = 0; i < ms.size(); ++i) {
-    partial += ms[i].partial ? 1 : 0;
-    EXPECT_LE(ms[i].error, kInt16Step / 2 + 1e-9);
-    if (i == 0) continue;
-    const int dr = ms[i].row - ms[i - 1].row;
-    const int ds =
-        ((ms[i].source - ms[i - 1].source) % src.samples() + src.samples()) % src.samples();
-    if (dr >= 50) {
-      ++stretches;
-    } else if (ds != dr) {
-      ++slipped;
-      ADD_FAILURE() << "log row " << ms[i].row << " holds source row " << ms[i].source
-                    << ", log row " << ms[i - 1].row << " held " << ms[i - 1].source;
-    }
+  int partial = 0;
+  for (const auto& m : ms) {
+    partial += m.partial ? 1 : 0;
+    EXPECT_LE(m.error, kInt16Step / 2 + 1e-9);
   }
-  EXPECT_EQ(stretches, 4) << err;
-  EXPECT_EQ(slipped, 0) << err;
+  // Within a stretch of connection the log row and the source row (modulo the looping log)
+  // advance together; an outage is empty rows.
+  const Stretches st = stretches(ms, src.samples());
+  EXPECT_EQ(st.at.size(), 4u) << err;
+  EXPECT_EQ(st.slipped, 0) << err;
   EXPECT_EQ(partial, 0) << err;
-  EXPECT_EQ(summary_count(err, "samples received"),
-            summary_count(err, "written") + summary_count(err, "late"))
-      << err;
+  EXPECT_EQ(summary_count(err, "samples received"), summary_count(err, "written")) << err;
+  EXPECT_EQ(summary_count(err, "late"), 0) << err;
   EXPECT_EQ(summary_count(err, "unused"), 0) << err;
-  std::printf(
-      "[ figures  ] three outages: %d stretches, %lld samples received, %lld written, %lld late\n",
-      stretches, summary_count(err, "samples received"), summary_count(err, "written"),
-      summary_count(err, "late"));
+  std::printf("[ figures  ] three outages: %zu stretches, %lld samples received, %lld written\n",
+              st.at.size(), summary_count(err, "samples received"), summary_count(err, "written"));
 }
 
 // Issue 13.2: a failed write to stdout is an error (exit 1, said on stderr), for anticipate and

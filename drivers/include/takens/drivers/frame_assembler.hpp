@@ -7,8 +7,8 @@
 // (half a period by default), or is marked missing: nothing is interpolated or invented. A frame
 // is emitted once every sensor has delivered past it, or when it is `max_latency_us` old.
 // Device times are mapped onto the host clock when a frame is built (with the offset estimate of
-// that moment), and the first frame waits `max_latency_us` after the first sample, so the offset
-// estimate has settled before frame times are fixed. A sample whose time on the host clock is
+// that moment), and the first frame waits `max_latency_us` (at most half the queue's span) after
+// the first sample, so the offset estimate has settled before frame times are fixed. A sample whose time on the host clock is
 // before the session's start (`start_us`: a device's own backlog, sent late in a burst once the
 // port is read, as a device left streaming unread does) is stale: dropped and counted, and frame 0
 // is never before the start.
