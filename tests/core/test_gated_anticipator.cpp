@@ -141,7 +141,7 @@ void expect_equal_to_the_reference(double tol) {
         double w[3], sum = 0, v = 0;
         for (int e = 0; e < 3; ++e) {
           const double m = mse[std::size_t(e)][k * kC + std::size_t(c)] + tiny;
-          sum += w[e] = known ? 1.0 / (m * m) : 1.0;
+          sum += w[e] = known ? 1.0 / (m * m * m) : 1.0;
         }
         for (int e = 0; e < 3; ++e)
           v += w[e] / sum * ex[std::size_t(e)][std::size_t((j - 1) * kC + c)];

@@ -8,9 +8,10 @@
 // each one aimed at arrives, its squared error per target goes into an exponentially weighted
 // mean with a memory of `memory` frames (by default the context: the gate remembers as far back
 // as the models do). A forecast j frames ahead mixes the experts with weights inversely
-// proportional to the square of their mean squared errors at the scored horizon nearest j (in
-// ratio): scale-free, and sharper than inverse-variance weighting, which on the gait
-// recordings averaged the best expert away (docs/results.md, "The prior and its gate"). Before an
+// proportional to the cube of their mean squared errors at the scored horizon nearest j (in
+// ratio): scale-free, and sharper than inverse-variance weighting, which averages the best
+// expert away; the rules compared on held-out people are in docs/results.md ("The prior and
+// its gate"). Before an
 // expert's first error at a horizon, the three count equally. The adaptive method keeps its own
 // guards (range clip, stillness, runaway); holding is in the mix, so an expert that fails on this
 // person loses its weight within a memory's span; a mix that is not finite is replaced by
@@ -229,13 +230,13 @@ class GatedAnticipator {
     return forecasts_[idx(e)][idx((j - 1) * MaxTargets + t)];
   }
   // The experts' shares (summing to 1) for target t at scored horizon b: inversely proportional
-  // to the square of their mean squared errors; alike before every error is known there; none
+  // to the cube of their mean squared errors; alike before every error is known there; none
   // for an expert without a forecast this frame (the prior's features not finite).
   void mix_weights(int b, int t, Accum* w) const {
     Accum sum = 0;
     for (int e = 0; e < kExperts; ++e) {
       const Accum m = mse_[idx(e)][idx(b * MaxTargets + t)] + tiny(b, t);
-      w[e] = !usable_[idx(e)] ? Accum(0) : !all_known(b, t) ? Accum(1) : Accum(1) / (m * m);
+      w[e] = !usable_[idx(e)] ? Accum(0) : !all_known(b, t) ? Accum(1) : Accum(1) / (m * m * m);
       sum += w[e];
     }
     for (int e = 0; e < kExperts; ++e) w[e] /= sum;
