@@ -15,6 +15,7 @@ packages=(
   clang clang-format
   nlohmann-json3-dev liblo-dev  # takens::sinks: the live view's JSON, OSC (issue 16)
   chromium liblo-tools          # its tests: the page in a headless browser; oscdump
+  python3-liblo                 # the OSC bundles decoded by an independent reader (tests/sinks)
 )
 if [ "${TAKENS_FIRMWARE:-0}" = 1 ]; then
   packages+=(gcc-arm-none-eabi libnewlib-arm-none-eabi libstdc++-arm-none-eabi-newlib qemu-system-arm)

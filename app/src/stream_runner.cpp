@@ -175,11 +175,22 @@ const OriginForecast* StreamRunner::push(const double* frame, bool whole, double
       }
       x_(c) = frame[c];
     }
+  // A short gap inside a run is bridged: each missing value held from the frame before.
+  bool bridged = false;
+  if (!whole && run_ > 0 && bridged_run_ < s_.bridge_frames) {
+    for (int c = 0; c < m; ++c)
+      x_(c) = frame != nullptr && std::isfinite(frame[c]) ? frame[c] : prev_(c);
+    bridged = whole = true;
+    ++bridged_run_;
+    ++bridged_;
+  } else if (whole) {
+    bridged_run_ = 0;
+  }
   const std::size_t T = s_.targets.size();
   // Feed the pending forecasts' truth.
   for (std::size_t i = 0; i < ring_size_; ++i) {
     Pending& p = ring_[(ring_first_ + i) % ring_.size()];
-    if (!whole) {
+    if (!whole || bridged) {  // a bridged frame is no truth to score against
       p.dropped = true;
     } else {
       for (std::size_t t = 0; t < T; ++t)
@@ -203,6 +214,7 @@ const OriginForecast* StreamRunner::push(const double* frame, bool whole, double
   }
   if (!whole) {
     ++gaps_;
+    bridged_run_ = 0;
     for (auto& f : methods_) {
       refits_before_ += f->refits();
       f->reset();
@@ -218,6 +230,7 @@ const OriginForecast* StreamRunner::push(const double* frame, bool whole, double
     ++ring_size_;
     p.f.t_s = t_s;
     p.f.frame = index;
+    p.f.bridged = bridged;
     const std::size_t n_stream = methods_.size();
     for (std::size_t k = 0; k < n_stream; ++k) {
       const bool held = methods_[k]->forecast(hmax_, full_.data()) != Status::kOk;

@@ -33,6 +33,7 @@ Json per_site(const std::vector<std::string>& sites, const std::vector<double>& 
 std::string to_json(const ForecastEvent& e) {
   Json j;
   j["type"] = "forecast";
+  j["frame"] = e.frame;
   j["t_s"] = number(e.t_s);
   j["forecast_t_s"] = number(e.forecast_t_s);
   j["sites"] = e.sites;
@@ -43,7 +44,8 @@ std::string to_json(const ForecastEvent& e) {
                 {"hold_mse", number(e.score_hold_mse)},
                 {"scored", e.scored}};
   j["latency_us"] = number(e.latency_us);
-  j["status"] = e.held ? "hold" : "ok";
+  j["age_us"] = number(e.age_us);
+  j["status"] = e.held ? "hold" : e.bridged ? "bridged" : "ok";
   if (!e.experts.empty()) {
     const std::size_t n = e.experts.size();
     Json trust = Json::object();
@@ -57,6 +59,15 @@ std::string to_json(const ForecastEvent& e) {
         {"horizon_frames", e.gate_horizon}, {"experts", e.experts}, {"trust", std::move(trust)}};
   }
   // Invalid UTF-8 in a site name or spec (from the command line) is replaced, not thrown on.
+  return j.dump(-1, ' ', false, Json::error_handler_t::replace);
+}
+
+std::string to_json(const StatusEvent& e) {
+  Json j;
+  j["type"] = "status";
+  j["event"] = e.event;
+  j["detail"] = e.detail;
+  j["t_s"] = number(e.t_s);
   return j.dump(-1, ' ', false, Json::error_handler_t::replace);
 }
 

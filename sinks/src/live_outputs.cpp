@@ -67,14 +67,26 @@ LiveOutputs::~LiveOutputs() {
         static_cast<unsigned long long>(s.bad_request));
   }
   if (osc_)
-    std::fprintf(stderr, "takens: OSC: %llu messages sent, %llu failed, %llu not finite\n",
-                 static_cast<unsigned long long>(osc_->sent()),
-                 static_cast<unsigned long long>(osc_->failed()),
-                 static_cast<unsigned long long>(osc_->skipped()));
+    std::fprintf(
+        stderr,
+        "takens: OSC: %llu bundles and messages sent, %llu failed, %llu messages not finite\n",
+        static_cast<unsigned long long>(osc_->sent()),
+        static_cast<unsigned long long>(osc_->failed()),
+        static_cast<unsigned long long>(osc_->skipped()));
 }
 
 void LiveOutputs::poll_devices() {
   const DevicesEvent now = devices_();
+  // Each device's connection and disconnection, as it happens (the first poll: the start).
+  connected_.resize(now.devices.size(), 0);
+  for (std::size_t i = 0; i < now.devices.size(); ++i) {
+    const bool c = now.devices[i].connected;
+    if ((c ? 1 : 0) == connected_[i] && !(c && first_poll_)) continue;
+    connected_[i] = c ? 1 : 0;
+    status(StatusEvent{c ? "connected" : "disconnected", now.devices[i].spec,
+                       std::numeric_limits<double>::quiet_NaN()});
+  }
+  first_poll_ = false;
   // Published only on a change (connected or the counts); the last one is retained.
   std::string json = to_json(now);
   if (json == last_devices_) return;
@@ -93,24 +105,33 @@ void LiveOutputs::set_gate(std::vector<std::string> experts, int horizon_frames)
   event_.gate_horizon = horizon_frames;
 }
 
-void LiveOutputs::forecast(double t_s, double forecast_t_s, const double* forecast_mps2,
-                           const double* measured_mps2, double se_model, double se_hold,
-                           std::uint64_t scored, double latency_us, bool held,
-                           const double* trust) {
+void LiveOutputs::status(const StatusEvent& e) {
+  if (server_) server_->publish(to_json(e));
+  if (osc_) {
+    std::lock_guard<std::mutex> lock(mutex_);
+    osc_->send(e);
+  }
+}
+
+void LiveOutputs::forecast(const ForecastInput& f) {
   if (!server_ && !osc_) return;
   const std::size_t n = 3 * sites_.size();
-  event_.t_s = t_s;
-  event_.forecast_t_s = forecast_t_s;
-  event_.forecast_mps2.assign(forecast_mps2, forecast_mps2 + n);
-  event_.measured_mps2.assign(measured_mps2, measured_mps2 + n);
-  const double channels = static_cast<double>(scored) * static_cast<double>(n);
+  event_.frame = f.frame;
+  event_.t_s = f.t_s;
+  event_.forecast_t_s = f.forecast_t_s;
+  event_.wall_time_s = f.wall_time_s;
+  event_.age_us = f.age_us;
+  event_.forecast_mps2.assign(f.forecast_mps2, f.forecast_mps2 + n);
+  event_.measured_mps2.assign(f.measured_mps2, f.measured_mps2 + n);
+  const double channels = static_cast<double>(f.scored) * static_cast<double>(n);
   const double nan = std::numeric_limits<double>::quiet_NaN();
-  event_.score_model_mse = scored ? se_model / channels : nan;
-  event_.score_hold_mse = scored ? se_hold / channels : nan;
-  event_.scored = scored;
-  event_.latency_us = latency_us;
-  event_.held = held;
-  if (trust != nullptr) event_.trust.assign(trust, trust + event_.trust.size());
+  event_.score_model_mse = f.scored ? f.se_model / channels : nan;
+  event_.score_hold_mse = f.scored ? f.se_hold / channels : nan;
+  event_.scored = f.scored;
+  event_.latency_us = f.latency_us;
+  event_.held = f.held;
+  event_.bridged = f.bridged;
+  if (f.trust != nullptr) event_.trust.assign(f.trust, f.trust + event_.trust.size());
   if (server_) server_->publish(to_json(event_));
   if (osc_) {
     std::lock_guard<std::mutex> lock(mutex_);

@@ -15,7 +15,8 @@ namespace ta = takens::app;
 constexpr int kSites = 2;
 
 std::unique_ptr<ta::StreamRunner> make_runner(ta::Scorer& scorer, int context, int stride,
-                                              ta::StreamMethod method = ta::StreamMethod::kPaper) {
+                                              ta::StreamMethod method = ta::StreamMethod::kPaper,
+                                              int bridge_frames = 0) {
   ta::ForecasterSettings fs;
   fs.method = method;
   fs.channels = 3 * kSites;
@@ -28,6 +29,7 @@ std::unique_ptr<ta::StreamRunner> make_runner(ta::Scorer& scorer, int context, i
   s.targets = {1};
   s.context = context;
   s.stride = stride;
+  s.bridge_frames = bridge_frames;
   return std::make_unique<ta::StreamRunner>(s, std::move(m), scorer);
 }
 
@@ -121,6 +123,40 @@ TEST(StreamRunner, AGapRestartsTheStreamAndDropsTheOriginsItCrosses) {
   EXPECT_EQ(runner->dropped_future(), 10);
   EXPECT_EQ(scorer.scored(), (59 - 39 + 1) + (139 - 111 + 1));
   EXPECT_LT(scorer.mean(0, 1, 0), 1e-12);  // the restarted stream is exact again
+}
+
+// Live bridging: one or two incomplete frames inside a run are bridged (the missing values held
+// from the frame before), counted and flagged; no origin whose future holds one is scored (its
+// truth would be invented); three in a row restart the stream as before.
+TEST(StreamRunner, ShortGapsAreBridgedNeverScoredAndLongOnesRestart) {
+  ta::Scorer scorer({"dmdd"}, {"B"}, {10});
+  auto runner = make_runner(scorer, 40, 1, ta::StreamMethod::kPaper, 2);
+  const double nan = std::numeric_limits<double>::quiet_NaN();
+  double x[3 * kSites];
+  std::vector<std::int64_t> origins, bridged_origins;
+  for (int k = 0; k < 200; ++k) {
+    sine_frame(k, x);
+    bool whole = true;
+    if (k == 70) x[3] = nan, whole = false;   // a sample of site 1 missing: bridged
+    if (k == 80 || k == 81) whole = false;    // two frames missing: bridged (nothing given)
+    if (k >= 120 && k <= 122) whole = false;  // three: a restart at the third
+    const ta::OriginForecast* f = runner->push(whole || k == 70 ? x : nullptr, whole, 0.01 * k, k);
+    if (f != nullptr) {
+      origins.push_back(k);
+      if (f->bridged) bridged_origins.push_back(k);
+    }
+  }
+  EXPECT_EQ(runner->bridged(), 1 + 2 + 2);
+  EXPECT_EQ(runner->gaps(), 1);  // frame 122
+  EXPECT_EQ(bridged_origins, (std::vector<std::int64_t>{70, 80, 81, 120, 121}));
+  // Origins 39..121 without a pause, then 40 whole frames again from 123: 162..199.
+  ASSERT_EQ(origins.size(), (121u - 39 + 1) + (199u - 162 + 1));
+  EXPECT_EQ(origins[121 - 39 + 1], 162);
+  // Not scored (counted as dropped): every origin with a bridged or missing frame in its 10-frame
+  // future: 60..80 (frames 70, 80, 81) and 110..121 (frames 120..122).
+  EXPECT_EQ(scorer.scored() + runner->dropped_future(),
+            static_cast<std::int64_t>(origins.size()) - 10 /* the last ones' future not come */);
+  EXPECT_EQ(runner->dropped_future(), (69 - 60 + 1) + (81 - 71 + 1) + (121 - 110 + 1));
 }
 
 TEST(StreamRunner, TheSettingsMustFitTheScorer) {

@@ -143,11 +143,8 @@ class Child {
     }
     all_.append(b, static_cast<std::size_t>(r));
   }
-  // Everything pump() read from stdout; the lines in it.
+  // Everything pump() read from stdout.
   const std::string& everything() const { return all_; }
-  std::size_t lines_read() const {
-    return static_cast<std::size_t>(std::count(all_.begin(), all_.end(), '\n'));
-  }
   // Pumps stdout until `done()` is true (true) or `timeout` passes (false).
   template <typename Done>
   bool until(const Done& done, std::chrono::milliseconds timeout) {
@@ -173,6 +170,18 @@ class Child {
   int status_ = -1;
   std::string buf_, all_;
 };
+
+// The rows of a log's text (CSV) with at least one sample (not the header, not empty rows).
+std::size_t rows_with_samples(const std::string& text) {
+  std::size_t n = 0;
+  std::stringstream in(text);
+  for (std::string line; std::getline(in, line);) {
+    if (line.empty() || line[0] == '#' || line[0] == 't') continue;
+    const auto comma = line.find(',');
+    n += comma != std::string::npos && line.find_first_not_of(',', comma) != std::string::npos;
+  }
+  return n;
+}
 
 // How often `what` occurs in `text`.
 std::size_t occurrences(const std::string& text, const std::string& what) {
@@ -387,8 +396,9 @@ TEST_P(LiveRoundTrip, RecordGivesBackTheSamplesToTheProtocolsQuantisation) {
   for (const auto& l : lines) args.push_back(split(l, '\t').at(1));
   // Xbus: the configuration sequence first (the fake MTi acknowledges it during its delay).
   if (proto == "xbus") args.push_back("--configure");
-  // 1.5 s until the first sample, 2.84 s of log: record 5 s.
-  for (const char* a : {"--seconds", "5", "-q", "-o"}) args.push_back(a);
+  // 1.5 s until the first sample, 2.84 s of log: record 5 s. A frame waits up to 1 s for a
+  // late sample, so that a stall of a loaded machine makes none late (missing cells).
+  for (const char* a : {"--seconds", "5", "--max-latency", "1", "-q", "-o"}) args.push_back(a);
   args.push_back(rec);
   std::string out;
   ASSERT_EQ(run(args, &out, 30s), 0);
@@ -460,7 +470,7 @@ TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
   std::string out;
   ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M5F5", "--horizon", "20",
-                 "--output", "csv", "--seconds", "4"},
+                 "--output", "csv", "--max-latency", "1", "--seconds", "4"},
                 &out, 30s),
             0);
   const std::string err = slurp(tmp("run.err"));
@@ -516,7 +526,8 @@ TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
   const std::string spec = split(split(lines[0], '\t').at(1), '=').at(0);
   EXPECT_EQ(spec, "suit:" + split(lines[0], '\t').at(0) + "@921600");
   std::string out;
-  ASSERT_EQ(run({"record", spec, "--seconds", "5", "-q", "-o", rec}, &out, 30s), 0);
+  ASSERT_EQ(
+      run({"record", spec, "--seconds", "5", "--max-latency", "1", "-q", "-o", rec}, &out, 30s), 0);
   fake.wait(10s);
   const std::string err = slurp(tmp("run.err"));
   const auto src = takens::sim::read_log(m17_log());
@@ -541,7 +552,7 @@ TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
   std::string out;
   ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M17F17", "--horizon", "20",
-                 "--seconds", "4"},
+                 "--max-latency", "1", "--seconds", "4"},
                 &out, 30s),
             0);
   const std::string err = slurp(tmp("run.err"));
@@ -554,7 +565,7 @@ TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
   for (std::size_t i = 1; i < rows.size(); ++i) {
     const auto c = split(rows[i], ',');
     ASSERT_EQ(c.size(), 5u + 51u) << rows[i];
-    ok += c[4] == "ok" ? 1 : 0;
+    ok += c[4] == "ok" || c[4] == "bridged" ? 1 : 0;
     for (std::size_t k = 5; k < c.size(); ++k) {
       const double v = std::stod(c[k]);
       EXPECT_TRUE(std::isfinite(v)) << rows[i];
@@ -657,7 +668,7 @@ Stretches stretches(const std::vector<Match>& ms, int source_rows) {
 // Five WitMotion sensors killed at once and restarted at their links mid-recording: every
 // sample received is in the log, each device is reported gone and back, and within each stretch
 // of connection the log follows the source row for row. Driven by events, not by sleeps: the
-// rows the recorder writes to a pipe, its device events on stderr. The frames wait up to 2 s
+// rows the recorder writes to a pipe, its device events on stderr. The frames wait up to 1 s
 // for a late sensor, so that a stall of a loaded machine makes no sample late. CTest runs this
 // test alone (tests/drivers/CMakeLists.txt): the pty numbers freed by the kill must not go to
 // another test's fake device.
@@ -676,12 +687,11 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
   for (const auto& l : lines) specs.push_back(split(l, '\t').at(1));
   EXPECT_EQ(specs[0], "witmotion:" + link + "-RightHand@115200=RightHand");
   args.insert(args.end(), specs.begin(), specs.end());
-  for (const char* a : {"--max-latency", "2", "-o", "-"}) args.push_back(a);
+  for (const char* a : {"--max-latency", "1", "-o", "-"}) args.push_back(a);
   const std::string err_file = tmp("kill_rec.err");
   Child record(args, err_file);
-  const std::size_t header = 10;  // the log's header lines
-  ASSERT_TRUE(record.until([&] { return record.lines_read() >= header + 150; }, 30s))
-      << slurp(err_file);
+  auto rows = [&] { return rows_with_samples(record.everything()); };
+  ASSERT_TRUE(record.until([&] { return rows() >= 150; }, 30s)) << slurp(err_file);
   fake->signal(SIGKILL);
   fake->wait(5s);
   auto every = [&](const std::string& event) {
@@ -694,8 +704,8 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
   fake = start_fake(1);
   ASSERT_EQ(fake->lines(5, 10s).size(), 5u) << slurp(tmp("kill_fake1.err"));
   ASSERT_TRUE(record.until([&] { return every("reconnected, resuming"); }, 30s)) << slurp(err_file);
-  const std::size_t at_reconnection = record.lines_read();
-  ASSERT_TRUE(record.until([&] { return record.lines_read() >= at_reconnection + 150; }, 30s))
+  const std::size_t at_reconnection = rows();
+  ASSERT_TRUE(record.until([&] { return rows() >= at_reconnection + 150; }, 30s))
       << slurp(err_file);
   record.signal(SIGINT);
   record.drain(10s);
@@ -741,7 +751,7 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
 // and the samples slipped a frame (an empty row mid-stream; late or unused samples). Now within
 // every stretch of connection the log rows follow the source rows one for one, and the
 // summary's counts add up: received = written, nothing late or unused. Driven by events (the
-// rows on the recorder's stdout, its device events on stderr), the frames waiting up to 2 s
+// rows on the recorder's stdout, its device events on stderr), the frames waiting up to 1 s
 // for a late sensor: a stall of a loaded machine changes nothing.
 TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
   const std::string link = tmp("hub");
@@ -755,11 +765,11 @@ TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("outage_fake0.err"));
   const std::string spec = split(lines[0], '\t').at(1);
   const std::string err_file = tmp("outage_rec.err");
-  Child record({"record", spec, "--max-latency", "2", "-o", "-"}, err_file);
+  Child record({"record", spec, "--max-latency", "1", "-o", "-"}, err_file);
+  auto rows = [&] { return rows_with_samples(record.everything()); };
   for (std::size_t i = 1; i <= 3; ++i) {
-    const std::size_t before = record.lines_read();
-    ASSERT_TRUE(record.until([&] { return record.lines_read() >= before + 100; }, 30s))
-        << slurp(err_file);
+    const std::size_t before = rows();
+    ASSERT_TRUE(record.until([&] { return rows() >= before + 100; }, 30s)) << slurp(err_file);
     fake->signal(SIGKILL);
     fake->wait(5s);
     ASSERT_TRUE(record.until(
@@ -772,9 +782,8 @@ TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
         [&] { return occurrences(slurp(err_file), spec + ": reconnected, resuming") >= i; }, 30s))
         << slurp(err_file);
   }
-  const std::size_t before = record.lines_read();
-  ASSERT_TRUE(record.until([&] { return record.lines_read() >= before + 100; }, 30s))
-      << slurp(err_file);
+  const std::size_t before = rows();
+  ASSERT_TRUE(record.until([&] { return rows() >= before + 100; }, 30s)) << slurp(err_file);
   record.signal(SIGINT);
   record.drain(10s);
   ASSERT_EQ(record.wait(10s), 0) << slurp(err_file);
@@ -873,8 +882,9 @@ TEST(LiveCli, AnotherSuitHubAtTheSameLinkIsRefused) {
   const auto lines = fake->lines(1, 10s);
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("identity_a.err"));
   // The first hub's Identity is read at the session's discovery (its --delay keeps it queued).
-  Child record({"record", split(lines[0], '\t').at(1), "--seconds", "12", "-o", rec},
-               tmp("identity_rec.err"), tmp("identity_rec.out"));
+  Child record(
+      {"record", split(lines[0], '\t').at(1), "--seconds", "12", "--max-latency", "1", "-o", rec},
+      tmp("identity_rec.err"), tmp("identity_rec.out"));
   std::this_thread::sleep_for(2500ms);
   fake->signal(SIGKILL);
   fake->wait(5s);
@@ -913,8 +923,8 @@ TEST(LiveCli, AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("mti_fake0.err"));
   const std::string spec = split(lines[0], '\t').at(1);
   EXPECT_EQ(spec, "xbus:" + link + "@921600=RightHand");
-  Child record({"record", spec, "--seconds", "11", "-o", rec}, tmp("mti_rec.err"),
-               tmp("mti_rec.out"));
+  Child record({"record", spec, "--seconds", "11", "--max-latency", "1", "-o", rec},
+               tmp("mti_rec.err"), tmp("mti_rec.out"));
   std::this_thread::sleep_for(2500ms);
   fake->signal(SIGKILL);
   fake->wait(5s);
@@ -962,7 +972,8 @@ TEST(LiveCli, CtrlCEndsTheRecordingWithAWholeLastRow) {
   const auto lines = fake.lines(2, 10s);
   ASSERT_EQ(lines.size(), 2u) << slurp(tmp("fake.err"));
   const std::string rec = tmp("sigint_rec.csv");
-  Child record({"record", split(lines[0], '\t').at(1), split(lines[1], '\t').at(1), "-o", rec},
+  Child record({"record", split(lines[0], '\t').at(1), split(lines[1], '\t').at(1), "--max-latency",
+                "1", "-o", rec},
                tmp("sigint_rec.err"), tmp("sigint_rec.out"));
   std::this_thread::sleep_for(1500ms);
   record.signal(SIGINT);
@@ -1169,10 +1180,11 @@ TEST(LiveCli, ARecordingStartedLateDropsTheDevicesStaleBacklog) {
       0);
   const std::string err = slurp(tmp("run.err"));
   const auto got = takens::sim::read_log(rec);
-  // 2 s at 100 Hz from the start (plus the frames the last samples complete).
-  EXPECT_LE(got.samples(), 215) << err;
+  // 2 s at 100 Hz from the start (plus the frames the last samples complete, and what of the
+  // backlog a loaded machine read too late to tell; the backlog is 4 s: 400 rows).
+  EXPECT_LE(got.samples(), 250) << err;
   EXPECT_GE(got.samples(), 150) << err;
-  EXPECT_GT(summary_count(err, "stale"), 0) << err;
+  EXPECT_GE(summary_count(err, "stale"), 5 * 60) << err;
   EXPECT_EQ(summary_count(err, "samples received"),
             summary_count(err, "written") + summary_count(err, "late") +
                 summary_count(err, "unused") + summary_count(err, "overflowed") +

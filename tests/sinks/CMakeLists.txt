@@ -22,4 +22,14 @@ if(TARGET takens_cli AND TARGET takens_drivers)  # `takens anticipate` and `fake
       --screenshot ${CMAKE_CURRENT_BINARY_DIR}/live-view.png)
   set_tests_properties(sinks.browser_live_view PROPERTIES SKIP_RETURN_CODE 77 RUN_SERIAL TRUE
     TIMEOUT 90)
+
+  # The OSC bundles read by an independent decoder: Debian's python3-liblo, a module of Debian's
+  # python3 (skipped, 77, without it).
+  find_program(TAKENS_DEBIAN_PYTHON3 python3 PATHS /usr/bin NO_DEFAULT_PATH)
+  if(TAKENS_DEBIAN_PYTHON3)
+    add_test(NAME sinks.osc_bundles_python_liblo
+      COMMAND ${TAKENS_DEBIAN_PYTHON3} ${CMAKE_CURRENT_SOURCE_DIR}/osc_bundle_test.py
+        $<TARGET_FILE:takens_cli> ${PROJECT_SOURCE_DIR} ${CMAKE_CURRENT_BINARY_DIR}/osc_bundles)
+    set_tests_properties(sinks.osc_bundles_python_liblo PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 90)
+  endif()
 endif()

@@ -1,9 +1,11 @@
 // `takens anticipate --osc` end to end: a fake suit hub streams the simulated walk, anticipate
 // sends every forecast as OSC to a UDP socket of this test on 127.0.0.1, and what arrives must be
-// the CSV that the same run printed: one /takens/forecast/<Site> ffff message per site and row,
-// equal to the row to float32 and CSV precision, and /takens/score matching the final live score.
-// The messages are decoded by liblo (lo_message_deserialise); the socket is the test's own, bound
-// to 127.0.0.1, because liblo 0.31's UDP server binds every interface.
+// the CSV that the same run printed: one bundle per row, with /takens/frame, and per site
+// /takens/measured/<Site> and /takens/forecast/<Site> (dfff) equal to the row to float32 and CSV
+// precision, /takens/score matching the final live score, and /takens/status for the device.
+// The bundles are split here and their messages decoded by liblo (lo_message_deserialise); the
+// socket is the test's own, bound to 127.0.0.1, because liblo 0.31's UDP server binds every
+// interface. (osc_bundle_test.py reads the same with python3-liblo.)
 #include "data_path.hpp"
 
 #include <gtest/gtest.h>
@@ -24,6 +26,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <map>
 #include <sstream>
@@ -117,54 +120,119 @@ class Child {
   bool done_ = false;
 };
 
+// One OSC message: its numbers in order (float32, double, int32, int64 alike), its strings,
+// and the bundle it came in (-1: none) with that bundle's timetag.
 struct OscMessage {
   std::string path, types;
-  std::vector<float> f;
-  std::vector<int> i;
+  std::vector<double> v;
   std::vector<std::string> s;
+  long bundle = -1;
+  std::uint32_t tt_sec = 0, tt_frac = 0;
+};
+
+std::uint32_t be32(const char* p) {
+  const auto* u = reinterpret_cast<const unsigned char*>(p);
+  return std::uint32_t{u[0]} << 24 | std::uint32_t{u[1]} << 16 | std::uint32_t{u[2]} << 8 | u[3];
+}
+
+// Decodes one datagram (a message, or a bundle of messages: "#bundle", the timetag, then each
+// element's size and bytes) with liblo's message decoder; false when any part is not OSC.
+bool decode(const char* data, std::size_t n, long bundle, std::vector<OscMessage>& out) {
+  if (n >= 16 && std::memcmp(data, "#bundle", 8) == 0) {
+    const std::uint32_t sec = be32(data + 8), frac = be32(data + 12);
+    for (std::size_t at = 16; at < n;) {
+      if (at + 4 > n) return false;
+      const std::size_t size = be32(data + at);
+      if (at + 4 + size > n) return false;
+      const std::size_t first = out.size();
+      if (!decode(data + at + 4, size, bundle, out)) return false;
+      for (std::size_t k = first; k < out.size(); ++k) {
+        out[k].tt_sec = sec;
+        out[k].tt_frac = frac;
+      }
+      at += 4 + size;
+    }
+    return true;
+  }
+  int err = 0;
+  lo_message m = lo_message_deserialise(const_cast<char*>(data), n, &err);
+  if (!m) return false;
+  OscMessage o;
+  o.path = lo_get_path(const_cast<char*>(data), static_cast<ssize_t>(n));
+  o.types = lo_message_get_types(m);
+  o.bundle = bundle;
+  lo_arg** argv = lo_message_get_argv(m);
+  for (std::size_t k = 0; k < o.types.size(); ++k) {
+    if (o.types[k] == 'f') o.v.push_back(argv[k]->f);
+    if (o.types[k] == 'd') o.v.push_back(argv[k]->d);
+    if (o.types[k] == 'i') o.v.push_back(argv[k]->i);
+    if (o.types[k] == 'h') o.v.push_back(static_cast<double>(argv[k]->h));
+    if (o.types[k] == 's') o.s.push_back(&argv[k]->s);
+  }
+  lo_message_free(m);
+  out.push_back(std::move(o));
+  return true;
+}
+
+// OSC datagrams to a UDP socket on 127.0.0.1 (any free port), decoded on a thread of their own
+// until stop(). (The socket is the test's own: liblo 0.31's UDP server binds every interface.)
+class OscReceiver {
+ public:
+  OscReceiver() {
+    sock_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
+    sockaddr_in a{};
+    a.sin_family = AF_INET;
+    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
+    if (bind(sock_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) return;
+    socklen_t len = sizeof a;
+    getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len);
+    port_ = ntohs(a.sin_port);
+    thread_ = std::thread([this] {
+      std::vector<char> buf(65536);
+      long datagrams = 0;
+      while (!stop_) {
+        pollfd p{sock_, POLLIN, 0};
+        if (poll(&p, 1, 50) <= 0) continue;
+        const ssize_t n = recv(sock_, buf.data(), buf.size(), 0);
+        if (n <= 0) continue;
+        const bool bundle = n >= 8 && std::memcmp(buf.data(), "#bundle", 8) == 0;
+        if (bundle) ++bundles_;
+        if (!decode(buf.data(), static_cast<std::size_t>(n), bundle ? datagrams : -1, got_))
+          ++undecodable_;
+        ++datagrams;
+      }
+    });
+  }
+  ~OscReceiver() {
+    stop();
+    if (sock_ >= 0) close(sock_);
+  }
+  OscReceiver(const OscReceiver&) = delete;
+  OscReceiver& operator=(const OscReceiver&) = delete;
+  int port() const { return port_; }
+  // Stops reading; the messages are then got().
+  void stop() {
+    stop_ = true;
+    if (thread_.joinable()) thread_.join();
+  }
+  const std::vector<OscMessage>& got() const { return got_; }
+  std::size_t undecodable() const { return undecodable_; }
+  std::size_t bundles() const { return bundles_; }
+
+ private:
+  int sock_ = -1, port_ = 0;
+  std::atomic<bool> stop_{false};
+  std::thread thread_;
+  std::vector<OscMessage> got_;
+  std::size_t undecodable_ = 0, bundles_ = 0;
 };
 
 }  // namespace
 
 TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
-  // The receiver: UDP on 127.0.0.1, any free port.
-  const int sock = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-  sockaddr_in a{};
-  a.sin_family = AF_INET;
-  inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
-  ASSERT_EQ(bind(sock, reinterpret_cast<sockaddr*>(&a), sizeof a), 0);
-  socklen_t len = sizeof a;
-  getsockname(sock, reinterpret_cast<sockaddr*>(&a), &len);
-  const int port = ntohs(a.sin_port);
-  std::vector<OscMessage> got;
-  std::size_t undecodable = 0;
-  std::atomic<bool> stop{false};
-  std::thread receiver([&] {
-    std::vector<char> buf(65536);
-    while (!stop) {
-      pollfd p{sock, POLLIN, 0};
-      if (poll(&p, 1, 50) <= 0) continue;
-      const ssize_t n = recv(sock, buf.data(), buf.size(), 0);
-      if (n <= 0) continue;
-      int err = 0;
-      lo_message m = lo_message_deserialise(buf.data(), static_cast<std::size_t>(n), &err);
-      if (!m) {
-        ++undecodable;
-        continue;
-      }
-      OscMessage o;
-      o.path = lo_get_path(buf.data(), static_cast<ssize_t>(n));
-      o.types = lo_message_get_types(m);
-      lo_arg** argv = lo_message_get_argv(m);
-      for (std::size_t k = 0; k < o.types.size(); ++k) {
-        if (o.types[k] == 'f') o.f.push_back(argv[k]->f);
-        if (o.types[k] == 'i') o.i.push_back(argv[k]->i);
-        if (o.types[k] == 's') o.s.push_back(&argv[k]->s);
-      }
-      lo_message_free(m);
-      got.push_back(std::move(o));
-    }
-  });
+  OscReceiver osc;
+  ASSERT_GT(osc.port(), 0);
+  const int port = osc.port();
 
   const std::string log = tmp("walk.csv");
   {
@@ -182,9 +250,8 @@ TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
             err, csv);
   ASSERT_EQ(ant.wait(30s), 0) << slurp(err);
   std::this_thread::sleep_for(300ms);  // the last datagrams
-  stop = true;
-  receiver.join();
-  close(sock);
+  osc.stop();
+  const auto& got = osc.got();
 
   const auto rows = split(slurp(csv), '\n');
   ASSERT_GE(rows.size(), 100u) << slurp(err);
@@ -194,28 +261,44 @@ TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
     sites.push_back(head[k].substr(0, head[k].size() - 3));
   ASSERT_EQ(sites,
             (std::vector<std::string>{"RightHand", "LeftHand", "RightFoot", "LeftFoot", "Root"}));
-  EXPECT_EQ(undecodable, 0u);
+  EXPECT_EQ(osc.undecodable(), 0u);
+  // One bundle per forecast (CSV row).
+  EXPECT_EQ(osc.bundles(), rows.size() - 1);
 
-  // Forecast messages by site, in order of arrival (UDP on loopback keeps the order).
-  std::map<std::string, std::vector<const OscMessage*>> by_site;
+  // Forecast messages by site, in order of arrival (UDP on loopback keeps the order); each in a
+  // bundle after its frame's /takens/frame, beside the measured values.
+  std::map<std::string, std::vector<const OscMessage*>> by_site, measured_by_site;
   std::vector<const OscMessage*> scores;
-  std::size_t devices_up = 0;
+  std::size_t devices_up = 0, connected = 0, frames = 0;
   for (const auto& m : got) {
-    if (m.path.rfind("/takens/forecast/", 0) == 0) {
-      EXPECT_EQ(m.types, "ffff") << m.path;
+    const bool bundled = m.path != "/takens/device" && m.path != "/takens/status";
+    EXPECT_EQ(m.bundle >= 0, bundled) << m.path;
+    if (m.path == "/takens/frame") {
+      EXPECT_EQ(m.types, "hd");
+      ++frames;
+    } else if (m.path.rfind("/takens/forecast/", 0) == 0) {
+      EXPECT_EQ(m.types, "dfff") << m.path;
       by_site[m.path.substr(17)].push_back(&m);
+    } else if (m.path.rfind("/takens/measured/", 0) == 0) {
+      EXPECT_EQ(m.types, "dfff") << m.path;
+      measured_by_site[m.path.substr(17)].push_back(&m);
     } else if (m.path == "/takens/score") {
-      EXPECT_EQ(m.types, "fff");
+      EXPECT_EQ(m.types, "dff");
       scores.push_back(&m);
     } else if (m.path == "/takens/device") {
       EXPECT_EQ(m.types, "si");
       EXPECT_EQ(m.s.at(0), cols[1]);
-      devices_up += m.i.at(0) == 1 ? 1 : 0;
+      devices_up += m.v.at(0) == 1 ? 1 : 0;
+    } else if (m.path == "/takens/status") {
+      EXPECT_EQ(m.types, "ss");
+      connected += m.s.at(0) == "connected" && m.s.at(1) == cols[1] ? 1 : 0;
     } else {
       ADD_FAILURE() << "unexpected OSC address " << m.path;
     }
   }
   EXPECT_EQ(devices_up, 1u);
+  EXPECT_EQ(connected, 1u);
+  EXPECT_EQ(frames, rows.size() - 1);
   ASSERT_EQ(by_site.size(), sites.size());
   double worst = 0;
   for (std::size_t s = 0; s < sites.size(); ++s) {
@@ -224,11 +307,11 @@ TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
     for (std::size_t r = 1; r < rows.size(); ++r) {
       const auto c = split(rows[r], ',');
       const OscMessage& m = *ms[r - 1];
-      EXPECT_NEAR(m.f[0], std::stod(c[1]), 1e-4) << "t of row " << r;
+      EXPECT_NEAR(m.v[0], std::stod(c[1]), 1e-4) << "t of row " << r;
+      EXPECT_NEAR(measured_by_site[sites[s]].at(r - 1)->v[0], std::stod(c[0]), 1e-4);
       for (int ax = 0; ax < 3; ++ax) {
         const double want = std::stod(c[5 + 3 * s + static_cast<std::size_t>(ax)]);
-        const double diff =
-            std::abs(static_cast<double>(m.f[static_cast<std::size_t>(1 + ax)]) - want);
+        const double diff = std::abs(m.v[static_cast<std::size_t>(1 + ax)] - want);
         worst = std::max(worst, diff / std::max(1.0, std::abs(want)));
         // CSV: 6 significant digits; OSC: float32.
         EXPECT_LE(diff, 1e-5 * std::abs(want) + 1e-6) << sites[s] << " row " << r;
@@ -245,9 +328,11 @@ TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
   const auto p = e.find("adaptive DMDd "), q = e.find("zero-order hold ", p);
   ASSERT_NE(q, std::string::npos) << e;
   const double model = std::stod(e.substr(p + 14)), hold = std::stod(e.substr(q + 16));
-  EXPECT_NEAR(scores.back()->f[1], model, 1e-3 * model);
-  EXPECT_NEAR(scores.back()->f[2], hold, 1e-3 * hold);
-  EXPECT_NE(e.find("OSC: " + std::to_string(got.size()) + " messages sent, 0 failed"),
+  EXPECT_NEAR(scores.back()->v[1], model, 1e-3 * model);
+  EXPECT_NEAR(scores.back()->v[2], hold, 1e-3 * hold);
+  std::size_t datagrams = osc.bundles();
+  for (const auto& m : got) datagrams += m.bundle < 0 ? 1 : 0;
+  EXPECT_NE(e.find("OSC: " + std::to_string(datagrams) + " bundles and messages sent, 0 failed"),
             std::string::npos)
       << e;
 }
@@ -296,69 +381,6 @@ TEST(OscLive, BadAddressesAreClearErrors) {
 }
 
 namespace {
-
-// OSC datagrams to a UDP socket on 127.0.0.1 (any free port), decoded by liblo on a thread of
-// their own until stop().
-class OscReceiver {
- public:
-  OscReceiver() {
-    sock_ = socket(AF_INET, SOCK_DGRAM | SOCK_CLOEXEC, 0);
-    sockaddr_in a{};
-    a.sin_family = AF_INET;
-    inet_pton(AF_INET, "127.0.0.1", &a.sin_addr);
-    if (bind(sock_, reinterpret_cast<sockaddr*>(&a), sizeof a) != 0) return;
-    socklen_t len = sizeof a;
-    getsockname(sock_, reinterpret_cast<sockaddr*>(&a), &len);
-    port_ = ntohs(a.sin_port);
-    thread_ = std::thread([this] {
-      std::vector<char> buf(65536);
-      while (!stop_) {
-        pollfd p{sock_, POLLIN, 0};
-        if (poll(&p, 1, 50) <= 0) continue;
-        const ssize_t n = recv(sock_, buf.data(), buf.size(), 0);
-        if (n <= 0) continue;
-        int err = 0;
-        lo_message m = lo_message_deserialise(buf.data(), static_cast<std::size_t>(n), &err);
-        if (!m) {
-          ++undecodable_;
-          continue;
-        }
-        OscMessage o;
-        o.path = lo_get_path(buf.data(), static_cast<ssize_t>(n));
-        o.types = lo_message_get_types(m);
-        lo_arg** argv = lo_message_get_argv(m);
-        for (std::size_t k = 0; k < o.types.size(); ++k) {
-          if (o.types[k] == 'f') o.f.push_back(argv[k]->f);
-          if (o.types[k] == 'i') o.i.push_back(argv[k]->i);
-          if (o.types[k] == 's') o.s.push_back(&argv[k]->s);
-        }
-        lo_message_free(m);
-        got_.push_back(std::move(o));
-      }
-    });
-  }
-  ~OscReceiver() {
-    stop();
-    if (sock_ >= 0) close(sock_);
-  }
-  OscReceiver(const OscReceiver&) = delete;
-  OscReceiver& operator=(const OscReceiver&) = delete;
-  int port() const { return port_; }
-  // Stops reading; the messages are then got().
-  void stop() {
-    stop_ = true;
-    if (thread_.joinable()) thread_.join();
-  }
-  const std::vector<OscMessage>& got() const { return got_; }
-  std::size_t undecodable() const { return undecodable_; }
-
- private:
-  int sock_ = -1, port_ = 0;
-  std::atomic<bool> stop_{false};
-  std::thread thread_;
-  std::vector<OscMessage> got_;
-  std::size_t undecodable_ = 0;
-};
 
 // The port of the live view from anticipate's stderr ("live view at http://127.0.0.1:PORT/"),
 // waiting up to `timeout` for the line; 0 when it does not come.
@@ -491,10 +513,10 @@ TEST(OscLive, MethodPriorShowsWhichExpertTheGateTrusts) {
   const OscMessage* last = nullptr;
   for (const auto& m : osc.got()) {
     if (m.path.rfind("/takens/trust", 0) != 0) continue;
-    EXPECT_EQ(m.types, "ffff") << m.path;
-    if (m.f.size() != 4) continue;
+    EXPECT_EQ(m.types, "dfff") << m.path;
+    if (m.v.size() != 4) continue;
     ++trust_messages[m.path];
-    EXPECT_NEAR(double(m.f[1]) + m.f[2] + m.f[3], 1.0, 1e-5) << m.path;
+    EXPECT_NEAR(m.v[1] + m.v[2] + m.v[3], 1.0, 1e-5) << m.path;
     if (m.path == "/takens/trust") last = &m;
   }
   const std::size_t rows = split(slurp(csv), '\n').size() - 1;
@@ -509,9 +531,9 @@ TEST(OscLive, MethodPriorShowsWhichExpertTheGateTrusts) {
                         &prior_w, &adaptive_w, &hold_w),
             3)
       << e;
-  EXPECT_NEAR(last->f[1], prior_w, 6e-4);
-  EXPECT_NEAR(last->f[2], adaptive_w, 6e-4);
-  EXPECT_NEAR(last->f[3], hold_w, 6e-4);
+  EXPECT_NEAR(last->v[1], prior_w, 6e-4);
+  EXPECT_NEAR(last->v[2], adaptive_w, 6e-4);
+  EXPECT_NEAR(last->v[3], hold_w, 6e-4);
   ASSERT_FALSE(last_all.empty());
   EXPECT_NEAR(last_all[0], prior_w, 6e-4);
   std::printf(

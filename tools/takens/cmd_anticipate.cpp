@@ -6,8 +6,10 @@
 // --method paper, a trained prior gated with the adaptive DMDd and holding with --prior) fed
 // frame by frame; once it holds `context` frames, every frame gives a
 // forecast `horizon` frames ahead of the target sites, scored `horizon` frames later against
-// zero-order hold and constant velocity as replay scores it. A frame with a context site missing
-// (or a frame index skipped) restarts the window: nothing is filled in. The latency is measured
+// zero-order hold and constant velocity as replay scores it. One or two frames with a context
+// site missing (or skipped) are bridged, the missing values held over (counted, flagged
+// "bridged", never scored as measured); a longer gap restarts the window, said with its cause
+// to the page and over OSC. The latency is measured
 // from the arrival of the sample that completed the frame (the last one the frame waited for) to
 // the forecast being ready; the frame age is from the frame's time (its samples' time on the host
 // clock) to the same moment. Every forecast goes to ForecastSinks::on_forecast (stdout, checked: a
@@ -22,7 +24,9 @@
 #include "takens/sinks/live_outputs.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <limits>
 #include <memory>
 #include <optional>
 
@@ -30,6 +34,9 @@ namespace takens::cli {
 namespace {
 
 using HostGate = app::HostGatedCore;
+
+// One or two incomplete frames (a late sample) are bridged rather than restarting the window.
+constexpr int kBridgeFrames = 2;
 
 // A refit every frame is the default; every hour at 100 Hz the rarest that means anything.
 constexpr int kMaxRefitFrames = 360000;
@@ -70,6 +77,7 @@ struct LiveForecast {
   double t_s = 0, forecast_t_s = 0;  // the frame's time, and the time forecast
   double latency_us = 0, frame_age_us = 0;
   bool held = false;                   // the core held the last frame (no fit yet, or guarded)
+  bool bridged = false;                // made at a bridged frame (a value held over)
   const double* accel_mps2 = nullptr;  // 3 per target site, at forecast_t_s
   const double* trust = nullptr;       // method prior: the gate's 3 shares over every site
 };
@@ -93,7 +101,9 @@ class ForecastSinks {
     const double* v = f.accel_mps2;
     if (csv_) {
       std::printf("%.4f,%.4f,%.0f,%.0f,%s", f.t_s, f.forecast_t_s, f.latency_us, f.frame_age_us,
-                  f.held ? "hold" : "ok");
+                  f.held      ? "hold"
+                  : f.bridged ? "bridged"
+                              : "ok");
       for (std::size_t k = 0; k < 3 * sites_.size(); ++k) std::printf(",%.6g", v[k]);
       std::printf("\n");
       return live::stdout_ok();
@@ -228,6 +238,7 @@ void add_anticipate_command(CLI::App& app) {
     rs.sites = static_cast<int>(config.sites.size());
     rs.context = a->context;
     rs.targets_only = true;  // the core forecasts the target channels only
+    rs.bridge_frames = kBridgeFrames;
     for (const auto& t : config.targets) {
       const auto site = std::find(config.sites.begin(), config.sites.end(), t);
       rs.targets.push_back(static_cast<int>(site - config.sites.begin()));
@@ -270,19 +281,51 @@ void add_anticipate_command(CLI::App& app) {
     std::vector<double> latencies, ages;
     std::uint64_t next_index = 0;
     const std::uint64_t start = drivers::host_now_us();
+    // The frames' host times (steady clock) on the wall clock, for OSC's timetags.
+    const double wall_minus_host_s =
+        std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count() -
+        static_cast<double>(start) * 1e-6;
+    // Which source site each context site reads (a restart names the one missing).
+    std::vector<std::size_t> source_of;
+    for (const auto& site : config.sites)
+      source_of.push_back(
+          static_cast<std::size_t>(std::find(names.begin(), names.end(), site) - names.begin()));
+    // A restart is said once, at the first frame of its gap, with its cause.
+    bool in_gap = false;
+    auto push = [&](const double* x, bool whole, double t_s, std::uint64_t index,
+                    const std::string& cause) {
+      const std::int64_t gaps = runner.gaps();
+      const app::OriginForecast* made =
+          runner.push(x, whole, t_s, static_cast<std::int64_t>(index));
+      const bool gap = runner.gaps() > gaps;
+      if (gap && !in_gap) outputs.status(sinks::StatusEvent{"restart", cause, t_s});
+      in_gap = gap;
+      return made;
+    };
     session->run(
         [&](const drivers::Frame& fr, std::uint64_t arrival_us) {
           const double t = static_cast<double>(fr.index) * period_s;
-          // A frame index skipped is a gap, as a missing sample is (nothing is filled in).
-          if (fr.index != next_index && next_index > 0)
-            runner.push(nullptr, false, t, static_cast<std::int64_t>(next_index));
+          // A frame index skipped is a gap, as a missing sample is: one or two are bridged.
+          if (fr.index > next_index && next_index > 0) {
+            const std::string cause = std::to_string(fr.index - next_index) + " frames skipped";
+            for (std::uint64_t k = next_index; k < fr.index && k < next_index + 3; ++k)
+              push(nullptr, false, static_cast<double>(k) * period_s, k, cause);
+          }
           next_index = fr.index + 1;
           const bool whole = map.gather(
               [&](std::size_t s) { return fr.present[s]; },
               [&](std::size_t s) -> const std::array<double, 3>& { return fr.accel_mps2[s]; },
               frame.data());
+          std::string missing;
+          for (std::size_t i = 0; i < source_of.size(); ++i)
+            if (!fr.present[source_of[i]]) {
+              if (missing.empty()) missing = config.sites[i];
+              for (std::size_t ax = 0; ax < 3; ++ax)
+                frame[3 * i + ax] = std::numeric_limits<double>::quiet_NaN();  // bridged: held
+            }
           const app::OriginForecast* f =
-              runner.push(frame.data(), whole, t, static_cast<std::int64_t>(fr.index));
+              push(frame.data(), whole, t, fr.index,
+                   missing.empty() ? "a value not finite" : "a sample of " + missing + " missing");
           if (f == nullptr) return;
           const std::uint64_t done = drivers::host_now_us();
           const double latency = static_cast<double>(done - std::min(arrival_us, done));
@@ -301,17 +344,29 @@ void add_anticipate_command(CLI::App& app) {
           }
           const std::int64_t n = scorer.scored();
           const double se = n > 0 ? static_cast<double>(n) * channels : 0.0;
-          outputs.forecast(t, t + a->horizon * period_s, forecast, measured,
-                           n > 0 ? scorer.mean(0, config.targets.size(), 0) * se : 0.0,
-                           n > 0 ? scorer.mean(1, config.targets.size(), 0) * se : 0.0,
-                           static_cast<std::uint64_t>(n), latency, f->held[0] != 0,
-                           gate != nullptr ? trust.data() : nullptr);
+          sinks::ForecastInput out;
+          out.frame = static_cast<std::int64_t>(fr.index);
+          out.t_s = t;
+          out.forecast_t_s = t + a->horizon * period_s;
+          out.wall_time_s = static_cast<double>(fr.time_us) * 1e-6 + wall_minus_host_s;
+          out.age_us = age;
+          out.latency_us = latency;
+          out.forecast_mps2 = forecast;
+          out.measured_mps2 = measured;
+          out.se_model = n > 0 ? scorer.mean(0, config.targets.size(), 0) * se : 0.0;
+          out.se_hold = n > 0 ? scorer.mean(1, config.targets.size(), 0) * se : 0.0;
+          out.scored = static_cast<std::uint64_t>(n);
+          out.held = f->held[0] != 0;
+          out.bridged = f->bridged;
+          out.trust = gate != nullptr ? trust.data() : nullptr;
+          outputs.forecast(out);
           LiveForecast lf;
           lf.t_s = t;
           lf.forecast_t_s = t + a->horizon * period_s;
           lf.latency_us = latency;
           lf.frame_age_us = age;
           lf.held = f->held[0] != 0;
+          lf.bridged = f->bridged;
           lf.accel_mps2 = forecast;
           if (gate != nullptr) lf.trust = trust.data() + 3 * config.targets.size();
           if (!sinks.on_forecast(lf, done)) output_closed = true;
@@ -339,11 +394,13 @@ void add_anticipate_command(CLI::App& app) {
                    a->horizon, trust[all3], trust[all3 + 1], trust[all3 + 2]);
     }
     std::fprintf(stderr,
-                 "takens: %zu forecasts (%llu held the last frame), %llu window restarts for "
-                 "missing samples, %llu refits; latency from sample arrival to forecast: median "
+                 "takens: %zu forecasts (%llu held the last frame), %llu frames bridged (one or "
+                 "two missing held over, never scored), %llu window restarts for missing "
+                 "samples, %llu refits; latency from sample arrival to forecast: median "
                  "%.0f us, 99th percentile %.0f us, max %.0f us; frame age at forecast: median "
                  "%.0f us; %llu checksum errors, %llu reconnects\n",
                  latencies.size(), static_cast<unsigned long long>(runner.failed_fits()),
+                 static_cast<unsigned long long>(runner.bridged()),
                  static_cast<unsigned long long>(runner.gaps()),
                  static_cast<unsigned long long>(runner.refits()), percentile(latencies, 0.5),
                  percentile(latencies, 0.99),

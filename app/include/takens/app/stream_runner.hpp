@@ -4,12 +4,17 @@
 //
 // Frame by frame, as a live sensor delivers them: a frame with any context site missing (or a
 // non-finite value) restarts the stream (the forecasters are reset, the next origin needs
-// `context` whole frames again; counted as a gap) and nothing is filled in. At each forecast
-// origin (every `stride` frames from the `context`-th whole frame of a run on) every method
-// forecasts the next max(horizons) frames beside zero-order hold and constant velocity (from the
-// last two whole frames), and the forecast waits in a ring of pending origins until those frames
-// have arrived, then is scored: per target site, the mean squared error over its three axes and
-// the h frames, in (m/s^2)^2. An origin whose future holds a gap is not scored (counted).
+// `context` whole frames again; counted as a gap) and nothing is filled in, unless bridging is
+// asked for (Settings::bridge_frames, live): then up to that many consecutive incomplete frames
+// are bridged, each missing value (NaN, or the whole frame when none is given) held from the
+// frame before, so that one late sample does not black the forecast out for a context's span;
+// bridged frames are counted, flagged on the origins made at them, and never scored as measured
+// (an origin whose future holds one is not scored). A longer gap restarts the stream. At each
+// forecast origin (every `stride` frames from the `context`-th whole frame of a run on) every
+// method forecasts the next max(horizons) frames beside zero-order hold and constant velocity (from
+// the last two whole frames), and the forecast waits in a ring of pending origins until those
+// frames have arrived, then is scored: per target site, the mean squared error over its three axes
+// and the h frames, in (m/s^2)^2. An origin whose future holds a gap is not scored (counted).
 //
 // Memory is fixed, whatever the length of the stream: the forecasters, the ring (made once:
 // O(horizon / stride x horizon x channels)) and, per method, site and horizon, a running sum, a
@@ -76,6 +81,7 @@ struct OriginForecast {
   std::int64_t frame = 0;  // index of the origin frame in its stream
   std::vector<Eigen::MatrixXd> forecasts;
   std::vector<char> held;  // per streaming method: its forecast failed and held the last frame
+  bool bridged = false;    // made at a bridged frame (some of its values held over)
   Eigen::MatrixXd truth;
 };
 
@@ -134,6 +140,7 @@ class StreamRunner {
     // The forecasters forecast the target channels only (ForecasterSettings::targets: 3 per
     // target site, in target order), not every channel (cheaper when there are few targets).
     bool targets_only = false;
+    int bridge_frames = 0;  // consecutive incomplete frames bridged before a restart (0: none)
   };
   // One forecaster per streaming method, in the Scorer's order; each takes 3 x sites channels.
   // Throws sim::Failure when the settings do not fit the scorer or the forecasters.
@@ -149,7 +156,9 @@ class StreamRunner {
   // Streaming method k (in the scorer's order), to read what it exposes (a gate's trust).
   const Forecaster& method(std::size_t k) const { return *methods_.at(k); }
 
-  std::int64_t gaps() const { return gaps_; }  // frames that restarted the stream
+  std::int64_t gaps() const { return gaps_; }        // frames that restarted the stream
+  std::int64_t bridged() const { return bridged_; }  // frames bridged (Settings::bridge_frames)
+  bool last_bridged() const { return bridged_run_ > 0; }           // the frame last pushed was
   std::int64_t dropped_future() const { return dropped_future_; }  // origins not scored
   std::int64_t failed_fits() const { return failed_fits_; }        // forecasts that held
   std::uint64_t refits() const;                                    // over every restart
@@ -170,7 +179,8 @@ class StreamRunner {
   Eigen::MatrixXd full_;      // one method's forecast, every channel
   Eigen::VectorXd x_, prev_;  // this frame and the previous whole one
   std::int64_t run_ = 0;      // whole frames since the last gap
-  std::int64_t gaps_ = 0, dropped_future_ = 0, failed_fits_ = 0;
+  std::int64_t gaps_ = 0, dropped_future_ = 0, failed_fits_ = 0, bridged_ = 0;
+  int bridged_run_ = 0;  // consecutive bridged frames up to this one
   std::uint64_t refits_before_ = 0;
 };
 

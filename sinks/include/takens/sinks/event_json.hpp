@@ -7,6 +7,7 @@
 //            "trust":{"Site":{"prior":..,"adaptive":..,"hold":..},...,"all":{..}}}}
 //   ("gate" with method prior only; docs/live.md describes every field)
 //   {"type":"devices","devices":[{"spec":..,"connected":true,"disconnects":n,"reconnects":n}]}
+//   {"type":"status","event":"connected"|"disconnected"|"restart","detail":..,"t_s":..}
 // Every number is finite or null: a NaN or infinity becomes null, never a token JSON lacks.
 //
 // Cost: a few microseconds per forecast of five sites (nlohmann::json builds a tree).
@@ -20,5 +21,6 @@ namespace takens::sinks {
 
 std::string to_json(const ForecastEvent& e);
 std::string to_json(const DevicesEvent& e);
+std::string to_json(const StatusEvent& e);
 
 }  // namespace takens::sinks

@@ -22,6 +22,24 @@
 
 namespace takens::sinks {
 
+// One forecast as the anticipator hands it over.
+struct ForecastInput {
+  std::int64_t frame = 0;
+  double t_s = 0, forecast_t_s = 0;
+  double wall_time_s = 0;                 // the frame's time on the wall clock, Unix seconds
+  double age_us = 0;                      // from the frame's time to now
+  double latency_us = 0;                  // from the sample that completed the frame to now
+  const double* forecast_mps2 = nullptr;  // 3 per site, at forecast_t_s
+  const double* measured_mps2 = nullptr;  // 3 per site, the frame at t_s
+  // Sums of squared errors over `scored` forecasts of every site and axis (the means are
+  // computed here).
+  double se_model = 0, se_hold = 0;
+  std::uint64_t scored = 0;
+  bool held = false;
+  bool bridged = false;           // made at a bridged frame
+  const double* trust = nullptr;  // with a gate: ForecastEvent::trust's values
+};
+
 class LiveOutputs {
  public:
   // serve, osc: "HOST:PORT", or empty for none. Prints the page's address to stderr. Throws
@@ -36,13 +54,11 @@ class LiveOutputs {
   // (ForecastEvent::experts, trust) of the forecast `horizon_frames` ahead.
   void set_gate(std::vector<std::string> experts, int horizon_frames);
 
-  // One forecast: 3 values per site each in forecast_mps2 (at forecast_t_s) and measured_mps2
-  // (the frame at t_s); se_model and se_hold are the sums of squared errors over `scored`
-  // forecasts of every site and axis (the means are computed here). trust: with a gate,
-  // ForecastEvent::trust's values (experts per site, then over all sites), else ignored.
-  void forecast(double t_s, double forecast_t_s, const double* forecast_mps2,
-                const double* measured_mps2, double se_model, double se_hold, std::uint64_t scored,
-                double latency_us, bool held, const double* trust = nullptr);
+  // One forecast: to the page's events and as an OSC bundle.
+  void forecast(const ForecastInput& f);
+  // Something that happened (a window restart): to the page and over OSC, when it happens.
+  // Device connections and disconnections are said by the poller.
+  void status(const StatusEvent& e);
 
   const EventServer* server() const { return server_.get(); }
 
@@ -54,9 +70,11 @@ class LiveOutputs {
   std::function<DevicesEvent()> devices_;
   std::unique_ptr<EventServer> server_;
   std::unique_ptr<OscSender> osc_;
-  ForecastEvent event_;       // reused: its vectors are allocated once
-  std::string last_devices_;  // the devices' state last published (the poller's thread only)
-  std::mutex mutex_;          // the OSC sender is used by both threads
+  ForecastEvent event_;          // reused: its vectors are allocated once
+  std::string last_devices_;     // the devices' state last published (the poller's thread only)
+  std::vector<char> connected_;  // each device's state last said (the poller's thread only)
+  bool first_poll_ = true;
+  std::mutex mutex_;  // the OSC sender is used by both threads
   std::condition_variable cv_;
   bool stop_ = false;
   std::thread poller_;

@@ -1,15 +1,21 @@
-// Forecasts as OSC messages over UDP (liblo), for programs that use them live (a synthesiser, a
-// game engine, a robot loop). Per forecast:
-//   /takens/forecast/<Site> ffff  t ax ay az   (t = forecast_t_s, the time the values are for)
-//   /takens/score           fff   t_s model_mse hold_mse   (once a forecast has been scored)
-//   /takens/trust/<Site>    ffff  t_s prior adaptive hold  (method prior: the gate's shares)
-//   /takens/trust           ffff  t_s prior adaptive hold  (the same over every site)
-// and when a device connects or disconnects:
-//   /takens/device          si    spec connected(1|0)
-// Floats are OSC's float32; a non-finite value is never sent (that message is skipped and
-// counted). UDP: nothing waits for the receiver, and a receiver that is absent costs nothing.
+// Forecasts as OSC over UDP (liblo), for programs that use them live (a synthesiser, a game
+// engine, a robot loop). Per forecast one bundle, its timetag the frame's time (NTP, from the
+// wall clock: the moment the frame's samples were taken), holding:
+//   /takens/frame               hd    frame index (int64), t_s (double: exact after hours)
+//   /takens/measured/<Site>     dfff  t_s, ax ay az   (the frame the forecast was made on)
+//   /takens/forecast/<Site>     dfff  forecast_t_s, ax ay az   (the time the values are for)
+//   /takens/score               dff   t_s, model_mse, hold_mse   (once a forecast is scored)
+//   /takens/trust/<Site>        dfff  t_s, the gate's shares prior, adaptive, hold (method prior)
+//   /takens/trust               dfff  t_s, the same over every site (method prior)
+// and, outside the bundles, as they happen (timetag: now):
+//   /takens/status              ss    event ("connected", "disconnected", "restart"), detail
+//                                     (the device's spec, or the restart's cause)
+//   /takens/device              si    spec, connected (1|0)   (on every device change)
+// Accelerations are float32, times double. A message with a value that is not finite is left
+// out of its bundle (counted). UDP: nothing waits for the receiver, and a receiver that is absent
+// costs nothing. docs/live.md has the address space.
 //
-// Cost: one sendto() per message, each under 100 bytes.
+// Cost: one sendto() per forecast (a bundle of about 60 bytes per site), one per status.
 #pragma once
 
 #include "takens/sinks/forecast_event.hpp"
@@ -29,9 +35,10 @@ class OscSender {
 
   void send(const ForecastEvent& e);
   void send(const DevicesEvent& e);
-  std::uint64_t sent() const { return sent_; }
+  void send(const StatusEvent& e);
+  std::uint64_t sent() const { return sent_; }        // bundles and messages sent
   std::uint64_t failed() const { return failed_; }    // liblo reported an error
-  std::uint64_t skipped() const { return skipped_; }  // not finite
+  std::uint64_t skipped() const { return skipped_; }  // messages left out: not finite
 
  private:
   void* address_ = nullptr;  // lo_address (liblo stays out of this header)
