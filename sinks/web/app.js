@@ -7,11 +7,13 @@ const KEEP = 2000;           // points kept per site and kind
 const COLORS = ["#d62728", "#2ca02c", "#1f77b4"];
 const view = window.takensView = {
   events: 0, forecasts: 0, opens: 0, reconnects: 0, open: false, lastT: null, sites: [],
-  devices: [], awayBands: [], drawn: 0, method: null, trust: null,
+  devices: [], awayBands: [], drawn: 0, method: null, trust: null, restarts: [], recent: {},
 };
+const RECENT_S = 4;          // the per-site score's window, seconds
 const data = {};             // site -> {measured: [[t, ax, ay, az]], forecast: [[t, ...]]}
 let latest = null;           // the last forecast event
 let latencies = [];
+let ages = [];
 let dirty = true;
 let awaySince = null;        // t_s when a device went away (null: all connected)
 let bandOpen = false;        // the last band ends at the first forecast after the device is back
@@ -22,7 +24,28 @@ const fmt = (v, d = 3) => (v === null || v === undefined ? "–" : Number(v).toP
 function reset() {
   for (const k of Object.keys(data)) delete data[k];
   view.awayBands = [];
+  view.restarts = [];
   latencies = [];
+}
+
+// Per site over the last RECENT_S seconds: the mean squared error (per axis) of each forecast
+// against the frame measured at the time it was for, and of holding (the frame at the forecast's
+// origin) against the same frame: the error at the horizon, where the header's score is the
+// mean over 1..horizon since the start.
+function recentScore(d, horizon_s, tNow) {
+  let model = 0, hold = 0, n = 0;
+  const byT = new Map(d.measured.map((p) => [p[0].toFixed(4), p]));
+  for (const f of d.forecast) {
+    if (f[0] < tNow - RECENT_S || f[0] > tNow) continue;
+    const m = byT.get(f[0].toFixed(4)), o = byT.get((f[0] - horizon_s).toFixed(4));
+    if (!m || !o) continue;
+    for (let k = 1; k <= 3; ++k) {
+      model += (f[k] - m[k]) ** 2;
+      hold += (o[k] - m[k]) ** 2;
+    }
+    n += 3;
+  }
+  return n ? { model: model / n, hold: hold / n, n: n / 3 } : null;
 }
 
 function onForecast(e) {
@@ -44,12 +67,25 @@ function onForecast(e) {
   }
   // No forecasts come while a device is away (nor while the model refills its window after):
   // the band runs to the first forecast after the device is back.
+  for (const r of view.restarts) if (r.t1 === null && e.t_s >= r.t0) r.t1 = e.t_s;
   if (bandOpen && view.awayBands.length) {
     view.awayBands.at(-1)[1] = e.t_s;
     if (awaySince === null) bandOpen = false;
   }
   latencies.push(e.latency_us);
+  ages.push(e.age_us);
+  if (ages.length > 200) ages.shift();
   if (latencies.length > 200) latencies.shift();
+  dirty = true;
+}
+
+// A restart of the forecaster's window (or a device event): a band from the restart to the next
+// forecast, labelled with its cause.
+function onStatus(e) {
+  if (e.event !== "restart") return;
+  const t = e.t_s === null ? (view.lastT === null ? 0 : view.lastT) : e.t_s;
+  view.restarts.push({ t0: t, t1: null, cause: e.detail });
+  if (view.restarts.length > 50) view.restarts.shift();
   dirty = true;
 }
 
@@ -96,6 +132,7 @@ function connect() {
     view.events++;
     if (e.type === "forecast") onForecast(e);
     else if (e.type === "devices") onDevices(e);
+    else if (e.type === "status") onStatus(e);
   };
   es.onerror = () => {
     setStream(false, "anticipator gone: reconnecting");
@@ -123,8 +160,24 @@ function drawSite(ctx, s, x0, y0, w, h, tEnd) {
     const xa = Math.max(x0, X(a)), xb = Math.min(x0 + w, X(b) + 3);
     ctx.fillRect(xa, y0, Math.max(3, xb - xa), h);
   }
+  // Restarts: shaded to the first forecast after them, labelled with the cause.
+  for (const r of view.restarts) {
+    const t1 = r.t1 === null ? tEnd : r.t1;
+    if (t1 < tStart) continue;
+    const xa = Math.max(x0, X(r.t0)), xb = Math.min(x0 + w, X(t1));
+    ctx.fillStyle = "#fef3c7";
+    ctx.fillRect(xa, y0, Math.max(3, xb - xa), h);
+    ctx.fillStyle = "#92400e"; ctx.font = "10px system-ui, sans-serif";
+    ctx.fillText("restart: " + r.cause, xa + 3, y0 + h - 18);
+  }
   ctx.strokeStyle = "#e5e7eb"; ctx.lineWidth = 1;
   ctx.strokeRect(x0, y0, w, h);
+  // Time ticks: every second, labelled in seconds of the stream.
+  ctx.fillStyle = "#9ca3af"; ctx.font = "10px system-ui, sans-serif";
+  for (let t = Math.ceil(tStart); t <= tEnd; t += 1) {
+    ctx.fillRect(X(t), y0 + h - 4, 1, 4);
+    ctx.fillText(`${t} s`, X(t) + 2, y0 + h - 6);
+  }
   if (lo < 0 && hi > 0) { ctx.beginPath(); ctx.moveTo(x0, Y(0)); ctx.lineTo(x0 + w, Y(0)); ctx.stroke(); }
   if (latest) {  // now: the newest measured frame
     ctx.strokeStyle = "#9ca3af"; ctx.setLineDash([2, 3]);
@@ -147,6 +200,14 @@ function drawSite(ctx, s, x0, y0, w, h, tEnd) {
   for (let k = 1; k <= 3; ++k) line(d.forecast, k, [5, 3], 1.2);
   ctx.fillStyle = "#1d2330"; ctx.font = "bold 13px system-ui, sans-serif";
   ctx.fillText(s, x0 + 8, y0 + 16);
+  if (latest) {  // the recent score at the horizon, per site
+    const r = recentScore(d, latest.forecast_t_s - latest.t_s, latest.t_s);
+    view.recent[s] = r;
+    ctx.fillStyle = "#374151"; ctx.font = "11px system-ui, sans-serif";
+    ctx.fillText(r === null ? "last 4 s: –"
+      : `last ${RECENT_S} s: ${fmt(r.model)} vs hold ${fmt(r.hold)} (m/s²)² at the horizon`,
+      x0 + w - 330, y0 + 16);
+  }
   if (latest && latest.gate && latest.gate.trust[s]) {  // which expert the gate trusts here
     ctx.fillStyle = "#374151"; ctx.font = "11px system-ui, sans-serif";
     ctx.fillText(trustText(latest.gate.trust[s]), x0 + 16 + ctx.measureText(s).width * 1.2, y0 + 16);
@@ -192,6 +253,9 @@ function draw() {
   const med = sorted.length ? sorted[Math.floor(sorted.length / 2)] : null;
   $("latency").textContent = med === null ? "–"
     : `${(latest.latency_us / 1000).toFixed(2)} ms (median ${(med / 1000).toFixed(2)} ms)`;
+  const ageSorted = ages.filter((v) => v !== null && v !== undefined).sort((a, b) => a - b);
+  $("age").textContent = ageSorted.length
+    ? `${(ageSorted[Math.floor(ageSorted.length / 2)] / 1000).toFixed(1)} ms` : "–";
   $("events").textContent = String(view.events);
   $("method").textContent = sc.method;
   $("gate-stat").hidden = !latest.gate;

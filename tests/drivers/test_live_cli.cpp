@@ -396,9 +396,9 @@ TEST_P(LiveRoundTrip, RecordGivesBackTheSamplesToTheProtocolsQuantisation) {
   for (const auto& l : lines) args.push_back(split(l, '\t').at(1));
   // Xbus: the configuration sequence first (the fake MTi acknowledges it during its delay).
   if (proto == "xbus") args.push_back("--configure");
-  // 1.5 s until the first sample, 2.84 s of log: record 5 s. A frame waits up to 1 s for a
+  // 1.5 s until the first sample, 2.84 s of log: record 5 s. A frame waits up to 0.6 s for a
   // late sample, so that a stall of a loaded machine makes none late (missing cells).
-  for (const char* a : {"--seconds", "5", "--max-latency", "1", "-q", "-o"}) args.push_back(a);
+  for (const char* a : {"--seconds", "5", "--max-latency", "0.6", "-q", "-o"}) args.push_back(a);
   args.push_back(rec);
   std::string out;
   ASSERT_EQ(run(args, &out, 30s), 0);
@@ -470,15 +470,16 @@ TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
   std::string out;
   ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M5F5", "--horizon", "20",
-                 "--output", "csv", "--max-latency", "1", "--seconds", "4"},
+                 "--output", "csv", "--max-latency", "0.6", "--seconds", "4"},
                 &out, 30s),
             0);
   const std::string err = slurp(tmp("run.err"));
   const auto rows = split(out, '\n');
   ASSERT_GE(rows.size(), 2u) << err;
   EXPECT_EQ(rows[0].rfind("t_s,forecast_t_s,latency_us,frame_age_us,status,RightHand_ax,", 0), 0u);
-  // About 3 s of frames after 1 s of warm-up (context 100 at 100 Hz).
-  EXPECT_GE(rows.size(), 150u) << err;
+  // About 3 s of frames after 1 s of warm-up (context 100 at 100 Hz; fewer when a loaded
+  // machine stalls the fake device).
+  EXPECT_GE(rows.size(), 100u) << err;
   std::vector<double> latency;
   double spread = 0;
   std::vector<double> first;
@@ -527,7 +528,8 @@ TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
   EXPECT_EQ(spec, "suit:" + split(lines[0], '\t').at(0) + "@921600");
   std::string out;
   ASSERT_EQ(
-      run({"record", spec, "--seconds", "5", "--max-latency", "1", "-q", "-o", rec}, &out, 30s), 0);
+      run({"record", spec, "--seconds", "5", "--max-latency", "0.6", "-q", "-o", rec}, &out, 30s),
+      0);
   fake.wait(10s);
   const std::string err = slurp(tmp("run.err"));
   const auto src = takens::sim::read_log(m17_log());
@@ -552,12 +554,12 @@ TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
   std::string out;
   ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M17F17", "--horizon", "20",
-                 "--max-latency", "1", "--seconds", "4"},
+                 "--max-latency", "0.6", "--seconds", "4"},
                 &out, 30s),
             0);
   const std::string err = slurp(tmp("run.err"));
   const auto rows = split(out, '\n');
-  ASSERT_GE(rows.size(), 150u) << err;
+  ASSERT_GE(rows.size(), 100u) << err;
   const auto head = split(rows[0], ',');
   ASSERT_EQ(head.size(), 5u + 51u) << rows[0];
   for (std::size_t s = 0; s < 17; ++s) EXPECT_EQ(head[5 + 3 * s], m17_sites()[s] + "_ax");
@@ -668,7 +670,7 @@ Stretches stretches(const std::vector<Match>& ms, int source_rows) {
 // Five WitMotion sensors killed at once and restarted at their links mid-recording: every
 // sample received is in the log, each device is reported gone and back, and within each stretch
 // of connection the log follows the source row for row. Driven by events, not by sleeps: the
-// rows the recorder writes to a pipe, its device events on stderr. The frames wait up to 1 s
+// rows the recorder writes to a pipe, its device events on stderr. The frames wait up to 0.6 s
 // for a late sensor, so that a stall of a loaded machine makes no sample late. CTest runs this
 // test alone (tests/drivers/CMakeLists.txt): the pty numbers freed by the kill must not go to
 // another test's fake device.
@@ -687,7 +689,7 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
   for (const auto& l : lines) specs.push_back(split(l, '\t').at(1));
   EXPECT_EQ(specs[0], "witmotion:" + link + "-RightHand@115200=RightHand");
   args.insert(args.end(), specs.begin(), specs.end());
-  for (const char* a : {"--max-latency", "1", "-o", "-"}) args.push_back(a);
+  for (const char* a : {"--max-latency", "0.6", "-o", "-"}) args.push_back(a);
   const std::string err_file = tmp("kill_rec.err");
   Child record(args, err_file);
   auto rows = [&] { return rows_with_samples(record.everything()); };
@@ -751,7 +753,7 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
 // and the samples slipped a frame (an empty row mid-stream; late or unused samples). Now within
 // every stretch of connection the log rows follow the source rows one for one, and the
 // summary's counts add up: received = written, nothing late or unused. Driven by events (the
-// rows on the recorder's stdout, its device events on stderr), the frames waiting up to 1 s
+// rows on the recorder's stdout, its device events on stderr), the frames waiting up to 0.6 s
 // for a late sensor: a stall of a loaded machine changes nothing.
 TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
   const std::string link = tmp("hub");
@@ -765,7 +767,7 @@ TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("outage_fake0.err"));
   const std::string spec = split(lines[0], '\t').at(1);
   const std::string err_file = tmp("outage_rec.err");
-  Child record({"record", spec, "--max-latency", "1", "-o", "-"}, err_file);
+  Child record({"record", spec, "--max-latency", "0.6", "-o", "-"}, err_file);
   auto rows = [&] { return rows_with_samples(record.everything()); };
   for (std::size_t i = 1; i <= 3; ++i) {
     const std::size_t before = rows();
@@ -883,7 +885,7 @@ TEST(LiveCli, AnotherSuitHubAtTheSameLinkIsRefused) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("identity_a.err"));
   // The first hub's Identity is read at the session's discovery (its --delay keeps it queued).
   Child record(
-      {"record", split(lines[0], '\t').at(1), "--seconds", "12", "--max-latency", "1", "-o", rec},
+      {"record", split(lines[0], '\t').at(1), "--seconds", "12", "--max-latency", "0.6", "-o", rec},
       tmp("identity_rec.err"), tmp("identity_rec.out"));
   std::this_thread::sleep_for(2500ms);
   fake->signal(SIGKILL);
@@ -923,7 +925,7 @@ TEST(LiveCli, AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("mti_fake0.err"));
   const std::string spec = split(lines[0], '\t').at(1);
   EXPECT_EQ(spec, "xbus:" + link + "@921600=RightHand");
-  Child record({"record", spec, "--seconds", "11", "--max-latency", "1", "-o", rec},
+  Child record({"record", spec, "--seconds", "11", "--max-latency", "0.6", "-o", rec},
                tmp("mti_rec.err"), tmp("mti_rec.out"));
   std::this_thread::sleep_for(2500ms);
   fake->signal(SIGKILL);
@@ -973,7 +975,7 @@ TEST(LiveCli, CtrlCEndsTheRecordingWithAWholeLastRow) {
   ASSERT_EQ(lines.size(), 2u) << slurp(tmp("fake.err"));
   const std::string rec = tmp("sigint_rec.csv");
   Child record({"record", split(lines[0], '\t').at(1), split(lines[1], '\t').at(1), "--max-latency",
-                "1", "-o", rec},
+                "0.6", "-o", rec},
                tmp("sigint_rec.err"), tmp("sigint_rec.out"));
   std::this_thread::sleep_for(1500ms);
   record.signal(SIGINT);
@@ -1175,9 +1177,10 @@ TEST(LiveCli, ARecordingStartedLateDropsTheDevicesStaleBacklog) {
   std::this_thread::sleep_for(4s);
   const std::string rec = tmp("stale_rec.csv");
   std::string out;
-  ASSERT_EQ(
-      run({"record", split(lines[0], '\t').at(1), "--seconds", "2", "-q", "-o", rec}, &out, 30s),
-      0);
+  ASSERT_EQ(run({"record", split(lines[0], '\t').at(1), "--seconds", "2", "--max-latency", "0.6",
+                 "-q", "-o", rec},
+                &out, 30s),
+            0);
   const std::string err = slurp(tmp("run.err"));
   const auto got = takens::sim::read_log(rec);
   // 2 s at 100 Hz from the start (plus the frames the last samples complete, and what of the

@@ -255,6 +255,13 @@ def main():
               (v["events"], v["forecasts"], ",".join(v["sites"]), v["drawn"]))
         if v["sites"] != ["RightHand", "LeftHand", "RightFoot", "LeftFoot", "Root"]:
             fail("sites " + str(v["sites"]))
+        # Each site's score over the last seconds (the error at the horizon), beside holding's.
+        v = wait_for("a recent score for every site",
+                     lambda: (lambda v: v if all(v["recent"].get(s) for s in v["sites"])
+                              else None)(browser.view()), 10)
+        print("recent scores: " + ", ".join("%s %.3g vs hold %.3g" %
+                                            (s, v["recent"][s]["model"], v["recent"][s]["hold"])
+                                            for s in v["sites"]))
         rect = browser.eval("(() => { const r = document.getElementById('plot')"
                             ".getBoundingClientRect(); return [r.x, r.y, r.width, r.height]; })()")
         n = coloured_pixels(browser.screenshot(), rect)
@@ -284,6 +291,11 @@ def main():
                               v["awayBands"] and v["forecasts"] >= before + 30 + 50
                               else None)(browser.view()), 15)
         print("device back: %s" % v["devices"])
+        # The outage restarted the window: a band labelled with its cause.
+        v = wait_for("the restart shown with its cause",
+                     lambda: (lambda v: v if v["restarts"] else None)(browser.view()), 10)
+        print("restarts: " + "; ".join("%.2f s: %s" % (r["t0"], r["cause"])
+                                       for r in v["restarts"]))
         time.sleep(1.0)  # a second of the stream after the outage, for the picture
         png = browser.screenshot()
         n = coloured_pixels(png, rect)
