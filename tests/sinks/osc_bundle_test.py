@@ -72,7 +72,8 @@ def main():
         csv_path = os.path.join(work, "forecasts.csv")
         with open(csv_path, "w") as out:
             ant = subprocess.run([takens, "anticipate", spec, "--osc",
-                                  "127.0.0.1:%d" % server.port, "--seconds", "3"],
+                                  "127.0.0.1:%d" % server.port, "--max-latency", "0.6",
+                                  "--seconds", "3"],
                                  stdout=out, stderr=subprocess.PIPE, text=True, timeout=60)
         if ant.returncode != 0:
             fail("anticipate exited %d: %s" % (ant.returncode, ant.stderr))

@@ -246,7 +246,8 @@ TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
   const auto cols = split(fake.line(10s), '\t');
   ASSERT_EQ(cols.size(), 2u) << slurp(tmp("fake.err"));
   const std::string csv = tmp("ant.csv"), err = tmp("ant.err");
-  Child ant({"anticipate", cols[1], "--osc", "127.0.0.1:" + std::to_string(port), "--seconds", "3"},
+  Child ant({"anticipate", cols[1], "--osc", "127.0.0.1:" + std::to_string(port), "--max-latency",
+             "0.6", "--seconds", "3"},
             err, csv);
   ASSERT_EQ(ant.wait(30s), 0) << slurp(err);
   std::this_thread::sleep_for(300ms);  // the last datagrams
@@ -461,7 +462,8 @@ TEST(OscLive, MethodPriorShowsWhichExpertTheGateTrusts) {
   ASSERT_GT(osc.port(), 0);
   const std::string csv = tmp("ant3.csv"), err = tmp("ant3.err");
   Child ant({"anticipate", cols[1], "--prior", prior, "--horizon", "20", "--serve", "127.0.0.1:0",
-             "--osc", "127.0.0.1:" + std::to_string(osc.port()), "--seconds", "4"},
+             "--osc", "127.0.0.1:" + std::to_string(osc.port()), "--max-latency", "0.6",
+             "--seconds", "4"},
             err, csv);
   const int port = live_view_port(err, 10s);
   ASSERT_GT(port, 0) << slurp(err);
