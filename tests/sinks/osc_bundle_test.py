@@ -1,4 +1,5 @@
 #!/usr/bin/env python3
+# SPDX-License-Identifier: Apache-2.0
 """`takens anticipate --osc` read by an independent OSC decoder (Debian's python3-liblo).
 
 `takens fake-device` streams the simulated walk through a pseudo-terminal, `takens anticipate
