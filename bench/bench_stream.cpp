@@ -21,6 +21,13 @@
 //     eigenpairs, the newest block of the modes, amplitudes on the newest column, clamped
 //     eigenvalues) and the 20-frame forecast. Counter state_bytes = its working set (window +
 //     delay matrix; heap).
+//   <name>_synthetic/<config>/<scalar>: the same step on the synthetic frames whatever is
+//     present (a user's clone has no ../shared): per channel an offset and two sines of the same
+//     two frequencies, so every window has rank 5 and the paper core takes its truncated form.
+// Every benchmark also reports worst_us: the frame of the take that costs most, each frame's
+// cost being its fastest over the passes through the take (min-of-N, so a preemption on a
+// loaded machine does not count as a frame's cost; with a single pass, its only time).
+// Per-frame timing adds two steady_clock reads (~40 ns) to each frame's mean.
 // Configs (PROTOCOL.md sites): M1F1 = right hand (3 channels), M5F5 = hands, feet, root (15),
 // M17F17 = all 17 joints (51); F = M: every channel forecast.
 #include "paths.hpp"
@@ -37,10 +44,14 @@
 #include <Eigen/Eigenvalues>
 #include <Eigen/SVD>
 
+#include <chrono>
 #include <cmath>
 #include <complex>
+#include <cstdint>
 #include <filesystem>
+#include <limits>
 #include <memory>
+#include <string>
 #include <vector>
 
 namespace {
@@ -55,13 +66,13 @@ struct Frames {
   const char* label;
 };
 
-const Frames& frames_of(takens::sim::SiteSet set) {
-  static Frames cache[3];
-  Frames& f = cache[static_cast<int>(set)];
+const Frames& frames_of(takens::sim::SiteSet set, bool synthetic = false) {
+  static Frames cache[2][3];
+  Frames& f = cache[synthetic ? 1 : 0][static_cast<int>(set)];
   if (f.x.size()) return f;
   const std::filesystem::path file =
       std::filesystem::path(takens::bench::kSharedData) / "h36m/S5/Walking.h5";
-  if (std::filesystem::exists(file)) {
+  if (!synthetic && std::filesystem::exists(file)) {
     f.x = takens::sim::select(takens::sim::read_h36m(file), takens::sim::site_names(set)).positions;
     f.label = "h36m S5 Walking";
   } else {
@@ -76,14 +87,40 @@ const Frames& frames_of(takens::sim::SiteSet set) {
   return f;
 }
 
+// Each frame's fastest time over the passes through the take; worst_us = the slowest of those.
+class FrameTimes {
+ public:
+  explicit FrameTimes(Eigen::Index frames) : best_(static_cast<std::size_t>(frames), kNone) {}
+  void record(Eigen::Index k, std::chrono::steady_clock::duration t) {
+    const double us = std::chrono::duration<double, std::micro>(t).count();
+    double& b = best_[static_cast<std::size_t>(k)];
+    b = b < us ? b : us;
+    ++timed_;
+  }
+  // worst_us, and passes = frames timed / frames in the take (below 2, some frames' times are
+  // single samples).
+  void report(benchmark::State& state) const {
+    double worst = 0;
+    for (const double b : best_)
+      if (b != kNone) worst = worst > b ? worst : b;
+    state.counters["worst_us"] = worst;
+    state.counters["passes"] = static_cast<double>(timed_) / static_cast<double>(best_.size());
+  }
+
+ private:
+  static constexpr double kNone = std::numeric_limits<double>::infinity();
+  std::vector<double> best_;
+  std::uint64_t timed_ = 0;
+};
+
 // push + forecast(20) of `Core` over the take, looping; the core's counters alongside.
 template <typename Core, typename Configure = void (*)(typename Core::Settings&)>
 void run_core(
-    benchmark::State& state, takens::sim::SiteSet set,
+    benchmark::State& state, takens::sim::SiteSet set, bool synthetic,
     Configure configure = [](typename Core::Settings&) {}) {
   using Scalar = typename Core::scalar_type;
   constexpr int M = Core::max_channels;
-  const Frames& fr = frames_of(set);
+  const Frames& fr = frames_of(set, synthetic);
   const Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic> x = fr.x.template cast<Scalar>();
   typename Core::Settings cfg;
   cfg.channels = M;
@@ -96,12 +133,16 @@ void run_core(
   for (; k < kContext; ++k)
     if (core->push(x.col(k).data()) == takens::Status::kNonFiniteInput) state.SkipWithError("NaN");
   std::array<Scalar, M * kHorizon> out{};
+  FrameTimes times(x.cols());
   for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(core->push(x.col(k).data()));
     benchmark::DoNotOptimize(core->forecast(kHorizon, out.data()));
     benchmark::DoNotOptimize(out.data());
+    times.record(k, std::chrono::steady_clock::now() - t0);
     if (++k == x.cols()) k = 0;
   }
+  times.report(state);
   state.SetLabel(fr.label);
   state.counters["state_bytes"] = static_cast<double>(sizeof(Core));
   const auto& s = core->stats();
@@ -112,26 +153,27 @@ void run_core(
 }
 
 template <typename Scalar, int M>
-void stream_update(benchmark::State& state, takens::sim::SiteSet set) {
-  run_core<takens::Anticipator<Scalar, M, kContext, kColumns, kHorizon>>(state, set);
+void stream_update(benchmark::State& state, takens::sim::SiteSet set, bool synthetic) {
+  run_core<takens::Anticipator<Scalar, M, kContext, kColumns, kHorizon>>(state, set, synthetic);
 }
 
 // The robust core's largest model has 3 kColumns / 2 = 30 delay vectors.
 template <typename Scalar, int M>
-void robust_update(benchmark::State& state, takens::sim::SiteSet set) {
-  run_core<takens::RobustAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state, set);
+void robust_update(benchmark::State& state, takens::sim::SiteSet set, bool synthetic) {
+  run_core<takens::RobustAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state, set,
+                                                                                       synthetic);
 }
 
 // The default: the robust core's capacities, plus its own rings.
 template <typename Scalar, int M>
-void default_update(benchmark::State& state, takens::sim::SiteSet set) {
-  run_core<takens::AdaptiveAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state,
-                                                                                         set);
+void default_update(benchmark::State& state, takens::sim::SiteSet set, bool synthetic) {
+  run_core<takens::AdaptiveAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(state, set,
+                                                                                         synthetic);
 }
 
 // Method prior: the gated core on the adaptive core's capacities, a prior of 30 frames, 20 ahead.
 template <typename Scalar, int M>
-void prior_update(benchmark::State& state, takens::sim::SiteSet set) {
+void prior_update(benchmark::State& state, takens::sim::SiteSet set, bool synthetic) {
   constexpr int kWindow = 30;
   const int features = M * (kWindow - 1), targets = M * kHorizon;
   std::vector<Scalar> mean(static_cast<std::size_t>(features), Scalar(0)),
@@ -142,7 +184,7 @@ void prior_update(benchmark::State& state, takens::sim::SiteSet set) {
   const takens::PriorView<Scalar> view{
       M, kWindow, kHorizon, false, mean.data(), target_mean.data(), weights.data()};
   run_core<takens::GatedAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(
-      state, set, [&](auto& cfg) {
+      state, set, synthetic, [&](auto& cfg) {
         cfg.prior = view;
         cfg.gate_horizon = kHorizon;
       });
@@ -150,16 +192,18 @@ void prior_update(benchmark::State& state, takens::sim::SiteSet set) {
 }
 
 template <typename Scalar, int M>
-void naive_refit(benchmark::State& state, takens::sim::SiteSet set) {
+void naive_refit(benchmark::State& state, takens::sim::SiteSet set, bool synthetic) {
   using Matrix = Eigen::Matrix<Scalar, Eigen::Dynamic, Eigen::Dynamic>;
   using Complex = std::complex<Scalar>;
   using CMatrix = Eigen::Matrix<Complex, Eigen::Dynamic, Eigen::Dynamic>;
   using CVector = Eigen::Matrix<Complex, Eigen::Dynamic, 1>;
-  const Frames& fr = frames_of(set);
+  const Frames& fr = frames_of(set, synthetic);
   const Matrix x = fr.x.template cast<Scalar>();
   Eigen::Index k = kContext;
   Matrix window(M, kContext), H, out(M, kHorizon);
+  FrameTimes times(x.cols());
   for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
     // The window ending at frame k (wrapping around the take).
     for (int j = 0; j < kContext; ++j)
       window.col(j) = x.col((k - kContext + 1 + j + x.cols()) % x.cols());
@@ -192,46 +236,53 @@ void naive_refit(benchmark::State& state, takens::sim::SiteSet set) {
       out.col(h) = (thetaN * pw).real();
     }
     benchmark::DoNotOptimize(out.data());
+    times.record(k, std::chrono::steady_clock::now() - t0);
     if (++k == x.cols()) k = 0;
   }
+  times.report(state);
   state.SetLabel(fr.label);
   state.counters["state_bytes"] =
       static_cast<double>(sizeof(Scalar) * static_cast<std::size_t>(window.size() + H.size()));
 }
 
 using takens::sim::SiteSet;
-template <typename F>
-void add(const char* name, F fn, SiteSet set) {
-  benchmark::RegisterBenchmark(name, fn, set)->Unit(benchmark::kMicrosecond);
+using Fn = void (*)(benchmark::State&, SiteSet, bool);
+// <name>/<config>/<scalar> on the take, <name>_synthetic/... on the synthetic frames.
+void add(const std::string& name, const char* config, const char* scalar, Fn fn, SiteSet set) {
+  for (const bool synthetic : {false, true})
+    benchmark::RegisterBenchmark(
+        (name + (synthetic ? "_synthetic/" : "/") + config + "/" + scalar).c_str(), fn, set,
+        synthetic)
+        ->Unit(benchmark::kMicrosecond);
 }
 const bool registered = [] {
-  add("stream_update/M1F1/float", stream_update<float, 3>, SiteSet::kM1);
-  add("stream_update/M1F1/double", stream_update<double, 3>, SiteSet::kM1);
-  add("stream_update/M5F5/float", stream_update<float, 15>, SiteSet::kM5);
-  add("stream_update/M5F5/double", stream_update<double, 15>, SiteSet::kM5);
-  add("stream_update/M17F17/float", stream_update<float, 51>, SiteSet::kM17);
-  add("stream_update/M17F17/double", stream_update<double, 51>, SiteSet::kM17);
-  add("robust_update/M1F1/float", robust_update<float, 3>, SiteSet::kM1);
-  add("robust_update/M1F1/double", robust_update<double, 3>, SiteSet::kM1);
-  add("robust_update/M5F5/float", robust_update<float, 15>, SiteSet::kM5);
-  add("robust_update/M5F5/double", robust_update<double, 15>, SiteSet::kM5);
-  add("robust_update/M17F17/float", robust_update<float, 51>, SiteSet::kM17);
-  add("robust_update/M17F17/double", robust_update<double, 51>, SiteSet::kM17);
-  add("default_update/M1F1/float", default_update<float, 3>, SiteSet::kM1);
-  add("default_update/M1F1/double", default_update<double, 3>, SiteSet::kM1);
-  add("default_update/M5F5/float", default_update<float, 15>, SiteSet::kM5);
-  add("default_update/M5F5/double", default_update<double, 15>, SiteSet::kM5);
-  add("default_update/M17F17/float", default_update<float, 51>, SiteSet::kM17);
-  add("default_update/M17F17/double", default_update<double, 51>, SiteSet::kM17);
-  add("prior_update/M1F1/float", prior_update<float, 3>, SiteSet::kM1);
-  add("prior_update/M5F5/float", prior_update<float, 15>, SiteSet::kM5);
-  add("prior_update/M5F5/double", prior_update<double, 15>, SiteSet::kM5);
-  add("naive_refit/M1F1/float", naive_refit<float, 3>, SiteSet::kM1);
-  add("naive_refit/M1F1/double", naive_refit<double, 3>, SiteSet::kM1);
-  add("naive_refit/M5F5/float", naive_refit<float, 15>, SiteSet::kM5);
-  add("naive_refit/M5F5/double", naive_refit<double, 15>, SiteSet::kM5);
-  add("naive_refit/M17F17/float", naive_refit<float, 51>, SiteSet::kM17);
-  add("naive_refit/M17F17/double", naive_refit<double, 51>, SiteSet::kM17);
+  add("stream_update", "M1F1", "float", stream_update<float, 3>, SiteSet::kM1);
+  add("stream_update", "M1F1", "double", stream_update<double, 3>, SiteSet::kM1);
+  add("stream_update", "M5F5", "float", stream_update<float, 15>, SiteSet::kM5);
+  add("stream_update", "M5F5", "double", stream_update<double, 15>, SiteSet::kM5);
+  add("stream_update", "M17F17", "float", stream_update<float, 51>, SiteSet::kM17);
+  add("stream_update", "M17F17", "double", stream_update<double, 51>, SiteSet::kM17);
+  add("robust_update", "M1F1", "float", robust_update<float, 3>, SiteSet::kM1);
+  add("robust_update", "M1F1", "double", robust_update<double, 3>, SiteSet::kM1);
+  add("robust_update", "M5F5", "float", robust_update<float, 15>, SiteSet::kM5);
+  add("robust_update", "M5F5", "double", robust_update<double, 15>, SiteSet::kM5);
+  add("robust_update", "M17F17", "float", robust_update<float, 51>, SiteSet::kM17);
+  add("robust_update", "M17F17", "double", robust_update<double, 51>, SiteSet::kM17);
+  add("default_update", "M1F1", "float", default_update<float, 3>, SiteSet::kM1);
+  add("default_update", "M1F1", "double", default_update<double, 3>, SiteSet::kM1);
+  add("default_update", "M5F5", "float", default_update<float, 15>, SiteSet::kM5);
+  add("default_update", "M5F5", "double", default_update<double, 15>, SiteSet::kM5);
+  add("default_update", "M17F17", "float", default_update<float, 51>, SiteSet::kM17);
+  add("default_update", "M17F17", "double", default_update<double, 51>, SiteSet::kM17);
+  add("prior_update", "M1F1", "float", prior_update<float, 3>, SiteSet::kM1);
+  add("prior_update", "M5F5", "float", prior_update<float, 15>, SiteSet::kM5);
+  add("prior_update", "M5F5", "double", prior_update<double, 15>, SiteSet::kM5);
+  add("naive_refit", "M1F1", "float", naive_refit<float, 3>, SiteSet::kM1);
+  add("naive_refit", "M1F1", "double", naive_refit<double, 3>, SiteSet::kM1);
+  add("naive_refit", "M5F5", "float", naive_refit<float, 15>, SiteSet::kM5);
+  add("naive_refit", "M5F5", "double", naive_refit<double, 15>, SiteSet::kM5);
+  add("naive_refit", "M17F17", "float", naive_refit<float, 51>, SiteSet::kM17);
+  add("naive_refit", "M17F17", "double", naive_refit<double, 51>, SiteSet::kM17);
   return true;
 }();
 

@@ -300,9 +300,110 @@ class Anticipator {
     return Status::kOk;
   }
 
-  // Rank-deficient window: the minimum-norm least-squares operator K = X^+ Y from the r
-  // eigenpairs of G_XX above the threshold.
+  // Rank-deficient window: the minimum-norm least-squares operator K = X^+ Y = G_XX^+ G_XY.
+  // With max_rank in (0, p) the user asked for the r leading POD modes: the eigenpairs of G_XX
+  // (fit_modes). Otherwise the numerical rank decides, and a pivoted Cholesky G_XX = B B^T
+  // (B p x r, pivots above the threshold) finds the same range in p^2 r MACs; with B = Q R
+  // (Gram-Schmidt, reorthogonalised), G_XX^+ = Q R^-T R^-1 Q^T. Fixed work, no iteration.
   Status fit_truncated(Accum floor) {
+    if (cfg_.max_rank > 0 && cfg_.max_rank < p_) return fit_modes(floor);
+    const int p = p_;
+    // Residual diagonal of the Schur complement; B's columns into V_ (p x r, original order).
+    std::array<Accum, kMaxP> res{};
+    std::array<bool, kMaxP> used{};
+    for (int i = 0; i < p; ++i) res[static_cast<std::size_t>(i)] = gram(i, i);
+    int r = 0;
+    for (; r < p; ++r) {
+      int q = -1;
+      Accum best = floor;
+      for (int i = 0; i < p; ++i)
+        if (!used[static_cast<std::size_t>(i)] && res[static_cast<std::size_t>(i)] > best) {
+          best = res[static_cast<std::size_t>(i)];
+          q = i;
+        }
+      if (q < 0) break;
+      used[static_cast<std::size_t>(q)] = true;
+      const Accum root = std::sqrt(best);
+      for (int i = 0; i < p; ++i) {
+        if (used[static_cast<std::size_t>(i)] && i != q) {
+          A(V_, i, r) = 0;  // an earlier pivot: its residual row is exactly zero
+          continue;
+        }
+        Accum v = i <= q ? gram(i, q) : gram(q, i);
+        for (int l = 0; l < r; ++l) v -= A(V_, i, l) * A(V_, q, l);
+        A(V_, i, r) = i == q ? root : v / root;
+      }
+      for (int i = 0; i < p; ++i)
+        if (!used[static_cast<std::size_t>(i)])
+          res[static_cast<std::size_t>(i)] -= A(V_, i, r) * A(V_, i, r);
+    }
+    if (r == 0) return Status::kRankZero;
+    // B = Q R in place (V_ becomes Q; R upper, r x r, into L_).
+    for (int j = 0; j < r; ++j) {
+      for (int i = 0; i < r; ++i) A(L_, i, j) = 0;
+      for (int pass = 0; pass < 2; ++pass)
+        for (int i = 0; i < j; ++i) {
+          Accum dot = 0;
+          for (int k = 0; k < p; ++k) dot += A(V_, k, i) * A(V_, k, j);
+          for (int k = 0; k < p; ++k) A(V_, k, j) -= dot * A(V_, k, i);
+          A(L_, i, j) += dot;
+        }
+      Accum nrm = 0;
+      for (int k = 0; k < p; ++k) nrm += A(V_, k, j) * A(V_, k, j);
+      nrm = std::sqrt(nrm);
+      if (!(nrm > Accum(0))) return Status::kRankZero;
+      A(L_, j, j) = nrm;
+      for (int k = 0; k < p; ++k) A(V_, k, j) /= nrm;
+    }
+    // W = Q^T G_XY (r x p) into E_ (G_XY into K_ first), then W <- R^-T R^-1 W by columns.
+    for (int s = 0; s < p; ++s)
+      for (int t = 0; t < p; ++t) A(K_, s, t) = s <= t + 1 ? gram(s, t + 1) : gram(t + 1, s);
+    for (int a = 0; a < r; ++a)
+      for (int t = 0; t < p; ++t) {
+        Accum v = 0;
+        for (int s = 0; s < p; ++s) v += A(V_, s, a) * A(K_, s, t);
+        A(E_, a, t) = v;
+      }
+    for (int t = 0; t < p; ++t) {
+      for (int a = r - 1; a >= 0; --a) {  // R z = w
+        Accum v = A(E_, a, t);
+        for (int b = a + 1; b < r; ++b) v -= A(L_, a, b) * A(E_, b, t);
+        A(E_, a, t) = v / A(L_, a, a);
+      }
+      for (int a = 0; a < r; ++a) {  // R^T y = z
+        Accum v = A(E_, a, t);
+        for (int b = 0; b < a; ++b) v -= A(L_, b, a) * A(E_, b, t);
+        A(E_, a, t) = v / A(L_, a, a);
+      }
+    }
+    return finish_truncated(r);
+  }
+
+  // K = V W (V_: p x r, W in E_: r x p) is kept factored: K^h e_p = V (W V)^(h-1) W e_p, so
+  // the forecast iterates r values, not p. K_ <- W V (r x r), everything checked finite.
+  Status finish_truncated(int r) {
+    const int p = p_;
+    for (int a = 0; a < r; ++a)
+      for (int b = 0; b < r; ++b) {
+        Accum v = 0;
+        for (int i = 0; i < p; ++i) v += A(E_, a, i) * A(V_, i, b);
+        A(K_, a, b) = v;
+      }
+    for (int a = 0; a < r; ++a)
+      for (int i = 0; i < p; ++i)
+        if (!std::isfinite(A(V_, i, a)) || !std::isfinite(A(E_, a, i))) return Status::kRankZero;
+    for (int a = 0; a < r; ++a)
+      for (int b = 0; b < r; ++b)
+        if (!std::isfinite(A(K_, a, b))) return Status::kRankZero;
+    model_ = Model::truncated;
+    rank_ = r;
+    ++stats_.truncated_refits;
+    return Status::kOk;
+  }
+
+  // The r = max_rank leading eigenpairs of G_XX (cyclic Jacobi, at most kJacobiSweeps sweeps):
+  // K = V_r M_r^-1 V_r^T G_XY.
+  Status fit_modes(Accum floor) {
     const int p = p_;
     for (int s = 0; s < p; ++s)
       for (int t = s; t < p; ++t) A(E_, s, t) = A(E_, t, s) = gram(s, t);
@@ -345,18 +446,12 @@ class Anticipator {
         A(E_, a, t) = v / mu[static_cast<std::size_t>(a)];
       }
     }
+    // V_'s leading r columns in decreasing order (K_ as scratch), then K = V_r W.
     for (int i = 0; i < p; ++i)
-      for (int t = 0; t < p; ++t) {
-        Accum v = 0;
-        for (int a = 0; a < r; ++a) v += A(V_, i, order[static_cast<std::size_t>(a)]) * A(E_, a, t);
-        A(K_, i, t) = v;
-      }
-    for (int i = 0; i < p * p; ++i)
-      if (!std::isfinite(K_[static_cast<std::size_t>(i)])) return Status::kRankZero;
-    model_ = Model::truncated;
-    rank_ = r;
-    ++stats_.truncated_refits;
-    return Status::kOk;
+      for (int a = 0; a < r; ++a) A(K_, i, a) = A(V_, i, order[static_cast<std::size_t>(a)]);
+    for (int i = 0; i < p; ++i)
+      for (int a = 0; a < r; ++a) A(V_, i, a) = A(K_, i, a);
+    return finish_truncated(r);
   }
 
   // Cyclic Jacobi: S (symmetric, n x n) -> diagonal eigenvalues, V eigenvectors (columns).
@@ -411,22 +506,32 @@ class Anticipator {
     ar_.template forecast<MaxTargets>(h, mt_, z_.data(), out);
   }
 
-  // Y K^h e_p with the truncated K, in Accum.
+  // Y K^h e_p with the truncated K = V W, in Accum: C = Y_recent V (mt x r) once, then
+  // u_1 = W e_p, u_{j+1} = (W V) u_j and frame j = C u_j.
   void forecast_truncated(int h, Scalar* out) {
-    const int p = p_, mt = mt_;
-    std::array<Accum, kMaxP> v{}, nv{};
-    v[static_cast<std::size_t>(p - 1)] = 1;
-    for (int j = 0; j < h; ++j) {
-      for (int i = 0; i < p; ++i) {
+    const int p = p_, mt = mt_, r = rank_;
+    std::array<Accum, static_cast<std::size_t>(MaxTargets) * kMaxP> C{};
+    for (int t = 0; t < mt; ++t)
+      for (int a = 0; a < r; ++a) {
         Accum s = 0;
-        for (int k = 0; k < p; ++k) s += A(K_, i, k) * v[static_cast<std::size_t>(k)];
-        nv[static_cast<std::size_t>(i)] = s;
+        for (int i = 0; i < p; ++i) s += static_cast<Accum>(recent(i, t)) * A(V_, i, a);
+        C[static_cast<std::size_t>(t * kMaxP + a)] = s;
       }
-      v = nv;
+    std::array<Accum, kMaxP> u{}, nu{};
+    for (int a = 0; a < r; ++a) u[static_cast<std::size_t>(a)] = A(E_, a, p - 1);
+    for (int j = 0; j < h; ++j) {
+      if (j > 0) {
+        for (int a = 0; a < r; ++a) {
+          Accum s = 0;
+          for (int b = 0; b < r; ++b) s += A(K_, a, b) * u[static_cast<std::size_t>(b)];
+          nu[static_cast<std::size_t>(a)] = s;
+        }
+        u = nu;
+      }
       for (int t = 0; t < mt; ++t) {
         Accum s = 0;
-        for (int i = 0; i < p; ++i)
-          s += static_cast<Accum>(recent(i, t)) * v[static_cast<std::size_t>(i)];
+        for (int a = 0; a < r; ++a)
+          s += C[static_cast<std::size_t>(t * kMaxP + a)] * u[static_cast<std::size_t>(a)];
         out[j * mt + t] = static_cast<Scalar>(s);
       }
     }
@@ -463,7 +568,8 @@ class Anticipator {
   detail::DelayGram<Scalar, Accum, MaxChannels, MaxContext, MaxColumns, 1> rings_;
   std::array<Accum, kMaxP * kMaxP> L_{};      // Cholesky factor of G_XX (lower)
   detail::ArModel<Scalar, Accum, kMaxP> ar_;  // k, its clamp and recurrence (ar_model.hpp)
-  // Truncated form: eigen workspace, eigenvectors, K = X^+ Y.
+  // Truncated form K = X^+ Y = V W: W (r x p) in E_ (also the eigen workspace), V (p x r) in
+  // V_, the reduced operator W V (r x r) in K_.
   std::array<Accum, kMaxP * kMaxP> E_{}, V_{}, K_{};
   std::array<Scalar, static_cast<std::size_t>(kMaxP + MaxHorizon) * MaxTargets> z_{};
 };

@@ -16,9 +16,11 @@
 //
 // What it costs. solve(): p^3 / 6 + p^2 MACs (factor and two triangular solves) and ~p^2 / 2
 // for the stability test, in Accum; when that fails, a few p^2 complex operations per Aberth
-// sweep. forecast(h): h p MaxTargets MACs in Scalar, plus h p per clamped mode and target.
+// sweep. forecast(h): h p MaxTargets MACs in Scalar, plus per clamped mode p complex steps (its
+// eigenvector) and (p + h) complex MACs per target.
 // Memory (fixed): 2 MaxP Accums + MaxP Scalars for k, MaxP + 1 Accums for the polynomial,
-// MaxP (MaxP + 2) complex values for the roots and the unstable modes; no allocation, no
+// 3 MaxP complex values for the roots and the unstable modes' eigenvalues and amplitudes (their
+// eigenvectors are recomputed from k when a forecast needs them); no allocation, no
 // exceptions.
 #pragma once
 
@@ -137,40 +139,45 @@ class ArClamp {
   }
 
  public:
-  // Roots with |lambda| > 1: their amplitude-scaled eigenvectors, for correct().
+  // Roots with |lambda| > 1 and their amplitudes, for correct().
   void collect_unstable(const Accum* coef, int p) {
     unstable_count_ = 0;
     for (int r = 0; r < p; ++r) {
       const Complex lam = roots_[idx(r)];
       if (!(takens::abs(lam) > Accum(1))) continue;
-      // Right eigenvector q (q_p = 1): q_1 = k_1 / lambda, q_i = (q_{i-1} + k_i) / lambda.
       // Left eigenvector w = (1, lambda, .., lambda^(p-1)). The mode of the newest frames is
       // Y q, its amplitude w^T e_p / w^T q = lambda^(p-1) / w^T q.
-      auto& q = unstable_q_[idx(unstable_count_)];
       Complex prev(0), wq(0), lp(1);
       for (int i = 0; i < p; ++i) {
-        const Complex qi = i == p - 1 ? Complex(1) : (prev + coef[i]) / lam;
-        q[idx(i)] = qi;
+        const Complex qi = eigen_step(coef, p, lam, i, prev);
         wq += lp * qi;
         if (i < p - 1) lp *= lam;
         prev = qi;
       }
       const Complex amp = lp / wq;
       if (!takens::isfinite(amp)) continue;
-      for (int i = 0; i < p; ++i) q[idx(i)] *= amp;
       unstable_lambda_[idx(unstable_count_)] = lam;
+      unstable_amp_[idx(unstable_count_)] = amp;
       ++unstable_count_;
     }
   }
 
   // Moves the unstable modes of a forecast made by the plain recurrence onto the unit circle:
   // out[j * mt + t] (steps j < h, targets t < mt) += Re(mode_t (lambda'^(j+1) - lambda^(j+1))),
-  // mode_t = sum_i q_i recent(i, t) over the p newest values (oldest first).
+  // mode_t = sum_i amp q_i recent(i, t) over the p newest values (oldest first). q is recomputed
+  // from k (p complex steps per mode) rather than kept: p complex values per mode and model.
   template <typename Scalar, typename Recent>
-  void correct(int p, int h, int mt, const Recent& recent, Scalar* out) const {
+  void correct(const Accum* coef, int p, int h, int mt, const Recent& recent, Scalar* out) const {
     for (int u = 0; u < unstable_count_; ++u) {
-      const auto& q = unstable_q_[idx(u)];
+      std::array<Complex, MaxP> q;
       const Complex lam = unstable_lambda_[idx(u)];
+      const Complex amp = unstable_amp_[idx(u)];
+      Complex prev(0);
+      for (int i = 0; i < p; ++i) {
+        const Complex qi = eigen_step(coef, p, lam, i, prev);
+        q[idx(i)] = qi * amp;
+        prev = qi;
+      }
       const Complex lam_c = lam / takens::abs(lam);
       for (int t = 0; t < mt; ++t) {
         Complex mode(0);  // Y q (q already carries the amplitude)
@@ -188,13 +195,18 @@ class ArClamp {
 
  private:
   static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
+  // Entry i of the right eigenvector q of root lam (q_p = 1): q_1 = k_1 / lambda,
+  // q_i = (q_{i-1} + k_i) / lambda; prev = q_{i-1}.
+  static Complex eigen_step(const Accum* coef, int p, Complex lam, int i, Complex prev) {
+    return i == p - 1 ? Complex(1) : (prev + coef[i]) / lam;
+  }
 
   std::array<Accum, MaxP + 1> poly_{};  // monic characteristic polynomial
   std::array<Complex, MaxP> roots_{};
   bool roots_valid_ = false;
   int unstable_count_ = 0;
   std::array<Complex, MaxP> unstable_lambda_{};
-  std::array<std::array<Complex, MaxP>, MaxP> unstable_q_{};  // amplitude-scaled q
+  std::array<Complex, MaxP> unstable_amp_{};  // their amplitudes w^T e_p / w^T q
 };
 
 // The coefficients k of one AR(p) model, their fit and their forecast.
@@ -268,7 +280,7 @@ class ArModel {
         }
     }
     clamp_.correct(
-        p, h, mt, [z](int i, int t) { return z[idx(i * Lanes + t)]; }, out);
+        coef_.data(), p, h, mt, [z](int i, int t) { return z[idx(i * Lanes + t)]; }, out);
   }
 
  private:
