@@ -28,10 +28,13 @@
 // anticipator".
 //
 // Degenerate windows: when a Cholesky pivot of G_XX falls below rank_tolerance times its
-// largest diagonal (or max_rank < p asks for fewer modes) the model is the truncated snapshots
-// operator K = V_r M_r^-1 V_r^T G_XY (eigenpairs (M, V) of G_XX by cyclic Jacobi, ~10 p^3
-// flops), forecast as Y K^h e_p: minimum-norm least squares, which forecasts a constant window
-// as that constant. An all-zero window has rank 0: forecasts hold the last frame.
+// largest diagonal the model is the minimum-norm least-squares operator K = G_XX^+ G_XY, from a
+// pivoted Cholesky of G_XX (rank r = the pivots above that threshold; p^2 r MACs, no iteration,
+// so a rank-deficient window costs about what a full one does); when max_rank < p asks for
+// fewer modes, from the leading eigenpairs (M, V) of G_XX by cyclic Jacobi (~9 p^3 flops a sweep,
+// at most kJacobiSweeps sweeps): K = V_r M_r^-1 V_r^T G_XY. Either way K = V W is kept factored
+// and forecast as Y K^h e_p; a constant window forecasts that constant. An all-zero window has
+// rank 0: forecasts hold the last frame.
 //
 // Unstable modes (clamp_unstable, default on; defaults.hpp): the Schur-Cohn test on the AR
 // polynomial says whether any eigenvalue has |lambda| >= 1; only then are the roots found and
@@ -43,7 +46,8 @@
 // What it costs, per frame: push c m MACs + c (d+1) adds in Accum; refit p^3/6 + p^2 MACs
 // (Cholesky and two solves) + ~p^2/2 for the stability test, and a few p^2 complex operations
 // per Aberth sweep on the frames whose model has a root with |lambda| >= 1; forecast(h)
-// F p h MACs in Scalar; the truncated form, on rank-deficient windows only, ~10 p^3. Memory
+// F p h MACs in Scalar; on rank-deficient windows, ~p^2 r + 2 p r^2 for the fit and
+// h (r^2 + F r) + F p r for the forecast (r the rank), in Accum. Memory
 // (sizeof): c MaxChannels Scalars of frames, MaxContext MaxColumns + MaxColumns^2 Accums of
 // band and Gram, 4 (MaxColumns - 1)^2 Accums of Cholesky and eigen workspace, the AR model
 // (ar_model.hpp) and (MaxColumns - 1 + MaxHorizon) MaxTargets Scalars for the recurrence. On a
@@ -73,6 +77,8 @@ class Anticipator {
   static_assert(MaxColumns >= 3 && MaxContext >= MaxColumns,
                 "MaxColumns (context - delays) needs >= 3 and <= MaxContext");
   static constexpr int kMaxP = MaxColumns - 1;  // columns of X
+  // Jacobi converges quadratically: a handful of sweeps at p ~ 20; the cap bounds a frame.
+  static constexpr int kJacobiSweeps = 50;
 
  public:
   using scalar_type = Scalar;
@@ -463,7 +469,7 @@ class Anticipator {
     for (int i = 0; i < n; ++i)
       for (int j = 0; j < n; ++j) at(V, i, j) = i == j ? Accum(1) : Accum(0);
     const Accum eps = std::numeric_limits<Accum>::epsilon();
-    for (int sweep = 0; sweep < 50; ++sweep) {
+    for (int sweep = 0; sweep < kJacobiSweeps; ++sweep) {
       Accum off = 0, diag = 0;
       for (int i = 0; i < n; ++i) {
         diag += at(S, i, i) * at(S, i, i);
