@@ -13,9 +13,6 @@ namespace takens::detail {
 // Factors the lower triangle of `a` (row i at a + i * stride) into L, A = L L^T, in place.
 // False when a pivot is not above `floor` (the matrix is not positive definite to that
 // tolerance); `a` is then partly overwritten.
-// The updates run column by column across the rows below (independent sums, so the processor
-// overlaps them), each entry's sum taken in the same order as the textbook row-by-row form: the
-// results are the same to the bit.
 template <typename T>
 bool cholesky_in_place(T* a, int p, int stride, T floor) {
   auto at = [a, stride](int i, int j) -> T& { return a[i * stride + j]; };
@@ -25,24 +22,23 @@ bool cholesky_in_place(T* a, int p, int stride, T floor) {
     if (!(djj > floor)) return false;
     const T ljj = std::sqrt(djj);
     at(j, j) = ljj;
-    for (int k = 0; k < j; ++k) {
-      const T ljk = at(j, k);
-      for (int i = j + 1; i < p; ++i) at(i, j) -= at(i, k) * ljk;
+    for (int i = j + 1; i < p; ++i) {
+      T v = at(i, j);
+      for (int k = 0; k < j; ++k) v -= at(i, k) * at(j, k);
+      at(i, j) = v / ljj;
     }
-    for (int i = j + 1; i < p; ++i) at(i, j) = at(i, j) / ljj;
   }
   return true;
 }
 
-// Solves L L^T x = b with the factor of cholesky_in_place(); x overwrites b. The forward pass
-// runs by columns (as the factor: the same sums in the same order), the backward one by rows.
+// Solves L L^T x = b with the factor of cholesky_in_place(); x overwrites b.
 template <typename T>
 void cholesky_solve(const T* l, int p, int stride, T* b) {
   auto at = [l, stride](int i, int j) { return l[i * stride + j]; };
-  for (int k = 0; k < p; ++k) {
-    const T bk = b[k] / at(k, k);
-    b[k] = bk;
-    for (int i = k + 1; i < p; ++i) b[i] -= at(i, k) * bk;
+  for (int i = 0; i < p; ++i) {
+    T v = b[i];
+    for (int k = 0; k < i; ++k) v -= at(i, k) * b[k];
+    b[i] = v / at(i, i);
   }
   for (int i = p - 1; i >= 0; --i) {
     T v = b[i];
