@@ -13,10 +13,13 @@
 //     core plus the range clip and the stillness weight), on the same frames; its bound is
 //     4x stream_update.
 //   prior_update/<config>/<scalar>: the same step of method prior (gated_anticipator.hpp: the
-//     adaptive core, a prior of 30 frames of context and 20 ahead, holding, and the gate that
-//     scores all three every frame), on the same frames; its bound is 2x
-//     default_update. Counter prior_bytes = the prior's arrays (the caller's, not in
-//     state_bytes). The prior's weights are fixed numbers: its cost does not depend on them.
+//     adaptive core, a prior of 30 frames of context and 20 ahead with full weights, holding,
+//     and the gate that scores all three every frame), on the same frames; its bound is 2x
+//     default_update. prior_update_rank26/...: the same with the weights factored at rank 26,
+//     as `takens train` factors a prior when a smaller rank serves every held-out group (26 on
+//     the gait subjects). Counters prior_bytes = the prior's arrays (the caller's, not in
+//     state_bytes) and prior_rank. The prior's weights are fixed numbers: its cost does not
+//     depend on them.
 //   naive_refit/<config>/<scalar>: the same step done plainly: the window's explicit delay
 //     matrix ((d+1) m x (n-d)), Eigen's BDCSVD of X, exact DMD (S~ = U^T Y V S^-1, its
 //     eigenpairs, the newest block of the modes, amplitudes on the newest column, clamped
@@ -172,24 +175,33 @@ void default_update(benchmark::State& state, takens::sim::SiteSet set, bool synt
                                                                                          synthetic);
 }
 
-// Method prior: the gated core on the adaptive core's capacities, a prior of 30 frames, 20 ahead.
-template <typename Scalar, int M>
+// Method prior: the gated core on the adaptive core's capacities, a prior of 30 frames, 20 ahead,
+// of rank Rank (0: full weights, as `takens train` left the simulated M5 prior).
+template <typename Scalar, int M, int Rank = 0>
 void prior_update(benchmark::State& state, takens::sim::SiteSet set, bool synthetic) {
+  constexpr int kPriorRank = Rank;
   constexpr int kWindow = 30;
   const int features = M * (kWindow - 1), targets = M * kHorizon;
+  const int rank = std::min({kPriorRank, features, targets}), columns = rank > 0 ? rank : targets;
   std::vector<Scalar> mean(static_cast<std::size_t>(features), Scalar(0)),
       target_mean(static_cast<std::size_t>(targets), Scalar(0)),
-      weights(static_cast<std::size_t>(features) * static_cast<std::size_t>(targets));
+      weights(static_cast<std::size_t>(features) * static_cast<std::size_t>(columns)),
+      basis(static_cast<std::size_t>(rank) * static_cast<std::size_t>(targets));
   for (std::size_t i = 0; i < weights.size(); ++i)
-    weights[i] = Scalar(1e-3) * static_cast<Scalar>(std::sin(0.37 * double(i)));
+    weights[i] = Scalar(1e-2) * static_cast<Scalar>(std::sin(0.37 * double(i)));
+  for (std::size_t i = 0; i < basis.size(); ++i)
+    basis[i] = Scalar(1e-1) * static_cast<Scalar>(std::cos(0.23 * double(i)));
   const takens::PriorView<Scalar> view{
-      M, kWindow, kHorizon, false, mean.data(), target_mean.data(), weights.data()};
+      M,    kWindow,     kHorizon, false, mean.data(), target_mean.data(), weights.data(),
+      rank, basis.data()};
   run_core<takens::GatedAnticipator<Scalar, M, kContext, kColumns * 3 / 2, kHorizon>>(
       state, set, synthetic, [&](auto& cfg) {
         cfg.prior = view;
         cfg.gate_horizon = kHorizon;
       });
-  state.counters["prior_bytes"] = static_cast<double>(weights.size() * sizeof(Scalar));
+  state.counters["prior_rank"] = rank;
+  state.counters["prior_bytes"] =
+      static_cast<double>((weights.size() + basis.size()) * sizeof(Scalar));
 }
 
 template <typename Scalar, int M>
@@ -278,6 +290,7 @@ const bool registered = [] {
   add("prior_update", "M1F1", "float", prior_update<float, 3>, SiteSet::kM1);
   add("prior_update", "M5F5", "float", prior_update<float, 15>, SiteSet::kM5);
   add("prior_update", "M5F5", "double", prior_update<double, 15>, SiteSet::kM5);
+  add("prior_update_rank26", "M5F5", "float", prior_update<float, 15, 26>, SiteSet::kM5);
   add("naive_refit", "M1F1", "float", naive_refit<float, 3>, SiteSet::kM1);
   add("naive_refit", "M1F1", "double", naive_refit<double, 3>, SiteSet::kM1);
   add("naive_refit", "M5F5", "float", naive_refit<float, 15>, SiteSet::kM5);
