@@ -33,8 +33,8 @@ def markdown_files(source):
     return sorted(n for n in names if (source / n).is_file())
 
 
-def prose_lines(text):
-    """(line number, line) outside fenced code blocks, with code spans blanked."""
+def outside_fences(text):
+    """(line number, line) of the lines outside fenced code blocks."""
     fence = None
     for number, line in enumerate(text.splitlines(), 1):
         stripped = line.lstrip()
@@ -45,6 +45,12 @@ def prose_lines(text):
             if stripped.startswith(fence):
                 fence = None
             continue
+        yield number, line
+
+
+def prose_lines(text):
+    """(line number, line) outside fenced code blocks, with code spans blanked."""
+    for number, line in outside_fences(text):
         yield number, re.sub(r"(`+).*?\1", lambda m: " " * len(m.group(0)), line)
 
 
@@ -89,16 +95,7 @@ def anchors_of(path):
     """The anchors of a Markdown file, from its raw headings (code spans kept)."""
     seen = {}
     found = set()
-    fence = None
-    for line in path.read_text().splitlines():
-        stripped = line.lstrip()
-        if fence is None and stripped.startswith(("```", "~~~")):
-            fence = stripped[:3]
-            continue
-        if fence is not None:
-            if stripped.startswith(fence):
-                fence = None
-            continue
+    for _, line in outside_fences(path.read_text()):
         m = re.match(r"^#{1,6}\s+(.*?)\s*#*\s*$", line)
         if m:
             slug = heading_slug(m.group(1))

@@ -1276,7 +1276,8 @@ Parameters
 ----------
 groups : list of PriorStats
     Merge a person's files into one group first; with one group the default ridge strength is
-    taken, with several the strength per horizon is chosen by leaving each group out.
+    taken (full rank), with several the strength per horizon and the rank (``Prior.rank``) are
+    chosen by leaving each group out.
 
 Returns
 -------
