@@ -81,15 +81,23 @@ Status prior_forecast(const PriorView<Scalar>& p, std::span<const Scalar> phi,
   const int q = p.targets();
   for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] = p.target_mean[j];
   if (p.rank > 0) {
-    // One pattern at a time: its coordinate z (a pass down the weights' column), then z times
-    // the pattern's first n targets; no scratch beyond a scalar.
-    for (int r = 0; r < p.rank; ++r) {
-      Scalar z = 0;
-      for (int f = 0; f < p.features(); ++f)
-        z += (phi[static_cast<std::size_t>(f)] - p.feature_mean[f]) *
-             p.weights[static_cast<std::ptrdiff_t>(f) * p.rank + r];
-      const Scalar* row = p.basis + static_cast<std::ptrdiff_t>(r) * q;
-      for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] += z * row[j];
+    // The coordinates z of kBlock patterns at a time, accumulated down the features (a row of
+    // the weights each: contiguous, and independent sums the compiler vectorises, where one
+    // pattern's dot product is a serial chain of adds), then z times those patterns' first n
+    // targets. Scratch: kBlock scalars on the stack.
+    constexpr int kBlock = 16;
+    for (int r0 = 0; r0 < p.rank; r0 += kBlock) {
+      const int nr = p.rank - r0 < kBlock ? p.rank - r0 : kBlock;
+      Scalar z[kBlock] = {};
+      for (int f = 0; f < p.features(); ++f) {
+        const Scalar d = phi[static_cast<std::size_t>(f)] - p.feature_mean[f];
+        const Scalar* w = p.weights + static_cast<std::ptrdiff_t>(f) * p.rank + r0;
+        for (int r = 0; r < nr; ++r) z[r] += d * w[r];
+      }
+      for (int r = 0; r < nr; ++r) {
+        const Scalar* row = p.basis + static_cast<std::ptrdiff_t>(r0 + r) * q;
+        for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] += z[r] * row[j];
+      }
     }
   } else {
     for (int f = 0; f < p.features(); ++f) {

@@ -20,11 +20,12 @@
 // What it costs. Per frame: the adaptive core's push and a forecast of gate_horizon frames (the
 // gate scores every origin), the prior's features (c w) and forecast (features x c
 // gate_horizon multiply-adds), and per scored horizon a pass over the targets. Per forecast:
-// 3 h targets multiply-adds. Memory: the adaptive core, a ring of `MaxContext` frames, the three
-// experts' forecasts (3 MaxHorizon MaxTargets), their kept forecasts at the scored horizons
-// (3 x at most 2 MaxHorizon + 1 slots x MaxTargets) and the means (3 x scored x MaxTargets). The
-// prior's arrays are the caller's (a view: a const table in flash, or the host's file) and must
-// outlive the core. Nothing is allocated after construction, no exceptions, no RTTI.
+// the experts' shares at each scored horizon it reaches, then 3 h targets multiply-adds. Memory:
+// the adaptive core, a ring of `MaxContext` frames, the three experts' forecasts (3 MaxHorizon
+// MaxTargets), their kept forecasts at the scored horizons (3 x at most 2 MaxHorizon + 1 slots x
+// MaxTargets), the means and the shares (3 x scored x MaxTargets each). The prior's arrays are the
+// caller's (a view: a const table in flash, or the host's file) and must outlive the core. Nothing
+// is allocated after construction, no exceptions, no RTTI.
 #pragma once
 
 #include "takens/prior.hpp"
@@ -98,6 +99,7 @@ class GatedAnticipator {
       ++scored_;
       if (hb == horizon_) break;
     }
+    for (int j = 1; j <= horizon_; ++j) nearest_[idx(j - 1)] = nearest_scored(j);
     const int memory = s.memory > 0 ? s.memory : s.context;
     keep_ = Accum(1) - Accum(1) / Accum(memory);
     status_ = Status::kOk;
@@ -174,11 +176,14 @@ class GatedAnticipator {
     // The adaptive method's stillness weight on the mix's displacement: a still pose holds,
     // whichever expert forecasts motion.
     const Accum still = static_cast<Accum>(adaptive_.stillness_weight());
+    // The shares once per scored horizon this forecast reaches (the nearest of frame h is the
+    // furthest any frame before it uses), not for every frame ahead.
+    for (int b = 0; b <= nearest_[idx(h - 1)]; ++b)
+      for (int t = 0; t < targets_; ++t) mix_weights(b, t, share_[idx(b * MaxTargets + t)].data());
     for (int j = 1; j <= h; ++j) {
-      const int b = nearest_scored(j);
+      const int b = nearest_[idx(j - 1)];
       for (int t = 0; t < targets_; ++t) {
-        Accum w[kExperts];
-        mix_weights(b, t, w);
+        const Accum* w = share_[idx(b * MaxTargets + t)].data();
         Accum v = 0;
         for (int e = 0; e < kExperts; ++e) v += w[e] * Accum(expert(e, j, t));
         const Accum now = Accum(expert(2, j, t));
@@ -254,7 +259,7 @@ class GatedAnticipator {
     const Accum floor = s * Accum(1e-6) / kExperts;
     return floor > std::numeric_limits<Accum>::min() ? floor : std::numeric_limits<Accum>::min();
   }
-  int nearest_scored(int j) const {
+  int nearest_scored(int j) const {  // configure's table nearest_ is filled from this
     int best = 0;
     for (int k = 1; k < scored_; ++k) {
       const double a = std::abs(std::log(double(scored_h_[idx(k)]) / j));
@@ -333,6 +338,8 @@ class GatedAnticipator {
   int targets_ = 0, horizon_ = 0, scored_ = 0;
   std::array<int, MaxTargets> target_channel_{};
   std::array<int, max_scored> scored_h_{}, slot_offset_{};
+  std::array<int, MaxHorizon> nearest_{};  // the scored horizon nearest j (in ratio), j - 1
+  std::array<std::array<Accum, kExperts>, max_scored * MaxTargets> share_{};  // forecast's
   Accum keep_ = 0;
   std::uint64_t frames_ = 0;
   bool ready_ = false;
