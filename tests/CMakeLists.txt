@@ -70,6 +70,10 @@ target_compile_definitions(test_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)
 add_dependencies(test_cli takens_cli)
+# The trained prior on the real gait recordings end to end (convert, train, replay --prior).
+takens_add_test(test_prior_gait SOURCES cli/test_prior_gait.cpp)
+target_compile_definitions(test_prior_gait PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
+add_dependencies(test_prior_gait takens_cli)
 # The field's MPJPE benchmark end to end (writes its own small HDF5 takes).
 takens_add_test(test_eval_mpjpe SOURCES cli/test_eval_mpjpe.cpp)
 target_compile_definitions(test_eval_mpjpe PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
