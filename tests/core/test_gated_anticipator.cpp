@@ -73,8 +73,9 @@ void expect_equal_to_the_reference(double tol) {
   const auto x = motion(400, 7);
   // The reference's state: every expert's forecast at every origin, the means.
   std::map<int, std::array<std::vector<double>, 3>> kept;  // origin -> expert -> H x C
-  std::array<std::vector<double>, 3> mse, count;
+  std::array<std::vector<double>, 3> mse, log_mse, count;
   for (auto& v : mse) v.assign(scored.size() * kC, 0.0);
+  for (auto& v : log_mse) v.assign(scored.size() * kC, 0.0);
   for (auto& v : count) v.assign(scored.size() * kC, 0.0);
   const double keep = 1.0 - 1.0 / kCtx;
   int compared = 0;
@@ -88,15 +89,22 @@ void expect_equal_to_the_reference(double tol) {
     for (std::size_t k = 0; k < scored.size(); ++k) {
       const int origin = n - scored[k];
       if (!kept.count(origin)) continue;
-      for (int e = 0; e < 3; ++e)
-        for (int c = 0; c < kC; ++c) {
+      for (int c = 0; c < kC; ++c) {
+        // The log's floor: the means' before this frame's errors.
+        double sum_m = 0;
+        for (int e = 0; e < 3; ++e) sum_m += mse[std::size_t(e)][k * kC + std::size_t(c)];
+        const double tiny = std::max(sum_m * 1e-6 / 3, std::numeric_limits<double>::min());
+        for (int e = 0; e < 3; ++e) {
           const double d = kept[origin][std::size_t(e)][std::size_t((scored[k] - 1) * kC + c)] -
                            double(f[std::size_t(c)]);
           double& m = mse[std::size_t(e)][k * kC + std::size_t(c)];
+          double& l = log_mse[std::size_t(e)][k * kC + std::size_t(c)];
           double& cnt = count[std::size_t(e)][k * kC + std::size_t(c)];
           m = cnt == 0 ? d * d : keep * m + (1 - keep) * d * d;
+          l = cnt == 0 ? std::log(d * d + tiny) : keep * l + (1 - keep) * std::log(d * d + tiny);
           ++cnt;
         }
+      }
     }
     if (sa != takens::Status::kOk) {
       EXPECT_EQ(st, takens::Status::kNotReady);
@@ -141,7 +149,9 @@ void expect_equal_to_the_reference(double tol) {
         double w[3], sum = 0, v = 0;
         for (int e = 0; e < 3; ++e) {
           const double m = mse[std::size_t(e)][k * kC + std::size_t(c)] + tiny;
-          sum += w[e] = known ? 1.0 / (m * m * m) : 1.0;
+          // Over the cube of the mean squared error and the geometric mean squared error.
+          const double g = std::exp(log_mse[std::size_t(e)][k * kC + std::size_t(c)]);
+          sum += w[e] = known ? 1.0 / (m * m * m * g) : 1.0;
         }
         for (int e = 0; e < 3; ++e)
           v += w[e] / sum * ex[std::size_t(e)][std::size_t((j - 1) * kC + c)];

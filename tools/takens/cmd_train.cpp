@@ -41,9 +41,11 @@ void add_train_command(CLI::App& app) {
                   "logs (accelerometer logs) or h36m-mpjpe (the benchmark's joints)")
       ->check(CLI::IsMember({"logs", "h36m-mpjpe"}))
       ->capture_default_str();
-  cmd->add_option("--window", a->window_s,
-                  "seconds of context the prior reads (default 0.3 s for logs, 0.4 s for "
-                  "h36m-mpjpe)")
+  char window_help[128];
+  std::snprintf(window_help, sizeof window_help,
+                "seconds of context the prior reads (default %g s for logs, %g s for h36m-mpjpe)",
+                app::kDefaultPriorWindowS, app::kDefaultMpjpePriorWindowS);
+  cmd->add_option("--window", a->window_s, window_help)
       ->check(CLI::Range(0.0, 10.0));
   cmd->add_option("--horizon", a->horizon_s, "seconds ahead it forecasts")
       ->check(CLI::Range(0.001, 10.0))
@@ -62,7 +64,7 @@ void add_train_command(CLI::App& app) {
       throw UsageError("--rate belongs to --protocol h36m-mpjpe (a log says its own rate)");
     const bool levels = a->levels == "auto" ? h36m : a->levels == "on";
     const double window_s =
-        a->window_s > 0 ? a->window_s : (h36m ? 0.4 : app::kDefaultPriorWindowS);
+        a->window_s > 0 ? a->window_s : (h36m ? app::kDefaultMpjpePriorWindowS : app::kDefaultPriorWindowS);
     std::vector<std::string> every_input;
     std::vector<std::vector<std::string>> groups;  // logs per group
     if (h36m)

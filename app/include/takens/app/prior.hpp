@@ -53,7 +53,11 @@ struct PriorLayout {
 
 // Seconds of context and of forecast a prior reads and gives unless told otherwise.
 inline constexpr double kDefaultPriorHorizonS = 1.0;
-inline constexpr double kDefaultPriorWindowS = 0.3;
+// Accelerations: half a second, a step of a walk, so the window holds the other foot's last
+// swing (the leave-one-subject-out comparison of windows is in docs/results.md); positions:
+// the benchmark's 0.4 s.
+inline constexpr double kDefaultPriorWindowS = 0.5;
+inline constexpr double kDefaultMpjpePriorWindowS = 0.4;
 // The ridge strength (relative to each feature's variance, per origin) when no group can be left
 // out, and the grid leave-one-group-out chooses from.
 inline constexpr double kDefaultRidge = 1e-2;

@@ -7,11 +7,16 @@
 // forecasts at a few scored horizons (1, 2, 4, ... and gate_horizon) are kept; when the frame
 // each one aimed at arrives, its squared error per target goes into an exponentially weighted
 // mean with a memory of `memory` frames (by default the context: the gate remembers as far back
-// as the models do). A forecast j frames ahead mixes the experts with weights inversely
-// proportional to the cube of their mean squared errors at the scored horizon nearest j (in
-// ratio): scale-free, and sharper than inverse-variance weighting, which averages the best
-// expert away; the rules compared on held-out people are in docs/results.md ("The prior and
-// its gate"). Before an
+// as the models do), and its logarithm into another. A forecast j frames ahead mixes the experts
+// at the scored horizon nearest j (in ratio) with weights inversely proportional to the cube of
+// their mean squared errors times their geometric mean squared error. Both are scale-free. The
+// mean weighs each frame by the size of its errors, so it is right where errors are large (what
+// the mean error over origins counts) and the cube is sharper than inverse-variance weighting,
+// which averages the best expert away; the geometric mean gives every frame an equal vote, so
+// when a person stops moving, the frames of stillness, where holding is nearly exact, turn the
+// weights within a fraction of the memory, while the large errors of the motion before would
+// hold the mean for a whole memory. The rules compared on held-out people are in
+// docs/results.md ("The prior and its gate"). Before an
 // expert's first error at a horizon, the three count equally. The adaptive method keeps its own
 // guards (range clip, stillness, runaway); holding is in the mix, so an expert that fails on this
 // person loses its weight within a memory's span; a mix that is not finite is replaced by
@@ -122,6 +127,7 @@ class GatedAnticipator {
     ready_ = false;
     stats_ = Stats{};
     for (auto& e : mse_) e.fill(Accum(0));
+    for (auto& e : log_mse_) e.fill(Accum(0));
     for (auto& e : scored_count_) e.fill(0);
     made_.fill(0);
   }
@@ -235,13 +241,20 @@ class GatedAnticipator {
     return forecasts_[idx(e)][idx((j - 1) * MaxTargets + t)];
   }
   // The experts' shares (summing to 1) for target t at scored horizon b: inversely proportional
-  // to the cube of their mean squared errors; alike before every error is known there; none
-  // for an expert without a forecast this frame (the prior's features not finite).
+  // to the cube of their mean squared errors times their geometric mean squared error; alike
+  // before every error is known there; none for an expert without a forecast this frame (the
+  // prior's features not finite).
   void mix_weights(int b, int t, Accum* w) const {
+    const bool known = all_known(b, t);
+    Accum lo = log_mse_[2][idx(b * MaxTargets + t)];  // over the usable experts (holding is)
+    for (int e = 0; e < kExperts; ++e)
+      if (usable_[idx(e)]) lo = std::min(lo, log_mse_[idx(e)][idx(b * MaxTargets + t)]);
     Accum sum = 0;
     for (int e = 0; e < kExperts; ++e) {
       const Accum m = mse_[idx(e)][idx(b * MaxTargets + t)] + tiny(b, t);
-      w[e] = !usable_[idx(e)] ? Accum(0) : !all_known(b, t) ? Accum(1) : Accum(1) / (m * m * m);
+      // exp(-(L_e - L_lo)): the geometric mean's ratio to the best one's, so nothing overflows.
+      const Accum g = std::exp(-(log_mse_[idx(e)][idx(b * MaxTargets + t)] - lo));
+      w[e] = !usable_[idx(e)] ? Accum(0) : !known ? Accum(1) : g / (m * m * m);
       sum += w[e];
     }
     for (int e = 0; e < kExperts; ++e) w[e] /= sum;
@@ -278,15 +291,21 @@ class GatedAnticipator {
       const int slot =
           slot_offset_[idx(k)] + static_cast<int>(origin % static_cast<std::uint64_t>(h));
       if (made_[idx(slot)] != origin + 1) continue;  // no forecast was made at that origin
+      // The logs' floor per target: from the means before this frame's errors (the same for
+      // every expert).
+      for (int t = 0; t < targets_; ++t) floor_[idx(t)] = tiny(k, t);
       for (int e = 0; e < kExperts; ++e) {
         if (!kept_usable_[idx(e)][idx(slot)]) continue;
         const Scalar* f = kept_[idx(e)].data() + idx(slot) * MaxTargets;
         for (int t = 0; t < targets_; ++t) {
           const Accum d = Accum(f[t]) - Accum(frame[target_channel_[idx(t)]]);
           if (!std::isfinite(d)) continue;
+          const Accum ld = std::log(d * d + floor_[idx(t)]);
+          Accum& l = log_mse_[idx(e)][idx(k * MaxTargets + t)];
           Accum& m = mse_[idx(e)][idx(k * MaxTargets + t)];
           std::uint32_t& n = scored_count_[idx(e)][idx(k * MaxTargets + t)];
           m = n == 0 ? d * d : keep_ * m + (Accum(1) - keep_) * d * d;
+          l = n == 0 ? ld : keep_ * l + (Accum(1) - keep_) * ld;
           ++n;
         }
         ++stats_.gate_scored;
@@ -350,10 +369,12 @@ class GatedAnticipator {
   std::array<std::array<Scalar, MaxHorizon * MaxTargets>, kExperts> forecasts_{};
   std::array<bool, kExperts> usable_{};
   std::array<Scalar, MaxTargets> lo_{}, hi_{};
+  std::array<Accum, MaxTargets> floor_{};
   std::array<std::array<Scalar, MaxSlots * MaxTargets>, kExperts> kept_{};
   std::array<std::array<bool, MaxSlots>, kExperts> kept_usable_{};
   std::array<std::uint64_t, MaxSlots> made_{};  // origin + 1 of the forecast in each slot
   std::array<std::array<Accum, max_scored * MaxTargets>, kExperts> mse_{};
+  std::array<std::array<Accum, max_scored * MaxTargets>, kExperts> log_mse_{};  // of d^2 + tiny
   std::array<std::array<std::uint32_t, max_scored * MaxTargets>, kExperts> scored_count_{};
   mutable Stats stats_{};
 };
