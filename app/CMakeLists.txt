@@ -9,19 +9,32 @@ set(published_csv ${PROJECT_SOURCE_DIR}/data/published/h36m-mpjpe.csv)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${published_csv})
 file(READ ${published_csv} TAKENS_PUBLISHED_MPJPE_CSV)
 configure_file(src/published_mpjpe.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/published_mpjpe.cpp @ONLY)
+# The version and the build (version.hpp): configured once; the commit (git_commit.cpp) looked up
+# at every build by a command that rewrites the file only when the commit changed.
+configure_file(include/takens/app/version.hpp.in
+  ${CMAKE_CURRENT_BINARY_DIR}/include/takens/app/version.hpp @ONLY)
+set(git_commit_cpp ${CMAKE_CURRENT_BINARY_DIR}/git_commit.cpp)
+add_custom_target(takens_git_commit
+  COMMAND ${CMAKE_COMMAND} -DSOURCE=${PROJECT_SOURCE_DIR} -DOUT=${git_commit_cpp}
+    -P ${PROJECT_SOURCE_DIR}/cmake/git_commit.cmake
+  BYPRODUCTS ${git_commit_cpp}
+  COMMENT "Looking up the git commit" VERBATIM)
 add_library(takens_app STATIC
   src/eval.cpp
   src/eval_check.cpp
   src/mpjpe.cpp
   src/prior.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/published_mpjpe.cpp
+  ${git_commit_cpp}
   src/replay.cpp
   src/stream_runner.cpp
 )
 add_library(Takens::app ALIAS takens_app)
 set_target_properties(takens_app PROPERTIES EXPORT_NAME app POSITION_INDEPENDENT_CODE ON)
+add_dependencies(takens_app takens_git_commit)
 target_include_directories(takens_app PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include> $<INSTALL_INTERFACE:include>)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # the prior file's CRC-32
 target_link_libraries(takens_app PUBLIC Takens::core Takens::sim

@@ -22,9 +22,8 @@ endif()
 pybind11_add_module(takens_python_module MODULE NO_EXTRAS src/module.cpp)
 set_target_properties(takens_python_module PROPERTIES OUTPUT_NAME _takens
   LIBRARY_OUTPUT_DIRECTORY ${TAKENS_PYTHON_MODULE_DIR})
-# takens.__version__ is the project's version (as the wheel's, which setup.py reads from the
-# project() line of the top CMakeLists.txt).
-target_compile_definitions(takens_python_module PRIVATE TAKENS_VERSION="${PROJECT_VERSION}")
+# takens.__version__ is the project's version (takens/app/version.hpp, as the wheel's, which
+# setup.py reads from the project() line of the top CMakeLists.txt).
 target_link_libraries(takens_python_module PRIVATE Takens::app Takens::sim
   $<BUILD_INTERFACE:takens_warnings>)
 

@@ -384,14 +384,23 @@ TEST(CliConventions, UsageErrorsExitTwoAndRuntimeErrorsOne) {
   EXPECT_EQ(r.out.find(TAKENS_BIN), std::string::npos);
 }
 
-// (7) The version printed is project(VERSION) of CMakeLists.txt.
+// (7) The version printed is project(VERSION) of CMakeLists.txt, then the build: the commit (as
+// git names it, when the sources are a checkout), the compiler and the build type.
 TEST(CliConventions, VersionComesFromTheProject) {
   const std::string cmake = slurp((takens::test::source_dir() / "CMakeLists.txt").string());
   std::smatch m;
   ASSERT_TRUE(std::regex_search(cmake, m, std::regex(R"(project\(takens VERSION ([0-9.]+))")));
   CliRun r = takens("--version");
   EXPECT_EQ(r.status, 0);
-  EXPECT_EQ(r.out, "takens " + m[1].str() + "\n");
+  EXPECT_TRUE(std::regex_match(r.out, std::regex("takens " + m[1].str() +
+                                                 "\ncommit: ([0-9a-f]{7,40}(-dirty)?|unknown)"
+                                                 "\ncompiler: (GNU|Clang|AppleClang) [0-9.]+"
+                                                 "\nbuild type: [A-Za-z]+\n")))
+      << r.out;
+  // The same text when --version follows other words (CLI11's flag, not the early exit).
+  CliRun late = takens("--version eval");
+  EXPECT_EQ(late.status, 0);
+  EXPECT_EQ(late.out, r.out);
 }
 
 // (7) A log with a UTF-8 byte-order mark replays; a CR-only one gives a one-line error.

@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "output.hpp"
 
+#include "takens/app/version.hpp"
 #include "takens/sim/motion.hpp"
 
 #include <unistd.h>
@@ -110,6 +111,15 @@ Interrupted::Interrupted()
 
 namespace {
 
+// `takens --version`: the version on the first line (what help2man and scripts read), then the
+// build, so that a result can be traced to the code and compiler that made it.
+std::string version_text() {
+  std::string build_type = takens::app::kBuildType;
+  if (build_type.empty()) build_type = "none";
+  return std::string("takens ") + takens::app::kVersion + "\ncommit: " + takens::app::git_commit() +
+         "\ncompiler: " + takens::app::kCompiler + "\nbuild type: " + build_type;
+}
+
 int usage_error(const std::string& what, const std::string& sub) {
   std::cerr << "takens: " << what << "\n"
             << "takens: run 'takens " << (sub.empty() ? "" : sub + " ") << "--help' for usage\n";
@@ -130,7 +140,7 @@ int main(int argc, char** argv) {
   // Start-up costs: a command builds the parser of its own subcommand only (all of them for
   // --help or an unknown word), and --version prints before any parser is built.
   if (argc == 2 && std::strcmp(argv[1], "--version") == 0) {
-    std::cout << "takens " TAKENS_VERSION "\n";
+    std::cout << version_text() << "\n";
     return std::cout.flush() ? 0 : 1;
   }
   struct Subcommand {
@@ -152,7 +162,7 @@ int main(int argc, char** argv) {
   };
   CLI::App app{"takens: short-term anticipation of human body motion by DMD with delays", "takens"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "takens " TAKENS_VERSION);
+  app.set_version_flag("--version", version_text());
   // An unknown first word is an unknown subcommand (CLI11 would call it an extra argument).
   std::string sub;
   const Subcommand* chosen = nullptr;
