@@ -61,6 +61,24 @@ add_executable(nostd_check core/nostd_check.cpp)
 target_link_libraries(nostd_check PRIVATE Takens::core takens_warnings)
 target_compile_options(nostd_check PRIVATE -fno-exceptions -fno-rtti)
 add_test(NAME core.nostd_check COMMAND nostd_check)
+# Every public header clean under -Wconversion -Wsign-conversion -Wshadow -Werror as a user
+# includes it (-I), the core's templates instantiated for float and double (headers_check.cpp).
+set(header_dirs ${PROJECT_SOURCE_DIR}/lib/include)
+foreach(part sim app drivers sinks)
+  if(TARGET takens_${part})
+    list(APPEND header_dirs ${PROJECT_SOURCE_DIR}/${part}/include)
+  endif()
+endforeach()
+if(TARGET takens_app)
+  list(APPEND header_dirs ${PROJECT_BINARY_DIR}/app/include)  # version.hpp
+endif()
+get_target_property(eigen_dirs Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+add_test(NAME core.headers_warnings
+  COMMAND ${CMAKE_COMMAND} -DCXX=${CMAKE_CXX_COMPILER} "-DINCLUDE_DIRS=${header_dirs}"
+    "-DSYSTEM_DIRS=${eigen_dirs}" -DCHECK=${CMAKE_CURRENT_SOURCE_DIR}/core/headers_check.cpp
+    -DWORK=${CMAKE_CURRENT_BINARY_DIR}/headers_warnings
+    -P ${CMAKE_CURRENT_SOURCE_DIR}/core/headers_warnings.cmake)
+set_tests_properties(core.headers_warnings PROPERTIES TIMEOUT 900)
 takens_add_test(test_sim_io SOURCES sim/test_bvh.cpp sim/test_accelerometer.cpp
   sim/test_log.cpp sim/test_xsens_text.cpp sim/test_float_accum.cpp LIBS Takens::app)
 

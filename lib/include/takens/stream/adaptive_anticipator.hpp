@@ -27,6 +27,7 @@
 #include "takens/adaptive_rules.hpp"
 #include "takens/defaults.hpp"
 #include "takens/status.hpp"
+#include "takens/stream/array.hpp"
 #include "takens/stream/robust_anticipator.hpp"
 
 #include <algorithm>
@@ -235,7 +236,7 @@ class AdaptiveAnticipator {
   int head_ = -1;           // ring slot of the newest frame
   mutable Stats stats_{};   // the robust core's counters are copied in by stats()
   std::array<Scalar, static_cast<std::size_t>(MaxContext) * MaxChannels> frames_{};
-  std::array<Accum, MaxContext> norm1_{}, normj_{};
+  detail::Array<Accum, MaxContext> norm1_{}, normj_{};
   std::array<Scalar, static_cast<std::size_t>(MaxContext) * MaxTargets> sorted_{};
 };
 

@@ -60,6 +60,7 @@
 #include "takens/small_cholesky.hpp"
 #include "takens/status.hpp"
 #include "takens/stream/ar_model.hpp"
+#include "takens/stream/array.hpp"
 #include "takens/stream/delay_gram.hpp"
 #include "takens/stream/guards.hpp"
 
@@ -96,7 +97,7 @@ class Anticipator {
     int delays = 0;    // d; context - delays delay vectors (at most MaxColumns, at least 3)
     // Channels forecast, indices into the frame; target_count < 0: every channel, in order.
     int target_count = -1;
-    std::array<int, MaxTargets> targets{};
+    detail::Array<int, MaxTargets> targets{};
     int refit_period = 1;  // frames between refits (1: every frame)
     // Move |lambda| > 1 onto the unit circle (off for the paper's reproduction; defaults.hpp).
     bool clamp_unstable = defaults::kPaperClampStream;
@@ -271,7 +272,7 @@ class Anticipator {
   const Accum* gram_back(int j) const { return rings_.gram_back(0, j); }
   // G(s, t), s <= t, of the window's delay vectors 0..c-1 (vector c-1 ends at the newest frame).
   Accum gram(int s, int t) const { return rings_.gram(0, s, t); }
-  Accum& A(std::array<Accum, kMaxP * kMaxP>& M, int i, int j) {
+  Accum& A(detail::Array<Accum, kMaxP * kMaxP>& M, int i, int j) {
     return M[static_cast<std::size_t>(i * kMaxP + j)];
   }
   // Target t of the newest p frames into rows 0..p-1 of z_ (oldest first).
@@ -316,8 +317,8 @@ class Anticipator {
     if (cfg_.max_rank > 0 && cfg_.max_rank < p_) return fit_modes(floor);
     const int p = p_;
     // Residual diagonal of the Schur complement; B's columns into V_ (p x r, original order).
-    std::array<Accum, kMaxP> res{};
-    std::array<bool, kMaxP> used{};
+    detail::Array<Accum, kMaxP> res{};
+    detail::Array<bool, kMaxP> used{};
     for (int i = 0; i < p; ++i) res[static_cast<std::size_t>(i)] = gram(i, i);
     int r = 0;
     for (; r < p; ++r) {
@@ -416,7 +417,7 @@ class Anticipator {
       for (int t = s; t < p; ++t) A(E_, s, t) = A(E_, t, s) = gram(s, t);
     jacobi_eigen(E_, V_, p);
     // Eigenvalues on E_'s diagonal; order indices by decreasing value.
-    std::array<int, kMaxP> order{};
+    detail::Array<int, kMaxP> order{};
     for (int i = 0; i < p; ++i) order[static_cast<std::size_t>(i)] = i;
     for (int i = 1; i < p; ++i)
       for (int j = i;
@@ -437,7 +438,7 @@ class Anticipator {
     if (cfg_.max_rank > 0 && r > cfg_.max_rank) r = cfg_.max_rank;
     if (r == 0) return Status::kRankZero;
     // W = V_r^T G_XY (r x p) into E_ rows (E_ no longer needed beyond the eigenvalues).
-    std::array<Accum, kMaxP> mu{};
+    detail::Array<Accum, kMaxP> mu{};
     for (int a = 0; a < r; ++a)
       mu[static_cast<std::size_t>(a)] =
           A(E_, order[static_cast<std::size_t>(a)], order[static_cast<std::size_t>(a)]);
@@ -462,9 +463,9 @@ class Anticipator {
   }
 
   // Cyclic Jacobi: S (symmetric, n x n) -> diagonal eigenvalues, V eigenvectors (columns).
-  static void jacobi_eigen(std::array<Accum, kMaxP * kMaxP>& S, std::array<Accum, kMaxP * kMaxP>& V,
-                           int n) {
-    auto at = [](std::array<Accum, kMaxP * kMaxP>& M, int i, int j) -> Accum& {
+  static void jacobi_eigen(detail::Array<Accum, kMaxP * kMaxP>& S,
+                           detail::Array<Accum, kMaxP * kMaxP>& V, int n) {
+    auto at = [](detail::Array<Accum, kMaxP * kMaxP>& M, int i, int j) -> Accum& {
       return M[static_cast<std::size_t>(i * kMaxP + j)];
     };
     for (int i = 0; i < n; ++i)
@@ -524,7 +525,7 @@ class Anticipator {
         for (int i = 0; i < p; ++i) s += static_cast<Accum>(recent(i, t)) * A(V_, i, a);
         C[static_cast<std::size_t>(t * kMaxP + a)] = s;
       }
-    std::array<Accum, kMaxP> u{}, nu{};
+    detail::Array<Accum, kMaxP> u{}, nu{};
     for (int a = 0; a < r; ++a) u[static_cast<std::size_t>(a)] = A(E_, a, p - 1);
     for (int j = 0; j < h; ++j) {
       if (j > 0) {
@@ -573,11 +574,11 @@ class Anticipator {
 
   // The newest c frames, their band of inner products, the delay-vector Gram (delay_gram.hpp).
   detail::DelayGram<Scalar, Accum, MaxChannels, MaxContext, MaxColumns, 1> rings_;
-  std::array<Accum, kMaxP * kMaxP> L_{};      // Cholesky factor of G_XX (lower)
+  detail::Array<Accum, kMaxP * kMaxP> L_{};   // Cholesky factor of G_XX (lower)
   detail::ArModel<Scalar, Accum, kMaxP> ar_;  // k, its clamp and recurrence (ar_model.hpp)
   // Truncated form K = X^+ Y = V W: W (r x p) in E_ (also the eigen workspace), V (p x r) in
   // V_, the reduced operator W V (r x r) in K_.
-  std::array<Accum, kMaxP * kMaxP> E_{}, V_{}, K_{};
+  detail::Array<Accum, kMaxP * kMaxP> E_{}, V_{}, K_{};
   std::array<Scalar, static_cast<std::size_t>(kMaxP + MaxHorizon) * MaxTargets> z_{};
 };
 

@@ -27,6 +27,7 @@
 
 #include "takens/small_cholesky.hpp"
 #include "takens/small_complex.hpp"
+#include "takens/stream/array.hpp"
 
 #include <algorithm>
 #include <array>
@@ -56,11 +57,11 @@ class ArClamp {
   // Also sets the polynomial find_roots() works on.
   bool stable(const Accum* coef, int p) {
     // a[j], j = 0..p: coefficient of z^(p-j); a[0] = 1.
-    std::array<Accum, MaxP + 1>& a = poly_;
+    detail::Array<Accum, MaxP + 1>& a = poly_;
     a[0] = 1;
     for (int j = 1; j <= p; ++j) a[idx(j)] = -coef[p - j];
-    std::array<Accum, MaxP + 1> w = a;
-    std::array<Accum, MaxP + 1> nxt{};
+    detail::Array<Accum, MaxP + 1> w = a;
+    detail::Array<Accum, MaxP + 1> nxt{};
     for (int i = p; i >= 1; --i) {
       const Accum r = w[idx(i)];
       if (!(std::abs(r) < Accum(1))) return false;
@@ -170,7 +171,7 @@ class ArClamp {
   template <typename Scalar, typename Recent>
   void correct(const Accum* coef, int p, int h, int mt, const Recent& recent, Scalar* out) const {
     for (int u = 0; u < unstable_count_; ++u) {
-      std::array<Complex, MaxP> q;
+      detail::Array<Complex, MaxP> q;
       const Complex lam = unstable_lambda_[idx(u)];
       const Complex amp = unstable_amp_[idx(u)];
       Complex prev(0);
@@ -202,12 +203,12 @@ class ArClamp {
     return i == p - 1 ? Complex(1) : (prev + coef[i]) / lam;
   }
 
-  std::array<Accum, MaxP + 1> poly_{};  // monic characteristic polynomial
-  std::array<Complex, MaxP> roots_{};
+  detail::Array<Accum, MaxP + 1> poly_{};  // monic characteristic polynomial
+  detail::Array<Complex, MaxP> roots_{};
   bool roots_valid_ = false;
   int unstable_count_ = 0;
-  std::array<Complex, MaxP> unstable_lambda_{};
-  std::array<Complex, MaxP> unstable_amp_{};  // their amplitudes w^T e_p / w^T q
+  detail::Array<Complex, MaxP> unstable_lambda_{};
+  detail::Array<Complex, MaxP> unstable_amp_{};  // their amplitudes w^T e_p / w^T q
 };
 
 // The coefficients k of one AR(p) model, their fit and their forecast.
@@ -295,7 +296,7 @@ class ArModel {
   void step(int j, int p, int t0, Scalar* z, int mt, Scalar* out) const {
     constexpr int kAcc = Width > 0 ? Width : kLaneBlock;
     const int width = Width > 0 ? Width : mt - t0;
-    std::array<Scalar, kAcc> acc{};
+    detail::Array<Scalar, kAcc> acc{};
     for (int i = 0; i < p; ++i) {
       const Scalar k = coef_s_[idx(i)];
       const Scalar* src = &z[idx((j + i) * Lanes + t0)];
@@ -310,9 +311,9 @@ class ArModel {
   }
 
   int p_ = 0;
-  std::array<Accum, MaxP> coef_{};     // k
-  std::array<Scalar, MaxP> coef_s_{};  // k in Scalar for the recurrence
-  ArClamp<Accum, MaxP> clamp_;         // stability test, roots, unstable modes
+  detail::Array<Accum, MaxP> coef_{};     // k
+  detail::Array<Scalar, MaxP> coef_s_{};  // k in Scalar for the recurrence
+  ArClamp<Accum, MaxP> clamp_;            // stability test, roots, unstable modes
 };
 
 }  // namespace takens::detail

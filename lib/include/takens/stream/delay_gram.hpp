@@ -17,6 +17,8 @@
 // allocation, no exceptions.
 #pragma once
 
+#include "takens/stream/array.hpp"
+
 #include <array>
 #include <cstddef>
 #include <cstdint>
@@ -75,7 +77,7 @@ class DelayGram {
     }
     // From the model with the fewest delays up; a local sum (no aliasing with the band, it
     // vectorises).
-    std::array<Accum, MaxColumns> acc{};
+    detail::Array<Accum, MaxColumns> acc{};
     int l = 0;
     for (int j = models_ - 1; j >= 0; --j) {
       const int c = columns_[idx(j)];
@@ -127,13 +129,13 @@ class DelayGram {
   }
 
   int m_ = 0, models_ = 1, cmax_ = 1, dmax_ = 0;
-  std::array<int, MaxModels> columns_{}, delays_{};
+  detail::Array<int, MaxModels> columns_{}, delays_{};
   std::uint64_t count_ = 0;
   int vhead_ = 0, bhead_ = 0;
-  std::array<int, MaxModels> ghead_{};
+  detail::Array<int, MaxModels> ghead_{};
   std::array<Scalar, static_cast<std::size_t>(MaxColumns) * MaxChannels> vectors_{};
   std::array<Accum, static_cast<std::size_t>(MaxContext) * MaxColumns> band_{};
-  std::array<std::array<Accum, static_cast<std::size_t>(MaxColumns) * MaxColumns>, MaxModels>
+  detail::Array<detail::Array<Accum, static_cast<std::size_t>(MaxColumns) * MaxColumns>, MaxModels>
       gram_{};
 };
 

@@ -30,6 +30,7 @@
 #include "takens/prior.hpp"
 #include "takens/status.hpp"
 #include "takens/stream/adaptive_anticipator.hpp"
+#include "takens/stream/array.hpp"
 
 #include <array>
 #include <cmath>
@@ -331,23 +332,23 @@ class GatedAnticipator {
   Settings settings_{};
   Status status_ = Status::kBadArgument;
   int targets_ = 0, horizon_ = 0, scored_ = 0;
-  std::array<int, MaxTargets> target_channel_{};
-  std::array<int, max_scored> scored_h_{}, slot_offset_{};
+  detail::Array<int, MaxTargets> target_channel_{};
+  detail::Array<int, max_scored> scored_h_{}, slot_offset_{};
   Accum keep_ = 0;
   std::uint64_t frames_ = 0;
   bool ready_ = false;
-  std::array<Scalar, MaxContext * MaxChannels> ring_{};
-  std::array<Scalar, MaxFeatures> phi_{};
-  std::array<Scalar, MaxHorizon * MaxChannels> prior_out_{};
-  std::array<Scalar, MaxHorizon * MaxTargets> adaptive_out_{};
-  std::array<std::array<Scalar, MaxHorizon * MaxTargets>, kExperts> forecasts_{};
+  detail::Array<Scalar, MaxContext * MaxChannels> ring_{};
+  detail::Array<Scalar, MaxFeatures> phi_{};
+  detail::Array<Scalar, MaxHorizon * MaxChannels> prior_out_{};
+  detail::Array<Scalar, MaxHorizon * MaxTargets> adaptive_out_{};
+  detail::Array<detail::Array<Scalar, MaxHorizon * MaxTargets>, kExperts> forecasts_{};
   std::array<bool, kExperts> usable_{};
-  std::array<Scalar, MaxTargets> lo_{}, hi_{};
-  std::array<std::array<Scalar, MaxSlots * MaxTargets>, kExperts> kept_{};
-  std::array<std::array<bool, MaxSlots>, kExperts> kept_usable_{};
-  std::array<std::uint64_t, MaxSlots> made_{};  // origin + 1 of the forecast in each slot
-  std::array<std::array<Accum, max_scored * MaxTargets>, kExperts> mse_{};
-  std::array<std::array<std::uint32_t, max_scored * MaxTargets>, kExperts> scored_count_{};
+  detail::Array<Scalar, MaxTargets> lo_{}, hi_{};
+  detail::Array<detail::Array<Scalar, MaxSlots * MaxTargets>, kExperts> kept_{};
+  detail::Array<detail::Array<bool, MaxSlots>, kExperts> kept_usable_{};
+  detail::Array<std::uint64_t, MaxSlots> made_{};  // origin + 1 of the forecast in each slot
+  detail::Array<detail::Array<Accum, max_scored * MaxTargets>, kExperts> mse_{};
+  detail::Array<detail::Array<std::uint32_t, max_scored * MaxTargets>, kExperts> scored_count_{};
   mutable Stats stats_{};
 };
 

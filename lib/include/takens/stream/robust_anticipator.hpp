@@ -47,6 +47,7 @@
 #include "takens/defaults.hpp"
 #include "takens/status.hpp"
 #include "takens/stream/ar_model.hpp"
+#include "takens/stream/array.hpp"
 #include "takens/stream/delay_gram.hpp"
 #include "takens/stream/guards.hpp"
 
@@ -83,7 +84,7 @@ class RobustAnticipator {
     int delays = 0;    // d, as the paper's: the middle model has c = n - d >= 3 columns
     // Channels forecast, indices into the frame; target_count < 0: every channel, in order.
     int target_count = -1;
-    std::array<int, MaxTargets> targets{};
+    detail::Array<int, MaxTargets> targets{};
     int refit_period = 1;  // frames between refits (1: every frame)
     // Move |lambda| > 1 onto the unit circle. The defaults: defaults.hpp.
     bool clamp_unstable = defaults::kRobustClamp;
@@ -205,7 +206,7 @@ class RobustAnticipator {
       return ready() ? Status::kOk : Status::kNotReady;
     }
     // The difference, its band row, each model's newest Gram row (delay_gram.hpp).
-    std::array<Scalar, MaxChannels> u{};
+    detail::Array<Scalar, MaxChannels> u{};
     for (int i = 0; i < m_; ++i) {
       u[idx(i)] = frame[i] - last_[idx(i)];
       last_[idx(i)] = frame[i];
@@ -388,7 +389,7 @@ class RobustAnticipator {
   bool fitted_ = false;  // the last refit left at least one usable model
   Stats stats_{};
 
-  std::array<Scalar, MaxChannels> last_{};  // the newest frame
+  detail::Array<Scalar, MaxChannels> last_{};  // the newest frame
   // The newest cmax differences, their band, each model's delay-vector Gram (delay_gram.hpp).
   detail::DelayGram<Scalar, Accum, MaxChannels, MaxContext, MaxColumns, kMaxModels> rings_;
   std::array<Kind, kMaxModels> kind_{};
