@@ -15,6 +15,8 @@ packages=(
   python3-dask python3-distributed  # training a prior on a cluster (python/examples/train_dask.py, its test)
   clang clang-format
   nlohmann-json3-dev liblo-dev  # takens::sinks: the live view's JSON, OSC
+  libmicrohttpd-dev             # takens::sinks: the live view's HTTP server and its events
+  help2man                      # the man pages, made from `takens ... --help` at build time
   chromium liblo-tools          # its tests: the page in a headless browser; oscdump
   python3-liblo                 # the OSC bundles decoded by an independent reader (tests/sinks)
 )

@@ -1,9 +1,11 @@
 # SPDX-License-Identifier: Apache-2.0
 # Takens::sinks: where forecasts go besides stdout: the live view (an HTTP server for
-# the page and its Server-Sent Events) and OSC over UDP (liblo).
+# the page and its Server-Sent Events, on GNU libmicrohttpd) and OSC over UDP (liblo).
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
+# 0.9.73: MHD_RF_HTTP_1_0_COMPATIBLE_STRICT (the event stream without chunked coding).
+pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET libmicrohttpd>=0.9.73)
 find_package(Threads REQUIRED)
 
 # The page (sinks/web/) compiled in: a generated .cpp holding its bytes.
@@ -28,4 +30,4 @@ target_include_directories(takens_sinks PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_compile_features(takens_sinks PUBLIC cxx_std_20)
 target_link_libraries(takens_sinks PUBLIC Threads::Threads
-  PRIVATE takens_warnings nlohmann_json::nlohmann_json PkgConfig::LIBLO)
+  PRIVATE takens_warnings nlohmann_json::nlohmann_json PkgConfig::LIBLO PkgConfig::MICROHTTPD)

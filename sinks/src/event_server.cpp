@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "takens/sinks/event_server.hpp"
 
+#include <microhttpd.h>
+
 #include <arpa/inet.h>
 #include <fcntl.h>
 #include <netdb.h>
@@ -11,10 +13,13 @@
 
 #include <cerrno>
 #include <chrono>
+#include <condition_variable>
 #include <cstring>
 #include <deque>
-#include <map>
+#include <mutex>
 #include <stdexcept>
+#include <thread>
+#include <unordered_set>
 
 namespace takens::sinks {
 
@@ -46,48 +51,229 @@ void parse_host_port(const std::string& text, std::string& host, std::uint16_t& 
 
 namespace {
 
-std::uint64_t now_ms() {
-  return static_cast<std::uint64_t>(std::chrono::duration_cast<std::chrono::milliseconds>(
-                                        std::chrono::steady_clock::now().time_since_epoch())
-                                        .count());
-}
+// A stream's bytes go to libmicrohttpd in blocks of at most this size.
+constexpr std::size_t kBlockBytes = 64 * 1024;
+// How often the watcher looks for browsers that closed a stream that has nothing to send.
+constexpr auto kWatchEvery = std::chrono::milliseconds(100);
 
-std::string response(const char* status, const char* type, const std::string& body,
-                     const char* extra = "") {
-  return std::string("HTTP/1.1 ") + status + "\r\nContent-Type: " + type +
-         "\r\nContent-Length: " + std::to_string(body.size()) +
-         "\r\nConnection: close\r\nCache-Control: no-store\r\n" + extra + "\r\n" + body;
-}
+// One TCP connection: whether a request on it reached the handler (the rest, closed without
+// one, were malformed, too large, timed out or empty: counted as bad requests).
+struct Connection {
+  bool answered = false;
+};
 
-void set_nonblocking(int fd) {
-  fcntl(fd, F_SETFL, fcntl(fd, F_GETFL) | O_NONBLOCK);
-}
+// The tag of a request that counts towards max_clients (MHD's per-request context).
+int counted_tag = 0;
 
-// A streaming client's bytes not yet written are topped up from its queue up to this size.
-constexpr std::size_t kOutBytes = 64 * 1024;
+// libmicrohttpd's fixed answers, made once and shared by every connection.
+MHD_Response* fixed_response(const std::string& body, const char* type) {
+  MHD_Response* r = MHD_create_response_from_buffer(body.size(), const_cast<char*>(body.data()),
+                                                    MHD_RESPMEM_MUST_COPY);
+  if (!r) throw std::runtime_error("--serve: libmicrohttpd could not make a response");
+  MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, type);
+  MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+  MHD_add_response_header(r, MHD_HTTP_HEADER_CONNECTION, "close");
+  return r;
+}
 
 }  // namespace
 
-struct EventServer::Client {
-  int fd = -1;
-  bool streaming = false;
-  bool close_after_write = false;
-  std::string in, out;
-  std::size_t out_off = 0;
-  std::uint64_t deadline_ms = 0;  // the whole request by then
-};
+struct EventServer::Impl {
+  // An open /events stream. Owned by its MHD response: made in the handler, deleted by the
+  // response's free callback when the connection ends.
+  struct Stream {
+    Impl* server = nullptr;
+    MHD_Connection* connection = nullptr;
+    int fd = -1;
+    std::deque<std::shared_ptr<const std::string>> queue;  // bounded by queue_events
+    std::shared_ptr<const std::string> current;            // being sent, from `offset`
+    std::size_t offset = 0;
+    bool suspended = false;  // waiting for publish() (MHD does not watch the socket then)
+    bool gone = false;       // the browser closed it while suspended
+  };
 
-struct EventServer::Shared {
+  ServerSettings options;
+  std::string page;
+  MHD_Daemon* daemon = nullptr;
+  MHD_Response* page_response = nullptr;
+  MHD_Response* not_found = nullptr;
+  MHD_Response* bad_method = nullptr;
+  MHD_Response* busy = nullptr;
+
   mutable std::mutex mutex;
-  std::map<int, std::deque<std::shared_ptr<const std::string>>> queues;  // per stream, by fd
+  std::condition_variable wake;  // the watcher: stop now
+  bool stopping = false;
+  std::unordered_set<Stream*> streams;
   std::shared_ptr<const std::string> retained;
+  std::size_t active = 0;  // requests being answered, against max_clients
   ServerStats stats;
+  std::thread watcher;
+
+  // What MHD calls: a request whose line and headers arrived (GET /, GET /events, the rest).
+  static MHD_Result on_request(void* cls, MHD_Connection* connection, const char* url,
+                               const char* method, const char* /*version*/,
+                               const char* /*upload_data*/, std::size_t* upload_size,
+                               void** request) {
+    Impl& self = *static_cast<Impl*>(cls);
+    if (*request != nullptr) {  // a body after the answer was queued: discarded
+      *upload_size = 0;
+      return MHD_YES;
+    }
+    if (const MHD_ConnectionInfo* info =
+            MHD_get_connection_info(connection, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+        info && info->socket_context)
+      static_cast<Connection*>(info->socket_context)->answered = true;
+    MHD_Response* answer = nullptr;
+    unsigned status = MHD_HTTP_OK;
+    {
+      std::lock_guard<std::mutex> lock(self.mutex);
+      if (self.active >= self.options.max_clients) {
+        ++self.stats.bad_request;
+        answer = self.busy;
+        status = MHD_HTTP_SERVICE_UNAVAILABLE;
+      } else {
+        ++self.active;
+        *request = &counted_tag;
+        if (std::strcmp(method, MHD_HTTP_METHOD_GET) != 0) {
+          ++self.stats.bad_method;
+          answer = self.bad_method;
+          status = MHD_HTTP_METHOD_NOT_ALLOWED;
+        } else if (std::strcmp(url, "/") == 0) {
+          ++self.stats.pages;
+          answer = self.page_response;
+        } else if (std::strcmp(url, "/events") != 0) {
+          ++self.stats.not_found;
+          answer = self.not_found;
+          status = MHD_HTTP_NOT_FOUND;
+        }
+      }
+    }
+    if (answer) return MHD_queue_response(connection, status, answer);
+    return self.open_stream(connection);
+  }
+
+  MHD_Result open_stream(MHD_Connection* connection) {
+    auto stream = std::make_unique<Stream>();
+    stream->server = this;
+    stream->connection = connection;
+    if (const MHD_ConnectionInfo* info =
+            MHD_get_connection_info(connection, MHD_CONNECTION_INFO_CONNECTION_FD))
+      stream->fd = info->connect_fd;
+    stream->current =
+        std::make_shared<const std::string>("retry: " + std::to_string(options.retry_ms) + "\n\n");
+    Stream* s = stream.get();
+    MHD_Response* r = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, kBlockBytes, &read_stream,
+                                                        s, &free_stream);
+    if (!r) return MHD_NO;  // MHD closes the connection
+    stream.release();       // the response owns it now (free_stream)
+    // No chunked transfer coding: the events as they are, up to the connection's end.
+    MHD_set_response_options(r, MHD_RF_HTTP_1_0_COMPATIBLE_STRICT, MHD_RO_END);
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "text/event-stream");
+    MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+    {
+      std::lock_guard<std::mutex> lock(mutex);
+      ++stats.streams;
+      if (retained) s->queue.push_back(retained);
+      streams.insert(s);
+    }
+    // A stream waits for events as long as the browser keeps it open, however slowly it reads.
+    MHD_set_connection_option(connection, MHD_CONNECTION_OPTION_TIMEOUT, 0u);
+    const MHD_Result queued = MHD_queue_response(connection, MHD_HTTP_OK, r);
+    MHD_destroy_response(r);  // the connection keeps its own reference
+    return queued;
+  }
+
+  // MHD asks for a stream's next bytes: the queued events, or nothing and wait (suspended) until
+  // publish() brings some. Suspending here is what keeps MHD's thread from spinning on an idle
+  // stream.
+  static ssize_t read_stream(void* cls, std::uint64_t /*pos*/, char* buf, std::size_t max) {
+    Stream& s = *static_cast<Stream*>(cls);
+    Impl& self = *s.server;
+    std::lock_guard<std::mutex> lock(self.mutex);
+    if (self.stopping || s.gone) return MHD_CONTENT_READER_END_OF_STREAM;
+    std::size_t n = 0;
+    while (n < max) {
+      if (!s.current) {
+        if (s.queue.empty()) break;
+        s.current = std::move(s.queue.front());
+        s.queue.pop_front();
+        s.offset = 0;
+      }
+      const std::size_t take = std::min(max - n, s.current->size() - s.offset);
+      std::memcpy(buf + n, s.current->data() + s.offset, take);
+      n += take;
+      s.offset += take;
+      if (s.offset == s.current->size()) s.current.reset();
+    }
+    if (n == 0) {
+      s.suspended = true;
+      MHD_suspend_connection(s.connection);
+    }
+    return static_cast<ssize_t>(n);
+  }
+
+  static void free_stream(void* cls) {
+    Stream* s = static_cast<Stream*>(cls);
+    {
+      std::lock_guard<std::mutex> lock(s->server->mutex);
+      s->server->streams.erase(s);
+    }
+    delete s;
+  }
+
+  static void on_request_done(void* cls, MHD_Connection*, void** request,
+                              MHD_RequestTerminationCode) {
+    Impl& self = *static_cast<Impl*>(cls);
+    if (*request == &counted_tag) {
+      std::lock_guard<std::mutex> lock(self.mutex);
+      --self.active;
+    }
+    *request = nullptr;
+  }
+
+  static void on_connection(void* cls, MHD_Connection*, void** context,
+                            MHD_ConnectionNotificationCode what) {
+    Impl& self = *static_cast<Impl*>(cls);
+    if (what == MHD_CONNECTION_NOTIFY_STARTED) {
+      *context = new Connection;
+      std::lock_guard<std::mutex> lock(self.mutex);
+      ++self.stats.connections;
+      return;
+    }
+    const auto* c = static_cast<Connection*>(*context);
+    if (c && !c->answered) {
+      std::lock_guard<std::mutex> lock(self.mutex);
+      ++self.stats.bad_request;
+    }
+    delete c;
+    *context = nullptr;
+  }
+
+  // MHD does not watch a suspended connection's socket, so a browser that closes a stream with
+  // nothing to send would stay counted until the next event. The watcher looks at those sockets
+  // and hands the closed ones back to MHD, which ends them.
+  void watch() {
+    std::unique_lock<std::mutex> lock(mutex);
+    while (!wake.wait_for(lock, kWatchEvery, [this] { return stopping; })) {
+      for (Stream* s : streams) {
+        if (!s->suspended || s->fd < 0) continue;
+        pollfd p{s->fd, POLLRDHUP, 0};
+        if (poll(&p, 1, 0) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR))) {
+          s->gone = true;
+          s->suspended = false;
+          MHD_resume_connection(s->connection);
+        }
+      }
+    }
+  }
 };
 
 EventServer::EventServer(const ServerSettings& options, std::string page_html)
-    : options_(options), page_(std::move(page_html)), shared_(std::make_unique<Shared>()) {
+    : options_(options), impl_(std::make_unique<Impl>()) {
   const std::string where = options_.host + ":" + std::to_string(options_.port);
   if (options_.host.empty()) throw std::runtime_error("--serve: no host given");
+  // The socket is bound here rather than by libmicrohttpd, so that exactly the address asked
+  // for is listened on (one address family, no dual stack) and a failure names its reason.
   addrinfo hints{};
   hints.ai_family = AF_UNSPEC;
   hints.ai_socktype = SOCK_STREAM;
@@ -96,8 +282,9 @@ EventServer::EventServer(const ServerSettings& options, std::string page_html)
   const std::string port = std::to_string(options_.port);
   if (const int r = getaddrinfo(options_.host.c_str(), port.c_str(), &hints, &found); r != 0)
     throw std::runtime_error("--serve " + where + ": " + gai_strerror(r));
+  int listen_fd = -1;
   std::string why = "no address";
-  for (addrinfo* ai = found; ai && listen_fd_ < 0; ai = ai->ai_next) {
+  for (addrinfo* ai = found; ai && listen_fd < 0; ai = ai->ai_next) {
     const int fd = socket(ai->ai_family, ai->ai_socktype | SOCK_CLOEXEC, ai->ai_protocol);
     if (fd < 0) continue;
     const int one = 1;
@@ -105,7 +292,7 @@ EventServer::EventServer(const ServerSettings& options, std::string page_html)
     setsockopt(fd, SOL_SOCKET, SO_REUSEADDR, &one, sizeof one);
     if (ai->ai_family == AF_INET6) setsockopt(fd, IPPROTO_IPV6, IPV6_V6ONLY, &one, sizeof one);
     if (bind(fd, ai->ai_addr, ai->ai_addrlen) == 0 && listen(fd, 16) == 0) {
-      listen_fd_ = fd;
+      listen_fd = fd;
       sockaddr_storage ss{};
       socklen_t len = sizeof ss;
       getsockname(fd, reinterpret_cast<sockaddr*>(&ss), &len);
@@ -117,191 +304,80 @@ EventServer::EventServer(const ServerSettings& options, std::string page_html)
     }
   }
   freeaddrinfo(found);
-  if (listen_fd_ < 0) throw std::runtime_error("--serve " + where + ": cannot listen: " + why);
-  set_nonblocking(listen_fd_);
-  if (pipe2(wake_, O_NONBLOCK | O_CLOEXEC) != 0) {
-    close(listen_fd_);
-    throw std::runtime_error("--serve: pipe: " + std::string(std::strerror(errno)));
+  if (listen_fd < 0) throw std::runtime_error("--serve " + where + ": cannot listen: " + why);
+  fcntl(listen_fd, F_SETFL, fcntl(listen_fd, F_GETFL) | O_NONBLOCK);
+
+  Impl& im = *impl_;
+  im.options = options_;
+  im.page = std::move(page_html);
+  im.page_response = fixed_response(im.page, "text/html; charset=utf-8");
+  im.not_found = fixed_response("not found: / and /events\n", "text/plain");
+  im.bad_method = fixed_response("only GET\n", "text/plain");
+  MHD_add_response_header(im.bad_method, MHD_HTTP_HEADER_ALLOW, MHD_HTTP_METHOD_GET);
+  im.busy = fixed_response("busy\n", "text/plain");
+  const unsigned timeout_s =
+      static_cast<unsigned>(std::max(1, (options_.request_timeout_ms + 999) / 1000));
+  // No MHD_USE_ERROR_LOG: every refused request is counted in stats(), not printed.
+  im.daemon = MHD_start_daemon(
+      MHD_USE_AUTO_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME, 0, nullptr, nullptr,
+      &Impl::on_request, &im, MHD_OPTION_LISTEN_SOCKET, listen_fd, MHD_OPTION_CONNECTION_LIMIT,
+      static_cast<unsigned>(2 * std::max<std::size_t>(options_.max_clients, 1)),
+      MHD_OPTION_CONNECTION_TIMEOUT, timeout_s, MHD_OPTION_CONNECTION_MEMORY_LIMIT,
+      std::max<std::size_t>(options_.max_request_bytes, 1024), MHD_OPTION_NOTIFY_CONNECTION,
+      &Impl::on_connection, &im, MHD_OPTION_NOTIFY_COMPLETED, &Impl::on_request_done, &im,
+      MHD_OPTION_END);
+  if (!im.daemon) {
+    close(listen_fd);
+    for (MHD_Response* r : {im.page_response, im.not_found, im.bad_method, im.busy})
+      MHD_destroy_response(r);
+    throw std::runtime_error("--serve " + where + ": libmicrohttpd did not start");
   }
-  thread_ = std::thread([this] { loop(); });
+  im.watcher = std::thread([&im] { im.watch(); });
 }
 
 EventServer::~EventServer() {
-  stop_ = true;
-  [[maybe_unused]] const ssize_t w = write(wake_[1], "x", 1);
-  if (thread_.joinable()) thread_.join();
-  close(listen_fd_);
-  close(wake_[0]);
-  close(wake_[1]);
+  Impl& im = *impl_;
+  {
+    std::lock_guard<std::mutex> lock(im.mutex);
+    im.stopping = true;
+    // MHD must not be stopped with suspended connections: each is resumed and then ends.
+    for (Impl::Stream* s : im.streams)
+      if (s->suspended) {
+        s->suspended = false;
+        MHD_resume_connection(s->connection);
+      }
+  }
+  im.wake.notify_all();
+  if (im.watcher.joinable()) im.watcher.join();
+  MHD_stop_daemon(im.daemon);  // closes the listening socket and every connection
+  for (MHD_Response* r : {im.page_response, im.not_found, im.bad_method, im.busy})
+    MHD_destroy_response(r);
 }
 
 void EventServer::publish(const std::string& json, bool retain) {
   auto msg = std::make_shared<const std::string>("data: " + json + "\n\n");
-  {
-    std::lock_guard<std::mutex> lock(shared_->mutex);
-    ++shared_->stats.published;
-    if (retain) shared_->retained = msg;
-    for (auto& [fd, q] : shared_->queues) {
-      if (q.size() >= options_.queue_events) {
-        q.pop_front();
-        ++shared_->stats.dropped;
-      }
-      q.push_back(msg);
+  Impl& im = *impl_;
+  std::lock_guard<std::mutex> lock(im.mutex);
+  ++im.stats.published;
+  if (retain) im.retained = msg;
+  for (Impl::Stream* s : im.streams) {
+    if (s->queue.size() >= options_.queue_events) {
+      s->queue.pop_front();
+      ++im.stats.dropped;
+    }
+    s->queue.push_back(msg);
+    if (s->suspended) {
+      s->suspended = false;
+      MHD_resume_connection(s->connection);
     }
   }
-  // A full pipe already means "wake up": the write may fail, nothing is lost.
-  [[maybe_unused]] const ssize_t w = write(wake_[1], "x", 1);
 }
 
 ServerStats EventServer::stats() const {
-  std::lock_guard<std::mutex> lock(shared_->mutex);
-  ServerStats s = shared_->stats;
-  s.clients = shared_->queues.size();
+  std::lock_guard<std::mutex> lock(impl_->mutex);
+  ServerStats s = impl_->stats;
+  s.clients = impl_->streams.size();
   return s;
-}
-
-void EventServer::loop() {
-  std::map<int, Client> clients;
-  auto count = [&](std::uint64_t ServerStats::*field) {
-    std::lock_guard<std::mutex> lock(shared_->mutex);
-    ++(shared_->stats.*field);
-  };
-  auto drop = [&](int fd) {
-    {
-      std::lock_guard<std::mutex> lock(shared_->mutex);
-      shared_->queues.erase(fd);
-    }
-    close(fd);
-    clients.erase(fd);
-  };
-  auto answer = [&](Client& c, std::string bytes, std::uint64_t ServerStats::*field) {
-    c.out = std::move(bytes);
-    c.out_off = 0;
-    c.close_after_write = true;
-    count(field);
-  };
-  // A whole request in c.in: the request line decides; headers are not needed.
-  auto handle = [&](Client& c) {
-    const auto eol = c.in.find("\r\n");
-    const std::string line = c.in.substr(0, eol);
-    const auto sp1 = line.find(' ');
-    const auto sp2 = sp1 == std::string::npos ? sp1 : line.find(' ', sp1 + 1);
-    if (sp2 == std::string::npos || line.compare(sp2 + 1, 5, "HTTP/") != 0)
-      return answer(c, response("400 Bad Request", "text/plain", "bad request\n"),
-                    &ServerStats::bad_request);
-    const std::string method = line.substr(0, sp1);
-    std::string path = line.substr(sp1 + 1, sp2 - sp1 - 1);
-    path = path.substr(0, path.find('?'));
-    if (method != "GET")
-      return answer(
-          c, response("405 Method Not Allowed", "text/plain", "only GET\n", "Allow: GET\r\n"),
-          &ServerStats::bad_method);
-    if (path == "/")
-      return answer(c, response("200 OK", "text/html; charset=utf-8", page_), &ServerStats::pages);
-    if (path != "/events")
-      return answer(c, response("404 Not Found", "text/plain", "not found: / and /events\n"),
-                    &ServerStats::not_found);
-    c.streaming = true;
-    c.out =
-        "HTTP/1.1 200 OK\r\nContent-Type: text/event-stream\r\nCache-Control: no-store\r\n"
-        "Connection: keep-alive\r\n\r\nretry: " +
-        std::to_string(options_.retry_ms) + "\n\n";
-    c.out_off = 0;
-    std::lock_guard<std::mutex> lock(shared_->mutex);
-    ++shared_->stats.streams;
-    auto& q = shared_->queues[c.fd];
-    if (shared_->retained) q.push_back(shared_->retained);
-  };
-
-  std::vector<pollfd> fds;
-  while (!stop_) {
-    fds.clear();
-    fds.push_back({wake_[0], POLLIN, 0});
-    fds.push_back({listen_fd_, POLLIN, 0});
-    {
-      std::lock_guard<std::mutex> lock(shared_->mutex);
-      for (auto& [fd, c] : clients) {
-        short ev = POLLIN;  // a request, or (streaming) the browser closing
-        const auto q = shared_->queues.find(fd);
-        if (c.out_off < c.out.size() || (q != shared_->queues.end() && !q->second.empty()))
-          ev |= POLLOUT;
-        fds.push_back({fd, ev, 0});
-      }
-    }
-    if (poll(fds.data(), fds.size(), 200) < 0 && errno != EINTR) break;
-    char sink[256];
-    while (read(wake_[0], sink, sizeof sink) > 0) {
-    }
-    if (fds[1].revents & POLLIN) {
-      for (;;) {
-        const int fd = accept4(listen_fd_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
-        if (fd < 0) break;
-        count(&ServerStats::connections);
-        if (clients.size() >= options_.max_clients) {
-          const std::string busy = response("503 Service Unavailable", "text/plain", "busy\n");
-          [[maybe_unused]] const ssize_t w = send(fd, busy.data(), busy.size(), MSG_NOSIGNAL);
-          close(fd);
-          count(&ServerStats::bad_request);
-          continue;
-        }
-        Client c;
-        c.fd = fd;
-        c.deadline_ms = now_ms() + static_cast<std::uint64_t>(options_.request_timeout_ms);
-        clients.emplace(fd, std::move(c));
-      }
-    }
-    const std::uint64_t now = now_ms();
-    for (std::size_t i = 2; i < fds.size(); ++i) {
-      const auto it = clients.find(fds[i].fd);
-      if (it == clients.end()) continue;
-      Client& c = it->second;
-      if (fds[i].revents & (POLLIN | POLLHUP | POLLERR)) {
-        char buf[2048];
-        const ssize_t r = recv(c.fd, buf, sizeof buf, 0);
-        if (r == 0 || (r < 0 && errno != EAGAIN && errno != EINTR)) {
-          drop(c.fd);  // the browser went away
-          continue;
-        }
-        if (r > 0 && !c.streaming && !c.close_after_write) {
-          c.in.append(buf, static_cast<std::size_t>(r));
-          if (c.in.find("\r\n\r\n") != std::string::npos)
-            handle(c);
-          else if (c.in.size() > options_.max_request_bytes)
-            answer(c, response("431 Request Header Fields Too Large", "text/plain", "too large\n"),
-                   &ServerStats::bad_request);
-        }
-      }
-      if (!c.streaming && !c.close_after_write && now > c.deadline_ms) {
-        count(&ServerStats::bad_request);  // a request that never came whole
-        drop(c.fd);
-        continue;
-      }
-      if (c.streaming && c.out.size() - c.out_off < kOutBytes) {
-        std::lock_guard<std::mutex> lock(shared_->mutex);
-        auto& q = shared_->queues[c.fd];
-        c.out.erase(0, c.out_off);
-        c.out_off = 0;
-        while (!q.empty() && c.out.size() < kOutBytes) {
-          c.out += *q.front();
-          q.pop_front();
-        }
-      }
-      while (c.out_off < c.out.size()) {
-        const ssize_t w =
-            send(c.fd, c.out.data() + c.out_off, c.out.size() - c.out_off, MSG_NOSIGNAL);
-        if (w < 0) break;
-        c.out_off += static_cast<std::size_t>(w);
-      }
-      if (c.out_off < c.out.size() && errno != EAGAIN && errno != EWOULDBLOCK && errno != EINTR) {
-        drop(c.fd);
-        continue;
-      }
-      if (c.out_off == c.out.size() && c.close_after_write) drop(c.fd);
-    }
-  }
-  for (auto& [fd, c] : clients) close(fd);
-  std::lock_guard<std::mutex> lock(shared_->mutex);
-  shared_->queues.clear();
 }
 
 }  // namespace takens::sinks

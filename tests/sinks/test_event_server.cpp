@@ -114,13 +114,22 @@ TEST(EventServer, ServesOnlyTwoPathsAndOnlyGet) {
     EXPECT_NE(r.find("Allow: GET\r\n"), std::string::npos) << method;
   }
   EXPECT_EQ(request(p, "POST /events HTTP/1.1\r\n\r\n").rfind("HTTP/1.1 405", 0), 0u);
-  EXPECT_EQ(request(p, "hello\r\n\r\n").rfind("HTTP/1.1 400 Bad Request\r\n", 0), 0u);
+  // A request line of one word: closed without an answer.
+  EXPECT_EQ(request(p, "hello\r\n\r\n"), "");
+  EXPECT_EQ(request(p, "GET /\r\n\r\n").rfind("HTTP/1.1 400 Bad Request\r\n", 0), 0u);
   EXPECT_EQ(request(p, "GET / SMTP/1.0\r\n\r\n").rfind("HTTP/1.1 400", 0), 0u);
-  EXPECT_EQ(request(p, "GET /" + std::string(9000, 'a')).rfind("HTTP/1.1 431", 0), 0u);
+  // More than max_request_bytes: 414 while still in the request line, 431 in the headers.
+  EXPECT_EQ(request(p, "GET /" + std::string(9000, 'a')).rfind("HTTP/1.1 414", 0), 0u);
+  EXPECT_EQ(request(p, "GET / HTTP/1.1\r\nX-Pad: " + std::string(9000, 'a') + "\r\n\r\n")
+                .rfind("HTTP/1.1 431", 0),
+            0u);
+  // The malformed and the too large are refused before a request exists, and counted when their
+  // connection is cleaned up, an instant after the answer.
+  EXPECT_TRUE(wait_until([&] { return server.stats().bad_request == 5; }));
   const auto s = server.stats();
   EXPECT_EQ(s.not_found, 5u);
   EXPECT_EQ(s.bad_method, 7u);
-  EXPECT_EQ(s.bad_request, 3u);
+  EXPECT_EQ(s.bad_request, 5u);
   EXPECT_EQ(s.pages, 0u);
   EXPECT_EQ(s.streams, 0u);
 }
