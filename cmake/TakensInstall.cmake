@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-# Install rules: headers, the libraries, the `takens` program, a CMake package
+# Install rules: headers, the libraries, the `takens` program (with its man pages and bash
+# completion), a CMake package
 # (TakensConfig.cmake: find_package(Takens CONFIG COMPONENTS core sim app drivers), targets
 # Takens::core, Takens::sim, Takens::app, Takens::drivers) and pkg-config files (takens.pc for the
 # core, takens-sim.pc, takens-app.pc, takens-drivers.pc), in the GNUInstallDirs places. Included by the root
@@ -42,6 +43,12 @@ if(TARGET takens_drivers)
 endif()
 if(TARGET takens_cli)
   install(TARGETS takens_cli RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+endif()
+if(TARGET takens_cli_docs)  # made from `takens ... --help` (tools/CMakeLists.txt)
+  get_property(cli_docs GLOBAL PROPERTY TAKENS_CLI_DOCS_DIR)
+  install(DIRECTORY ${cli_docs}/man/ DESTINATION ${CMAKE_INSTALL_MANDIR}/man1)
+  install(FILES ${cli_docs}/completion/takens
+    DESTINATION ${CMAKE_INSTALL_DATADIR}/bash-completion/completions)
 endif()
 # The licence, NOTICE and the third-party licence texts it names, in share/doc/takens.
 install(FILES ${PROJECT_SOURCE_DIR}/LICENSE ${PROJECT_SOURCE_DIR}/NOTICE

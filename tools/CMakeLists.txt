@@ -30,3 +30,28 @@ if(TARGET Takens::drivers)
     takens/cmd_fake_device.cpp
   )
 endif()
+
+# The man pages (help2man) and the bash completion, made from the program's own --help at every
+# link (tools/cli_docs.py), so they cannot drift from it; cmake --install puts them in
+# share/man/man1 and share/bash-completion/completions (cmake/TakensInstall.cmake).
+option(TAKENS_CLI_DOCS "Man pages and bash completion of takens, from its --help (needs help2man)"
+  ON)
+if(TAKENS_CLI_DOCS)
+  find_program(TAKENS_HELP2MAN help2man)
+  if(NOT TAKENS_HELP2MAN)
+    message(FATAL_ERROR "help2man (Debian: help2man) not found: run scripts/setup.sh, or "
+                        "configure with -DTAKENS_CLI_DOCS=OFF")
+  endif()
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  set(TAKENS_CLI_DOCS_DIR ${CMAKE_CURRENT_BINARY_DIR}/cli-docs)
+  add_custom_command(OUTPUT ${TAKENS_CLI_DOCS_DIR}/stamp
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${TAKENS_CLI_DOCS_DIR}/man ${TAKENS_CLI_DOCS_DIR}/completion
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_docs.py
+      $<TARGET_FILE:takens_cli> ${PROJECT_VERSION} ${TAKENS_CLI_DOCS_DIR}
+      --help2man ${TAKENS_HELP2MAN}
+    COMMAND ${CMAKE_COMMAND} -E touch ${TAKENS_CLI_DOCS_DIR}/stamp
+    DEPENDS takens_cli ${CMAKE_CURRENT_SOURCE_DIR}/cli_docs.py
+    COMMENT "Man pages and bash completion from takens --help" VERBATIM)
+  add_custom_target(takens_cli_docs ALL DEPENDS ${TAKENS_CLI_DOCS_DIR}/stamp)
+  set_property(GLOBAL PROPERTY TAKENS_CLI_DOCS_DIR ${TAKENS_CLI_DOCS_DIR})
+endif()

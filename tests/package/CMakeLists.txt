@@ -20,3 +20,14 @@ add_test(NAME package.subproject
           -P ${CMAKE_CURRENT_SOURCE_DIR}/subproject.cmake)
 set_tests_properties(package.install_downstream package.subproject PROPERTIES TIMEOUT 300
   LABELS package)
+
+# The man pages and bash completion of `takens`, installed into a fresh prefix, cover every
+# subcommand and option of its --help (cli_docs_install.py).
+if(TARGET takens_cli_docs)
+  find_package(Python3 REQUIRED COMPONENTS Interpreter)
+  add_test(NAME package.cli_docs
+    COMMAND ${Python3_EXECUTABLE} ${CMAKE_CURRENT_SOURCE_DIR}/cli_docs_install.py
+      ${CMAKE_COMMAND} ${PROJECT_BINARY_DIR} $<TARGET_FILE:takens_cli>
+      ${PROJECT_SOURCE_DIR}/tools/cli_docs.py ${CMAKE_CURRENT_BINARY_DIR}/cli_docs)
+  set_tests_properties(package.cli_docs PROPERTIES TIMEOUT 120 LABELS package)
+endif()
