@@ -4,8 +4,17 @@
 find_package(nlohmann_json 3 REQUIRED)
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
-# 0.9.73: MHD_RF_HTTP_1_0_COMPATIBLE_STRICT (the event stream without chunked coding).
+# 0.9.73: MHD_RF_HTTP_1_0_COMPATIBLE_STRICT (the event stream without chunked coding). Its
+# header at build time; the library itself is dlopened by its soname when a server starts
+# (event_server.cpp), so that GnuTLS, which it links, is not loaded at every start of `takens`.
 pkg_check_modules(MICROHTTPD REQUIRED IMPORTED_TARGET libmicrohttpd>=0.9.73)
+find_library(TAKENS_MICROHTTPD_LIBRARY NAMES microhttpd HINTS ${MICROHTTPD_LIBRARY_DIRS} REQUIRED)
+get_filename_component(microhttpd_real ${TAKENS_MICROHTTPD_LIBRARY} REALPATH)
+get_filename_component(microhttpd_real ${microhttpd_real} NAME)
+if(NOT microhttpd_real MATCHES "^(libmicrohttpd\\.so\\.[0-9]+)")
+  message(FATAL_ERROR "libmicrohttpd: no soname in ${TAKENS_MICROHTTPD_LIBRARY} (${microhttpd_real})")
+endif()
+set(TAKENS_MICROHTTPD_SONAME ${CMAKE_MATCH_1})
 find_package(Threads REQUIRED)
 
 # The page (sinks/web/) compiled in: a generated .cpp holding its bytes.
@@ -30,4 +39,8 @@ target_include_directories(takens_sinks PUBLIC
   $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
 target_compile_features(takens_sinks PUBLIC cxx_std_20)
 target_link_libraries(takens_sinks PUBLIC Threads::Threads
-  PRIVATE takens_warnings nlohmann_json::nlohmann_json PkgConfig::LIBLO PkgConfig::MICROHTTPD)
+  PRIVATE takens_warnings nlohmann_json::nlohmann_json PkgConfig::LIBLO ${CMAKE_DL_LIBS})
+target_include_directories(takens_sinks PRIVATE
+  $<TARGET_PROPERTY:PkgConfig::MICROHTTPD,INTERFACE_INCLUDE_DIRECTORIES>)
+target_compile_definitions(takens_sinks PRIVATE
+  TAKENS_MICROHTTPD_SONAME="${TAKENS_MICROHTTPD_SONAME}")

@@ -35,7 +35,7 @@ endif()
 # link (tools/cli_docs.py), so they cannot drift from it; cmake --install puts them in
 # share/man/man1 and share/bash-completion/completions (cmake/TakensInstall.cmake).
 option(TAKENS_CLI_DOCS "Man pages and bash completion of takens, from its --help (needs help2man)"
-  ON)
+  ${PROJECT_IS_TOP_LEVEL})
 if(TAKENS_CLI_DOCS)
   find_program(TAKENS_HELP2MAN help2man)
   if(NOT TAKENS_HELP2MAN)

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "takens/sinks/event_server.hpp"
 
+#include <dlfcn.h>
 #include <microhttpd.h>
 
 #include <arpa/inet.h>
@@ -51,6 +52,62 @@ void parse_host_port(const std::string& text, std::string& host, std::uint16_t& 
 
 namespace {
 
+// libmicrohttpd is loaded when a server starts, not at every start of the program: Debian's
+// links GnuTLS and the libraries under it, which `takens replay` or `eval` never need.
+struct Microhttpd {
+#define TAKENS_MHD(name) decltype(&::MHD_##name) name = nullptr;
+  TAKENS_MHD(start_daemon)
+  TAKENS_MHD(stop_daemon)
+  TAKENS_MHD(create_response_from_buffer)
+  TAKENS_MHD(create_response_from_callback)
+  TAKENS_MHD(add_response_header)
+  TAKENS_MHD(set_response_options)
+  TAKENS_MHD(destroy_response)
+  TAKENS_MHD(queue_response)
+  TAKENS_MHD(get_connection_info)
+  TAKENS_MHD(set_connection_option)
+  TAKENS_MHD(suspend_connection)
+  TAKENS_MHD(resume_connection)
+#undef TAKENS_MHD
+  std::string error;  // why it could not be loaded; empty when it was
+};
+
+const Microhttpd& load_microhttpd() {
+  static const Microhttpd m = [] {
+    Microhttpd r;
+    void* lib = dlopen(TAKENS_MICROHTTPD_SONAME, RTLD_NOW | RTLD_LOCAL);
+    if (!lib) {
+      const char* e = dlerror();
+      r.error =
+          std::string("cannot load " TAKENS_MICROHTTPD_SONAME ": ") + (e ? e : "dlopen failed");
+      return r;
+    }
+#define TAKENS_MHD(name)                                                 \
+  r.name = reinterpret_cast<decltype(r.name)>(dlsym(lib, "MHD_" #name)); \
+  if (!r.name && r.error.empty()) r.error = TAKENS_MICROHTTPD_SONAME " has no MHD_" #name;
+    TAKENS_MHD(start_daemon)
+    TAKENS_MHD(stop_daemon)
+    TAKENS_MHD(create_response_from_buffer)
+    TAKENS_MHD(create_response_from_callback)
+    TAKENS_MHD(add_response_header)
+    TAKENS_MHD(set_response_options)
+    TAKENS_MHD(destroy_response)
+    TAKENS_MHD(queue_response)
+    TAKENS_MHD(get_connection_info)
+    TAKENS_MHD(set_connection_option)
+    TAKENS_MHD(suspend_connection)
+    TAKENS_MHD(resume_connection)
+#undef TAKENS_MHD
+    return r;  // the library stays loaded for the rest of the run
+  }();
+  return m;
+}
+
+// Only called once a server exists, that is after load_microhttpd() succeeded.
+const Microhttpd& mhd() {
+  return load_microhttpd();
+}
+
 // A stream's bytes go to libmicrohttpd in blocks of at most this size.
 constexpr std::size_t kBlockBytes = 64 * 1024;
 // How often the watcher looks for browsers that closed a stream that has nothing to send.
@@ -67,12 +124,12 @@ int counted_tag = 0;
 
 // libmicrohttpd's fixed answers, made once and shared by every connection.
 MHD_Response* fixed_response(const std::string& body, const char* type) {
-  MHD_Response* r = MHD_create_response_from_buffer(body.size(), const_cast<char*>(body.data()),
-                                                    MHD_RESPMEM_MUST_COPY);
+  MHD_Response* r = mhd().create_response_from_buffer(body.size(), const_cast<char*>(body.data()),
+                                                      MHD_RESPMEM_MUST_COPY);
   if (!r) throw std::runtime_error("--serve: libmicrohttpd could not make a response");
-  MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, type);
-  MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
-  MHD_add_response_header(r, MHD_HTTP_HEADER_CONNECTION, "close");
+  mhd().add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, type);
+  mhd().add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+  mhd().add_response_header(r, MHD_HTTP_HEADER_CONNECTION, "close");
   return r;
 }
 
@@ -120,7 +177,7 @@ struct EventServer::Impl {
       return MHD_YES;
     }
     if (const MHD_ConnectionInfo* info =
-            MHD_get_connection_info(connection, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
+            mhd().get_connection_info(connection, MHD_CONNECTION_INFO_SOCKET_CONTEXT);
         info && info->socket_context)
       static_cast<Connection*>(info->socket_context)->answered = true;
     MHD_Response* answer = nullptr;
@@ -148,7 +205,7 @@ struct EventServer::Impl {
         }
       }
     }
-    if (answer) return MHD_queue_response(connection, status, answer);
+    if (answer) return mhd().queue_response(connection, status, answer);
     return self.open_stream(connection);
   }
 
@@ -157,19 +214,19 @@ struct EventServer::Impl {
     stream->server = this;
     stream->connection = connection;
     if (const MHD_ConnectionInfo* info =
-            MHD_get_connection_info(connection, MHD_CONNECTION_INFO_CONNECTION_FD))
+            mhd().get_connection_info(connection, MHD_CONNECTION_INFO_CONNECTION_FD))
       stream->fd = info->connect_fd;
     stream->current =
         std::make_shared<const std::string>("retry: " + std::to_string(options.retry_ms) + "\n\n");
     Stream* s = stream.get();
-    MHD_Response* r = MHD_create_response_from_callback(MHD_SIZE_UNKNOWN, kBlockBytes, &read_stream,
-                                                        s, &free_stream);
+    MHD_Response* r = mhd().create_response_from_callback(MHD_SIZE_UNKNOWN, kBlockBytes,
+                                                          &read_stream, s, &free_stream);
     if (!r) return MHD_NO;  // MHD closes the connection
     stream.release();       // the response owns it now (free_stream)
     // No chunked transfer coding: the events as they are, up to the connection's end.
-    MHD_set_response_options(r, MHD_RF_HTTP_1_0_COMPATIBLE_STRICT, MHD_RO_END);
-    MHD_add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "text/event-stream");
-    MHD_add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
+    mhd().set_response_options(r, MHD_RF_HTTP_1_0_COMPATIBLE_STRICT, MHD_RO_END);
+    mhd().add_response_header(r, MHD_HTTP_HEADER_CONTENT_TYPE, "text/event-stream");
+    mhd().add_response_header(r, MHD_HTTP_HEADER_CACHE_CONTROL, "no-store");
     {
       std::lock_guard<std::mutex> lock(mutex);
       ++stats.streams;
@@ -177,9 +234,9 @@ struct EventServer::Impl {
       streams.insert(s);
     }
     // A stream waits for events as long as the browser keeps it open, however slowly it reads.
-    MHD_set_connection_option(connection, MHD_CONNECTION_OPTION_TIMEOUT, 0u);
-    const MHD_Result queued = MHD_queue_response(connection, MHD_HTTP_OK, r);
-    MHD_destroy_response(r);  // the connection keeps its own reference
+    mhd().set_connection_option(connection, MHD_CONNECTION_OPTION_TIMEOUT, 0u);
+    const MHD_Result queued = mhd().queue_response(connection, MHD_HTTP_OK, r);
+    mhd().destroy_response(r);  // the connection keeps its own reference
     return queued;
   }
 
@@ -207,7 +264,7 @@ struct EventServer::Impl {
     }
     if (n == 0) {
       s.suspended = true;
-      MHD_suspend_connection(s.connection);
+      mhd().suspend_connection(s.connection);
     }
     return static_cast<ssize_t>(n);
   }
@@ -261,7 +318,7 @@ struct EventServer::Impl {
         if (poll(&p, 1, 0) > 0 && (p.revents & (POLLRDHUP | POLLHUP | POLLERR))) {
           s->gone = true;
           s->suspended = false;
-          MHD_resume_connection(s->connection);
+          mhd().resume_connection(s->connection);
         }
       }
     }
@@ -272,6 +329,8 @@ EventServer::EventServer(const ServerSettings& options, std::string page_html)
     : options_(options), impl_(std::make_unique<Impl>()) {
   const std::string where = options_.host + ":" + std::to_string(options_.port);
   if (options_.host.empty()) throw std::runtime_error("--serve: no host given");
+  if (const std::string& why = load_microhttpd().error; !why.empty())
+    throw std::runtime_error("--serve " + where + ": " + why + " (Debian: libmicrohttpd12)");
   // The socket is bound here rather than by libmicrohttpd, so that exactly the address asked
   // for is listened on (one address family, no dual stack) and a failure names its reason.
   addrinfo hints{};
@@ -313,12 +372,12 @@ EventServer::EventServer(const ServerSettings& options, std::string page_html)
   im.page_response = fixed_response(im.page, "text/html; charset=utf-8");
   im.not_found = fixed_response("not found: / and /events\n", "text/plain");
   im.bad_method = fixed_response("only GET\n", "text/plain");
-  MHD_add_response_header(im.bad_method, MHD_HTTP_HEADER_ALLOW, MHD_HTTP_METHOD_GET);
+  mhd().add_response_header(im.bad_method, MHD_HTTP_HEADER_ALLOW, MHD_HTTP_METHOD_GET);
   im.busy = fixed_response("busy\n", "text/plain");
   const unsigned timeout_s =
       static_cast<unsigned>(std::max(1, (options_.request_timeout_ms + 999) / 1000));
   // No MHD_USE_ERROR_LOG: every refused request is counted in stats(), not printed.
-  im.daemon = MHD_start_daemon(
+  im.daemon = mhd().start_daemon(
       MHD_USE_AUTO_INTERNAL_THREAD | MHD_ALLOW_SUSPEND_RESUME, 0, nullptr, nullptr,
       &Impl::on_request, &im, MHD_OPTION_LISTEN_SOCKET, listen_fd, MHD_OPTION_CONNECTION_LIMIT,
       static_cast<unsigned>(2 * std::max<std::size_t>(options_.max_clients, 1)),
@@ -329,7 +388,7 @@ EventServer::EventServer(const ServerSettings& options, std::string page_html)
   if (!im.daemon) {
     close(listen_fd);
     for (MHD_Response* r : {im.page_response, im.not_found, im.bad_method, im.busy})
-      MHD_destroy_response(r);
+      mhd().destroy_response(r);
     throw std::runtime_error("--serve " + where + ": libmicrohttpd did not start");
   }
   im.watcher = std::thread([&im] { im.watch(); });
@@ -344,14 +403,14 @@ EventServer::~EventServer() {
     for (Impl::Stream* s : im.streams)
       if (s->suspended) {
         s->suspended = false;
-        MHD_resume_connection(s->connection);
+        mhd().resume_connection(s->connection);
       }
   }
   im.wake.notify_all();
   if (im.watcher.joinable()) im.watcher.join();
-  MHD_stop_daemon(im.daemon);  // closes the listening socket and every connection
+  mhd().stop_daemon(im.daemon);  // closes the listening socket and every connection
   for (MHD_Response* r : {im.page_response, im.not_found, im.bad_method, im.busy})
-    MHD_destroy_response(r);
+    mhd().destroy_response(r);
 }
 
 void EventServer::publish(const std::string& json, bool retain) {
@@ -368,7 +427,7 @@ void EventServer::publish(const std::string& json, bool retain) {
     s->queue.push_back(msg);
     if (s->suspended) {
       s->suspended = false;
-      MHD_resume_connection(s->connection);
+      mhd().resume_connection(s->connection);
     }
   }
 }
