@@ -9,6 +9,10 @@ set(published_csv ${PROJECT_SOURCE_DIR}/data/published/h36m-mpjpe.csv)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS ${published_csv})
 file(READ ${published_csv} TAKENS_PUBLISHED_MPJPE_CSV)
 configure_file(src/published_mpjpe.cpp.in ${CMAKE_CURRENT_BINARY_DIR}/published_mpjpe.cpp @ONLY)
+# takens/app/version.hpp: project(VERSION), for `takens --version`, the Python module and the
+# metadata of the files the program writes.
+configure_file(include/takens/app/version.hpp.in
+  ${CMAKE_CURRENT_BINARY_DIR}/include/takens/app/version.hpp @ONLY)
 add_library(takens_app STATIC
   src/eval.cpp
   src/eval_check.cpp
@@ -21,7 +25,8 @@ add_library(takens_app STATIC
 add_library(Takens::app ALIAS takens_app)
 set_target_properties(takens_app PROPERTIES EXPORT_NAME app POSITION_INDEPENDENT_CODE ON)
 target_include_directories(takens_app PUBLIC
-  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include> $<INSTALL_INTERFACE:include>)
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>
+  $<BUILD_INTERFACE:${CMAKE_CURRENT_BINARY_DIR}/include> $<INSTALL_INTERFACE:include>)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(ZLIB REQUIRED)  # the prior file's CRC-32
 target_link_libraries(takens_app PUBLIC Takens::core Takens::sim

@@ -62,8 +62,8 @@ def main():
             # Squared errors per (log, origin, method) and frame ahead, summed over channels.
             sq = collections.defaultdict(lambda: collections.defaultdict(float))
             counts = collections.defaultdict(lambda: collections.defaultdict(int))
-            with open(pred) as f:
-                for row in csv.DictReader(f):
+            with open(pred) as f:  # after the "# key: value" lines saying what it holds
+                for row in csv.DictReader(line for line in f if not line.startswith("#")):
                     key = (row["log"], row["origin_frame"], row["method"])
                     h = int(row["h"])
                     sq[key][h] += (float(row["forecast"]) - float(row["truth"])) ** 2

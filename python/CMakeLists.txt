@@ -24,7 +24,6 @@ set_target_properties(takens_python_module PROPERTIES OUTPUT_NAME _takens
   LIBRARY_OUTPUT_DIRECTORY ${TAKENS_PYTHON_MODULE_DIR})
 # takens.__version__ is the project's version (as the wheel's, which setup.py reads from the
 # project() line of the top CMakeLists.txt).
-target_compile_definitions(takens_python_module PRIVATE TAKENS_VERSION="${PROJECT_VERSION}")
 target_link_libraries(takens_python_module PRIVATE Takens::app Takens::sim
   $<BUILD_INTERFACE:takens_warnings>)
 

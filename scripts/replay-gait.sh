@@ -35,7 +35,8 @@ python3 - "$tmp" $subjects > docs/results/gait-replay-subjects.csv <<'PY'
 import csv, sys
 out = None
 for s in sys.argv[2:]:
-    for r in csv.DictReader(open(f"{sys.argv[1]}/subject-{s}.csv")):
+    # replay's CSV starts with "# key: value" lines saying what it holds
+    for r in csv.DictReader(l for l in open(f"{sys.argv[1]}/subject-{s}.csv") if l[0] != "#"):
         if r["site"] != "all":
             continue
         if out is None:
@@ -52,7 +53,7 @@ column -s, -t docs/results/gait-replay-subjects.csv
 # the paper's mean runs to 1e6).
 python3 - docs/results/gait-replay-all.csv "$tmp" <<'PY'
 import csv, sys
-rows = [r for r in csv.DictReader(open(sys.argv[1])) if r["site"] == "all"]
+rows = [r for r in csv.DictReader(l for l in open(sys.argv[1]) if l[0] != "#") if r["site"] == "all"]
 hs = [k[len("mean_h"):] for k in rows[0] if k.startswith("mean_h")]
 for stat in ("mean", "median", "worst_vs_zero"):
     with open(f"{sys.argv[2]}/{stat}.dat", "w") as f:
@@ -61,7 +62,7 @@ for stat in ("mean", "median", "worst_vs_zero"):
             f.write(f"{int(h) / 100:g} " + " ".join(r[f"{stat}_h{h}"] for r in rows) + "\n")
 print(" ".join(r["method"] for r in rows))
 PY
-origins=$(awk -F, '$2 == "all" {print $3; exit}' docs/results/gait-replay-all.csv)
+origins=$(awk -F, '!/^#/ && $2 == "all" {print $3; exit}' docs/results/gait-replay-all.csv)
 plot_line() {  # the five methods of one statistic
   echo "plot \"$tmp/$1.dat\" using 1:2 w lp lw 3 title 'adaptive DMDd (default)', '' using 1:3 w lp lw 2 title 'robust DMDd', '' using 1:4 w lp lw 2 title 'DMDd (paper)', '' using 1:5 w lp lw 2 dt 2 title 'zero-order hold', '' using 1:6 w lp lw 2 dt 3 title 'constant velocity'"
 }

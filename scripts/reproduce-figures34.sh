@@ -20,7 +20,7 @@ mkdir -p "$out"
       n=${sites#M}
       if [ "$signal" = position ]; then cfg="M${n}F1"; else cfg="A${n}F1"; fi
       "$takens" eval "$s5" --context 100 --delays 80 --sites "$sites" --targets RightHand \
-        --signal "$signal" --format csv | tail -n +2 |
+        --signal "$signal" --format csv | grep -v '^#' | tail -n +2 |
         awk -F, -v s="$signal" -v c="$cfg" '{print $1 "," s "," c "," $3 "," $4 "," $5}'
     done
   done

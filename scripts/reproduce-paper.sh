@@ -17,7 +17,7 @@ mkdir -p "$out"
 delays=(10 20 40 50 60 70 80 90)
 for d in "${delays[@]}"; do
   "$takens" eval "$s5" --context 100 --delays "$d" --horizons 20 --format csv |
-    tail -n +2 | cut -d, -f1,3 > "$out/.t4_$d"
+    grep -v '^#' | tail -n +2 | cut -d, -f1,3 > "$out/.t4_$d"
 done
 /usr/bin/python3 - "$out" "$ref" "${delays[@]}" <<'PY'
 import csv, sys
@@ -41,7 +41,7 @@ rm -f "$out"/.t4_*
 "$takens" eval "$s5" --context 50 --delays 30 --metric pskl --format csv > "$out/table2-pskl.csv"
 # Table 3: reconstruction of 2 s clips without delays and with 60.
 for d in 0 10 20 30 40 50 60; do
-  "$takens" eval "$s5" --reconstruct --context 100 --delays "$d" --format csv | tail -n +2 |
+  "$takens" eval "$s5" --reconstruct --context 100 --delays "$d" --format csv | grep -v '^#' | tail -n +2 |
     cut -d, -f1,3 > "$out/.t3_$d"
 done
 {
@@ -59,7 +59,7 @@ rm -f "$out"/.t3_*
     set -- $cfg
     for method in dmdd zero cv; do
       "$takens" eval "$s5" --context "$1" --delays "$2" --method "$method" --format csv |
-        tail -n +2 | awk -F, -v c="$3" -v m="$method" '{print $1 "," c "," m "," $3 "," $4 "," $5}'
+        grep -v '^#' | tail -n +2 | awk -F, -v c="$3" -v m="$method" '{print $1 "," c "," m "," $3 "," $4 "," $5}'
     done
   done
 } > "$out/figure2.csv"

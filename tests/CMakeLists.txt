@@ -65,7 +65,7 @@ takens_add_test(test_sim_io SOURCES sim/test_bvh.cpp sim/test_accelerometer.cpp
   sim/test_log.cpp sim/test_xsens_text.cpp sim/test_float_accum.cpp LIBS Takens::app)
 
 # The command-line program end to end.
-takens_add_test(test_cli SOURCES cli/test_cli.cpp)
+takens_add_test(test_cli SOURCES cli/test_cli.cpp cli/test_outputs.cpp)
 target_compile_definitions(test_cli PRIVATE TAKENS_BIN="$<TARGET_FILE:takens_cli>")
 find_package(nlohmann_json 3 REQUIRED)
 target_link_libraries(test_cli PRIVATE nlohmann_json::nlohmann_json)

@@ -16,8 +16,6 @@ add_executable(takens_cli
 set_target_properties(takens_cli PROPERTIES OUTPUT_NAME takens)
 target_link_libraries(takens_cli PRIVATE Takens::core Takens::app CLI11::CLI11 Threads::Threads
   nlohmann_json::nlohmann_json takens_warnings)
-# `takens --version` prints project(VERSION) of the top CMakeLists.txt.
-target_compile_definitions(takens_cli PRIVATE TAKENS_VERSION="${PROJECT_VERSION}")
 if(TARGET Takens::drivers)
   target_link_libraries(takens_cli PRIVATE Takens::drivers Takens::sinks)
   target_compile_definitions(takens_cli PRIVATE TAKENS_HAVE_DRIVERS=1)

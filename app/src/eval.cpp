@@ -473,6 +473,7 @@ std::vector<ActionResult> evaluate(const std::vector<std::filesystem::path>& fil
         while (take.pending > 0)
           if (!run_one(lock)) freed.wait(lock);
       }
+      if (o.on_file) o.on_file(files[file]);
       const auto n = static_cast<Eigen::Index>(sim::read_h36m_rows(files[file], take.raw));
       const Eigen::Map<const RowMajor> raw(take.raw.data(), 51, n);
       if (all_sites && !acceleration) {

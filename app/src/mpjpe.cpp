@@ -304,7 +304,10 @@ std::vector<MpjpeRow> evaluate_mpjpe(const std::vector<MpjpeAction>& actions,
   };
   std::vector<Job> jobs;
   for (std::size_t a = 0; a < actions.size(); ++a) {
-    for (int t = 0; t < 2; ++t) takes[a][t] = read_take(actions[a].takes[t]);
+    for (int t = 0; t < 2; ++t) {
+      if (o.on_file) o.on_file(actions[a].takes[t]);
+      takes[a][t] = read_take(actions[a].takes[t]);
+    }
     try {
       for (const MpjpeWindow& w :
            mpjpe_windows(takes[a][0].frames_25hz(), takes[a][1].frames_25hz()))

@@ -48,6 +48,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
   std::unique_ptr<Scorer> scorer;  // pooled over the logs
 
   for (std::size_t li = 0; li < logs.size(); ++li) {
+    if (o.on_log) o.on_log(logs[li]);
     sim::LogReader reader(logs[li]);
     const sim::LogHeader& header = reader.header();
     if (li == 0) {
@@ -62,6 +63,7 @@ ReplayResult replay(const std::vector<std::string>& logs, const ReplaySettings& 
                            std::to_string(kHostMaxChannels) + " channels)");
       scorer = std::make_unique<Scorer>(labels, targets, o.horizons);
       result.methods = scorer->methods();
+      result.sites = sites;
       result.targets = targets;
       result.rate_hz = header.rate_hz;
       if (o.on_start) o.on_start(result);

@@ -20,7 +20,7 @@ import numpy as np
 def load_predictions(path, horizon=40):
     keys, methods, cells = {}, [], {}
     with open(path) as f:
-        rows = csv.reader(f)
+        rows = csv.reader(line for line in f if not line.startswith("#"))  # metadata lines
         next(rows)
         sites = []
         for log, frame, _t, method, site, axis, h, forecast, truth in rows:

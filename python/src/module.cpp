@@ -16,6 +16,7 @@
 #include "takens/app/forecaster.hpp"
 #include "takens/app/mpjpe.hpp"
 #include "takens/app/prior.hpp"
+#include "takens/app/version.hpp"
 #include "takens/batch/adaptive_dmdd.hpp"
 #include "takens/batch/dmd.hpp"
 #include "takens/batch/dmd_snapshots.hpp"
@@ -1337,7 +1338,7 @@ PYBIND11_MODULE(_takens, m) {
       PyErr_SetString(PyExc_ValueError, e.what());
     }
   });
-  m.attr("__version__") = TAKENS_VERSION;
+  m.attr("__version__") = takens::app::kVersion;
   m.attr("DEFAULT_METHOD") = ta::method_label(ta::kDefaultStreamMethod);
   m.attr("MAX_CHANNELS") = kChannels;
   m.attr("MAX_CONTEXT") = kContext;

@@ -16,6 +16,11 @@ from conftest import SHARED, SOURCE
 WALK = SOURCE / "data" / "samples" / "cmu_02_01_walk.bvh"
 
 
+def csv_rows(f):
+    """The rows of a takens CSV after its "# key: value" lines (pandas: comment='#')."""
+    return csv.DictReader(line for line in f if not line.startswith("#"))
+
+
 def numpy_reference():
     """bench/numpy_dmdd.py: the plain-numpy Algorithm 1 (SVD of the explicit delay matrix)."""
     spec = importlib.util.spec_from_file_location("numpy_dmdd", SOURCE / "bench" / "numpy_dmdd.py")
@@ -124,7 +129,7 @@ def test_streaming_equals_takens_replay(takens_bin, tmp_path):
                     "40", "--predictions", str(pred_path)], check=True, capture_output=True)
     cli = {}
     with open(pred_path) as f:
-        for r in csv.DictReader(f):
+        for r in csv_rows(f):
             cli[(r["method"], int(r["origin_frame"]), r["site"], r["axis"], int(r["h"]))] = \
                 float(r["forecast"])
     log = takens.read_log(log_path)
@@ -155,7 +160,7 @@ def test_eval_h36m_equals_takens_eval(takens_bin):
         out = subprocess.run([takens_bin, "eval", str(folder), "--sites", "M5", "--method",
                               "dmdd" if method == "paper" else method, "--format", "csv"],
                              check=True, capture_output=True, text=True).stdout
-        cli = list(csv.DictReader(io.StringIO(out)))
+        cli = list(csv_rows(io.StringIO(out)))
         ours = takens.eval_h36m(folder, context=100, delays=80, horizons=(5, 10, 20),
                                 method=method, sites="M5", signal="position")
         assert [r["action"] for r in ours] == [r["action"] for r in cli]
@@ -172,7 +177,7 @@ def test_eval_h36m_mpjpe_equals_takens_eval(takens_bin):
     out = subprocess.run([takens_bin, "eval", str(folder), "--protocol", "h36m-mpjpe",
                           "--method", "all", "--format", "csv"],
                          check=True, capture_output=True, text=True).stdout
-    cli = list(csv.DictReader(io.StringIO(out)))
+    cli = list(csv_rows(io.StringIO(out)))
     ours = takens.eval_h36m(folder, protocol="h36m-mpjpe", method="all")
     assert [(r["method"], r["action"]) for r in ours] == [(r["method"], r["action"]) for r in cli]
     for o, c in zip(ours, cli):

@@ -15,7 +15,6 @@ namespace {
 
 constexpr int kAllJoints = 32;
 constexpr const char* kDataset = "3D_positions";
-constexpr double kRateHz = 50.0;
 
 // Closes an HDF5 handle on scope exit (each kind has its own close function).
 struct H5Handle {
@@ -143,7 +142,7 @@ Motion read_h36m(const std::filesystem::path& file) {
   m.positions =
       Eigen::Map<const Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>>(
           rows.data(), kept, static_cast<Eigen::Index>(frames));
-  m.rate_hz = kRateHz;
+  m.rate_hz = kH36mRateHz;
   m.unit = std::string("mm");
   m.up_axis = std::string("z");  // (a std::string, not a literal: GCC 12 warns falsely otherwise)
   m.source = file.string();

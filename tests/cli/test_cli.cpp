@@ -32,6 +32,22 @@ int count_lines(const std::string& s) {
   for (char c : s) n += c == '\n';
   return n;
 }
+// A CSV output without its leading "# key: value" metadata lines, as pandas reads it with
+// comment='#'; none of them may come after the column header.
+std::string csv_body(const std::string& s) {
+  std::istringstream in(s);
+  std::string body;
+  bool header_seen = false;
+  for (std::string line; std::getline(in, line);) {
+    if (line.rfind('#', 0) == 0) {
+      EXPECT_FALSE(header_seen) << "a comment line after the column header: " << line;
+      continue;
+    }
+    header_seen = true;
+    body += line + "\n";
+  }
+  return body;
+}
 
 std::string sample() {
   return (takens::test::source_dir() / "data/samples/cmu_02_01_walk.bvh").string();
@@ -44,6 +60,7 @@ TEST(Cli, SimulateAndReplayTheBundledWalk) {
   ASSERT_EQ(s.status, 0) << s.err;
   CliRun r = takens("replay '" + log + "' --config M5F5 --method all --format csv");
   ASSERT_EQ(r.status, 0) << r.err;
+  r.out = csv_body(r.out);
   EXPECT_EQ(first_line(r.out),
             "method,site,origins,mean_h5,mean_h10,mean_h20,median_h5,median_h10,median_h20,"
             "worst_vs_zero_h5,worst_vs_zero_h10,worst_vs_zero_h20");
@@ -92,9 +109,10 @@ TEST(Cli, ReplayWritesPredictionsAndAPlot) {
   p.read(magic, 4);
   EXPECT_EQ(std::string(magic + 1, 3), "PNG");
   std::ifstream pc(pred);
-  std::string header;
-  std::getline(pc, header);
-  EXPECT_EQ(header, "log,origin_frame,origin_t_s,method,site,axis,h,forecast,truth");
+  std::stringstream pred_text;
+  pred_text << pc.rdbuf();
+  EXPECT_EQ(first_line(csv_body(pred_text.str())),
+            "log,origin_frame,origin_t_s,method,site,axis,h,forecast,truth");
 }
 
 TEST(Cli, BadArgumentsGiveOneLineErrors) {
@@ -143,13 +161,14 @@ TEST(CliRealData, EvalCsvIsExactlyTheHeaderAndOneRowPerAction) {
   CliRun r = takens("eval '" + (takens::test::shared_data() / "h36m/S5").string() +
                     "' --context 100 --delays 80 --format csv");
   ASSERT_EQ(r.status, 0) << r.err;
+  r.out = csv_body(r.out);
   EXPECT_EQ(first_line(r.out), "action,windows,h5,h10,h20");
   EXPECT_EQ(count_lines(r.out), 15);
   EXPECT_NE(r.out.find("\nDirections,46,"), std::string::npos);
   EXPECT_TRUE(r.err.empty()) << "stderr is not a terminal: no progress expected, got " << r.err;
   r = takens("eval '" + (takens::test::shared_data() / "h36m/S5").string() +
              "' --reconstruct --context 100 --delays 0 --format csv");
-  EXPECT_EQ(first_line(r.out), "action,windows,mse");
+  EXPECT_EQ(first_line(csv_body(r.out)), "action,windows,mse");
 }
 
 }  // namespace
@@ -333,7 +352,7 @@ TEST(CliConventions, JsonIsValidAndNamesAreEscaped) {
                                     h5 + "/Wa\"lk,1.h5");
     r = takens("eval '" + h5 + "' --format json");
     ASSERT_EQ(r.status, 0) << r.err;
-    EXPECT_EQ(nlohmann::json::parse(r.out)[0]["action"], "Wa\"lk,1");
+    EXPECT_EQ(nlohmann::json::parse(r.out)["rows"][0]["action"], "Wa\"lk,1");
     r = takens("eval '" + h5 + "' --format csv");
     EXPECT_NE(r.out.find("\n\"Wa\"\"lk,1\","), std::string::npos) << r.out;
   }
@@ -344,7 +363,7 @@ TEST(CliConventions, ReplayReadsAPipe) {
   CliRun r = takens("simulate '" + sample() + "' --sites M5 --rate 100 -o - | '" +
                     std::string(TAKENS_BIN) + "' replay - --format csv");
   ASSERT_EQ(r.status, 0) << r.err;
-  EXPECT_EQ(count_lines(r.out), 1 + 3 * 6);  // robust, zero, cv x (5 sites + all)
+  EXPECT_EQ(count_lines(csv_body(r.out)), 1 + 3 * 6);  // robust, zero, cv x (5 sites + all)
   r = takens("replay - - < /dev/null");
   EXPECT_EQ(r.status, 2);  // a usage error, found before standard input is read
 }

@@ -20,7 +20,9 @@ namespace {
 
 using takens::test::CliRun;
 
-CliRun takens(const std::string& args) { return takens::test::takens_env("", args); }
+CliRun takens(const std::string& args) {
+  return takens::test::takens_env("", args);
+}
 
 // A take of `frames` frames at 50 Hz: 32 joints swinging about their parents on sines of
 // their own phase, the body walking forward, 2 mm of marker noise (a noiseless periodic take
@@ -82,7 +84,13 @@ TEST(EvalMpjpe, CsvHasTheFieldsColumnsAndARowPerMethodAndAction) {
   const CliRun r =
       takens("eval '" + dir.string() + "' --protocol h36m-mpjpe --method all --format csv");
   ASSERT_EQ(r.status, 0) << r.err;
-  const auto lines = lines_of(r.out);
+  // The metadata first, in comment lines (pandas: comment='#'), then the field's columns.
+  EXPECT_EQ(r.out.rfind("# takens_version: ", 0), 0u) << r.out;
+  EXPECT_NE(r.out.find("\n# units: mm\n"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("\n# horizons_frames: 4,8,16,20,28,36,44,50\n"), std::string::npos) << r.out;
+  std::vector<std::string> lines;
+  for (const auto& l : lines_of(r.out))
+    if (l.rfind('#', 0) != 0) lines.push_back(l);
   ASSERT_EQ(lines.size(), 1u + 5 * 2);  // 5 methods x (walking, average)
   EXPECT_EQ(lines[0],
             "method,action,mpjpe_80ms,mpjpe_160ms,mpjpe_320ms,mpjpe_400ms,mpjpe_560ms,"
@@ -102,11 +110,17 @@ TEST(EvalMpjpe, JsonSaysItsUnitsAndEveryFigure) {
              "' --protocol h36m-mpjpe --method dmdd --rate 25 --published --format json");
   ASSERT_EQ(r.status, 0) << r.err;
   const auto j = nlohmann::json::parse(r.out);
-  EXPECT_EQ(j["unit"], "mm");
+  EXPECT_EQ(j["units"], "mm");
+  EXPECT_EQ(j["command"], "eval");
   EXPECT_EQ(j["rate_hz"], 25);
-  EXPECT_EQ(j["context_frames"], 50);  // the 25 Hz defaults
-  EXPECT_EQ(j["delays"], 30);
-  EXPECT_EQ(j["horizons_ms"].size(), 8u);
+  EXPECT_EQ(j["settings"]["context_frames"], 50);  // the 25 Hz defaults
+  EXPECT_EQ(j["settings"]["delays"], 30);
+  EXPECT_EQ(j["settings"]["methods"], nlohmann::json::array({"dmdd"}));
+  EXPECT_EQ(j["horizons_frames"], nlohmann::json::array({2, 4, 8, 10, 14, 18, 22, 25}));
+  ASSERT_EQ(j["horizons_s"].size(), 8u);
+  EXPECT_DOUBLE_EQ(j["horizons_s"][0].get<double>(), 0.08);
+  EXPECT_DOUBLE_EQ(j["horizons_s"][7].get<double>(), 1.0);
+  EXPECT_EQ(j["inputs"].size(), 2u);  // the two takes of the one action
   ASSERT_EQ(j["rows"].size(), 2u);
   for (const auto& row : j["rows"]) {
     EXPECT_EQ(row["windows"], 256);
@@ -142,6 +156,62 @@ TEST(EvalMpjpe, PlotIsAPngAndOptionsOfTheOtherProtocolAreRefused) {
              (dir / "Walking.h5").string() + "'");
   EXPECT_EQ(r.status, 1);
   EXPECT_NE(r.err.find("is also an input"), std::string::npos) << r.err;
+}
+
+// eval (both protocols) and replay write one JSON shape: the same metadata keys in the same
+// order, the run's own fields, then "rows", a list of objects; the CSVs start with the same keys
+// as comment lines. A reader of one reads the others.
+TEST(EvalMpjpe, EvalAndReplayWriteOneJsonShape) {
+  const auto dir = made_up_subject();
+  const std::string log = (dir.parent_path() / "takens_mpjpe_walk.csv").string();
+  ASSERT_EQ(
+      takens("simulate '" + (dir / "Walking.h5").string() + "' --sites M5 -o '" + log + "'").status,
+      0);
+  const std::vector<std::string> runs = {
+      "eval '" + dir.string() + "' --method zero --horizons 5,10",
+      "eval '" + dir.string() + "' --protocol h36m-mpjpe --method zero",
+      "replay '" + log + "' --horizons 5,10"};
+  const std::vector<std::string> keys = {
+      "takens_version",  "command",    "command_line", "inputs", "rate_hz",
+      "horizons_frames", "horizons_s", "units",        "error",  "settings"};
+  for (const auto& run : runs) {
+    const CliRun r = takens(run + " --format json");
+    ASSERT_EQ(r.status, 0) << run << ": " << r.err;
+    const auto j = nlohmann::ordered_json::parse(r.out);
+    ASSERT_TRUE(j.is_object()) << run;
+    std::vector<std::string> got;
+    for (const auto& [k, v] : j.items()) got.push_back(k);
+    ASSERT_GT(got.size(), keys.size()) << run;
+    EXPECT_EQ(std::vector<std::string>(got.begin(), got.begin() + 10), keys) << run;
+    EXPECT_EQ(got.back(), "rows") << run;
+    ASSERT_TRUE(j["rows"].is_array()) << run;
+    ASSERT_FALSE(j["rows"].empty()) << run;
+    for (const auto& row : j["rows"]) EXPECT_TRUE(row.is_object()) << run;
+    EXPECT_EQ(j["horizons_frames"].size(), j["horizons_s"].size()) << run;
+    EXPECT_TRUE(j["settings"].is_object()) << run;
+    EXPECT_FALSE(j["inputs"].empty()) << run;
+    const CliRun c = takens(run + " --format csv");
+    ASSERT_EQ(c.status, 0) << run << ": " << c.err;
+    std::size_t at = 0;
+    for (std::size_t k = 0; k + 1 < keys.size(); ++k) {  // settings are written one per line
+      const auto p = c.out.find("# " + keys[k] + ": ", at);
+      ASSERT_NE(p, std::string::npos) << run << ": # " << keys[k] << "\n" << c.out;
+      at = p;
+    }
+  }
+  // The paper's eval: mm^2 at the files' 50 Hz.
+  const auto j = nlohmann::json::parse(takens("eval '" + dir.string() +
+                                              "' --method zero "
+                                              "--horizons 5,10 --format json")
+                                           .out);
+  EXPECT_EQ(j["units"], "mm^2");
+  EXPECT_EQ(j["rate_hz"], 50);
+  EXPECT_EQ(j["horizons_s"], nlohmann::json::array({0.1, 0.2}));
+  EXPECT_EQ(j["settings"]["method"], "zero");
+  EXPECT_EQ(j["inputs"].size(), 2u);
+  // Its table names the unit.
+  const CliRun t = takens("eval '" + dir.string() + "' --method zero --horizons 5,10");
+  EXPECT_EQ(t.out.rfind("mean squared error, mm^2, per action: zero", 0), 0u) << t.out;
 }
 
 TEST(EvalMpjpeRealData, S5TableNamesTheAbsentActionAndTheUnit) {

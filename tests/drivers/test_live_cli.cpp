@@ -399,7 +399,7 @@ TEST_P(LiveRoundTrip, RecordGivesBackTheSamplesToTheProtocolsQuantisation) {
   if (proto == "xbus") args.push_back("--configure");
   // 1.5 s until the first sample, 2.84 s of log: record 5 s. A frame waits up to 0.6 s for a
   // late sample, so that a stall of a loaded machine makes none late (missing cells).
-  for (const char* a : {"--seconds", "5", "--max-latency", "0.6", "-q", "-o"}) args.push_back(a);
+  for (const char* a : {"--seconds", "5", "--max-latency", "0.6", "-o"}) args.push_back(a);
   args.push_back(rec);
   std::string out;
   ASSERT_EQ(run(args, &out, 30s), 0);
@@ -528,9 +528,8 @@ TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
   const std::string spec = split(split(lines[0], '\t').at(1), '=').at(0);
   EXPECT_EQ(spec, "suit:" + split(lines[0], '\t').at(0) + "@921600");
   std::string out;
-  ASSERT_EQ(
-      run({"record", spec, "--seconds", "5", "--max-latency", "0.6", "-q", "-o", rec}, &out, 30s),
-      0);
+  ASSERT_EQ(run({"record", spec, "--seconds", "5", "--max-latency", "0.6", "-o", rec}, &out, 30s),
+            0);
   fake.wait(10s);
   const std::string err = slurp(tmp("run.err"));
   const auto src = takens::sim::read_log(m17_log());
@@ -1179,7 +1178,7 @@ TEST(LiveCli, ARecordingStartedLateDropsTheDevicesStaleBacklog) {
   const std::string rec = tmp("stale_rec.csv");
   std::string out;
   ASSERT_EQ(run({"record", split(lines[0], '\t').at(1), "--seconds", "2", "--max-latency", "0.6",
-                 "-q", "-o", rec},
+                 "-o", rec},
                 &out, 30s),
             0);
   const std::string err = slurp(tmp("run.err"));

@@ -163,8 +163,10 @@ void add_anticipate_command(CLI::App& app) {
                   "a prior (takens train) for the context sites and --rate: method prior (the "
                   "prior gated with the adaptive DMDd and holding; the page and OSC show which "
                   "it trusts)");
-  cmd->add_flag("!--no-clamp", a->clamp,
-                "--method paper: keep unstable eigenvalues (as the paper does)");
+  // A callback, not a negated bool flag: CLI11 would print the bool's default as "{false}".
+  cmd->add_flag_callback(
+      "--no-clamp", [a] { a->clamp = false; },
+      "--method paper: keep unstable eigenvalues (as the paper does)");
   cmd->add_option("--output", a->output, "csv (one line per forecast) or terminal")
       ->check(CLI::IsMember({"csv", "terminal"}))
       ->capture_default_str();
@@ -379,6 +381,7 @@ void add_anticipate_command(CLI::App& app) {
         },
         {});
     const std::size_t all = config.targets.size();
+    if (quiet()) return;
     if (scorer.scored() > 0)
       std::fprintf(stderr,
                    "takens: live score over %lld forecasts %d frames ahead, mean squared error "

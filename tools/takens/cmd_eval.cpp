@@ -10,6 +10,7 @@
 #include "takens/app/forecaster.hpp"
 #include "takens/app/mpjpe.hpp"
 #include "takens/app/prior.hpp"
+#include "takens/sim/h36m.hpp"
 #include "takens/sim/output_file.hpp"
 
 #include <nlohmann/json.hpp>
@@ -48,9 +49,55 @@ struct EvalArgs {
   bool timing = false;
 };
 
+// The unit of eval's error figures, and what one is.
+std::string eval_units(const app::EvalSettings& o) {
+  if (o.metric == app::Metric::kPskl) return "1 (PSKL, dimensionless)";
+  return o.signal == app::Signal::kAcceleration ? "(mm/frame^2)^2" : "mm^2";
+}
+
+std::string eval_error(const app::EvalSettings& o) {
+  if (o.reconstruct)
+    return "mean squared error of the model's reconstruction of the context window, over every "
+           "target coordinate and frame, averaged over the chunks of each action";
+  if (o.metric == app::Metric::kPskl)
+    return "power-spectrum symmetric KL divergence of the forecasts, averaged over the chunks of "
+           "each action; column h<N>: N frames ahead";
+  return std::string("mean squared error of the ") +
+         (o.signal == app::Signal::kAcceleration ? "second differences of positions"
+                                                 : "positions") +
+         " over every target coordinate and the N predicted frames, averaged over the chunks of "
+         "each action; column h<N>: N frames ahead; worst_vs_zero: the largest ratio of a "
+         "chunk's error to zero-order hold's";
+}
+
+OutputMeta eval_meta(const EvalArgs& a, const app::EvalSettings& o,
+                     const std::vector<std::filesystem::path>& files) {
+  OutputMeta m;
+  m.command = "eval";
+  for (const auto& f : files) m.inputs.push_back(f.string());
+  m.rate_hz = sim::kH36mRateHz;
+  if (!o.reconstruct) m.horizons_frames = o.horizons;
+  m.units = eval_units(o);
+  m.error = eval_error(o);
+  m.settings = {{"protocol", "paper"},
+                {"method", app::to_string(o.method)},
+                {"context_frames", o.context},
+                {"delays", o.delays},
+                {"chunk_frames", o.context + o.chunk_extra},
+                {"sites", o.sites},
+                {"targets", o.targets.empty() ? o.sites : o.targets},
+                {"metric", a.metric},
+                {"signal", a.signal},
+                {"reconstruct", o.reconstruct},
+                {"solver", a.solver}};
+  return m;
+}
+
 void print_results(const std::vector<app::ActionResult>& results,
-                   const std::vector<std::string>& cols, const std::string& format) {
+                   const std::vector<std::string>& cols, const std::string& format,
+                   const OutputMeta& meta) {
   if (format == "csv") {
+    write_csv_metadata(std::cout, meta);
     std::cout << "action,windows";
     for (const auto& c : cols) std::cout << "," << c;
     std::cout << "\n";
@@ -60,16 +107,26 @@ void print_results(const std::vector<app::ActionResult>& results,
       std::cout << "\n";
     }
   } else if (format == "json") {
-    nlohmann::json out = nlohmann::json::array();
+    nlohmann::ordered_json rows = nlohmann::ordered_json::array();
     for (const auto& r : results) {
-      nlohmann::json row = {{"action", r.action}, {"windows", r.windows}};
+      nlohmann::ordered_json row = {{"action", r.action}, {"windows", r.windows}};
       for (std::size_t k = 0; k < cols.size(); ++k) row[cols[k]] = r.errors[k];
       row["failed_fits"] = r.failed_fits;
       if (!r.worst_vs_zero.empty()) row["worst_vs_zero"] = r.worst_vs_zero;
-      out.push_back(std::move(row));
+      rows.push_back(std::move(row));
     }
-    print_json(std::cout, out);
+    nlohmann::ordered_json doc = json_document(meta);
+    doc["rows"] = std::move(rows);
+    print_json(std::cout, doc);
   } else {
+    // The unit first: a table copied out of the terminal still says what its numbers are.
+    const auto& set = meta.settings;
+    std::cout << (set["metric"] == "pskl" ? "PSKL" : "mean squared error") << ", " << meta.units
+              << ", per action: " << set["method"].get<std::string>() << ", context "
+              << set["context_frames"].get<int>() << ", delays " << set["delays"].get<int>() << ", "
+              << meta.rate_hz << " Hz"
+              << (meta.horizons_frames.empty() ? " (reconstruction)" : "; h<N>: N frames ahead")
+              << "\n";
     std::cout << std::left << std::setw(14) << "action" << std::right << std::setw(8) << "windows";
     for (const auto& c : cols) std::cout << std::setw(14) << c;
     std::cout << "\n";
@@ -157,11 +214,32 @@ void run_mpjpe(const EvalArgs& a, const CLI::App& cmd) {
   report.context = o.context;
   report.delays = o.delays;
   report.published = a.published;
+  report.meta.command = "eval";
+  for (const auto& act : actions)
+    for (const auto& t : act.takes) report.meta.inputs.push_back(t.string());
+  report.meta.rate_hz = o.rate_hz;
+  for (int ms : app::mpjpe::kHorizonsMs)
+    report.meta.horizons_frames.push_back(ms * o.rate_hz / 1000);
+  report.meta.units = "mm";
+  report.meta.error =
+      "MPJPE: the Euclidean distance between forecast and true joint positions, averaged over "
+      "the 17 joints, then over the windows of each action (mean_mm) or their median "
+      "(median_mm); worse_than_zero: the share of windows worse than zero-velocity";
+  nlohmann::ordered_json method_names = nlohmann::ordered_json::array();
+  for (auto m : o.methods) method_names.push_back(app::to_string(m));
+  report.meta.settings = {
+      {"protocol", "h36m-mpjpe"},
+      {"methods", std::move(method_names)},
+      {"context_frames", o.context},
+      {"delays", o.delays},
+      {"solver", a.solver},
+      {"prior", a.prior.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(a.prior)},
+      {"published", a.published}};
   for (const auto& m : report.missing)
     std::cerr << "takens: " << m << ": not in " << a.dir << " (averaged over " << actions.size()
               << " actions)\n";
   const auto t0 = std::chrono::steady_clock::now();
-  if (stderr_is_terminal()) {
+  if (show_progress()) {
     o.progress = [t0](std::size_t done, std::size_t total) {
       const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       std::fprintf(stderr, "\r%zu/%zu windows, %.0f windows/s ", done, total,
@@ -169,6 +247,8 @@ void run_mpjpe(const EvalArgs& a, const CLI::App& cmd) {
       if (done == total) std::fprintf(stderr, "\n");
     };
   }
+  echo_settings(report.meta);
+  o.on_file = [](const std::filesystem::path& take) { detail("reading " + take.string()); };
   const auto rows = app::evaluate_mpjpe(actions, o);
   if (a.timing)
     std::fprintf(stderr, "takens: %zu windows x %zu methods in %.4f s\n", rows.back().windows,
@@ -177,7 +257,7 @@ void run_mpjpe(const EvalArgs& a, const CLI::App& cmd) {
   print_mpjpe(rows, report, a.format);
   if (!a.plot.empty()) {
     plot_mpjpe(rows, report, a.plot);
-    std::cerr << "takens: wrote " << a.plot << "\n";
+    note("wrote " + a.plot);
   }
 }
 
@@ -214,7 +294,9 @@ void add_eval_command(CLI::App& app) {
                   "delays d of the embedding (0, plain DMD, with --reconstruct only)")
       ->check(number_in(0, kMaxEvalContext, "delays"))
       ->capture_default_str();
-  cmd->add_option("--horizons", args->horizons, "forecast horizons in frames, comma-separated")
+  cmd->add_option("--horizons", args->horizons,
+                  "forecast horizons, frames (50 Hz: 20 frames = 0.4 s), comma-separated, each "
+                  "1 to 50")
       ->capture_default_str();
   cmd->add_option(
          "--method", args->method,
@@ -248,6 +330,7 @@ void add_eval_command(CLI::App& app) {
   cmd->add_flag("--timing", args->timing,
                 "print the time of the evaluation loop (files already read) to stderr");
   cmd->add_option("--threads", args->threads, "worker threads (0: all cores)")
+      ->check(number_in(0, app::kMaxEvalThreads, "threads"))
       ->capture_default_str();
 
   cmd->callback([args, cmd] {
@@ -280,7 +363,7 @@ void add_eval_command(CLI::App& app) {
     }
     const auto files = app::h5_files_in(args->dir);
     const auto t0 = std::chrono::steady_clock::now();
-    if (stderr_is_terminal()) {
+    if (show_progress()) {
       o.progress = [t0](std::size_t done, std::size_t total) {
         const double s =
             std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -291,6 +374,9 @@ void add_eval_command(CLI::App& app) {
     }
     double loop_s = 0;
     o.loop_seconds = &loop_s;
+    const OutputMeta meta = eval_meta(*args, o, files);
+    echo_settings(meta);
+    o.on_file = [](const std::filesystem::path& take) { detail("reading " + take.string()); };
     const auto results = app::evaluate(files, o);
     if (args->timing) {
       std::size_t windows = 0;
@@ -304,7 +390,7 @@ void add_eval_command(CLI::App& app) {
     } else {
       for (int h : o.horizons) cols.push_back("h" + std::to_string(h));
     }
-    print_results(results, cols, args->format);
+    print_results(results, cols, args->format, meta);
   });
 }
 

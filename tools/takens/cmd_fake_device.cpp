@@ -11,6 +11,7 @@
 #include "sites.hpp"
 
 #include "takens/drivers/fake_device.hpp"
+#include "takens/drivers/proto/suit.hpp"
 #include "takens/sim/log.hpp"
 
 #include <unistd.h>
@@ -76,7 +77,9 @@ void add_fake_device_command(CLI::App& app) {
                   "also make this symbolic link to the pseudo-terminal (PATH-<site> for each "
                   "site when there are several), so that a restarted fake device keeps its path");
   cmd->add_option("--sites", a->sites, "the sites to stream (M1/M5/M17 or names); default all");
-  cmd->add_option("--batch", a->batch, "suit: samples per batch")->capture_default_str();
+  cmd->add_option("--batch", a->batch, "suit: samples per batch")
+      ->check(number_in(1, static_cast<double>(drivers::suit::kMaxSamples), "samples"))
+      ->capture_default_str();
   cmd->add_option("--hub-serial", a->hub_serial, "suit: the serial number the hub's Identity gives")
       ->capture_default_str();
   cmd->add_option("--device-id", a->device_id,
@@ -193,12 +196,13 @@ void add_fake_device_command(CLI::App& app) {
     std::error_code ec;
     fs::remove(reg, ec);
     const std::uint64_t short_writes = fake.short_writes();
-    std::fprintf(
-        stderr, "takens: fake %s device: sent %lld rows of %zu sites%s\n", a->protocol.c_str(),
-        static_cast<long long>(rows), chosen.size(),
-        short_writes
-            ? (", " + std::to_string(short_writes) + " writes cut short (nobody reading)").c_str()
-            : "");
+    if (!quiet())
+      std::fprintf(
+          stderr, "takens: fake %s device: sent %lld rows of %zu sites%s\n", a->protocol.c_str(),
+          static_cast<long long>(rows), chosen.size(),
+          short_writes
+              ? (", " + std::to_string(short_writes) + " writes cut short (nobody reading)").c_str()
+              : "");
   });
 }
 

@@ -20,7 +20,6 @@ struct RecordArgs {
   double rate_hz = 100;
   double max_latency_s = 0.1;
   std::string out;
-  bool quiet = false;
   bool configure = false;
 };
 
@@ -68,7 +67,6 @@ void add_record_command(CLI::App& app) {
   cmd->add_flag("--configure", a->configure,
                 "configure the devices at every connection (Xbus output configuration and "
                 "measurement mode; WitMotion content and rate)");
-  cmd->add_flag("-q,--quiet", a->quiet, "no live counters (the final summary is still printed)");
   cmd->callback([a] {
     install_stop_signals();
     const auto specs = live::parse_specs(a->specs);
@@ -104,7 +102,7 @@ void add_record_command(CLI::App& app) {
     Eigen::VectorXd accel(3 * static_cast<Eigen::Index>(S));
     Eigen::Array<bool, Eigen::Dynamic, 1> present(static_cast<Eigen::Index>(S));
     const double period_s = static_cast<double>(session->period_us()) * 1e-6;
-    const bool live_counters = stderr_is_terminal() && !a->quiet;
+    const bool live_counters = show_progress();
     const std::uint64_t start = drivers::host_now_us();
     // Samples of the rows written, the cells left empty there, and samples in frames that could
     // not be written any more (standard output closed: `| head`).
@@ -175,6 +173,7 @@ void add_record_command(CLI::App& app) {
     // received = written + late + unused + overflowed + stale + dropped at a closed output,
     // exactly (the
     // assembler drains every sample it was given before run() returns).
+    if (quiet()) return;
     std::fprintf(
         stderr,
         "%stakens: wrote %s: %llu rows of %zu sites in %.1f s (%.1f rows/s), %llu samples "

@@ -24,6 +24,13 @@ namespace {
 
 // --stride: origins this far apart are hours apart at any rate a log has.
 constexpr double kMaxStrideFrames = 1e9;
+// --plot's window when none is given: at 100 Hz 500 forecasts over the picture's 1300 pixels,
+// two to three pixels a frame, so that each stride of a gait (about 1 s) keeps its shape. The
+// whole of a 25 s walk at a pixel a frame or less is a solid block; decimating it would drop
+// the heel strikes (20 to 50 ms peaks) that the forecasts are to be judged on.
+constexpr double kDefaultPlotWindowS = 5.0;
+// --plot-from, --plot-to: a month of log.
+constexpr double kMaxPlotTimeS = 30 * 86400.0;
 
 struct ReplayArgs {
   std::vector<std::string> logs;
@@ -38,6 +45,8 @@ struct ReplayArgs {
   std::string predictions;
   std::string plot;
   std::string plot_site;
+  int plot_horizon = 0;                     // 0: the longest of --horizons
+  double plot_from_s = -1, plot_to_s = -1;  // -1: not given
   std::string format = "table";
   std::string method = "adaptive";
   std::string prior;
@@ -49,9 +58,46 @@ std::string fmt(double v) {
   return s.str();
 }
 
+// What replay's results hold, for their metadata; `r` as on_start gives it (sites, targets,
+// methods, rate).
+OutputMeta replay_meta(const ReplayArgs& a, const app::ReplaySettings& o,
+                       const app::ReplayResult& r) {
+  OutputMeta m;
+  m.command = "replay";
+  m.inputs = a.logs;
+  m.rate_hz = r.rate_hz;
+  m.horizons_frames = o.horizons;
+  m.units = "(m/s^2)^2";
+  m.error =
+      "squared error of the forecast accelerations, averaged over the site's channels (three "
+      "per site; site all: every target channel) and the N frames ahead (N: horizons_frames); "
+      "mean and median over forecast origins; worst_vs_zero: the largest ratio over origins of "
+      "the method's error to zero-order hold's (a ratio, no unit)";
+  m.settings = {
+      {"methods", r.methods},
+      {"context_frames", o.context},
+      {"delays", o.delays},
+      {"stride_frames", o.stride},
+      {"sites", r.sites},
+      {"targets", r.targets},
+      {"prior", a.prior.empty() ? nlohmann::ordered_json() : nlohmann::ordered_json(a.prior)},
+      {"realtime", o.realtime}};
+  return m;
+}
+
+// The run's own counts, after the settings.
+nlohmann::ordered_json replay_summary(const app::ReplayResult& r) {
+  return {{"frames", r.frames},
+          {"origins_scored", r.origins_scored},
+          {"origins_dropped_future", r.origins_dropped_future},
+          {"gaps", r.gaps},
+          {"failed_fits", r.failed_fits}};
+}
+
 void print(const app::ReplayResult& r, const std::vector<int>& horizons, const std::string& format,
-           double rate_hz) {
+           double rate_hz, const OutputMeta& meta) {
   if (format == "csv") {
+    write_csv_metadata(std::cout, meta, replay_summary(r));
     std::cout << "method,site,origins";
     for (int h : horizons) std::cout << ",mean_h" << h;
     for (int h : horizons) std::cout << ",median_h" << h;
@@ -67,7 +113,7 @@ void print(const app::ReplayResult& r, const std::vector<int>& horizons, const s
     return;
   }
   if (format == "json") {
-    nlohmann::json rows = nlohmann::json::array();
+    nlohmann::ordered_json rows = nlohmann::ordered_json::array();
     for (const auto& row : r.rows)
       rows.push_back({{"method", row.method},
                       {"site", row.site},
@@ -75,13 +121,10 @@ void print(const app::ReplayResult& r, const std::vector<int>& horizons, const s
                       {"mean", row.mean},
                       {"median", row.median},
                       {"worst_vs_zero", row.worst_vs_zero}});
-    print_json(std::cout, {{"frames", r.frames},
-                           {"origins_scored", r.origins_scored},
-                           {"origins_dropped_future", r.origins_dropped_future},
-                           {"gaps", r.gaps},
-                           {"failed_fits", r.failed_fits},
-                           {"horizons", horizons},
-                           {"rows", std::move(rows)}});
+    nlohmann::ordered_json doc = json_document(meta);
+    doc.update(replay_summary(r));
+    doc["rows"] = std::move(rows);
+    print_json(std::cout, doc);
     return;
   }
   std::cout << "mean squared error, (m/s^2)^2, over " << r.origins_scored << " forecast origins";
@@ -134,12 +177,15 @@ void add_replay_command(CLI::App& app) {
   auto a = std::make_shared<ReplayArgs>();
   CLI::App* cmd = app.add_subcommand(
       "replay", "Stream accelerometer logs through the anticipator and score its forecasts");
-  cmd->add_option("LOG", a->logs, "one or more logs (their origins are pooled)")->required();
+  cmd->add_option("LOG", a->logs,
+                  "one or more logs (their origins are pooled); - reads one from standard input "
+                  "(a pipe: takens simulate WALK.bvh -o - | takens replay -)")
+      ->required();
   cmd->add_option("--config", a->config, "M<n>F<k>: context and forecast site sets, e.g. M5F5");
   cmd->add_option("--sites", a->sites, "context sites (M1/M5/M17 or names); default: the log's");
   cmd->add_option("--targets", a->targets, "forecast sites; default: the context sites");
   cmd->add_option("--context", a->context, "frames the model sees")
-      ->check(CLI::Range(3, app::kHostMaxContext))
+      ->check(number_in(3, app::kHostMaxContext, "frames"))
       ->capture_default_str();
   cmd->add_option("--delays", a->delays, "delays d")
       ->check(number_in(0, app::kHostMaxContext, "delays"))
@@ -156,7 +202,10 @@ void add_replay_command(CLI::App& app) {
                   "a prior (takens train) for the logs' sites and rate: method prior (the prior "
                   "gated with the adaptive DMDd and holding) comes first, the adaptive DMDd "
                   "beside it unless --method says otherwise");
-  cmd->add_option("--horizons", a->horizons, "horizons in frames")->capture_default_str();
+  cmd->add_option("--horizons", a->horizons,
+                  "forecast horizons, frames (at the log's rate), comma-separated, each 1 to " +
+                      std::to_string(app::kHostMaxHorizon))
+      ->capture_default_str();
   cmd->add_option("--stride", a->stride, "frames between forecast origins")
       ->check(number_in(1, kMaxStrideFrames, "frames"))
       ->capture_default_str();
@@ -166,6 +215,16 @@ void add_replay_command(CLI::App& app) {
   CLI::Option* plot_option =
       cmd->add_option("--plot", a->plot, "draw forecasts against the log for one site (PNG)");
   cmd->add_option("--plot-site", a->plot_site, "the site to plot; default: the first target");
+  cmd->add_option("--plot-horizon", a->plot_horizon,
+                  "frames ahead to plot, up to the longest of --horizons; default: that longest")
+      ->check(number_in(1, app::kHostMaxHorizon, "frames"));
+  cmd->add_option("--plot-from", a->plot_from_s,
+                  "seconds: the plot's window starts here (the log's clock, the time a forecast "
+                  "is for); default: the first forecast")
+      ->check(number_in(0, kMaxPlotTimeS, "seconds"));
+  cmd->add_option("--plot-to", a->plot_to_s,
+                  "seconds: the window ends here; default: 5 s after its start")
+      ->check(number_in(0, kMaxPlotTimeS, "seconds"));
   cmd->add_option("--format", a->format, "table, csv or json")
       ->check(CLI::IsMember({"table", "csv", "json"}))
       ->capture_default_str();
@@ -191,6 +250,9 @@ void add_replay_command(CLI::App& app) {
     // An interrupted replay writes nothing: its temporary files go (OutputFile, ScratchDir).
     install_stop_signals();
     o.cancel = &stop_flag();
+    o.on_log = [](const std::string& log) {
+      detail("reading " + (log == "-" ? std::string("standard input") : log));
+    };
     if (a->method == "both")
       o.methods = {app::StreamMethod::kRobust, app::StreamMethod::kPaper};
     else if (a->method == "all")
@@ -214,6 +276,16 @@ void add_replay_command(CLI::App& app) {
       throw UsageError(p);
     std::vector<std::string> methods;  // ReplayResult::methods, for the sink
     const int hmax = *std::max_element(o.horizons.begin(), o.horizons.end());
+    if (a->plot.empty())
+      for (const char* only : {"--plot-site", "--plot-horizon", "--plot-from", "--plot-to"})
+        if (cmd->count(only) > 0) throw UsageError(std::string(only) + " needs --plot FILE");
+    if (a->plot_horizon > hmax)
+      throw UsageError("--plot-horizon " + std::to_string(a->plot_horizon) +
+                       ": forecasts go up to the longest of --horizons, " + std::to_string(hmax) +
+                       " frames");
+    if (a->plot_from_s >= 0 && a->plot_to_s >= 0 && a->plot_to_s <= a->plot_from_s)
+      throw UsageError("--plot-to must be after --plot-from");
+    const int plot_h = a->plot_horizon > 0 ? a->plot_horizon : hmax;
 
     // Outputs (and the table on standard output): never one of the logs, never each other;
     // written whole or not at all.
@@ -227,7 +299,6 @@ void add_replay_command(CLI::App& app) {
     std::optional<sim::OutputFile> predictions, png;
     if (!a->predictions.empty()) {
       predictions.emplace(a->predictions);
-      predictions->stream() << "log,origin_frame,origin_t_s,method,site,axis,h,forecast,truth\n";
     }
     std::optional<sim::ScratchDir> scratch;  // gnuplot's data, removed on the way out
     std::ofstream plot_out;
@@ -245,6 +316,17 @@ void add_replay_command(CLI::App& app) {
       targets = r.targets;
       methods = r.methods;
       rate_hz = r.rate_hz;
+      echo_settings(replay_meta(*a, o, r));
+      if (predictions) {
+        OutputMeta meta = replay_meta(*a, o, r);
+        meta.units = "m/s^2";
+        meta.error =
+            "no error column: each forecast beside the truth it is scored against (m/s^2); log: "
+            "the log's index in inputs (0 first); h: frames ahead of the origin, 1 to the "
+            "longest horizon";
+        write_csv_metadata(predictions->stream(), meta);
+        predictions->stream() << "log,origin_frame,origin_t_s,method,site,axis,h,forecast,truth\n";
+      }
       if (!png) return;
       plot_site = a->plot_site.empty() ? targets.front() : a->plot_site;
       auto it = std::find(targets.begin(), targets.end(), plot_site);
@@ -252,7 +334,10 @@ void add_replay_command(CLI::App& app) {
         throw UsageError("--plot-site '" + plot_site + "' is not a forecast site");
       plot_target = static_cast<int>(it - targets.begin());
     };
-    Eigen::Array3d plot_lo = Eigen::Array3d::Constant(1e300), plot_hi = -plot_lo;
+    // The window is chosen at the end (the middle of the log by default): every forecast of
+    // the first log goes to the scratch file, in the window when one was given.
+    double plot_first_s = 0, plot_last_s = 0;
+    std::size_t plot_rows = 0;
     std::vector<std::string> site_fields;  // csv_field of each target, made once
     auto sink = [&](const app::OriginForecast& f) {
       static const char* axes[] = {"ax", "ay", "az"};
@@ -268,19 +353,17 @@ void add_replay_command(CLI::App& app) {
                 << h + 1 << "," << fmt(f.forecasts[k](r, h)) << "," << fmt(f.truth(r, h)) << "\n";
       }
       if (plot_out.is_open() && f.log == 0) {
-        const Eigen::Index h = hmax - 1;
-        plot_out << fmt(f.t_s + double(hmax) / (rate_hz > 0 ? rate_hz : 1.0));
-        for (int ax = 0; ax < 3; ++ax) {
-          const double v = f.truth(3 * plot_target + ax, h);
-          plot_lo(ax) = std::min(plot_lo(ax), v);
-          plot_hi(ax) = std::max(plot_hi(ax), v);
-          plot_out << "," << fmt(v);
-        }
-        // The first streaming method and the two baselines.
-        const std::size_t n = f.forecasts.size();
-        for (std::size_t k : {std::size_t{0}, n - 2, n - 1})
-          for (int ax = 0; ax < 3; ++ax)
-            plot_out << "," << fmt(f.forecasts[k](3 * plot_target + ax, h));
+        const Eigen::Index h = plot_h - 1;
+        const double t = f.t_s + double(plot_h) / (rate_hz > 0 ? rate_hz : 1.0);
+        if ((a->plot_from_s >= 0 && t < a->plot_from_s) || (a->plot_to_s >= 0 && t > a->plot_to_s))
+          return;
+        if (plot_rows++ == 0) plot_first_s = t;
+        plot_last_s = t;
+        plot_out << fmt(t);
+        for (int ax = 0; ax < 3; ++ax) plot_out << "," << fmt(f.truth(3 * plot_target + ax, h));
+        // Every method scored: the streaming ones asked for, then the two baselines.
+        for (const auto& forecast : f.forecasts)
+          for (int ax = 0; ax < 3; ++ax) plot_out << "," << fmt(forecast(3 * plot_target + ax, h));
         plot_out << "\n";
       }
     };
@@ -288,21 +371,38 @@ void add_replay_command(CLI::App& app) {
     if (stop_requested()) throw Interrupted();
     for (const auto& note : r.notes) std::cerr << "takens: " << note << "\n";
     if (r.origins_scored == 0) throw sim::Failure(why_nothing_scored(r, o, hmax));
-    print(r, o.horizons, a->format, rate_hz);
+    print(r, o.horizons, a->format, rate_hz, replay_meta(*a, o, r));
     if (predictions) predictions->commit();
     if (png) {
       plot_out.close();
       if (!plot_out) throw sim::Failure("--plot: cannot write in " + scratch->path().string());
-      if (plot_lo(0) > plot_hi(0)) throw sim::Failure("--plot: no scored forecast to draw");
+      if (plot_rows == 0)
+        throw sim::Failure(cmd->count("--plot-from") + cmd->count("--plot-to") > 0
+                               ? "--plot: no forecast between --plot-from and --plot-to"
+                               : "--plot: no scored forecast to draw");
+      ReplayPlot plot;
+      plot.site = plot_site;
+      plot.horizon = plot_h;
+      plot.rate_hz = rate_hz;
+      plot.methods = methods;
+      const double mid = 0.5 * (plot_first_s + plot_last_s);
+      const double half = 0.5 * kDefaultPlotWindowS;
+      plot.from_s = a->plot_from_s >= 0 ? a->plot_from_s
+                    : a->plot_to_s >= 0 ? std::max(plot_first_s, a->plot_to_s - 2 * half)
+                                        : std::max(plot_first_s, mid - half);
+      plot.to_s = a->plot_to_s >= 0     ? a->plot_to_s
+                  : a->plot_from_s >= 0 ? plot.from_s + 2 * half
+                                        : std::min(plot_last_s, plot.from_s + 2 * half);
+      plot =
+          window_of_plot(scratch->path() / "forecasts.csv", scratch->path() / "window.csv", plot);
       const std::string drawn = (scratch->path() / "plot.png").string();
-      run_gnuplot(replay_plot_script(drawn, (scratch->path() / "forecasts.csv").string(), plot_site,
-                                     hmax, rate_hz, plot_lo, plot_hi, methods.front()));
+      run_gnuplot(replay_plot_script(drawn, (scratch->path() / "window.csv").string(), plot));
       if (stop_requested()) throw Interrupted();  // gnuplot was stopped by the same signal
       check_png(drawn);
       std::ifstream in(drawn, std::ios::binary);
       png->stream() << in.rdbuf();
       png->commit();
-      std::cerr << "takens: wrote " << a->plot << "\n";
+      note("wrote " + a->plot);
     }
   });
 }

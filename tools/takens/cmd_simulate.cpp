@@ -15,6 +15,11 @@
 namespace takens::cli {
 namespace {
 
+// --lowpass: far above any rate a log is simulated at (--rate's 10 kHz), so never a limit that
+// matters; --scale: a file unit of a kilometre.
+constexpr double kMaxLowpassHz = 1e6;
+constexpr double kMaxBvhScale = 1000;
+
 struct SimulateArgs {
   std::string motion;
   std::string sites = "M5";
@@ -42,18 +47,20 @@ void add_simulate_command(CLI::App& app) {
       ->capture_default_str();
   // Bounded as record's --rate is: a log of 10 kHz is already 100 times a body's bandwidth.
   cmd->add_option("--rate", a->rate_hz, "sensor rate in Hz, up to 10000 (0: the motion's own)")
-      ->check(CLI::Range(0.0, 10000.0))
+      ->check(number_in(0, 10000, "Hz"))
       ->capture_default_str();
-  cmd->add_option("--seed", a->seed, "seed of noise, bias and drops")->capture_default_str();
+  cmd->add_option("--seed", a->seed,
+                  "seed of noise, bias and drops: a whole number, 0 to 18446744073709551615")
+      ->capture_default_str();
   cmd->add_option("--drop", a->drop, "probability that a sample is dropped")
-      ->check(CLI::Range(0.0, 1.0))
+      ->check(number_in(0, 1, "a probability"))
       ->capture_default_str();
   cmd->add_option("--lowpass", a->lowpass_hz,
                   "zero-phase low-pass of the positions first, Hz (0: none, the paper's model)")
-      ->check(CLI::NonNegativeNumber)
+      ->check(number_in(0, kMaxLowpassHz, "Hz"))
       ->capture_default_str();
   cmd->add_option("--scale", a->scale, "BVH: metres per file unit (0: inferred)")
-      ->check(CLI::NonNegativeNumber);
+      ->check(number_in(0, kMaxBvhScale, "metres per unit"));
   cmd->add_option("-o,--output", a->out, "the log to write (- for standard output)")->required();
   cmd->callback([a] {
     sim::refuse_inputs(a->out, {a->motion});
@@ -65,6 +72,11 @@ void add_simulate_command(CLI::App& app) {
     so.lowpass_hz = a->lowpass_hz;
     const std::vector<std::string> sites = parse_sites(a->sites);
     if (sites.empty()) throw sim::Failure("--sites: no site given");
+    if (verbose())
+      detail("reading " + a->motion + "; sites " + a->sites + ", " + a->model + " model, rate " +
+             (a->rate_hz > 0 ? std::to_string(a->rate_hz) + " Hz" : "the motion's") + ", seed " +
+             std::to_string(a->seed) + ", drop " + std::to_string(a->drop) + ", low-pass " +
+             std::to_string(a->lowpass_hz) + " Hz");
     const std::string ext = std::filesystem::path(a->motion).extension().string();
     sim::AccelerometerLog log;
     if (ext == ".h5" || ext == ".hdf5") {
@@ -75,7 +87,7 @@ void add_simulate_command(CLI::App& app) {
       log = sim::simulate(sim::read_bvh(a->motion, bo), sites, model, so);
     }
     sim::write_log(a->out, log);
-    if (a->out != "-")
+    if (a->out != "-" && !quiet())
       std::fprintf(stderr,
                    "takens: wrote %s: %d samples of %d sites at %g Hz (%s model, %lld dropped)\n",
                    a->out.c_str(), log.samples(), log.sites(), log.header.rate_hz, a->model.c_str(),
@@ -94,13 +106,15 @@ void add_convert_command(CLI::App& app) {
   mtw->add_option("-o,--output", *out, "the log to write")->required();
   mtw->callback([files, out] {
     sim::refuse_inputs(*out, *files);
+    for (const auto& f : *files) detail("reading " + f);
     const auto stats = sim::convert_xsens_mtw((*files)[0], (*files)[1], (*files)[2], *out);
-    std::fprintf(
-        stderr,
-        "takens: wrote %s: %lld rows; dropped (Root, LeftFoot, RightFoot): %lld, %lld, %lld\n",
-        out->c_str(), static_cast<long long>(stats.rows),
-        static_cast<long long>(stats.dropped.at(0)), static_cast<long long>(stats.dropped.at(1)),
-        static_cast<long long>(stats.dropped.at(2)));
+    if (!quiet())
+      std::fprintf(
+          stderr,
+          "takens: wrote %s: %lld rows; dropped (Root, LeftFoot, RightFoot): %lld, %lld, %lld\n",
+          out->c_str(), static_cast<long long>(stats.rows),
+          static_cast<long long>(stats.dropped.at(0)), static_cast<long long>(stats.dropped.at(1)),
+          static_cast<long long>(stats.dropped.at(2)));
     const auto& r = stats.repeated;
     if (r.at(0) + r.at(1) + r.at(2) > 0)
       std::fprintf(stderr, "takens: repeated PacketCounter, first sample kept: %lld, %lld, %lld\n",

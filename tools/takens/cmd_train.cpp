@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 
 namespace takens::cli {
 namespace {
@@ -44,9 +45,9 @@ void add_train_command(CLI::App& app) {
   cmd->add_option("--window", a->window_s,
                   "seconds of context the prior reads (default 0.3 s for logs, 0.4 s for "
                   "h36m-mpjpe)")
-      ->check(CLI::Range(0.0, 10.0));
+      ->check(number_in(0, 10, "seconds"));
   cmd->add_option("--horizon", a->horizon_s, "seconds ahead it forecasts")
-      ->check(CLI::Range(0.001, 10.0))
+      ->check(number_in(0.001, 10, "seconds"))
       ->capture_default_str();
   cmd->add_option("--rate", a->rate_hz, "h36m-mpjpe: the prior's frames, 25 or 50 Hz")
       ->check(CLI::IsMember({25, 50}))
@@ -82,10 +83,19 @@ void add_train_command(CLI::App& app) {
       layout = app::log_prior_layout(first.sites, first.rate_hz, window_s, a->horizon_s);
       layout.levels = levels;
     }
-    const bool tty = stderr_is_terminal();
+    if (verbose()) {
+      std::ostringstream s;
+      s << "protocol: " << a->protocol << "; " << groups.size() << " groups, " << every_input.size()
+        << " inputs; window " << layout.window << " frames, horizon " << layout.horizon
+        << " frames at " << layout.rate_hz << " Hz; levels " << (levels ? "on" : "off");
+      detail(s.str());
+    }
+    const bool tty = show_progress();
     std::vector<app::PriorStats> stats;
     std::size_t done = 0;
     for (std::size_t g = 0; g < groups.size(); ++g) {
+      if (verbose())
+        for (const auto& f : groups[g]) detail("reading " + f);
       stats.push_back(h36m ? app::mpjpe_prior_stats(groups[g].front(), layout)
                            : app::group_stats(layout, a->inputs[g], groups[g]));
       done += groups[g].size();
@@ -97,6 +107,7 @@ void add_train_command(CLI::App& app) {
       if (tty && d == total) std::fprintf(stderr, "\n");
     });
     app::write_prior(a->out, prior);
+    if (quiet()) return;
     std::cerr << "takens: wrote " << a->out << ": " << layout.channels() << " channels ("
               << layout.sites.size() << " sites) at " << layout.rate_hz << " Hz, " << layout.window
               << " frames of context, " << layout.horizon << " ahead; "

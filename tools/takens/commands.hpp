@@ -60,6 +60,27 @@ std::vector<int> parse_int_list(const std::string& text, const std::string& opti
 std::vector<int> parse_horizons(const std::string& text, int max_frames);
 bool stderr_is_terminal();
 
+// -q/--quiet and -v/--verbose, the same on every subcommand (main() adds them to each).
+// Quiet: standard error carries errors and warnings only (no progress, no summary); verbose: the
+// settings and each input file as it is read, besides the usual.
+enum class Verbosity { kQuiet, kNormal, kVerbose };
+Verbosity& verbosity();
+void add_verbosity_flags(CLI::App& command);
+inline bool quiet() {
+  return verbosity() == Verbosity::kQuiet;
+}
+inline bool verbose() {
+  return verbosity() == Verbosity::kVerbose;
+}
+// Progress that rewrites its line: only to a terminal, and never with -q.
+inline bool show_progress() {
+  return stderr_is_terminal() && !quiet();
+}
+// "takens: <what>" on standard error unless -q (summaries: "wrote FILE: ...").
+void note(const std::string& what);
+// "takens: <what>" on standard error with -v only.
+void detail(const std::string& what);
+
 // SIGINT, SIGTERM and SIGHUP (a closed terminal) set a flag (nothing else happens in the
 // handler): a live command ends as at --seconds, its output whole; replay stops and throws
 // Interrupted. SIGPIPE is ignored, so that a closed output is a write error (EPIPE) the commands

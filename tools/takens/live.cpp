@@ -36,6 +36,7 @@ std::unique_ptr<td::Session> open_session(const std::vector<td::DeviceSpec>& par
   so.configure = configure;
   so.cancel = &stop_flag();
   so.on_event = [](const std::string& e) {
+    if (quiet()) return;
     const bool tty = isatty(fileno(stderr)) != 0;
     std::fprintf(stderr, "%stakens: %s\n", tty ? "\r\033[K" : "", e.c_str());
   };

@@ -7,6 +7,7 @@
 #include "commands.hpp"
 #include "output.hpp"
 
+#include "takens/app/version.hpp"
 #include "takens/sim/motion.hpp"
 
 #include <unistd.h>
@@ -77,6 +78,30 @@ bool stderr_is_terminal() {
   return isatty(fileno(stderr)) != 0;
 }
 
+Verbosity& verbosity() {
+  static Verbosity v = Verbosity::kNormal;
+  return v;
+}
+
+void add_verbosity_flags(CLI::App& command) {
+  CLI::Option* q = command.add_flag_callback(
+      "-q,--quiet", [] { verbosity() = Verbosity::kQuiet; },
+      "standard error: errors and warnings only (no progress, no summary)");
+  CLI::Option* v = command.add_flag_callback(
+      "-v,--verbose", [] { verbosity() = Verbosity::kVerbose; },
+      "standard error: the settings and each input file as it is read, too");
+  q->excludes(v);
+  for (CLI::App* sub : command.get_subcommands({})) add_verbosity_flags(*sub);
+}
+
+void note(const std::string& what) {
+  if (!quiet()) std::cerr << "takens: " << what << "\n";
+}
+
+void detail(const std::string& what) {
+  if (verbose()) std::cerr << "takens: " << what << "\n";
+}
+
 namespace {
 std::atomic<bool> g_stop{false};
 volatile std::sig_atomic_t g_stop_signal = 0;
@@ -130,7 +155,7 @@ int main(int argc, char** argv) {
   // Start-up costs: a command builds the parser of its own subcommand only (all of them for
   // --help or an unknown word), and --version prints before any parser is built.
   if (argc == 2 && std::strcmp(argv[1], "--version") == 0) {
-    std::cout << "takens " TAKENS_VERSION "\n";
+    std::cout << "takens " << takens::app::kVersion << "\n";
     return std::cout.flush() ? 0 : 1;
   }
   struct Subcommand {
@@ -152,7 +177,7 @@ int main(int argc, char** argv) {
   };
   CLI::App app{"takens: short-term anticipation of human body motion by DMD with delays", "takens"};
   app.require_subcommand(1);
-  app.set_version_flag("--version", "takens " TAKENS_VERSION);
+  app.set_version_flag("--version", std::string("takens ") + takens::app::kVersion);
   // An unknown first word is an unknown subcommand (CLI11 would call it an extra argument).
   std::string sub;
   const Subcommand* chosen = nullptr;
@@ -171,6 +196,8 @@ int main(int argc, char** argv) {
   } else {
     for (const Subcommand& s : kSubcommands) s.add(app);
   }
+  for (CLI::App* s : app.get_subcommands({})) takens::cli::add_verbosity_flags(*s);
+  takens::cli::set_command_line(argc, argv);
   try {
     app.parse(argc, argv);
     // Everything printed reached its destination, or the run failed; a reader that closed its

@@ -72,6 +72,8 @@ void print_mpjpe(const std::vector<app::MpjpeRow>& rows, const MpjpeReport& repo
                  const std::string& format) {
   const auto* zero = zero_average(rows);
   if (format == "csv") {
+    write_csv_metadata(std::cout, report.meta,
+                       {{"folder", report.folder}, {"actions_missing", report.missing}});
     std::cout << "method,action";
     for (int h : kHorizonsMs) std::cout << "," << column(h);
     std::cout << "\n";
@@ -90,28 +92,28 @@ void print_mpjpe(const std::vector<app::MpjpeRow>& rows, const MpjpeReport& repo
     return;
   }
   if (format == "json") {
-    nlohmann::json out = {{"protocol", "h36m-mpjpe"},         {"unit", "mm"},
-                          {"folder", report.folder},          {"rate_hz", report.rate_hz},
-                          {"context_frames", report.context}, {"delays", report.delays},
-                          {"horizons_ms", kHorizonsMs},       {"actions_missing", report.missing}};
-    nlohmann::json list = nlohmann::json::array();
+    nlohmann::ordered_json out = json_document(report.meta);
+    out["folder"] = report.folder;
+    out["actions_missing"] = report.missing;
+    nlohmann::ordered_json list = nlohmann::ordered_json::array();
     for (const auto& r : rows) {
-      nlohmann::json row = {{"method", r.method},
-                            {"action", r.action},
-                            {"windows", r.windows},
-                            {"failed", r.failed},
-                            {"mean_mm", r.mean_mm},
-                            {"median_mm", r.median_mm},
-                            {"worse_than_zero", r.worse_than_zero}};
+      nlohmann::ordered_json row = {{"method", r.method},
+                                    {"action", r.action},
+                                    {"windows", r.windows},
+                                    {"failed", r.failed},
+                                    {"mean_mm", r.mean_mm},
+                                    {"median_mm", r.median_mm},
+                                    {"worse_than_zero", r.worse_than_zero}};
       if (zero && r.action == "average") row["ratio_to_zero"] = ratio(r.mean_mm, zero->mean_mm);
       list.push_back(std::move(row));
     }
     out["rows"] = std::move(list);
     if (report.published) {
-      nlohmann::json pub = nlohmann::json::array();
+      nlohmann::ordered_json pub = nlohmann::ordered_json::array();
       const auto* pz = published_zero();
       for (const auto& p : app::published_mpjpe()) {
-        nlohmann::json row = {{"model", p.model}, {"source", p.source}, {"mean_mm", p.mean_mm}};
+        nlohmann::ordered_json row = {
+            {"model", p.model}, {"source", p.source}, {"mean_mm", p.mean_mm}};
         if (pz) row["ratio_to_zero"] = ratio(p.mean_mm, pz->mean_mm);
         pub.push_back(std::move(row));
       }

@@ -5,6 +5,8 @@
 // MPJPE against horizon with the published models dashed.
 #pragma once
 
+#include "output.hpp"
+
 #include "takens/app/mpjpe.hpp"
 
 #include <string>
@@ -18,6 +20,7 @@ struct MpjpeReport {
   std::vector<std::string> missing;  // the benchmark's actions absent from the folder
   int rate_hz = 50, context = 0, delays = 0;
   bool published = false;  // add the published rows and their ratios
+  OutputMeta meta;         // what the CSV and JSON say of themselves
 };
 
 void print_mpjpe(const std::vector<app::MpjpeRow>& rows, const MpjpeReport& report,

@@ -63,6 +63,8 @@ struct EvalSettings {
   int threads = 0;                     // 0: every hardware thread
   // Called now and then from a worker thread (serialised) with windows done and total.
   std::function<void(std::size_t done, std::size_t total)> progress;
+  // Called before each take is read, from the calling thread (workers may be running windows).
+  std::function<void(const std::filesystem::path& take)> on_file;
   // When set: wall time from the workers' start to the last window done (the files are read
   // while the first windows run).
   double* loop_seconds = nullptr;

@@ -117,6 +117,8 @@ struct MpjpeSettings {
   const Prior* prior = nullptr;  // for Method::kPrior
   // Called now and then (serialised) with windows done and total.
   std::function<void(std::size_t done, std::size_t total)> progress;
+  // Called before each take is read, from the calling thread.
+  std::function<void(const std::filesystem::path& take)> on_file;
 };
 
 // One method on one action (or action "average": the mean over actions of every column).

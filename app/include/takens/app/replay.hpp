@@ -60,6 +60,8 @@ struct ReplaySettings {
   const Prior* prior = nullptr;
   // Called once the first log's header is read: result.targets and result.rate_hz are set.
   std::function<void(const ReplayResult&)> on_start;
+  // Called before each log is opened, with its name.
+  std::function<void(const std::string& log)> on_log;
   // Warnings while replaying (a time jump under --realtime); unset: they go to ReplayResult::notes.
   std::function<void(const std::string&)> warn;
   // Set (by a signal handler, say) to stop before the next row: replay() returns what it scored.
@@ -68,6 +70,7 @@ struct ReplaySettings {
 
 struct ReplayResult {
   std::vector<std::string> methods;  // the streaming methods' labels, then "zero", "cv"
+  std::vector<std::string> sites;    // the context sites
   std::vector<std::string> targets;
   double rate_hz = 0.0;        // the first log's
   std::vector<ScoreRow> rows;  // method-major, sites in target order, then "all"

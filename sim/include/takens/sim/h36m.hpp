@@ -25,6 +25,8 @@ const std::vector<int>& h36m_joint_ids();
 // The largest position a take holds, mm (100 km): beyond it the squared errors of a forecast
 // overflow, so it is an error naming the frame, not a NaN score.
 inline constexpr double kH36mMaxAbsPositionMm = 1e8;
+// The frame rate of the takes' 3D_positions.
+inline constexpr double kH36mRateHz = 50.0;
 
 // Reads one take. Throws Failure ("<file>: <what>") for a missing or corrupt file, a missing
 // dataset, a shape other than (96, N), a value not finite or beyond kH36mMaxAbsPositionMm.
