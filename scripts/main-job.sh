@@ -3,7 +3,7 @@
 # The main job on the bundled sample: simulate five body-worn accelerometers (hands, feet, root)
 # from the bundled CMU walk, replay the log through the anticipator, and report the errors of
 # default (adaptive) DMDd, of the robust DMDd and of the paper's DMDd beside zero-order hold and
-# constant velocity; draw the right hand's forecasts (the adaptive method's).
+# constant velocity; draw the right hand's forecasts (every method, each line's error in the key).
 # usage: scripts/main-job.sh [BUILD_DIR] [OUT_DIR]
 set -euo pipefail
 cd "$(dirname "$0")/.."

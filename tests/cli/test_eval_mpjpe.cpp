@@ -169,7 +169,7 @@ TEST(EvalMpjpe, EvalAndReplayWriteOneJsonShape) {
       0);
   const std::vector<std::string> runs = {
       "eval '" + dir.string() + "' --method zero --horizons 5,10",
-      "eval '" + dir.string() + "' --protocol h36m-mpjpe --method zero",
+      "eval '" + dir.string() + "' --protocol h36m-mpjpe --method zero --published",
       "replay '" + log + "' --horizons 5,10"};
   const std::vector<std::string> keys = {
       "takens_version",  "command",    "command_line", "inputs", "rate_hz",

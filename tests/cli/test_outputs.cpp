@@ -9,6 +9,8 @@
 #include <nlohmann/json.hpp>
 
 #include <cstdio>
+#include <cstdlib>
+#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <map>
@@ -228,6 +230,76 @@ TEST(CliOutputs, HelpTextsHaveRangesAndNoFalseDefaults) {
     }
   }
   EXPECT_NE(takens("replay --help").out.find("- reads one from standard input"), std::string::npos);
+}
+
+}  // namespace
+
+namespace {
+
+// replay --plot draws every method scored, at the horizon and over the window asked for, each
+// line's error in one key: the script gnuplot is given, caught by a gnuplot on PATH that keeps
+// it and hands it to the real one.
+TEST(CliOutputs, PlotDrawsEveryMethodAtTheHorizonAndWindowAsked) {
+  if (std::system("command -v gnuplot > /dev/null") != 0) GTEST_SKIP() << "no gnuplot";
+  const std::string log = walk_log("out_plot");
+  const std::string dir = std::filesystem::path(log).parent_path().string();
+  const std::string bin = dir + "/bin";
+  std::filesystem::create_directories(bin);
+  FILE* which = popen("command -v gnuplot", "r");
+  char real[512] = {};
+  const std::size_t n = fread(real, 1, sizeof real - 1, which);
+  pclose(which);
+  const std::string gnuplot(real, n > 0 ? n - 1 : 0);
+  {
+    std::ofstream g(bin + "/gnuplot");
+    g << "#!/bin/sh\ntee '" << dir << "/script.gp' | '" << gnuplot << "'\n";
+  }
+  std::filesystem::permissions(bin + "/gnuplot", std::filesystem::perms::owner_all);
+  const std::string png = dir + "/p.png";
+  CliRun r = takens::test::takens_env(
+      "PATH='" + bin + "':\"$PATH\"",
+      "replay '" + log + "' --method all --horizons 5,20 --plot '" + png +
+          "' --plot-site LeftFoot --plot-horizon 5 --plot-from 1.5 --plot-to 2.5 > /dev/null");
+  ASSERT_EQ(r.status, 0) << r.err;
+  EXPECT_EQ(read_file(png).substr(1, 3), "PNG");
+  const std::string gp = read_file(dir + "/script.gp");
+  EXPECT_NE(gp.find("site LeftFoot: forecasts 5 frames (0.05 s) ahead"), std::string::npos) << gp;
+  EXPECT_NE(gp.find("set xrange [1.5:2.5]"), std::string::npos) << gp;
+  // one key: set once, unset for the other two panels
+  std::size_t keys = 0, unset = 0;
+  for (auto p = gp.find("set key"); p != std::string::npos; p = gp.find("set key", p + 1)) ++keys;
+  for (auto p = gp.find("unset key"); p != std::string::npos; p = gp.find("unset key", p + 1))
+    ++unset;
+  EXPECT_EQ(keys - unset, 1u) << gp;
+  EXPECT_EQ(unset, 2u) << gp;
+  // every method's line with its error, in the first panel's key
+  for (const char* title : {"adaptive DMDd (", "robust DMDd (", "DMDd (paper) (",
+                            "zero-order hold (", "constant velocity ("}) {
+    const auto p = gp.find(std::string("title '") + title);
+    ASSERT_NE(p, std::string::npos) << title << "\n" << gp;
+    const double mse = std::strtod(gp.c_str() + p + 7 + std::strlen(title), nullptr);
+    EXPECT_GT(mse, 0.0) << title;
+  }
+  // 1 s of forecasts at 100 Hz (an end may fall between two in floating point)
+  std::smatch m;
+  ASSERT_TRUE(std::regex_search(gp, m, std::regex(R"(\(([0-9]+) forecasts\))"))) << gp;
+  EXPECT_GE(std::stoi(m[1].str()), 100);
+  EXPECT_LE(std::stoi(m[1].str()), 101);
+
+  // Asking for what was not forecast, or plot options without a plot, are usage errors.
+  for (const auto& [args, says] : std::vector<std::pair<std::string, std::string>>{
+           {"--horizons 5 --plot '" + png + "' --plot-horizon 6", "--plot-horizon 6"},
+           {"--plot-horizon 5", "--plot-horizon needs --plot FILE"},
+           {"--plot '" + png + "' --plot-from 2 --plot-to 1", "--plot-to must be after"},
+           {"--plot '" + png + "' --plot-from -1", "--plot-from: expected seconds"}}) {
+    r = takens("replay '" + log + "' " + args);
+    EXPECT_EQ(r.status, 2) << args << ": " << r.err;
+    EXPECT_NE(r.err.find(says), std::string::npos) << args << ": " << r.err;
+  }
+  r = takens("replay '" + log + "' --plot '" + png + "' --plot-from 100 --plot-to 200");
+  EXPECT_EQ(r.status, 1) << r.err;
+  EXPECT_NE(r.err.find("no forecast between --plot-from and --plot-to"), std::string::npos)
+      << r.err;
 }
 
 }  // namespace

@@ -7,13 +7,17 @@ file(REMOVE_RECURSE ${WORK})
 run("cmake --install" ${CMAKE_COMMAND} --install ${BUILD} --prefix ${prefix})
 set(pcs ${prefix}/${LIBDIR}/pkgconfig/takens.pc)
 foreach(f bin/takens include/takens/stream/anticipator.hpp include/takens/sim/log.hpp include/takens/app/replay.hpp
-          include/takens/drivers/frame_assembler.hpp ${LIBDIR}/cmake/Takens/TakensConfig.cmake
+          include/takens/app/version.hpp include/takens/drivers/frame_assembler.hpp ${LIBDIR}/cmake/Takens/TakensConfig.cmake
           ${LIBDIR}/pkgconfig/takens.pc ${DOCDIR}/LICENSE ${DOCDIR}/NOTICE
           ${DOCDIR}/LICENSES/MIT.txt ${DOCDIR}/LICENSES/GPL-2.0-or-later.txt)
   if(NOT EXISTS ${prefix}/${f})
     message(FATAL_ERROR "not installed: ${f}")
   endif()
 endforeach()
+# The generated version header, not its template.
+if(EXISTS ${prefix}/include/takens/app/version.hpp.in)
+  message(FATAL_ERROR "installed: include/takens/app/version.hpp.in")
+endif()
 
 # examples/downstream against the prefix: builds, runs, prints one finite number.
 run("downstream configure" ${CMAKE_COMMAND} -S ${SOURCE}/examples/downstream -B ${WORK}/downstream

@@ -185,6 +185,10 @@ void add_anticipate_command(CLI::App& app) {
     install_stop_signals();
     // Every option is checked before a device is opened (usage errors).
     if (!a->prior.empty() && cmd->count("--method") == 0) a->method = "prior";
+    detail("method: " + a->method + ", config: " + a->config + ", context_frames: " +
+           std::to_string(a->context) + ", delays: " + std::to_string(a->delays) +
+           ", horizon_frames: " + std::to_string(a->horizon) + ", refit_frames: " +
+           std::to_string(a->refit) + (a->prior.empty() ? "" : ", prior: " + a->prior));
     const app::StreamMethod method = app::parse_stream_method(a->method);
     if (method == app::StreamMethod::kPrior && a->prior.empty())
       throw UsageError("--method prior needs --prior FILE (takens train)");

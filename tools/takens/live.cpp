@@ -11,6 +11,7 @@
 #include <csignal>
 #include <cstdio>
 #include <cstring>
+#include <sstream>
 
 namespace takens::cli::live {
 
@@ -30,6 +31,13 @@ std::vector<td::DeviceSpec> parse_specs(const std::vector<std::string>& specs) {
 
 std::unique_ptr<td::Session> open_session(const std::vector<td::DeviceSpec>& parsed, double rate_hz,
                                           double max_latency_s, bool configure) {
+  if (verbose()) {
+    for (const auto& d : parsed) detail("device " + d.text);
+    std::ostringstream set;
+    set << "rate_hz: " << rate_hz << ", max_latency_s: " << max_latency_s
+        << (configure ? ", configuring the devices" : "");
+    detail(set.str());
+  }
   td::SessionSettings so;
   so.rate_hz = rate_hz;
   so.max_latency_us = static_cast<std::uint32_t>(max_latency_s * 1e6);

@@ -107,7 +107,6 @@ void print_mpjpe(const std::vector<app::MpjpeRow>& rows, const MpjpeReport& repo
       if (zero && r.action == "average") row["ratio_to_zero"] = ratio(r.mean_mm, zero->mean_mm);
       list.push_back(std::move(row));
     }
-    out["rows"] = std::move(list);
     if (report.published) {
       nlohmann::ordered_json pub = nlohmann::ordered_json::array();
       const auto* pz = published_zero();
@@ -119,6 +118,7 @@ void print_mpjpe(const std::vector<app::MpjpeRow>& rows, const MpjpeReport& repo
       }
       out["published"] = std::move(pub);
     }
+    out["rows"] = std::move(list);  // last, as in every results file
     print_json(std::cout, out);
     return;
   }
