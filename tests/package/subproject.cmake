@@ -13,7 +13,8 @@ endif()
 run("build" ${CMAKE_COMMAND} --build ${b})
 # Only what the consumer links (the header-only core) was built: no Takens library (each in its
 # folder's build folder) or program (tools/takens).
-file(GLOB built ${b}/takens/*/*.a ${b}/takens/*/*.so ${b}/takens/*/*/takens)
+# Files only: the folder of a generated header (app/include/takens) is no program.
+file(GLOB built LIST_DIRECTORIES false ${b}/takens/*/*.a ${b}/takens/*/*.so ${b}/takens/*/*/takens)
 if(built)
   message(FATAL_ERROR "the consumer's build made Takens files it does not link: ${built}")
 endif()
