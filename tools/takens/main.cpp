@@ -78,6 +78,30 @@ bool stderr_is_terminal() {
   return isatty(fileno(stderr)) != 0;
 }
 
+Verbosity& verbosity() {
+  static Verbosity v = Verbosity::kNormal;
+  return v;
+}
+
+void add_verbosity_flags(CLI::App& command) {
+  CLI::Option* q = command.add_flag_callback(
+      "-q,--quiet", [] { verbosity() = Verbosity::kQuiet; },
+      "standard error: errors and warnings only (no progress, no summary)");
+  CLI::Option* v = command.add_flag_callback(
+      "-v,--verbose", [] { verbosity() = Verbosity::kVerbose; },
+      "standard error: the settings and each input file as it is read, too");
+  q->excludes(v);
+  for (CLI::App* sub : command.get_subcommands({})) add_verbosity_flags(*sub);
+}
+
+void note(const std::string& what) {
+  if (!quiet()) std::cerr << "takens: " << what << "\n";
+}
+
+void detail(const std::string& what) {
+  if (verbose()) std::cerr << "takens: " << what << "\n";
+}
+
 namespace {
 std::atomic<bool> g_stop{false};
 volatile std::sig_atomic_t g_stop_signal = 0;
@@ -181,6 +205,8 @@ int main(int argc, char** argv) {
   } else {
     for (const Subcommand& s : kSubcommands) s.add(app);
   }
+  for (CLI::App* s : app.get_subcommands({})) takens::cli::add_verbosity_flags(*s);
+  takens::cli::set_command_line(argc, argv);
   try {
     app.parse(argc, argv);
     // Everything printed reached its destination, or the run failed; a reader that closed its
