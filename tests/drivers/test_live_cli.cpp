@@ -25,6 +25,7 @@
 #include <limits>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -198,9 +199,27 @@ std::string slurp(const std::string& path) {
   return s.str();
 }
 
-std::string tmp(const std::string& name) {
-  return testing::TempDir() + "live_" + std::to_string(getpid()) + "_" + name;
+std::string tmp_prefix() {
+  return "live_" + std::to_string(getpid()) + "_";
 }
+std::string tmp(const std::string& name) {
+  return testing::TempDir() + tmp_prefix() + name;
+}
+
+// At the end of a run in which every test passed, the files this process made (every name
+// tmp() gave: logs, recordings, stderr, links, directories) are removed; after a failure they
+// are kept to be looked at.
+class RemoveTemporariesOnSuccess : public testing::Environment {
+ public:
+  void TearDown() override {
+    if (!testing::UnitTest::GetInstance()->Passed()) return;
+    std::error_code ec;
+    for (const auto& e : fs::directory_iterator(testing::TempDir(), ec))
+      if (e.path().filename().string().rfind(tmp_prefix(), 0) == 0) fs::remove_all(e.path(), ec);
+  }
+};
+[[maybe_unused]] testing::Environment* const kRemoveTemporaries =
+    testing::AddGlobalTestEnvironment(new RemoveTemporariesOnSuccess);
 
 int run(const std::vector<std::string>& args, std::string* out = nullptr,
         std::chrono::milliseconds timeout = 20s, const std::vector<std::string>& env = {}) {
@@ -210,6 +229,32 @@ int run(const std::vector<std::string>& args, std::string* out = nullptr,
   if (out) *out = slurp(o);
   if (st != 0) ADD_FAILURE() << "takens exited " << st << ": " << slurp(e);
   return st;
+}
+
+// A live command (`anticipate`, `record -o -`) run until its stdout holds `lines` lines, then
+// ended as Ctrl-C ends it: the count, not a duration, decides how much it gives, so a loaded
+// machine makes it take longer, not give less. Its exit status (-1: killed at a deadline) and
+// stdout.
+struct LiveRun {
+  int status = -1;
+  bool reached = false;  // the lines came within the timeout
+  std::string out;
+};
+LiveRun run_until_lines(const std::vector<std::string>& args, const std::string& err_file,
+                        std::size_t lines, std::chrono::milliseconds timeout = 60s) {
+  LiveRun r;
+  Child c(args, err_file);
+  r.reached = c.until(
+      [&] {
+        const auto& all = c.everything();
+        return static_cast<std::size_t>(std::count(all.begin(), all.end(), '\n')) >= lines;
+      },
+      timeout);
+  c.signal(SIGINT);
+  c.drain(20s);
+  r.status = c.wait(20s);
+  r.out = c.everything();
+  return r;
 }
 
 // The simulated M5 log of the bundled walk (100 Hz, 10 Hz low-pass), made once per process.
@@ -301,26 +346,74 @@ std::vector<std::pair<int, int>> runs(const std::vector<Match>& ms) {
   return r;
 }
 
-// The recording holds every sample of the source, in order, each in its own row, none partial.
+// A recording of a looping source (the fake device's --loop, the recording started and stopped
+// anywhere in the log): every row holds the source row its place says (one offset modulo the log
+// for the whole recording: no sample slipped to another frame), every source row is recorded,
+// every value is the source's to `tol`, and every sample received is written or counted with its
+// reason; a sample counted late leaves its cell missing, never misplaced.
 struct RoundTrip {
   std::size_t rows = 0;
   double worst = 0;  // max |recorded - source| over the present cells, m/s^2
 };
-RoundTrip expect_every_sample_once(const takens::sim::AccelerometerLog& src,
-                                   const takens::sim::AccelerometerLog& got) {
+long long summary_count(const std::string& err, const std::string& label);
+RoundTrip expect_every_sample_modulo_the_log(const takens::sim::AccelerometerLog& src,
+                                             const takens::sim::AccelerometerLog& got,
+                                             const std::string& err, double tol) {
   RoundTrip rt;
+  const int n = src.samples();
   const auto ms = match(src, got);
-  const auto r = runs(ms);
   rt.rows = ms.size();
-  EXPECT_EQ(r.size(), 1u) << "runs of source rows: " << r.size();
-  if (!r.empty()) {
-    EXPECT_EQ(r[0].first, 0);
-    EXPECT_EQ(r[0].second, src.samples() - 1);
+  if (ms.empty()) {
+    ADD_FAILURE() << "no row with a sample: " << err;
+    return rt;
   }
+  // Every row holds the source row its place says (one offset modulo the log for the whole
+  // recording: no sample slipped to another frame), every source row is recorded, and every
+  // value is the source's to the protocol's quantisation.
+  const int offset = ((ms[0].source - ms[0].row) % n + n) % n;
+  std::size_t misplaced = 0;
+  std::vector<bool> recorded(static_cast<std::size_t>(n), false);
   for (const auto& m : ms) {
-    EXPECT_FALSE(m.partial) << "row " << m.row;
+    if (((m.source - m.row) % n + n) % n != offset && ++misplaced <= 5)
+      ADD_FAILURE() << "log row " << m.row << " holds source row " << m.source << ", not "
+                    << (m.row + offset) % n;
+    recorded[static_cast<std::size_t>(m.source)] = true;
     rt.worst = std::max(rt.worst, m.error);
   }
+  EXPECT_EQ(misplaced, 0u) << err;
+  EXPECT_EQ(std::count(recorded.begin(), recorded.end(), false), 0) << err;
+  EXPECT_LE(rt.worst, tol);
+  // Per device (each a site): its sample in every row from the first row that has every
+  // device's to the last (the devices are opened, and Xbus ones configured, one after the
+  // other, so the first rows may lack the last ones), except for samples counted late.
+  const long long late = summary_count(err, "late");
+  int first_full = -1, last_full = -1;
+  for (const auto& m : ms)
+    if (!m.partial) {
+      if (first_full < 0) first_full = m.row;
+      last_full = m.row;
+    }
+  if (first_full < 0) {
+    ADD_FAILURE() << "no row has every device's sample: " << err;
+    return rt;
+  }
+  long long missing = 0;
+  for (int s = 0; s < got.sites(); ++s) {
+    int absent = 0;
+    for (int i = first_full; i <= last_full; ++i) absent += got.present(s, i) ? 0 : 1;
+    missing += absent;
+    EXPECT_LE(absent, late) << got.header.sites[static_cast<std::size_t>(s)] << ": " << err;
+  }
+  EXPECT_LE(missing, late) << err;
+  EXPECT_GE(last_full - first_full, n) << err;
+  // Every sample received is written or counted with its reason.
+  EXPECT_EQ(summary_count(err, "checksum errors"), 0) << err;
+  EXPECT_EQ(summary_count(err, "samples received"),
+            summary_count(err, "written") + late + summary_count(err, "unused") +
+                summary_count(err, "overflowed") + summary_count(err, "stale") +
+                summary_count(err, "dropped at a closed output"))
+      << err;
+  EXPECT_EQ(summary_count(err, "unused"), 0) << err;
   return rt;
 }
 
@@ -386,45 +479,55 @@ TEST(LiveCli, DevicesListsARunningFakeDeviceWithItsSpec) {
 
 class LiveRoundTrip : public testing::TestWithParam<const char*> {};
 
+// The fake device loops over the log, and the recorder runs until it has written more rows than
+// the log has and is then stopped (Ctrl-C): how much is recorded is decided by a count, not by a
+// duration, and where in the log the recording starts does not matter, since the rows are
+// matched to the source modulo its length. A frame waits up to 1 s for a late sample (the
+// queues hold 1.28 s at 100 Hz), so that a stall of a loaded machine makes none late; if one
+// does come too late all the same, it must be counted so, and its cell is then missing, never
+// misplaced.
 TEST_P(LiveRoundTrip, RecordGivesBackTheSamplesToTheProtocolsQuantisation) {
   const std::string proto = GetParam();
   const std::string rec = tmp(proto + "_rec.csv");
-  Child fake({"fake-device", "--protocol", proto, "--delay", "1.5", m5_log()}, tmp("fake.err"));
+  Child fake({"fake-device", "--protocol", proto, "--loop", m5_log()}, tmp("fake.err"));
   const std::size_t ports = proto == "suit" ? 1 : 5;
   const auto lines = fake.lines(ports, 10s);
   ASSERT_EQ(lines.size(), ports) << slurp(tmp("fake.err"));
+  const auto src = takens::sim::read_log(m5_log());
+  const int n = src.samples();
   std::vector<std::string> args = {"record"};
   for (const auto& l : lines) args.push_back(split(l, '\t').at(1));
-  // Xbus: the configuration sequence first (the fake MTi acknowledges it during its delay).
+  // Xbus: the configuration sequence first (the fake MTi pauses its stream while configured).
   if (proto == "xbus") args.push_back("--configure");
-  // 1.5 s until the first sample, 2.84 s of log: record 5 s. A frame waits up to 0.6 s for a
-  // late sample, so that a stall of a loaded machine makes none late (missing cells).
-  for (const char* a : {"--seconds", "5", "--max-latency", "0.6", "-q", "-o"}) args.push_back(a);
-  args.push_back(rec);
-  std::string out;
-  ASSERT_EQ(run(args, &out, 30s), 0);
+  for (const char* a : {"--max-latency", "1", "-q", "-o", "-"}) args.push_back(a);
+  const std::string err_file = tmp(proto + "_rec.err");
+  Child record(args, err_file);
+  // The whole log and a second of its next pass.
+  ASSERT_TRUE(record.until(
+      [&] { return rows_with_samples(record.everything()) >= static_cast<std::size_t>(n) + 100; },
+      60s))
+      << slurp(err_file);
+  record.signal(SIGINT);
+  record.drain(20s);
+  ASSERT_EQ(record.wait(20s), 0) << slurp(err_file);
+  fake.signal(SIGTERM);
   fake.wait(10s);
-  const std::string err = slurp(tmp("run.err"));
-  const auto src = takens::sim::read_log(m5_log());
+  std::ofstream(rec) << record.everything();
+  const std::string err = slurp(err_file);
   const auto got = takens::sim::read_log(rec);
   EXPECT_FALSE(got.truncated);
   ASSERT_EQ(got.header.sites, src.header.sites);
-  const auto [rows, worst] = expect_every_sample_once(src, got);
   // WitMotion and suit: int16 counts of 16 g / 32768 (the suit scale is a float); Xbus: float32.
   const double tol =
       proto == "xbus" ? 1e-5 : static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
-  EXPECT_LE(worst, tol);
-  std::printf("[ figures  ] %s: %zu rows, max |recorded - log| = %.3g m/s^2 (tolerance %.3g)\n",
-              proto.c_str(), rows, worst, tol);
+  const auto [rows, worst] = expect_every_sample_modulo_the_log(src, got, err, tol);
+  std::printf(
+      "[ figures  ] %s: %zu rows, max |recorded - log| = %.3g m/s^2 (tolerance %.3g), %lld "
+      "samples late\n",
+      proto.c_str(), rows, worst, tol, summary_count(err, "late"));
   RecordProperty("max_error_mps2", std::to_string(worst));
-  EXPECT_EQ(summary_count(err, "checksum errors"), 0) << err;
-  EXPECT_EQ(summary_count(err, "samples received"), summary_count(err, "written")) << err;
   if (proto == "xbus") {
-    std::size_t configured = 0;
-    for (auto p = err.find(": configured (Xbus"); p != std::string::npos;
-         p = err.find(": configured (Xbus", p + 1))
-      ++configured;
-    EXPECT_EQ(configured, 5u) << err;
+    EXPECT_EQ(occurrences(err, ": configured (Xbus"), 5u) << err;
   }
 }
 
@@ -464,23 +567,22 @@ TEST(LiveCli, AnXbusStreamThatAnswersNothingIsRecordedWithItsIdentityNotChecked)
 
 INSTANTIATE_TEST_SUITE_P(Protocols, LiveRoundTrip, testing::Values("witmotion", "xbus", "suit"));
 
+// anticipate runs until it has printed 200 forecasts (after its warm-up of a context, 1 s at
+// 100 Hz) and is then stopped (Ctrl-C): a loaded machine makes it take longer, not print less.
 TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
-  Child fake({"fake-device", "--protocol", "suit", "--loop", "--delay", "1", m5_log()},
-             tmp("fake.err"));
+  Child fake({"fake-device", "--protocol", "suit", "--loop", m5_log()}, tmp("fake.err"));
   const auto lines = fake.lines(1, 10s);
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
-  std::string out;
-  ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M5F5", "--horizon", "20",
-                 "--output", "csv", "--max-latency", "0.6", "--seconds", "4"},
-                &out, 30s),
-            0);
-  const std::string err = slurp(tmp("run.err"));
-  const auto rows = split(out, '\n');
-  ASSERT_GE(rows.size(), 2u) << err;
+  const std::string err_file = tmp("ant.err");
+  const auto r = run_until_lines({"anticipate", split(lines[0], '\t').at(1), "--config", "M5F5",
+                                  "--horizon", "20", "--output", "csv", "--max-latency", "1"},
+                                 err_file, 201);
+  const std::string err = slurp(err_file);
+  ASSERT_TRUE(r.reached) << err;
+  ASSERT_EQ(r.status, 0) << err;
+  const auto rows = split(r.out, '\n');
+  ASSERT_GE(rows.size(), 201u) << err;
   EXPECT_EQ(rows[0].rfind("t_s,forecast_t_s,latency_us,frame_age_us,status,RightHand_ax,", 0), 0u);
-  // About 3 s of frames after 1 s of warm-up (context 100 at 100 Hz; fewer when a loaded
-  // machine stalls the fake device).
-  EXPECT_GE(rows.size(), 100u) << err;
   std::vector<double> latency;
   double spread = 0;
   std::vector<double> first;
@@ -522,45 +624,44 @@ TEST(LiveCli, AnticipatePrintsForecastsWithLatency) {
 // protocol has one for each M17 joint).
 TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
   const std::string rec = tmp("m17_rec.csv");
-  Child fake({"fake-device", "--protocol", "suit", "--delay", "1.5", m17_log()}, tmp("fake.err"));
+  Child fake({"fake-device", "--protocol", "suit", "--loop", m17_log()}, tmp("fake.err"));
   const auto lines = fake.lines(1, 10s);
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
   const std::string spec = split(split(lines[0], '\t').at(1), '=').at(0);
   EXPECT_EQ(spec, "suit:" + split(lines[0], '\t').at(0) + "@921600");
-  std::string out;
-  ASSERT_EQ(
-      run({"record", spec, "--seconds", "5", "--max-latency", "0.6", "-q", "-o", rec}, &out, 30s),
-      0);
-  fake.wait(10s);
-  const std::string err = slurp(tmp("run.err"));
   const auto src = takens::sim::read_log(m17_log());
   ASSERT_EQ(src.header.sites, m17_sites());
+  // Until the whole log and a second of its next pass are written (as in LiveRoundTrip).
+  const std::string err_file = tmp("m17_rec.err");
+  const auto r = run_until_lines({"record", spec, "--max-latency", "1", "-q", "-o", "-"}, err_file,
+                                 static_cast<std::size_t>(src.samples()) + 100);
+  ASSERT_TRUE(r.reached) << slurp(err_file);
+  ASSERT_EQ(r.status, 0) << slurp(err_file);
+  std::ofstream(rec) << r.out;
+  const std::string err = slurp(err_file);
   const auto got = takens::sim::read_log(rec);
   EXPECT_FALSE(got.truncated);
   ASSERT_EQ(got.header.sites, m17_sites());
-  const auto [rows, worst] = expect_every_sample_once(src, got);
   const double tol = static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
-  EXPECT_LE(worst, tol);
-  EXPECT_EQ(summary_count(err, "samples received"), 17LL * src.samples()) << err;
-  EXPECT_EQ(summary_count(err, "samples received"), summary_count(err, "written")) << err;
-  EXPECT_EQ(summary_count(err, "checksum errors"), 0) << err;
+  const auto [rows, worst] = expect_every_sample_modulo_the_log(src, got, err, tol);
   std::printf("[ figures  ] suit M17: %zu rows of 17 sites, max |recorded - log| = %.3g m/s^2\n",
               rows, worst);
 }
 
+// As AnticipatePrintsForecastsWithLatency: until 200 forecasts are out.
 TEST(LiveCli, M17AnticipateM17F17PrintsFiniteForecasts) {
-  Child fake({"fake-device", "--protocol", "suit", "--loop", "--delay", "1", m17_log()},
-             tmp("fake.err"));
+  Child fake({"fake-device", "--protocol", "suit", "--loop", m17_log()}, tmp("fake.err"));
   const auto lines = fake.lines(1, 10s);
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("fake.err"));
-  std::string out;
-  ASSERT_EQ(run({"anticipate", split(lines[0], '\t').at(1), "--config", "M17F17", "--horizon", "20",
-                 "--max-latency", "0.6", "--seconds", "4"},
-                &out, 30s),
-            0);
-  const std::string err = slurp(tmp("run.err"));
-  const auto rows = split(out, '\n');
-  ASSERT_GE(rows.size(), 100u) << err;
+  const std::string err_file = tmp("ant_m17.err");
+  const auto r = run_until_lines({"anticipate", split(lines[0], '\t').at(1), "--config", "M17F17",
+                                  "--horizon", "20", "--max-latency", "1"},
+                                 err_file, 201);
+  const std::string err = slurp(err_file);
+  ASSERT_TRUE(r.reached) << err;
+  ASSERT_EQ(r.status, 0) << err;
+  const auto rows = split(r.out, '\n');
+  ASSERT_GE(rows.size(), 201u) << err;
   const auto head = split(rows[0], ',');
   ASSERT_EQ(head.size(), 5u + 51u) << rows[0];
   for (std::size_t s = 0; s < 17; ++s) EXPECT_EQ(head[5 + 3 * s], m17_sites()[s] + "_ax");
