@@ -332,20 +332,6 @@ std::vector<Match> match(const takens::sim::AccelerometerLog& src,
   return out;
 }
 
-// Runs of consecutive source rows among the matches: [first, last] each.
-std::vector<std::pair<int, int>> runs(const std::vector<Match>& ms) {
-  std::vector<std::pair<int, int>> r;
-  int prev_row = -2;
-  for (const auto& m : ms) {
-    if (!r.empty() && m.row == prev_row + 1 && m.source == r.back().second + 1)
-      r.back().second = m.source;
-    else
-      r.push_back({m.source, m.source});
-    prev_row = m.row;
-  }
-  return r;
-}
-
 // A recording of a looping source (the fake device's --loop, the recording started and stopped
 // anywhere in the log): every row holds the source row its place says (one offset modulo the log
 // for the whole recording: no sample slipped to another frame), every source row is recorded,
@@ -1027,19 +1013,36 @@ TEST(LiveCli, AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack) {
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("mti_fake0.err"));
   const std::string spec = split(lines[0], '\t').at(1);
   EXPECT_EQ(spec, "xbus:" + link + "@921600=RightHand");
-  Child record({"record", spec, "--seconds", "11", "--max-latency", "0.6", "-o", rec},
-               tmp("mti_rec.err"), tmp("mti_rec.out"));
-  std::this_thread::sleep_for(2500ms);
+  // Driven by events, as KillingAndRestartingTheFakeDeviceLosesNothingReceived: the rows on the
+  // recorder's stdout, its device events on stderr.
+  const std::string err_file = tmp("mti_rec.err");
+  Child record({"record", spec, "--max-latency", "1", "-o", "-"}, err_file);
+  auto rows = [&] { return rows_with_samples(record.everything()); };
+  auto said = [&](const std::string& what) {
+    return slurp(err_file).find(what) != std::string::npos;
+  };
+  ASSERT_TRUE(record.until([&] { return rows() >= 100; }, 30s)) << slurp(err_file);
   fake->signal(SIGKILL);
   fake->wait(5s);
+  ASSERT_TRUE(record.until([&] { return said(spec + ": disconnected"); }, 20s)) << slurp(err_file);
   fake = start_fake("0370BB02", "LeftFoot", 1);  // another MTi at the name
   ASSERT_EQ(fake->lines(1, 10s).size(), 1u) << slurp(tmp("mti_fake1.err"));
-  std::this_thread::sleep_for(3000ms);
+  ASSERT_TRUE(
+      record.until([&] { return said("another MTi (DeviceID 0370BB02, was 0370AA01)"); }, 30s))
+      << slurp(err_file);
   fake->signal(SIGKILL);
   fake->wait(5s);
   fake = start_fake("0370AA01", "RightHand", 2);  // the first one again
   ASSERT_EQ(fake->lines(1, 10s).size(), 1u) << slurp(tmp("mti_fake2.err"));
-  ASSERT_EQ(record.wait(30s), 0) << slurp(tmp("mti_rec.err"));
+  ASSERT_TRUE(record.until([&] { return said(spec + ": reconnected, resuming"); }, 30s))
+      << slurp(err_file);
+  const std::size_t at_reconnection = rows();
+  ASSERT_TRUE(record.until([&] { return rows() >= at_reconnection + 100; }, 30s))
+      << slurp(err_file);
+  record.signal(SIGINT);
+  record.drain(10s);
+  ASSERT_EQ(record.wait(10s), 0) << slurp(err_file);
+  std::ofstream(rec) << record.everything();
   fake->signal(SIGTERM);
   fake->wait(5s);
   const std::string err = slurp(tmp("mti_rec.err"));
@@ -1059,12 +1062,13 @@ TEST(LiveCli, AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack) {
   src.accel = all.accel.middleRows(3 * k, 3);
   src.present = all.present.middleRows(k, 1);
   const auto ms = match(src, got);
-  // Two stretches of the first MTi (before the kill, after its return), nothing in between.
-  const auto r = runs(ms);
-  EXPECT_GE(r.size(), 2u) << err;
-  int stretches = ms.empty() ? 0 : 1;
-  for (std::size_t i = 1; i < ms.size(); ++i) stretches += ms[i].row - ms[i - 1].row >= 50;
-  EXPECT_EQ(stretches, 2) << err;
+  // Two stretches of the first MTi (before the kill, after its return), each following the
+  // source row for row (modulo the looping log), empty rows between.
+  const Stretches st = stretches(ms, src.samples());
+  ASSERT_EQ(st.at.size(), 2u) << err;
+  EXPECT_EQ(st.slipped, 0) << err;
+  for (const auto& [first, last] : st.at) EXPECT_GE(last - first, 90u) << err;
+  EXPECT_GE(ms[st.at[1].first].row - ms[st.at[0].second].row - 1, 1) << "no outage: " << err;
   double worst = 0;
   for (const auto& m : ms) worst = std::max(worst, m.error);
   EXPECT_LE(worst, 1e-5) << "a row of the other MTi (another site's values) was written";

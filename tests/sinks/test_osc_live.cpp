@@ -21,6 +21,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <atomic>
 #include <chrono>
 #include <cmath>
@@ -28,10 +29,13 @@
 #include <cstdio>
 #include <cstdlib>
 #include <cstring>
+#include <filesystem>
 #include <fstream>
+#include <future>
 #include <map>
 #include <sstream>
 #include <string>
+#include <system_error>
 #include <thread>
 #include <vector>
 
@@ -39,9 +43,27 @@ using namespace std::chrono_literals;
 
 namespace {
 
-std::string tmp(const std::string& name) {
-  return testing::TempDir() + "osc_" + std::to_string(getpid()) + "_" + name;
+std::string tmp_prefix() {
+  return "osc_" + std::to_string(getpid()) + "_";
 }
+std::string tmp(const std::string& name) {
+  return testing::TempDir() + tmp_prefix() + name;
+}
+
+// At the end of a run in which every test passed, the files named by tmp() are removed; after a
+// failure they are kept to be looked at.
+class RemoveTemporariesOnSuccess : public testing::Environment {
+ public:
+  void TearDown() override {
+    if (!testing::UnitTest::GetInstance()->Passed()) return;
+    std::error_code ec;
+    for (const auto& e : std::filesystem::directory_iterator(testing::TempDir(), ec))
+      if (e.path().filename().string().rfind(tmp_prefix(), 0) == 0)
+        std::filesystem::remove_all(e.path(), ec);
+  }
+};
+[[maybe_unused]] testing::Environment* const kRemoveTemporaries =
+    testing::AddGlobalTestEnvironment(new RemoveTemporariesOnSuccess);
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path);
@@ -112,6 +134,9 @@ class Child {
       }
     return -1;
   }
+  void signal(int sig) {
+    if (pid_ > 0 && !done_) kill(pid_, sig);
+  }
   Child(const Child&) = delete;
   Child& operator=(const Child&) = delete;
 
@@ -120,6 +145,47 @@ class Child {
   int out_ = -1;
   bool done_ = false;
 };
+
+// Waits up to `timeout` for `done()`; whether it came.
+template <typename Done>
+bool wait_for(const Done& done, std::chrono::milliseconds timeout) {
+  const auto deadline = std::chrono::steady_clock::now() + timeout;
+  while (!done()) {
+    if (std::chrono::steady_clock::now() > deadline) return false;
+    std::this_thread::sleep_for(20ms);
+  }
+  return true;
+}
+
+// The lines in a file so far.
+std::size_t lines_in(const std::string& path) {
+  const std::string text = slurp(path);
+  return static_cast<std::size_t>(std::count(text.begin(), text.end(), '\n'));
+}
+
+// anticipate, its CSV into a file, run until the file holds `lines` lines and then stopped as
+// Ctrl-C stops it: the count, not a duration, decides how many forecasts it makes, so a loaded
+// machine makes it take longer, not give less. Its exit status (-1: not ended in time).
+int anticipate_until_lines(Child& ant, const std::string& csv, std::size_t lines,
+                           std::chrono::milliseconds timeout = 60s) {
+  const bool reached = wait_for([&] { return lines_in(csv) >= lines; }, timeout);
+  ant.signal(SIGINT);
+  int st = ant.wait(20s);
+  if (st == -1) {  // not ended: killed, so that nothing waits on its streams
+    ant.signal(SIGKILL);
+    ant.wait(5s);
+  }
+  EXPECT_TRUE(reached) << lines_in(csv) << " lines of " << lines;
+  return reached ? st : -1;
+}
+
+// The datagrams anticipate says it sent ("OSC: N bundles and messages sent"); -1 if not said.
+long sent_datagrams(const std::string& err) {
+  const auto p = err.rfind(" bundles and messages sent");
+  if (p == std::string::npos || p == 0) return -1;
+  const auto b = err.rfind(' ', p - 1);
+  return b == std::string::npos ? -1 : std::atol(err.c_str() + b + 1);
+}
 
 // One OSC message: its numbers in order (float32, double, int32, int64 alike), its strings,
 // and the bundle it came in (-1: none) with that bundle's timetag.
@@ -201,6 +267,7 @@ class OscReceiver {
         if (!decode(buf.data(), static_cast<std::size_t>(n), bundle ? datagrams : -1, got_))
           ++undecodable_;
         ++datagrams;
+        datagrams_ = datagrams;
       }
     });
   }
@@ -219,13 +286,20 @@ class OscReceiver {
   const std::vector<OscMessage>& got() const { return got_; }
   std::size_t undecodable() const { return undecodable_; }
   std::size_t bundles() const { return bundles_; }
+  // Datagrams received so far (read while the receiver runs).
+  long datagrams() const { return datagrams_; }
+  // Waits up to `timeout` for `n` datagrams in all; whether they came.
+  bool wait_for_datagrams(long n, std::chrono::milliseconds timeout) const {
+    return n >= 0 && wait_for([&] { return datagrams_ >= n; }, timeout);
+  }
 
  private:
   int sock_ = -1, port_ = 0;
   std::atomic<bool> stop_{false};
   std::thread thread_;
   std::vector<OscMessage> got_;
-  std::size_t undecodable_ = 0, bundles_ = 0;
+  std::atomic<std::size_t> undecodable_{0}, bundles_{0};
+  std::atomic<long> datagrams_{0};
 };
 
 }  // namespace
@@ -247,16 +321,19 @@ TEST(OscLive, TheMessagesAreTheCsvOfTheSameRun) {
   const auto cols = split(fake.line(10s), '\t');
   ASSERT_EQ(cols.size(), 2u) << slurp(tmp("fake.err"));
   const std::string csv = tmp("ant.csv"), err = tmp("ant.err");
-  Child ant({"anticipate", cols[1], "--osc", "127.0.0.1:" + std::to_string(port), "--max-latency",
-             "0.6", "--seconds", "3"},
-            err, csv);
-  ASSERT_EQ(ant.wait(30s), 0) << slurp(err);
-  std::this_thread::sleep_for(300ms);  // the last datagrams
+  // Until 200 forecasts are out (after the context's 1 s of warm-up at 100 Hz).
+  Child ant(
+      {"anticipate", cols[1], "--osc", "127.0.0.1:" + std::to_string(port), "--max-latency", "1"},
+      err, csv);
+  ASSERT_EQ(anticipate_until_lines(ant, csv, 201), 0) << slurp(err);
+  // Every datagram sent has come (UDP on loopback loses none while the receiver keeps up).
+  EXPECT_TRUE(osc.wait_for_datagrams(sent_datagrams(slurp(err)), 10s))
+      << osc.datagrams() << " datagrams received: " << slurp(err);
   osc.stop();
   const auto& got = osc.got();
 
   const auto rows = split(slurp(csv), '\n');
-  ASSERT_GE(rows.size(), 100u) << slurp(err);
+  ASSERT_GE(rows.size(), 201u) << slurp(err);
   const auto head = split(rows[0], ',');
   std::vector<std::string> sites;
   for (std::size_t k = 5; k + 2 < head.size(); k += 3)
@@ -462,15 +539,19 @@ TEST(OscLive, MethodPriorShowsWhichExpertTheGateTrusts) {
   OscReceiver osc;
   ASSERT_GT(osc.port(), 0);
   const std::string csv = tmp("ant3.csv"), err = tmp("ant3.err");
+  // Until 200 forecasts are out, as TheMessagesAreTheCsvOfTheSameRun; the page's events are
+  // read meanwhile, until anticipate ends and closes their stream.
   Child ant({"anticipate", cols[1], "--prior", prior, "--horizon", "20", "--serve", "127.0.0.1:0",
-             "--osc", "127.0.0.1:" + std::to_string(osc.port()), "--max-latency", "0.6",
-             "--seconds", "4"},
+             "--osc", "127.0.0.1:" + std::to_string(osc.port()), "--max-latency", "1"},
             err, csv);
   const int port = live_view_port(err, 10s);
   ASSERT_GT(port, 0) << slurp(err);
-  const auto events = read_events(port, 8s);  // until anticipate ends and closes the stream
-  ASSERT_EQ(ant.wait(30s), 0) << slurp(err);
-  std::this_thread::sleep_for(300ms);  // the last datagrams
+  auto reading = std::async(std::launch::async, [port] { return read_events(port, 90s); });
+  const int status = anticipate_until_lines(ant, csv, 201);
+  const auto events = reading.get();
+  ASSERT_EQ(status, 0) << slurp(err);
+  EXPECT_TRUE(osc.wait_for_datagrams(sent_datagrams(slurp(err)), 10s))
+      << osc.datagrams() << " datagrams received: " << slurp(err);
   osc.stop();
   const std::string e = slurp(err);
 
