@@ -739,12 +739,18 @@ TEST(LiveCli, FakeDeviceLinkReplacesOnlyItsOwnStaleLinks) {
 // after frames are out (the first samples of a connection came with more lag than later ones,
 // as when a loaded machine stalls the recorder at the start) maps the later samples onto frames
 // already out: those are counted late or unused and the source runs ahead of the rows by as
-// many frames, which the summary's counts must cover.
+// many frames, which the summary's counts must cover. A restarted device's samples fall at any
+// phase of the frames; near half a period from the frame times the offset's jitter under load
+// can move one to the next frame (an empty row, then the rows follow again): one frame is
+// allowed and counted, more is not. (That a re-based clock does not creep a frame late on its
+// own is DeviceClock.ThreeRestartsThroughTheAssemblerLoseNoSampleAndSlipNoFrame, with
+// synthetic arrival times.)
 struct Connections {
   std::vector<std::pair<std::size_t, std::size_t>> at;  // [first, last] indices into ms
   std::vector<int> empty_between;                       // rows without a sample at each outage
-  int behind = 0;                                       // a sample after its place
-  long long ahead_rows = 0;                             // source rows skipped within connections
+  int behind = 0;            // a sample more than a frame after its place
+  int one_frame_behind = 0;  // a sample one frame after its place, an empty row before it
+  long long ahead_rows = 0;  // source rows skipped within connections
 };
 Connections connections(const std::vector<Match>& ms, int source_rows, std::size_t outages) {
   Connections c;
@@ -766,7 +772,9 @@ Connections connections(const std::vector<Match>& ms, int source_rows, std::size
     c.at.back().second = i;
     const int dr = ms[i].row - ms[i - 1].row;
     const int ds = ((ms[i].source - ms[i - 1].source) % source_rows + source_rows) % source_rows;
-    if (ds < dr || ds > dr + source_rows / 2) {
+    if (ds + 1 == dr) {
+      ++c.one_frame_behind;
+    } else if (ds < dr || ds > dr + source_rows / 2) {
       if (++c.behind <= 5)
         ADD_FAILURE() << "log row " << ms[i].row << " holds source row " << ms[i].source
                       << ", log row " << ms[i - 1].row << " held " << ms[i - 1].source;
@@ -942,10 +950,10 @@ TEST(LiveCli, ThreeOutagesOfASuitHubSlipNoSample) {
   expect_connections_follow_the_source(st, got.sites(), 3, 90, err);
   EXPECT_LE(partial, summary_count(err, "late")) << err;
   std::printf(
-      "[ figures  ] three outages: %zu connections, %lld samples received, %lld written, "
-      "%lld late\n",
+      "[ figures  ] three outages: %zu connections, %lld samples received, %lld written, %lld "
+      "late, %d samples a frame behind their place\n",
       st.at.size(), summary_count(err, "samples received"), summary_count(err, "written"),
-      summary_count(err, "late"));
+      summary_count(err, "late"), st.one_frame_behind);
 }
 
 // A failed write to stdout is an error (exit 1, said on stderr), for anticipate and
@@ -1330,9 +1338,10 @@ TEST(LiveCli, ARecordingStartedLateDropsTheDevicesStaleBacklog) {
             0);
   const std::string err = slurp(tmp("run.err"));
   const auto got = takens::sim::read_log(rec);
-  // 2 s at 100 Hz from the start (plus the frames the last samples complete, and what of the
-  // backlog a loaded machine read too late to tell; the backlog is 4 s: 400 rows).
-  EXPECT_LE(got.samples(), 250) << err;
+  // 2 s at 100 Hz from the start, plus the frames the last samples complete and what of the
+  // backlog a loaded machine read too late to tell (up to 80 rows seen under stress). Written
+  // whole, the backlog the pseudo-terminal and the fake hub hold (about 2 s) would make some 400.
+  EXPECT_LE(got.samples(), 320) << err;
   EXPECT_GE(got.samples(), 150) << err;
   EXPECT_GE(summary_count(err, "stale"), 5 * 60) << err;
   EXPECT_EQ(summary_count(err, "samples received"),
