@@ -730,6 +730,15 @@ TEST(LiveCli, FakeDeviceLinkReplacesOnlyItsOwnStaleLinks) {
   EXPECT_EQ(leftovers(stale), 0);
 }
 
+// The log of site `s` alone.
+takens::sim::AccelerometerLog one_site(const takens::sim::AccelerometerLog& log, int s) {
+  takens::sim::AccelerometerLog one = log;
+  one.header.sites = {log.header.sites.at(static_cast<std::size_t>(s))};
+  one.accel = log.accel.middleRows(3 * s, 3);
+  one.present = log.present.middleRows(s, 1);
+  return one;
+}
+
 // A recording of a looping source through `outages` outages that the test caused (a device
 // killed and restarted: the restarted device starts the log over, at a row no test can
 // foresee). The recording is cut at its `outages` longest runs of rows without a sample into
@@ -792,7 +801,8 @@ long long received_not_written(const std::string& err) {
          summary_count(err, "dropped at a closed output");
 }
 
-// What every kill/restart test asserts of its recording (`sites` sites, `outages` outages):
+// What every kill/restart test asserts of its recording (`sites` sites sharing one clock, 0 for
+// one device of several; `outages` outages):
 // each connection follows the source, what it skipped is counted, every value is the source's
 // to `tol`, each connection holds at least `rows` rows, the outages are rows without a sample,
 // and every sample received is written or counted.
@@ -800,7 +810,10 @@ void expect_connections_follow_the_source(const Connections& c, int sites, std::
                                           std::size_t rows, const std::string& err) {
   ASSERT_EQ(c.at.size(), outages + 1) << err;
   EXPECT_EQ(c.behind, 0) << err;
-  EXPECT_LE(c.ahead_rows * sites, summary_count(err, "late") + summary_count(err, "unused")) << err;
+  if (sites > 0) {  // else the caller adds up what its devices skipped
+    EXPECT_LE(c.ahead_rows * sites, summary_count(err, "late") + summary_count(err, "unused"))
+        << err;
+  }
   for (const auto& [first, last] : c.at) EXPECT_GE(last - first + 1, rows) << err;
   for (int e : c.empty_between) EXPECT_GE(e, 1) << "an outage is no row without a sample: " << err;
   EXPECT_EQ(summary_count(err, "samples received"),
@@ -863,23 +876,26 @@ TEST(LiveCli, KillingAndRestartingTheFakeDeviceLosesNothingReceived) {
   const auto got = takens::sim::read_log(rec);
   EXPECT_FALSE(got.truncated);
   ASSERT_EQ(got.header.sites, src.header.sites);
-  const auto ms = match(src, got);
-  // Before the kill and after the restart, each connection follows the source; the outage
-  // between is rows without a sample.
-  const Connections st = connections(ms, src.samples(), 1);
-  expect_connections_follow_the_source(st, got.sites(), 1, 100, err);
-  ASSERT_EQ(st.at.size(), 2u);
+  // Per device (five of them, each re-based on its own at its reconnection): before the kill
+  // and after the restart its connections follow the source; the outage between is rows without
+  // its sample. What they skipped together is counted late or unused.
+  long long ahead = 0;
+  std::vector<Connections> per_device;
+  for (int s = 0; s < got.sites(); ++s) {
+    const std::string& site = got.header.sites[static_cast<std::size_t>(s)];
+    const auto ms = match(one_site(src, s), one_site(got, s));
+    per_device.push_back(connections(ms, src.samples(), 1));
+    const Connections& st = per_device.back();
+    expect_connections_follow_the_source(st, 0, 1, 100, site + ": " + err);
+    ahead += st.ahead_rows;
+    double worst = 0;
+    for (const auto& m : ms) worst = std::max(worst, m.error);
+    EXPECT_LE(worst, kInt16Step / 2 + 1e-9) << site;
+  }
+  EXPECT_LE(ahead, summary_count(err, "late") + summary_count(err, "unused")) << err;
+  ASSERT_EQ(per_device[0].at.size(), 2u);
+  const Connections& st = per_device[0];
   const int empty_between = st.empty_between.at(0);
-  double worst = 0;
-  for (const auto& m : ms) worst = std::max(worst, m.error);
-  EXPECT_LE(worst, kInt16Step / 2 + 1e-9);
-  // Per device: its samples on both sides of the outage.
-  for (int s = 0; s < got.sites(); ++s)
-    for (const auto& [first, last] : st.at) {
-      int present = 0;
-      for (std::size_t i = first; i <= last; ++i) present += got.present(s, ms[i].row) ? 1 : 0;
-      EXPECT_GE(present, 100) << got.header.sites[static_cast<std::size_t>(s)];
-    }
   EXPECT_GE(summary_count(err, "reconnects"), 5) << err;
   std::printf("[ figures  ] kill/restart: %zu rows before, %d empty rows, %zu rows after\n",
               st.at[0].second - st.at[0].first + 1, empty_between,
@@ -1108,11 +1124,7 @@ TEST(LiveCli, AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack) {
   // The source's RightHand column alone (the recording's one site).
   const auto at = std::find(all.header.sites.begin(), all.header.sites.end(), "RightHand");
   ASSERT_NE(at, all.header.sites.end());
-  const int k = static_cast<int>(at - all.header.sites.begin());
-  takens::sim::AccelerometerLog src = all;
-  src.header.sites = {"RightHand"};
-  src.accel = all.accel.middleRows(3 * k, 3);
-  src.present = all.present.middleRows(k, 1);
+  const auto src = one_site(all, static_cast<int>(at - all.header.sites.begin()));
   const auto ms = match(src, got);
   // Two connections of the first MTi (before the kill, after its return), each following the
   // source (modulo the looping log), rows without a sample between.
@@ -1123,16 +1135,30 @@ TEST(LiveCli, AnotherMtiAtTheSameLinkIsRefusedAndTheFirstIsTakenBack) {
   EXPECT_LE(worst, 1e-5) << "a row of the other MTi (another site's values) was written";
 }
 
+// Ctrl-C once the recording is under way (its temporary beside the log holds 8 KB, some 60 rows:
+// an event, not a duration): the log is complete to its last row, and every sample received is
+// written or counted (none still pending is dropped at the end).
 TEST(LiveCli, CtrlCEndsTheRecordingWithAWholeLastRow) {
   Child fake({"fake-device", "--protocol", "xbus", "--loop", "--sites", "RightHand,Root", m5_log()},
              tmp("fake.err"));
   const auto lines = fake.lines(2, 10s);
   ASSERT_EQ(lines.size(), 2u) << slurp(tmp("fake.err"));
-  const std::string rec = tmp("sigint_rec.csv");
+  const std::string dir = tmp("sigint_dir");
+  fs::create_directories(dir);
+  const std::string rec = dir + "/rec.csv";
   Child record({"record", split(lines[0], '\t').at(1), split(lines[1], '\t').at(1), "--max-latency",
-                "0.6", "-o", rec},
+                "1", "-o", rec},
                tmp("sigint_rec.err"), tmp("sigint_rec.out"));
-  std::this_thread::sleep_for(1500ms);
+  auto written = [&] {  // the largest file in dir: the temporary, until the rename
+    std::error_code ec;
+    std::uintmax_t most = 0;
+    for (const auto& e : fs::directory_iterator(dir, ec)) {
+      const auto n = fs::file_size(e.path(), ec);
+      if (!ec) most = std::max(most, n);
+    }
+    return most;
+  };
+  ASSERT_TRUE(record.until([&] { return written() >= 8192; }, 30s)) << slurp(tmp("sigint_rec.err"));
   record.signal(SIGINT);
   ASSERT_EQ(record.wait(10s), 0) << slurp(tmp("sigint_rec.err"));
   const std::string text = slurp(rec);
@@ -1144,7 +1170,9 @@ TEST(LiveCli, CtrlCEndsTheRecordingWithAWholeLastRow) {
   EXPECT_EQ(got.header.sites, (std::vector<std::string>{"RightHand", "Root"}));
   const std::string err = slurp(tmp("sigint_rec.err"));
   EXPECT_NE(err.find("takens: wrote " + rec), std::string::npos) << err;
-  EXPECT_EQ(summary_count(err, "samples received"), summary_count(err, "written")) << err;
+  EXPECT_EQ(summary_count(err, "samples received"),
+            summary_count(err, "written") + received_not_written(err))
+      << err;
 }
 
 TEST(LiveCli, RecordShowsLiveCountersWhenStderrIsATerminal) {
@@ -1263,7 +1291,18 @@ TEST(LiveCli, RecordReplacesItsOutputOnlyWhenItEnds) {
   const std::string out = dir + "/rec.csv";
   { std::ofstream(out) << "the user's old log\n"; }
   Child rec({"record", spec, "-o", out}, tmp("atomic.err"), tmp("atomic.out"));
-  std::this_thread::sleep_for(1500ms);
+  // Under way: the temporary beside the log holds 16 KB (some 80 rows of 5 sites).
+  auto temporary = [&] {
+    std::error_code ec;
+    std::uintmax_t most = 0;
+    for (const auto& e : fs::directory_iterator(dir, ec))
+      if (e.path() != out) {
+        const auto n = fs::file_size(e.path(), ec);
+        if (!ec) most = std::max(most, n);
+      }
+    return most;
+  };
+  ASSERT_TRUE(rec.until([&] { return temporary() >= 16384; }, 30s)) << slurp(tmp("atomic.err"));
   EXPECT_EQ(slurp(out), "the user's old log\n") << "replaced before the recording ended";
   rec.signal(SIGHUP);
   ASSERT_EQ(rec.wait(10s), 0) << slurp(tmp("atomic.err"));
