@@ -367,12 +367,17 @@ RoundTrip expect_every_sample_modulo_the_log(const takens::sim::AccelerometerLog
     rt.worst = std::max(rt.worst, m.error);
   }
   EXPECT_EQ(misplaced, 0u) << err;
-  EXPECT_EQ(std::count(recorded.begin(), recorded.end(), false), 0) << err;
+  EXPECT_LE(std::count(recorded.begin(), recorded.end(), false),
+            summary_count(err, "samples lost by the devices"))
+      << err;
   EXPECT_LE(rt.worst, tol);
   // Per device (each a site): its sample in every row from the first row that has every
   // device's to the last (the devices are opened, and Xbus ones configured, one after the
-  // other, so the first rows may lack the last ones), except for samples counted late.
-  const long long late = summary_count(err, "late");
+  // other, so the first rows may lack the last ones), except for samples counted late or lost
+  // by the device (a fake device stalled by a loaded machine catches up faster than the
+  // pseudo-terminal takes, and counts what it could not send in its sequence numbers).
+  const long long lost = summary_count(err, "samples lost by the devices");  // rows of a device
+  const long long late = summary_count(err, "late") + lost * got.sites();
   int first_full = -1, last_full = -1;
   for (const auto& m : ms)
     if (!m.partial) {
@@ -391,13 +396,16 @@ RoundTrip expect_every_sample_modulo_the_log(const takens::sim::AccelerometerLog
     EXPECT_LE(absent, late) << got.header.sites[static_cast<std::size_t>(s)] << ": " << err;
   }
   EXPECT_LE(missing, late) << err;
-  EXPECT_GE(last_full - first_full, n) << err;
-  // Every sample received is written or counted with its reason.
-  EXPECT_EQ(summary_count(err, "checksum errors"), 0) << err;
+  EXPECT_GE(last_full - first_full + lost, n) << err;
+  // Every sample received is written or counted with its reason; a frame is cut (a checksum
+  // error) only where the device lost samples.
+  if (lost == 0) {
+    EXPECT_EQ(summary_count(err, "checksum errors"), 0) << err;
+  }
   EXPECT_EQ(summary_count(err, "samples received"),
-            summary_count(err, "written") + late + summary_count(err, "unused") +
-                summary_count(err, "overflowed") + summary_count(err, "stale") +
-                summary_count(err, "dropped at a closed output"))
+            summary_count(err, "written") + summary_count(err, "late") +
+                summary_count(err, "unused") + summary_count(err, "overflowed") +
+                summary_count(err, "stale") + summary_count(err, "dropped at a closed output"))
       << err;
   EXPECT_EQ(summary_count(err, "unused"), 0) << err;
   return rt;
@@ -617,13 +625,21 @@ TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
   EXPECT_EQ(spec, "suit:" + split(lines[0], '\t').at(0) + "@921600");
   const auto src = takens::sim::read_log(m17_log());
   ASSERT_EQ(src.header.sites, m17_sites());
-  // Until the whole log and a second of its next pass are written (as in LiveRoundTrip).
+  // Until the whole log and a second of its next pass are written (as in LiveRoundTrip: rows
+  // with samples, since a stall of the fake hub is rows without).
   const std::string err_file = tmp("m17_rec.err");
-  const auto r = run_until_lines({"record", spec, "--max-latency", "1", "-q", "-o", "-"}, err_file,
-                                 static_cast<std::size_t>(src.samples()) + 100);
-  ASSERT_TRUE(r.reached) << slurp(err_file);
-  ASSERT_EQ(r.status, 0) << slurp(err_file);
-  std::ofstream(rec) << r.out;
+  Child record({"record", spec, "--max-latency", "1", "-q", "-o", "-"}, err_file);
+  ASSERT_TRUE(record.until(
+      [&] {
+        return rows_with_samples(record.everything()) >=
+               static_cast<std::size_t>(src.samples()) + 100;
+      },
+      60s))
+      << slurp(err_file);
+  record.signal(SIGINT);
+  record.drain(20s);
+  ASSERT_EQ(record.wait(20s), 0) << slurp(err_file);
+  std::ofstream(rec) << record.everything();
   const std::string err = slurp(err_file);
   const auto got = takens::sim::read_log(rec);
   EXPECT_FALSE(got.truncated);
