@@ -367,8 +367,10 @@ RoundTrip expect_every_sample_modulo_the_log(const takens::sim::AccelerometerLog
     rt.worst = std::max(rt.worst, m.error);
   }
   EXPECT_EQ(misplaced, 0u) << err;
-  EXPECT_LE(std::count(recorded.begin(), recorded.end(), false),
-            summary_count(err, "samples lost by the devices"))
+  // (A source row is missing only where all its samples were counted late or lost.)
+  EXPECT_LE(
+      std::count(recorded.begin(), recorded.end(), false) * got.sites(),
+      summary_count(err, "late") + summary_count(err, "samples lost by the devices") * got.sites())
       << err;
   EXPECT_LE(rt.worst, tol);
   // Per device (each a site): its sample in every row from the first row that has every
