@@ -1238,7 +1238,7 @@ Examples
 ...     [np.sin(3 * t), np.cos(3 * t), 0 * t], axis=1), sites=["Root"], rate_hz=100))
 >>> s = takens.prior_stats(os.path.join(d, "a.csv"), horizon=0.2)
 >>> s.origins
-351.0
+331.0
 )";
 
 constexpr const char* kPriorStatsFnDoc =
@@ -1248,7 +1248,7 @@ Parameters
 ----------
 log : str or path
     A log (docs/log-format.md); its sites and rate are the prior's.
-window : float, default 0.3
+window : float, default 0.5
     Seconds of context the prior reads.
 horizon : float, default 1.0
     Seconds ahead it forecasts.
@@ -1306,7 +1306,7 @@ inputs : list of str or path
     Logs, or folders of logs: a folder is one group (one person), a file its own.
 output : str or path, optional
     Where to write the prior file too.
-window : float, default 0.3
+window : float, default 0.5
     Seconds of context.
 horizon : float, default 1.0
     Seconds ahead.

@@ -48,7 +48,8 @@ def test_merged_statistics_give_the_prior_of_train(tmp_path):
     np.testing.assert_allclose(merged.weights, whole.weights, rtol=0, atol=1e-12)
     again = takens.Prior(tmp_path / "walk.prior")
     assert np.array_equal(again.weights, whole.weights)
-    assert again.groups == folders and again.horizon == 100 and again.window == 30
+    assert again.groups == folders and again.horizon == 100
+    assert again.window == whole.window == merged.window > 1
     # Pickled statistics (what Dask sends between processes) are the same sums.
     restored = pickle.loads(pickle.dumps(groups[0]))
     assert restored.origins == groups[0].origins
@@ -86,7 +87,7 @@ def test_the_gated_anticipator_and_the_batch_form(tmp_path):
 
 def test_errors_name_what_does_not_fit(tmp_path):
     folders = write_walks(str(tmp_path), people=1, trials=1)
-    prior = takens.train(folders, horizon=0.2)
+    prior = takens.train(folders, horizon=0.2, window=0.3)  # one short trial
     with pytest.raises(ValueError, match="trained for 9 channels"):
         takens.Anticipator(6, prior=prior)
     with pytest.raises(ValueError, match="goes with method 'prior'"):
