@@ -52,22 +52,26 @@ void parse_host_port(const std::string& text, std::string& host, std::uint16_t& 
 
 namespace {
 
+// The functions of libmicrohttpd the server calls, each named once: X(name) for MHD_name.
+#define TAKENS_MHD_FUNCTIONS(X)    \
+  X(start_daemon)                  \
+  X(stop_daemon)                   \
+  X(create_response_from_buffer)   \
+  X(create_response_from_callback) \
+  X(add_response_header)           \
+  X(set_response_options)          \
+  X(destroy_response)              \
+  X(queue_response)                \
+  X(get_connection_info)           \
+  X(set_connection_option)         \
+  X(suspend_connection)            \
+  X(resume_connection)
+
 // libmicrohttpd is loaded when a server starts, not at every start of the program: Debian's
 // links GnuTLS and the libraries under it, which `takens replay` or `eval` never need.
 struct Microhttpd {
 #define TAKENS_MHD(name) decltype(&::MHD_##name) name = nullptr;
-  TAKENS_MHD(start_daemon)
-  TAKENS_MHD(stop_daemon)
-  TAKENS_MHD(create_response_from_buffer)
-  TAKENS_MHD(create_response_from_callback)
-  TAKENS_MHD(add_response_header)
-  TAKENS_MHD(set_response_options)
-  TAKENS_MHD(destroy_response)
-  TAKENS_MHD(queue_response)
-  TAKENS_MHD(get_connection_info)
-  TAKENS_MHD(set_connection_option)
-  TAKENS_MHD(suspend_connection)
-  TAKENS_MHD(resume_connection)
+  TAKENS_MHD_FUNCTIONS(TAKENS_MHD)
 #undef TAKENS_MHD
   std::string error;  // why it could not be loaded; empty when it was
 };
@@ -85,18 +89,7 @@ const Microhttpd& load_microhttpd() {
 #define TAKENS_MHD(name)                                                 \
   r.name = reinterpret_cast<decltype(r.name)>(dlsym(lib, "MHD_" #name)); \
   if (!r.name && r.error.empty()) r.error = TAKENS_MICROHTTPD_SONAME " has no MHD_" #name;
-    TAKENS_MHD(start_daemon)
-    TAKENS_MHD(stop_daemon)
-    TAKENS_MHD(create_response_from_buffer)
-    TAKENS_MHD(create_response_from_callback)
-    TAKENS_MHD(add_response_header)
-    TAKENS_MHD(set_response_options)
-    TAKENS_MHD(destroy_response)
-    TAKENS_MHD(queue_response)
-    TAKENS_MHD(get_connection_info)
-    TAKENS_MHD(set_connection_option)
-    TAKENS_MHD(suspend_connection)
-    TAKENS_MHD(resume_connection)
+    TAKENS_MHD_FUNCTIONS(TAKENS_MHD)
 #undef TAKENS_MHD
     return r;  // the library stays loaded for the rest of the run
   }();
