@@ -5,6 +5,7 @@
 // anticipate` prints forecasts from it, and killing and restarting the fake device mid-run
 // loses nothing that was received. Every child process has a deadline and is killed after it.
 #include "data_path.hpp"
+#include "temp_files.hpp"
 
 #include "takens/sim/log.hpp"
 #include "takens/sim/motion.hpp"
@@ -200,26 +201,13 @@ std::string slurp(const std::string& path) {
 }
 
 std::string tmp_prefix() {
-  return "live_" + std::to_string(getpid()) + "_";
+  return takens::test::temp_prefix("live");
 }
 std::string tmp(const std::string& name) {
   return testing::TempDir() + tmp_prefix() + name;
 }
-
-// At the end of a run in which every test passed, the files this process made (every name
-// tmp() gave: logs, recordings, stderr, links, directories) are removed; after a failure they
-// are kept to be looked at.
-class RemoveTemporariesOnSuccess : public testing::Environment {
- public:
-  void TearDown() override {
-    if (!testing::UnitTest::GetInstance()->Passed()) return;
-    std::error_code ec;
-    for (const auto& e : fs::directory_iterator(testing::TempDir(), ec))
-      if (e.path().filename().string().rfind(tmp_prefix(), 0) == 0) fs::remove_all(e.path(), ec);
-  }
-};
 [[maybe_unused]] testing::Environment* const kRemoveTemporaries =
-    testing::AddGlobalTestEnvironment(new RemoveTemporariesOnSuccess);
+    testing::AddGlobalTestEnvironment(new takens::test::RemoveTemporariesOnSuccess(tmp_prefix()));
 
 int run(const std::vector<std::string>& args, std::string* out = nullptr,
         std::chrono::milliseconds timeout = 20s, const std::vector<std::string>& env = {}) {

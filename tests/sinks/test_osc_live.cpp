@@ -8,6 +8,7 @@
 // socket is the test's own, bound to 127.0.0.1, because liblo 0.31's UDP server binds every
 // interface. (osc_bundle_test.py reads the same with python3-liblo.)
 #include "data_path.hpp"
+#include "temp_files.hpp"
 
 #include <gtest/gtest.h>
 #include <lo/lo.h>
@@ -44,26 +45,13 @@ using namespace std::chrono_literals;
 namespace {
 
 std::string tmp_prefix() {
-  return "osc_" + std::to_string(getpid()) + "_";
+  return takens::test::temp_prefix("osc");
 }
 std::string tmp(const std::string& name) {
   return testing::TempDir() + tmp_prefix() + name;
 }
-
-// At the end of a run in which every test passed, the files named by tmp() are removed; after a
-// failure they are kept to be looked at.
-class RemoveTemporariesOnSuccess : public testing::Environment {
- public:
-  void TearDown() override {
-    if (!testing::UnitTest::GetInstance()->Passed()) return;
-    std::error_code ec;
-    for (const auto& e : std::filesystem::directory_iterator(testing::TempDir(), ec))
-      if (e.path().filename().string().rfind(tmp_prefix(), 0) == 0)
-        std::filesystem::remove_all(e.path(), ec);
-  }
-};
 [[maybe_unused]] testing::Environment* const kRemoveTemporaries =
-    testing::AddGlobalTestEnvironment(new RemoveTemporariesOnSuccess);
+    testing::AddGlobalTestEnvironment(new takens::test::RemoveTemporariesOnSuccess(tmp_prefix()));
 
 std::string slurp(const std::string& path) {
   std::ifstream f(path);
