@@ -350,8 +350,9 @@ std::vector<int> rank_grid(int full) {
 }  // namespace
 
 Prior fit_prior(const std::vector<PriorStats>& groups,
-                const std::function<void(int, int)>& progress) {
+                const std::function<void(int, int)>& progress, int max_rank) {
   if (groups.empty()) throw sim::Failure("no recordings to train on");
+  if (max_rank < 0) throw sim::Failure("the rank's cap must be 0 (none) or more");
   PriorStats total = groups.front();
   for (std::size_t g = 1; g < groups.size(); ++g) total.merge(groups[g]);
   const PriorLayout& L = total.layout;
@@ -442,7 +443,9 @@ Prior fit_prior(const std::vector<PriorStats>& groups,
   // smaller rank on a tie, full rank when no rank does better than it for every group): the
   // prior serves people it has not seen, and the worst of them is the one to guard.
   const int full_rank = std::min(p, L.targets());
-  const std::vector<int> ranks = rank_grid(full_rank);
+  const bool capped = max_rank > 0 && max_rank < full_rank;
+  std::vector<int> ranks = rank_grid(capped ? max_rank : full_rank);
+  if (capped) ranks.push_back(max_rank);
   std::vector<std::vector<double>> relative(G, std::vector<double>(ranks.size() + 1, NAN));
   if (cross_validate) {
     each_group([&](std::size_t g) {
@@ -462,14 +465,18 @@ Prior fit_prior(const std::vector<PriorStats>& groups,
       }
     });
     std::vector<double> worst(ranks.size() + 1, 0.0);
-    std::size_t chosen = ranks.size();
     for (std::size_t i = 0; i <= ranks.size(); ++i)
       for (std::size_t g = 0; g < G; ++g)
         if (groups[g].origins > 0) worst[i] = std::max(worst[i], relative[g][i]);
-    for (std::size_t i = 0; i < ranks.size(); ++i)
+    // Under a cap full rank is out: the cap itself is the last candidate.
+    const std::size_t last = capped ? ranks.size() - 1 : ranks.size();
+    std::size_t chosen = last;
+    for (std::size_t i = 0; i < last; ++i)
       if (worst[i] < worst[chosen]) chosen = i;  // strictly: the smaller rank on a tie
     prior.rank = chosen < ranks.size() ? ranks[chosen] : 0;
     prior.rank_relative_error = worst[chosen];
+  } else if (capped) {
+    prior.rank = max_rank;  // nothing to leave out: the cap is the rank
   }
 
   const Solved all = solve(total);

@@ -249,6 +249,67 @@ TEST(PriorForecast, RefusesSizesAndNonFiniteInput) {
   EXPECT_EQ(takens::prior_forecast<double>(v, phi, now, 3, out), Status::kNonFiniteInput);
 }
 
+// A factored forecast equals the product of its arrays for ranks that fill the core's blocks
+// of patterns and leave remainders (whole blocks of 16, passes of four, single patterns).
+TEST(PriorForecast, AFactoredForecastIsTheProductForEveryRankShape) {
+  std::mt19937 gen(7);
+  std::normal_distribution<double> n01(0, 1);
+  const int c = 3, window = 9, horizon = 5;
+  for (int rank : {1, 3, 4, 7, 16, 17, 21, 36}) {
+    takens::PriorView<double> v{c,       window,  horizon, false,  nullptr,
+                                nullptr, nullptr, rank,    nullptr};
+    const int f = v.features(), q = v.targets();
+    const auto sized = [](int n) { return std::vector<double>(static_cast<std::size_t>(n)); };
+    std::vector<double> fm = sized(f), tm = sized(q), w = sized(f * rank), b = sized(rank * q),
+                        phi = sized(f), now = sized(c);
+    for (auto* a : {&fm, &tm, &w, &b, &phi, &now})
+      for (double& x : *a) x = n01(gen);
+    v.feature_mean = fm.data();
+    v.target_mean = tm.data();
+    v.weights = w.data();
+    v.basis = b.data();
+    std::vector<double> out = sized(q);
+    ASSERT_EQ(takens::prior_forecast<double>(v, phi, now, horizon, out), takens::Status::kOk);
+    for (int j = 0; j < q; ++j) {
+      double want = tm[std::size_t(j)] + now[std::size_t(j % c)];
+      for (int r = 0; r < rank; ++r) {
+        double z = 0;
+        for (int i = 0; i < f; ++i)
+          z += (phi[std::size_t(i)] - fm[std::size_t(i)]) * w[std::size_t(i * rank + r)];
+        want += z * b[std::size_t(r * q + j)];
+      }
+      EXPECT_NEAR(out[std::size_t(j)], want, 1e-12 * (1 + std::abs(want))) << rank << " " << j;
+    }
+  }
+}
+
+// A cap on the rank (a device's budget) is kept, chosen by the same held-out rule among the
+// ranks up to it; with one group there is nothing to leave out and the cap is the rank.
+TEST(PriorFit, AMaxRankCapsTheRank) {
+  std::vector<PriorStats> groups;
+  for (std::uint32_t g = 0; g < 3; ++g) {
+    groups.emplace_back(small_layout(), "g" + std::to_string(g));
+    groups.back().add(recording(700, 10 + g));
+  }
+  for (int cap : {1, 2, 5}) {
+    const Prior p = fit_prior(groups, {}, cap);
+    EXPECT_GE(p.rank, 1) << cap;
+    EXPECT_LE(p.rank, cap);
+    EXPECT_TRUE(std::isfinite(p.rank_relative_error));
+    EXPECT_EQ(p.weights.cols(), p.rank);
+    EXPECT_EQ(p.basis.rows(), p.rank);
+  }
+  const Prior one = fit_prior({groups[0]}, {}, 2);
+  EXPECT_EQ(one.rank, 2);
+  EXPECT_TRUE(std::isnan(one.rank_relative_error));
+  // A cap at or above full rank changes nothing.
+  const Prior uncapped = fit_prior(groups);
+  const Prior loose = fit_prior(groups, {}, 1000);
+  EXPECT_EQ(loose.rank, uncapped.rank);
+  EXPECT_EQ((loose.full_weights() - uncapped.full_weights()).cwiseAbs().maxCoeff(), 0.0);
+  EXPECT_THROW(fit_prior(groups, {}, -1), takens::sim::Failure);
+}
+
 std::string slurp(const std::string& path) {
   std::ifstream in(path, std::ios::binary);
   return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};

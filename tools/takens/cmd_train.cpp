@@ -25,6 +25,7 @@ struct TrainArgs {
   double horizon_s = app::kDefaultPriorHorizonS;
   int rate_hz = 25;  // h36m-mpjpe
   std::string levels = "auto";
+  int max_rank = 0;  // 0: no cap
 };
 
 }  // namespace
@@ -46,13 +47,17 @@ void add_train_command(CLI::App& app) {
   std::snprintf(window_help, sizeof window_help,
                 "seconds of context the prior reads (default %g s for logs, %g s for h36m-mpjpe)",
                 app::kDefaultPriorWindowS, app::kDefaultMpjpePriorWindowS);
-  cmd->add_option("--window", a->window_s, window_help)
-      ->check(number_in(0, 10, "seconds"));
+  cmd->add_option("--window", a->window_s, window_help)->check(number_in(0, 10, "seconds"));
   cmd->add_option("--horizon", a->horizon_s, "seconds ahead it forecasts")
       ->check(number_in(0.001, 10, "seconds"))
       ->capture_default_str();
   cmd->add_option("--rate", a->rate_hz, "h36m-mpjpe: the prior's frames, 25 or 50 Hz")
       ->check(CLI::IsMember({25, 50}))
+      ->capture_default_str();
+  cmd->add_option("--max-rank", a->max_rank,
+                  "at most this many target patterns (a device's budget: a forecast costs rank x "
+                  "(features + targets) multiply-adds); 0: as the held-out groups choose")
+      ->check(number_in(0, 100000, "patterns"))
       ->capture_default_str();
   cmd->add_option("--levels", a->levels,
                   "feature set: changes only (off), the newest frame too (on); auto: on for "
@@ -65,7 +70,8 @@ void add_train_command(CLI::App& app) {
       throw UsageError("--rate belongs to --protocol h36m-mpjpe (a log says its own rate)");
     const bool levels = a->levels == "auto" ? h36m : a->levels == "on";
     const double window_s =
-        a->window_s > 0 ? a->window_s : (h36m ? app::kDefaultMpjpePriorWindowS : app::kDefaultPriorWindowS);
+        a->window_s > 0 ? a->window_s
+                        : (h36m ? app::kDefaultMpjpePriorWindowS : app::kDefaultPriorWindowS);
     std::vector<std::string> every_input;
     std::vector<std::vector<std::string>> groups;  // logs per group
     if (h36m)
@@ -104,10 +110,13 @@ void add_train_command(CLI::App& app) {
       if (tty) std::fprintf(stderr, "\rtakens: read %zu/%zu inputs ", done, every_input.size());
     }
     if (tty) std::fprintf(stderr, "\n");
-    const app::Prior prior = app::fit_prior(stats, [tty](int d, int total) {
-      if (tty) std::fprintf(stderr, "\rtakens: fitting, %d/%d steps ", d, total);
-      if (tty && d == total) std::fprintf(stderr, "\n");
-    });
+    const app::Prior prior = app::fit_prior(
+        stats,
+        [tty](int d, int total) {
+          if (tty) std::fprintf(stderr, "\rtakens: fitting, %d/%d steps ", d, total);
+          if (tty && d == total) std::fprintf(stderr, "\n");
+        },
+        a->max_rank);
     app::write_prior(a->out, prior);
     if (quiet()) return;
     std::cerr << "takens: wrote " << a->out << ": " << layout.channels() << " channels ("
@@ -121,7 +130,11 @@ void add_train_command(CLI::App& app) {
         std::cerr << " " << h + 1 << ":" << std::setprecision(3) << prior.heldout_rms[h] << "@"
                   << prior.ridge[h];
     std::cerr << "\n";
-    if (prior.rank > 0)
+    if (prior.rank > 0 && !std::isfinite(prior.rank_relative_error))
+      std::cerr << "takens: rank " << prior.rank << " of "
+                << std::min(layout.features(), layout.targets())
+                << " (--max-rank; one group: nothing to leave out)\n";
+    else if (prior.rank > 0)
       std::cerr << "takens: rank " << prior.rank << " of "
                 << std::min(layout.features(), layout.targets())
                 << " (the worst held-out group's error " << std::setprecision(3)

@@ -63,6 +63,20 @@ void prior_features(const PriorView<Scalar>& p, FrameAt&& frame, Scalar* phi) {
   }
 }
 
+namespace detail {
+// z[r] += (phi[f] - feature_mean[f]) weights[f][r0 + r] down the features, for r < nr: with
+// Block = nr the inner loop's trip count is a constant (z in registers); Block = 1 any nr.
+template <int Block, typename Scalar>
+void prior_coordinates(const PriorView<Scalar>& p, const Scalar* phi, int r0, int nr, Scalar* z) {
+  const int count = Block > 1 ? Block : nr;
+  for (int f = 0; f < p.features(); ++f) {
+    const Scalar d = phi[f] - p.feature_mean[f];
+    const Scalar* w = p.weights + static_cast<std::ptrdiff_t>(f) * p.rank + r0;
+    for (int r = 0; r < count; ++r) z[r] += d * w[r];
+  }
+}
+}  // namespace detail
+
 // The forecast of frames 1 .. h after the origin into out[(j - 1) channels + c]: `phi` from
 // prior_features(), `newest` the origin's frame. kBadArgument for an invalid view or h outside
 // 1 .. horizon; kNonFiniteInput when phi or the newest frame is not finite (out untouched).
@@ -82,19 +96,34 @@ Status prior_forecast(const PriorView<Scalar>& p, std::span<const Scalar> phi,
   for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] = p.target_mean[j];
   if (p.rank > 0) {
     // The coordinates z of kBlock patterns at a time, accumulated down the features (a row of
-    // the weights each: contiguous, and independent sums the compiler vectorises, where one
-    // pattern's dot product is a serial chain of adds), then z times those patterns' first n
-    // targets. Scratch: kBlock scalars on the stack.
+    // the weights each: contiguous, and independent sums, where one pattern's dot product is a
+    // serial chain of adds); a whole block has a trip count the compiler knows, so z stays in
+    // registers (vector ones on a host, the FPU's on a microcontroller). Then z times those
+    // patterns' first n targets, four patterns per pass over out (a quarter of its loads and
+    // stores), each value's adds in pattern order as one pattern per pass would make them.
+    // Scratch: kBlock scalars on the stack.
     constexpr int kBlock = 16;
     for (int r0 = 0; r0 < p.rank; r0 += kBlock) {
       const int nr = p.rank - r0 < kBlock ? p.rank - r0 : kBlock;
       Scalar z[kBlock] = {};
-      for (int f = 0; f < p.features(); ++f) {
-        const Scalar d = phi[static_cast<std::size_t>(f)] - p.feature_mean[f];
-        const Scalar* w = p.weights + static_cast<std::ptrdiff_t>(f) * p.rank + r0;
-        for (int r = 0; r < nr; ++r) z[r] += d * w[r];
+      if (nr == kBlock)
+        detail::prior_coordinates<kBlock>(p, phi.data(), r0, kBlock, z);
+      else
+        detail::prior_coordinates<1>(p, phi.data(), r0, nr, z);
+      int r = 0;
+      for (; r + 4 <= nr; r += 4) {
+        const Scalar* b0 = p.basis + static_cast<std::ptrdiff_t>(r0 + r) * q;
+        const Scalar *b1 = b0 + q, *b2 = b1 + q, *b3 = b2 + q;
+        for (int j = 0; j < n; ++j) {
+          Scalar v = out[static_cast<std::size_t>(j)];
+          v += z[r] * b0[j];
+          v += z[r + 1] * b1[j];
+          v += z[r + 2] * b2[j];
+          v += z[r + 3] * b3[j];
+          out[static_cast<std::size_t>(j)] = v;
+        }
       }
-      for (int r = 0; r < nr; ++r) {
+      for (; r < nr; ++r) {
         const Scalar* row = p.basis + static_cast<std::ptrdiff_t>(r0 + r) * q;
         for (int j = 0; j < n; ++j) out[static_cast<std::size_t>(j)] += z[r] * row[j];
       }

@@ -114,9 +114,12 @@ PriorStats group_stats(const PriorLayout& layout, const std::string& group,
                        const std::vector<std::string>& logs);
 
 // Fits the prior from the groups' statistics (at least one origin in all). `progress`, when
-// set, is called with steps done and total.
+// set, is called with steps done and total. `max_rank` > 0 caps the weights' rank (a device's
+// budget: a forecast costs rank (features + targets) multiply-adds, its arrays as many values):
+// the rank is then chosen among those up to the cap, the cap itself included, by the same
+// held-out rule, and full rank is not a candidate unless it is within the cap.
 Prior fit_prior(const std::vector<PriorStats>& groups,
-                const std::function<void(int done, int total)>& progress = {});
+                const std::function<void(int done, int total)>& progress = {}, int max_rank = 0);
 
 // The file (docs/prior-format.md): magic, version, a JSON header (layout, training summary),
 // the arrays as little-endian float64, a CRC-32 of everything before it. read_prior() throws

@@ -149,9 +149,16 @@ class GatedAnticipator {
     const Status st = adaptive_.push(frame);
     if (st != Status::kOk && st != Status::kNotReady) return st;  // nothing taken
     const int c = settings_.channels;
-    Scalar* slot = ring_.data() + static_cast<std::size_t>(frames_ % MaxContext) * MaxChannels;
+    // The frame that leaves the context with this one (read before the ring may reuse its slot).
+    const bool leaving = frames_ >= static_cast<std::uint64_t>(settings_.context);
+    const Scalar* oldest = leaving ? frame_back(settings_.context - 1) : nullptr;
+    for (int t = 0; t < targets_; ++t)
+      leaving_[idx(t)] = leaving ? oldest[target_channel_[idx(t)]] : 0;
+    newest_ = frames_ == 0 ? 0 : (newest_ + 1 == MaxContext ? 0 : newest_ + 1);
+    Scalar* slot = ring_.data() + idx(newest_) * MaxChannels;
     for (int k = 0; k < c; ++k) slot[k] = frame[k];
     ++frames_;
+    update_range(leaving);
     score(frame);
     ready_ = st == Status::kOk && frames_ >= static_cast<std::uint64_t>(settings_.prior.window);
     if (ready_) forecast_experts();
@@ -164,22 +171,6 @@ class GatedAnticipator {
     if (h < 1 || h > horizon_) return Status::kBadArgument;
     if (!ready_) return Status::kNotReady;
     bool finite = true;
-    // The range each target took over the context: the mix stays within what this person has
-    // shown, as the adaptive method's forecast does (its range clip), whatever an expert says.
-    const int held = static_cast<int>(frames_ < static_cast<std::uint64_t>(settings_.context)
-                                          ? frames_
-                                          : static_cast<std::uint64_t>(settings_.context));
-    for (int t = 0; t < targets_; ++t) {
-      const int ch = target_channel_[idx(t)];
-      Scalar lo = frame_back(0)[ch], hi = lo;
-      for (int k = 1; k < held; ++k) {
-        const Scalar v = frame_back(k)[ch];
-        lo = v < lo ? v : lo;
-        hi = v > hi ? v : hi;
-      }
-      lo_[idx(t)] = lo;
-      hi_[idx(t)] = hi;
-    }
     // The adaptive method's stillness weight on the mix's displacement: a still pose holds,
     // whichever expert forecasts motion.
     const Accum still = static_cast<Accum>(adaptive_.stillness_weight());
@@ -233,10 +224,11 @@ class GatedAnticipator {
   static constexpr int MaxSlots = 2 * MaxHorizon + 1;  // 1 + 2 + 4 + ... < H, and H
   static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
 
-  const Scalar* frame_back(int k) const {  // k frames before the newest (k < MaxContext)
-    return ring_.data() +
-           idx(static_cast<int>((frames_ - 1 - static_cast<std::uint64_t>(k)) % MaxContext)) *
-               MaxChannels;
+  // k frames before the newest (k < MaxContext). The ring's slot in int arithmetic: a 64-bit
+  // remainder is a library call on a 32-bit core, and the range and the features take ~c w.
+  const Scalar* frame_back(int k) const {
+    const int slot = newest_ - k;
+    return ring_.data() + idx(slot < 0 ? slot + MaxContext : slot) * MaxChannels;
   }
   Scalar expert(int e, int j, int t) const {
     return forecasts_[idx(e)][idx((j - 1) * MaxTargets + t)];
@@ -251,10 +243,15 @@ class GatedAnticipator {
     for (int e = 0; e < kExperts; ++e)
       if (usable_[idx(e)]) lo = std::min(lo, log_mse_[idx(e)][idx(b * MaxTargets + t)]);
     Accum sum = 0;
+    const Accum floor = tiny(b, t);
     for (int e = 0; e < kExperts; ++e) {
-      const Accum m = mse_[idx(e)][idx(b * MaxTargets + t)] + tiny(b, t);
-      // exp(-(L_e - L_lo)): the geometric mean's ratio to the best one's, so nothing overflows.
-      const Accum g = std::exp(-(log_mse_[idx(e)][idx(b * MaxTargets + t)] - lo));
+      const Accum m = mse_[idx(e)][idx(b * MaxTargets + t)] + floor;
+      // exp(-(L_e - L_lo)): the geometric mean's ratio to the best one's, so nothing overflows
+      // (1 for the best: no exp).
+      const Accum l = log_mse_[idx(e)][idx(b * MaxTargets + t)];
+      const Accum g = !usable_[idx(e)] || !known ? Accum(1)
+                      : l == lo                  ? Accum(1)
+                                                 : std::exp(-(l - lo));
       w[e] = !usable_[idx(e)] ? Accum(0) : !known ? Accum(1) : g / (m * m * m);
       sum += w[e];
     }
@@ -281,6 +278,36 @@ class GatedAnticipator {
       if (a < b) best = k;
     }
     return best;
+  }
+
+  // The range each target took over the context (lo_, hi_): the mix stays within what this
+  // person has shown, as the adaptive method's forecast does (its range clip), whatever an
+  // expert says. Kept as frames come: the newest widens it; only when the frame leaving held an
+  // end is that target's range found again over the context (an end leaves once per swing of a
+  // periodic motion, not every frame), so a frame costs O(targets), at worst O(targets context).
+  void update_range(bool leaving) {
+    const int held = static_cast<int>(frames_ < static_cast<std::uint64_t>(settings_.context)
+                                          ? frames_
+                                          : static_cast<std::uint64_t>(settings_.context));
+    for (int t = 0; t < targets_; ++t) {
+      const int ch = target_channel_[idx(t)];
+      const Scalar v = frame_back(0)[ch];
+      Scalar& lo = lo_[idx(t)];
+      Scalar& hi = hi_[idx(t)];
+      if (held == 1) {
+        lo = hi = v;
+      } else if (leaving && (leaving_[idx(t)] == lo || leaving_[idx(t)] == hi)) {
+        lo = hi = v;
+        for (int k = 1; k < held; ++k) {
+          const Scalar x = frame_back(k)[ch];
+          lo = x < lo ? x : lo;
+          hi = x > hi ? x : hi;
+        }
+      } else {
+        lo = v < lo ? v : lo;
+        hi = v > hi ? v : hi;
+      }
+    }
   }
 
   // The errors of the forecasts that aimed at this frame (made h frames ago, h scored).
@@ -362,6 +389,7 @@ class GatedAnticipator {
   detail::Array<detail::Array<Accum, kExperts>, max_scored * MaxTargets> share_{};  // forecast's
   Accum keep_ = 0;
   std::uint64_t frames_ = 0;
+  int newest_ = 0;  // the ring's slot of the newest frame
   bool ready_ = false;
   detail::Array<Scalar, MaxContext * MaxChannels> ring_{};
   detail::Array<Scalar, MaxFeatures> phi_{};
@@ -369,7 +397,7 @@ class GatedAnticipator {
   detail::Array<Scalar, MaxHorizon * MaxTargets> adaptive_out_{};
   detail::Array<detail::Array<Scalar, MaxHorizon * MaxTargets>, kExperts> forecasts_{};
   std::array<bool, kExperts> usable_{};
-  detail::Array<Scalar, MaxTargets> lo_{}, hi_{};
+  detail::Array<Scalar, MaxTargets> lo_{}, hi_{}, leaving_{};
   detail::Array<Accum, MaxTargets> floor_{};
   detail::Array<detail::Array<Scalar, MaxSlots * MaxTargets>, kExperts> kept_{};
   detail::Array<detail::Array<bool, MaxSlots>, kExperts> kept_usable_{};
