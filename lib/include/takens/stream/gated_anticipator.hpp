@@ -59,6 +59,7 @@ class GatedAnticipator {
   static constexpr int max_horizon = MaxHorizon;
   static constexpr int max_targets = MaxTargets;
   static constexpr int kExperts = 3;  // 0 the prior, 1 the adaptive DMDd, 2 holding
+  static_assert(kExperts == 3, "forecast() mixes the three by name");
   // Scored horizons: 1, 2, 4, ... below gate_horizon, and gate_horizon.
   static constexpr int max_scored = [] {
     int n = 1;
@@ -171,25 +172,35 @@ class GatedAnticipator {
     if (h < 1 || h > horizon_) return Status::kBadArgument;
     if (!ready_) return Status::kNotReady;
     bool finite = true;
-    // The adaptive method's stillness weight on the mix's displacement: a still pose holds,
-    // whichever expert forecasts motion.
-    const Accum still = static_cast<Accum>(adaptive_.stillness_weight());
+    // The adaptive method's stillness weight on the mix's displacement (when asked for: it sums
+    // the context's motion, in double): a still pose holds, whichever expert forecasts motion.
+    const bool shrink = settings_.mix_still_shrink, clip = settings_.range_clip;
+    const Accum still = shrink ? static_cast<Accum>(adaptive_.stillness_weight()) : Accum(1);
     // The shares once per scored horizon this forecast reaches (the nearest of frame h is the
     // furthest any frame before it uses), not for every frame ahead.
     for (int b = 0; b <= nearest_[idx(h - 1)]; ++b)
       for (int t = 0; t < targets_; ++t) mix_weights(b, t, share_[idx(b * MaxTargets + t)].data());
+    const int T = targets_;
     for (int j = 1; j <= h; ++j) {
-      const int b = nearest_[idx(j - 1)];
-      for (int t = 0; t < targets_; ++t) {
-        const Accum* w = share_[idx(b * MaxTargets + t)].data();
-        Accum v = 0;
-        for (int e = 0; e < kExperts; ++e) v += w[e] * Accum(expert(e, j, t));
-        const Accum now = Accum(expert(2, j, t));
-        if (settings_.mix_still_shrink) v = now + still * (v - now);
-        if (settings_.range_clip)
-          v = v < lo_[idx(t)] ? lo_[idx(t)] : v > hi_[idx(t)] ? hi_[idx(t)] : v;
-        out[idx((j - 1) * targets_ + t)] = static_cast<Scalar>(v);
-        finite = finite && std::isfinite(v);
+      const detail::Array<Accum, kExperts>* shares =
+          &share_[idx(nearest_[idx(j - 1)] * MaxTargets)];
+      const Scalar* prior = &forecasts_[0][idx((j - 1) * MaxTargets)];
+      const Scalar* dmd = &forecasts_[1][idx((j - 1) * MaxTargets)];
+      const Scalar* hold = &forecasts_[2][idx((j - 1) * MaxTargets)];
+      Scalar* o = out + idx((j - 1) * T);
+      for (int t = 0; t < T; ++t) {
+        const Accum* w = shares[t].data();
+        Accum v = w[0] * Accum(prior[t]);
+        v += w[1] * Accum(dmd[t]);
+        v += w[2] * Accum(hold[t]);
+        const Accum now = Accum(hold[t]);
+        if (shrink) v = now + still * (v - now);
+        if (clip) {
+          const Accum lo = lo_[idx(t)], hi = hi_[idx(t)];
+          v = v < lo ? lo : v > hi ? hi : v;
+        }
+        o[t] = static_cast<Scalar>(v);
+        finite &= std::isfinite(v);
       }
     }
     if (!finite) {
