@@ -14,7 +14,18 @@ cmake_minimum_required(VERSION 3.25)
 option(TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE "The adaptive core with Accum = double (default: float)" OFF)
 set(TAKENS_FW_LOG "${CMAKE_CURRENT_LIST_DIR}/data/cmu_02_01_walk_m5.csv" CACHE FILEPATH
     "Accelerometer log (M5 sites, no dropped samples) compiled into the firmware")
+set(TAKENS_FW_PRIOR "${CMAKE_CURRENT_LIST_DIR}/data/cmu_m5.prior" CACHE FILEPATH
+    "Prior file (takens train, M5 sites at the log's rate, factored weights) compiled into the firmware")
 set(fw_table "${CMAKE_CURRENT_BINARY_DIR}/generated/walk_m5_table.hpp")
+set(fw_prior_table "${CMAKE_CURRENT_BINARY_DIR}/generated/walk_prior_table.hpp")
+# The prior as constants, checked against the log (sites, rate): both builds use it.
+macro(takens_fw_prior_table)
+  add_custom_command(OUTPUT ${fw_prior_table}
+    COMMAND ${CMAKE_COMMAND} -DIN=${TAKENS_FW_PRIOR} -DLOG=${TAKENS_FW_LOG} -DOUT=${fw_prior_table}
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/make_prior_table.cmake
+    DEPENDS ${TAKENS_FW_PRIOR} ${TAKENS_FW_LOG} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/make_prior_table.cmake
+    COMMENT "Compiling the prior into a constant table")
+endmacro()
 
 if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
   # ---- cross project ---------------------------------------------------------------------
@@ -36,7 +47,8 @@ if(CMAKE_SOURCE_DIR STREQUAL CMAKE_CURRENT_SOURCE_DIR)
     DEPENDS ${TAKENS_FW_LOG} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/make_table.cmake
     COMMENT "Compiling the M5 walk log into a constant table")
 
-  add_executable(fw src/main.cpp src/startup.cpp ${fw_table})
+  takens_fw_prior_table()
+  add_executable(fw src/main.cpp src/startup.cpp ${fw_table} ${fw_prior_table})
   set_target_properties(fw PROPERTIES SUFFIX ".elf")
   target_include_directories(fw PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated
                                         ${CMAKE_CURRENT_SOURCE_DIR}/../lib/include)
@@ -73,11 +85,15 @@ add_custom_command(OUTPUT ${fw_table}
   DEPENDS ${TAKENS_FW_LOG} ${CMAKE_CURRENT_SOURCE_DIR}/cmake/make_table.cmake
   COMMENT "Compiling the M5 walk log into a constant table (host reference)")
 
+takens_fw_prior_table()
+
 # The host reference: the same workload (walk_run.hpp), built by the host compiler.
-add_executable(fw_reference src/reference.cpp ${fw_table})
+find_package(ZLIB REQUIRED)  # the prior file's CRC-32
+add_executable(fw_reference src/reference.cpp ${fw_table} ${fw_prior_table})
 target_include_directories(fw_reference PRIVATE src ${CMAKE_CURRENT_BINARY_DIR}/generated)
-target_link_libraries(fw_reference PRIVATE Takens::core takens_warnings)
+target_link_libraries(fw_reference PRIVATE Takens::core takens_warnings ZLIB::ZLIB)
 target_compile_definitions(fw_reference PRIVATE
+  TAKENS_FW_PRIOR_FILE="${TAKENS_FW_PRIOR}"
   $<$<BOOL:${TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE}>:TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE>)
 target_compile_options(fw_reference PRIVATE -ffp-contract=off)  # as the firmware (-march=native would fuse)
 
@@ -95,6 +111,7 @@ ExternalProject_Add(firmware_m4f
              -DCMAKE_BUILD_TYPE=Release
              -DTAKENS_FW_ADAPTIVE_ACCUM_DOUBLE=${TAKENS_FW_ADAPTIVE_ACCUM_DOUBLE}
              -DTAKENS_FW_LOG=${TAKENS_FW_LOG}
+             -DTAKENS_FW_PRIOR=${TAKENS_FW_PRIOR}
   BUILD_ALWAYS ON
   INSTALL_COMMAND ""
   BUILD_BYPRODUCTS ${fw_dir}/fw.elf)

@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The firmware program: streams the compiled-in M5 walk (walk_m5_table.hpp) through the
-// anticipator frame by frame, as a wearable would at 100 Hz, and writes every forecast through
+// anticipators frame by frame, as a wearable would at 100 Hz, and writes every forecast through
 // semihosting (protocol in walk_run.hpp), once per run of kRuns (method, refit period). Each
 // frame's push + refit + forecast is timed with SysTick on the processor clock; under
 // `qemu-system-arm -icount shift=0` the virtual clock advances 1 ns per instruction, so ticks
@@ -20,6 +20,7 @@ std::uint32_t takens_fw_flash_bytes();
 namespace {
 
 using takens::fw::AdaptiveCore;
+using takens::fw::GatedCore;
 using takens::fw::PaperCore;
 
 // SysTick (ARMv7-M system timer): 24-bit down counter on the processor clock.
@@ -39,13 +40,21 @@ std::uint32_t ticks_between(std::uint32_t earlier, std::uint32_t later) {
 
 // The anticipator lives in .bss (placement new): a static object would be constant-initialised
 // into .data and cost its 41 KiB twice, in RAM and as initial values in flash. One run at a
-// time, so both methods share the storage.
-constexpr std::size_t kStorage = sizeof(PaperCore) > sizeof(AdaptiveCore) ? sizeof(PaperCore)
-                                                                          : sizeof(AdaptiveCore);
-constexpr std::size_t kStorageAlign = alignof(PaperCore) > alignof(AdaptiveCore)
-                                          ? alignof(PaperCore)
-                                          : alignof(AdaptiveCore);
-alignas(kStorageAlign) unsigned char core_storage[kStorage];
+// time, so the methods share the storage.
+template <typename... Cores>
+constexpr std::size_t largest_size = [] {
+  std::size_t n = 0;
+  ((n = sizeof(Cores) > n ? sizeof(Cores) : n), ...);
+  return n;
+}();
+template <typename... Cores>
+constexpr std::size_t largest_align = [] {
+  std::size_t n = 0;
+  ((n = alignof(Cores) > n ? alignof(Cores) : n), ...);
+  return n;
+}();
+constexpr std::size_t kStorage = largest_size<PaperCore, AdaptiveCore, GatedCore>;
+alignas(largest_align<PaperCore, AdaptiveCore, GatedCore>) unsigned char core_storage[kStorage];
 
 // Output line buffer: 300 values of 9 characters plus the prefix.
 char line[64 + takens::fw::kOutputs * 9];
@@ -172,7 +181,9 @@ extern "C" int takens_fw_main() {
   const std::uint32_t calib = calibration_ticks(kCalibLoops);
   Line().str("calib").kv("ticks", calib).kv("insns", 2ull * kCalibLoops).emit();
   for (const RunSpec& spec : kRuns) {
-    const bool ok = spec.method == Method::kPaper ? run<PaperCore>(spec) : run<AdaptiveCore>(spec);
+    const bool ok = spec.method == Method::kPaper      ? run<PaperCore>(spec)
+                    : spec.method == Method::kAdaptive ? run<AdaptiveCore>(spec)
+                                                       : run<GatedCore>(spec);
     if (!ok) return 1;
   }
   Line()

@@ -12,7 +12,7 @@
 //             instructions_per_frame=N max_instructions_per_frame=N ram_bytes=N flash_bytes=N
 //             max_rel_diff=X
 // (ram_bytes: the image's RAM with this method's core in the shared storage, i.e. what an image
-// holding this method alone reserves; flash_bytes: the whole image, both methods), then the
+// holding this method alone reserves; flash_bytes: the whole image, every method), then the
 // details; exits 0 when all holds.
 #include "walk_run.hpp"
 
@@ -23,6 +23,8 @@
 #include <cstdlib>
 #include <string>
 #include <vector>
+
+#include <zlib.h>
 
 namespace {
 
@@ -148,8 +150,8 @@ bool check_run(const Run& fw, const takens::fw::RunSpec& spec, double insns_per_
       "firmware: method=%s default=%d config=M5F5 scalar=float accum=%s refit=%d "
       "instructions_per_frame=%.0f max_instructions_per_frame=%.0f ram_bytes=%.0f "
       "flash_bytes=%.0f max_rel_diff=%.3g\n",
-      name, spec.method == Method::kAdaptive ? 1 : 0, accum_name(spec.method), fw.refit, avg, max,
-      ram, mem.flash, worst_rel);
+      name, is_default(spec.method) ? 1 : 0, accum_name(spec.method), fw.refit, avg, max, ram,
+      mem.flash, worst_rel);
   std::printf(
       "  %zu forecasts x %d values, %ld differ from the host's; max absolute difference "
       "%.3g m/s^2 (tolerance %.1g relative)\n  host %s\n  fw   %s\n",
@@ -169,6 +171,34 @@ bool check_run(const Run& fw, const takens::fw::RunSpec& spec, double insns_per_
     ok = false;
   }
   return ok;
+}
+
+// The prior file the table was generated from (make_prior_table.cmake checked its sizes): its
+// CRC-32, as `takens` checks it when it reads a prior, so a corrupt file cannot pass as a table.
+bool prior_file_intact(const char* path) {
+  std::FILE* f = std::fopen(path, "rb");
+  if (f == nullptr) {
+    std::printf("FAIL: cannot open the prior %s\n", path);
+    return false;
+  }
+  std::vector<unsigned char> bytes(static_cast<std::size_t>(takens::fw::kPriorFileBytes) + 1);
+  const std::size_t n = std::fread(bytes.data(), 1, bytes.size(), f);
+  std::fclose(f);
+  if (n != static_cast<std::size_t>(takens::fw::kPriorFileBytes)) {
+    std::printf("FAIL: the prior %s has %zu bytes, the table was made from %ld\n", path, n,
+                takens::fw::kPriorFileBytes);
+    return false;
+  }
+  const unsigned char* tail = bytes.data() + n - 4;
+  const std::uint32_t stored =
+      tail[0] | tail[1] << 8 | tail[2] << 16 | static_cast<std::uint32_t>(tail[3]) << 24;
+  const auto crc = static_cast<std::uint32_t>(crc32(0, bytes.data(), static_cast<uInt>(n - 4)));
+  if (crc != stored) {
+    std::printf("FAIL: the prior %s is corrupt (CRC-32 %08x, the file says %08x)\n", path, crc,
+                stored);
+    return false;
+  }
+  return true;
 }
 
 }  // namespace
@@ -218,7 +248,7 @@ int main(int argc, char** argv) {
     }
   }
   std::fclose(in);
-  bool ok = true;
+  bool ok = prior_file_intact(TAKENS_FW_PRIOR_FILE);
   const std::string want_accum = std::string("adaptive_accum=") + TAKENS_FW_ADAPTIVE_ACCUM_NAME;
   if (!ended || header.find(want_accum) == std::string::npos ||
       static_cast<int>(field(header, "frames")) != kWalkFrames) {
@@ -244,8 +274,9 @@ int main(int argc, char** argv) {
       ok = false;
       continue;
     }
-    ok = (spec.method == Method::kPaper ? check_run<PaperCore>(run, spec, per_tick, memory)
-                                       : check_run<AdaptiveCore>(run, spec, per_tick, memory)) &&
+    ok = (spec.method == Method::kPaper      ? check_run<PaperCore>(run, spec, per_tick, memory)
+          : spec.method == Method::kAdaptive ? check_run<AdaptiveCore>(run, spec, per_tick, memory)
+                                             : check_run<GatedCore>(run, spec, per_tick, memory)) &&
          ok;
   }
   std::printf("%s\n%s\n", mem.c_str(), ok ? "PASS" : "FAIL");
