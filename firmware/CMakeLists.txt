@@ -127,3 +127,23 @@ add_test(NAME firmware.no_heap
   COMMAND ${CMAKE_COMMAND} -DNM=${TAKENS_ARM_NM} -DELF=${fw_dir}/fw.elf
           -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/check_symbols.cmake)
 set_tests_properties(firmware.no_heap PROPERTIES LABELS firmware)
+
+# The prior's table generator refuses what does not fit (its messages name the mismatch): a log
+# of other sites, a log at another rate, a file that is not a prior.
+set(fw_misfit_dir ${CMAKE_CURRENT_BINARY_DIR}/prior-misfit)
+file(WRITE ${fw_misfit_dir}/other-sites.csv "# format: takens-accel-log 1\n# sites: Root\n# rate_hz: 100\n")
+file(WRITE ${fw_misfit_dir}/other-rate.csv
+     "# format: takens-accel-log 1\n# sites: RightHand,LeftHand,RightFoot,LeftFoot,Root\n# rate_hz: 50\n")
+foreach(misfit "other-sites;${TAKENS_FW_PRIOR};${fw_misfit_dir}/other-sites.csv;trained for sites"
+               "other-rate;${TAKENS_FW_PRIOR};${fw_misfit_dir}/other-rate.csv;trained at [0-9.]+ Hz\\; the log .* is at 50 Hz"
+               "not-a-prior;${TAKENS_FW_LOG};${TAKENS_FW_LOG};not a prior file")
+  list(GET misfit 0 name)
+  list(GET misfit 1 in)
+  list(GET misfit 2 log)
+  list(GET misfit 3 message)
+  add_test(NAME firmware.prior_table_refuses_${name}
+    COMMAND ${CMAKE_COMMAND} -DIN=${in} -DLOG=${log} -DOUT=${fw_misfit_dir}/${name}.hpp
+            -P ${CMAKE_CURRENT_SOURCE_DIR}/cmake/make_prior_table.cmake)
+  set_tests_properties(firmware.prior_table_refuses_${name} PROPERTIES LABELS firmware
+    PASS_REGULAR_EXPRESSION "${message}")
+endforeach()
