@@ -23,7 +23,29 @@ bool cholesky_in_place(T* a, int p, int stride, T floor) {
     if (!(djj > floor)) return false;
     const T ljj = std::sqrt(djj);
     at(j, j) = ljj;
-    for (int i = j + 1; i < p; ++i) {
+    // Four rows at a time: four independent sums (each in the order of the one-row loop, so
+    // the factor is the same to the bit) that share the loads of row j.
+    const T* lj = &at(j, 0);
+    int i = j + 1;
+    for (; i + 3 < p; i += 4) {
+      T* a0 = &at(i, 0);
+      T* a1 = &at(i + 1, 0);
+      T* a2 = &at(i + 2, 0);
+      T* a3 = &at(i + 3, 0);
+      T v0 = a0[j], v1 = a1[j], v2 = a2[j], v3 = a3[j];
+      for (int k = 0; k < j; ++k) {
+        const T l = lj[k];
+        v0 -= a0[k] * l;
+        v1 -= a1[k] * l;
+        v2 -= a2[k] * l;
+        v3 -= a3[k] * l;
+      }
+      a0[j] = v0 / ljj;
+      a1[j] = v1 / ljj;
+      a2[j] = v2 / ljj;
+      a3[j] = v3 / ljj;
+    }
+    for (; i < p; ++i) {
       T v = at(i, j);
       for (int k = 0; k < j; ++k) v -= at(i, k) * at(j, k);
       at(i, j) = v / ljj;

@@ -130,15 +130,25 @@ class AdaptiveAnticipator {
       for (int t = 0; t < cfg_.target_count; ++t) {
         const int ch = cfg_.targets[idx(t)];
         Scalar* v = sorted(t);
-        int n = count;
-        if (full) {  // the leaving value out
-          Scalar* at = std::lower_bound(v, v + n, dst[ch]);
-          std::copy(at + 1, v + n, at);
-          --n;
+        const Scalar in = frame[ch];
+        if (!full) {
+          Scalar* at = std::upper_bound(v, v + count, in);
+          std::copy_backward(at, v + count, v + count + 1);
+          *at = in;
+          continue;
         }
-        Scalar* at = std::upper_bound(v, v + n, frame[ch]);
-        std::copy_backward(at, v + n, v + n + 1);
-        *at = frame[ch];
+        // The leaving value (the first equal to it) out and the new one in after its equals,
+        // in one move of the values between the two places: the same order as taking one out
+        // and putting the other in.
+        const int out = static_cast<int>(std::lower_bound(v, v + count, dst[ch]) - v);
+        int in_at = static_cast<int>(std::upper_bound(v, v + count, in) - v);
+        if (out < in_at) {
+          --in_at;  // the place among the values left once the leaving one is out
+          std::copy(v + out + 1, v + in_at + 1, v + out);
+        } else {
+          std::copy_backward(v + in_at, v + out, v + out + 1);
+        }
+        v[in_at] = in;
       }
     }
     for (int i = 0; i < cfg_.channels; ++i) dst[i] = frame[i];

@@ -61,13 +61,17 @@ class ArClamp {
     a[0] = 1;
     for (int j = 1; j <= p; ++j) a[idx(j)] = -coef[p - j];
     detail::Array<Accum, MaxP + 1> w = a;
-    detail::Array<Accum, MaxP + 1> nxt{};
     for (int i = p; i >= 1; --i) {
       const Accum r = w[idx(i)];
       if (!(std::abs(r) < Accum(1))) return false;
-      const Accum den = Accum(1) - r * r;
-      for (int j = 1; j < i; ++j) nxt[idx(j)] = (w[idx(j)] - r * w[idx(i - j)]) / den;
-      for (int j = 1; j < i; ++j) w[idx(j)] = nxt[idx(j)];
+      // One division per stage, not one per coefficient (the test only compares |r| with 1);
+      // w_j and w_{i-j} are updated from each other, so in place by pairs.
+      const Accum inv = Accum(1) / (Accum(1) - r * r);
+      for (int j = 1, l = i - 1; j <= l; ++j, --l) {
+        const Accum wj = w[idx(j)], wl = w[idx(l)];
+        w[idx(j)] = (wj - r * wl) * inv;
+        if (j != l) w[idx(l)] = (wl - r * wj) * inv;
+      }
     }
     return true;
   }
@@ -195,6 +199,39 @@ class ArClamp {
     }
   }
 
+  // The same correction for a forecast of positions: out[j * mt + t] += scale Re(mode_t
+  // sum_{l <= j} (lambda'^(l+1) - lambda^(l+1))), i.e. the velocity correction above summed up
+  // from the newest frame and scaled (the bag's average).
+  template <typename Scalar, typename Recent>
+  void correct_integrated(const Accum* coef, int p, int h, int mt, const Recent& recent,
+                          Accum scale, Scalar* out) const {
+    for (int u = 0; u < unstable_count_; ++u) {
+      detail::Array<Complex, MaxP> q;
+      const Complex lam = unstable_lambda_[idx(u)];
+      const Complex amp = unstable_amp_[idx(u)];
+      Complex prev(0);
+      for (int i = 0; i < p; ++i) {
+        const Complex qi = eigen_step(coef, p, lam, i, prev);
+        q[idx(i)] = qi * amp;
+        prev = qi;
+      }
+      const Complex lam_c = lam / takens::abs(lam);
+      for (int t = 0; t < mt; ++t) {
+        Complex mode(0);
+        for (int i = 0; i < p; ++i) mode += q[idx(i)] * static_cast<Accum>(recent(i, t));
+        mode = mode * Complex(scale);
+        Complex pw(1), pwc(1), sum(0);
+        for (int j = 0; j < h; ++j) {
+          pw *= lam;
+          pwc *= lam_c;
+          sum += pwc - pw;
+          const Accum delta = (mode * sum).real();
+          out[j * mt + t] = static_cast<Scalar>(static_cast<Accum>(out[j * mt + t]) + delta);
+        }
+      }
+    }
+  }
+
  private:
   static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
   // Entry i of the right eigenvector q of root lam (q_p = 1): q_1 = k_1 / lambda,
@@ -261,6 +298,26 @@ class ArModel {
   // each target in rows 0..p-1 (row stride Lanes, oldest first, lanes past mt zero); rows
   // p..p+h-1 receive the forecast, and out[j * mt + t] (steps j < h) too, the clamped modes'
   // corrections added.
+  // The forecast as a linear map of the newest p values: row r_h with x_{n+h} = r_h . z
+  // (z oldest first) is e^T K^h for the companion K of k, so r_1 = k and r_{h+1} = r_h K:
+  // (r K)_0 = r_{p-1} k_0, (r K)_i = r_{i-1} + r_{p-1} k_i. p MACs per step, in Accum, where the
+  // recurrence costs p per step and target. start_row() sets r_1, next_row() r_{h+1} from r_h.
+  void start_row(Accum* r) const {
+    for (int i = 0; i < p_; ++i) r[i] = coef_[idx(i)];
+  }
+  void next_row(Accum* r) const {
+    const int p = p_;
+    const Accum last = r[p - 1];
+    for (int i = p - 1; i >= 1; --i) r[i] = r[i - 1] + last * coef_[idx(i)];
+    r[0] = last * coef_[idx(0)];
+  }
+  // The clamped modes' corrections of a forecast of positions built from the rows above
+  // (ArClamp::correct_integrated()); recent(i, t): the newest p values, oldest first.
+  template <typename Recent>
+  void correct_integrated(int h, int mt, const Recent& recent, Accum scale, Scalar* out) const {
+    clamp_.correct_integrated(coef_.data(), p_, h, mt, recent, scale, out);
+  }
+
   template <int Lanes>
   void forecast(int h, int mt, Scalar* z, Scalar* out) const {
     const int p = p_;

@@ -68,6 +68,8 @@ class RobustAnticipator {
                 "MaxColumns (the largest model's columns) needs >= 3 and <= MaxContext");
   static constexpr int kMaxP = MaxColumns - 1;
   static constexpr int kMaxModels = 3;
+  static constexpr int kNarrowLanes = 16;  // up to M5F5's 15 targets, and a wearable's
+  static constexpr int kLaneBlock = 8;
 
  public:
   using scalar_type = Scalar;
@@ -249,25 +251,44 @@ class RobustAnticipator {
       ++stats_.fallback_forecasts;
       return Status::kFallbackHold;
     }
+    // The bag's average velocity at step j is linear in the newest P differences (P: those the
+    // largest model reads), and so is its sum from the newest frame: out_j = last + W_j z with
+    // W_j = (1 / count) sum_{l <= j} sum_m r^m_{l+1} (model m's impulse rows, ArModel::
+    // next_row(), on its newest p_m of the P). One h x P x targets product in Scalar instead of
+    // each model's recurrence (h x sum_m p_m x targets), and the rows cost h sum_m p_m in Accum.
     const int mt = mt_;
-    for (int j = 0; j < h * mt; ++j) vel_[idx(j)] = Scalar(0);
+    const int P = cmax_ - 1;
     int count = 0;
-    for (int m = 0; m < models_; ++m) {
-      if (kind_[idx(m)] == Kind::none) continue;
-      ++count;
-      if (kind_[idx(m)] == Kind::still) continue;  // zero velocity
-      const int p = columns_[idx(m)] - 1;
-      rings_.load_recent(p, mt, cfg_.targets, z_.data(), MaxTargets);
-      ar_[idx(m)].template forecast<MaxTargets>(h, mt, z_.data(), step_.data());
-      for (int j = 0; j < h * mt; ++j) vel_[idx(j)] += step_[idx(j)];
-    }
-    const Scalar inv = Scalar(1) / static_cast<Scalar>(count);
-    for (int t = 0; t < mt; ++t) {
-      Scalar x = last_[idx(cfg_.targets[idx(t)])];
-      for (int j = 0; j < h; ++j) {
-        x += vel_[idx(j * mt + t)] * inv;
-        out[j * mt + t] = x;
+    for (int m = 0; m < models_; ++m) count += kind_[idx(m)] != Kind::none ? 1 : 0;
+    rings_.load_recent(P, mt, cfg_.targets, z_.data(), MaxTargets);
+    const Accum inv = Accum(1) / static_cast<Accum>(count);
+    detail::Array<detail::Array<Accum, kMaxP>, kMaxModels> rows;
+    detail::Array<Accum, kMaxP> sum{};
+    detail::Array<Scalar, kMaxP> w;
+    detail::Array<Scalar, MaxTargets> base;
+    for (int t = 0; t < mt; ++t) base[idx(t)] = last_[idx(cfg_.targets[idx(t)])];
+    for (int j = 0; j < h; ++j) {
+      for (int m = 0; m < models_; ++m) {
+        if (kind_[idx(m)] != Kind::fitted) continue;  // a still model adds nothing
+        const Model& md = ar_[idx(m)];
+        Accum* r = rows[idx(m)].data();
+        if (j == 0)
+          md.start_row(r);
+        else
+          md.next_row(r);
+        const int p = columns_[idx(m)] - 1;
+        Accum* s = &sum[idx(P - p)];
+        for (int i = 0; i < p; ++i) s[i] += r[i];
       }
+      for (int q = 0; q < P; ++q) w[idx(q)] = static_cast<Scalar>(sum[idx(q)] * inv);
+      position_step(j, w.data(), P, base.data(), out);
+    }
+    for (int m = 0; m < models_; ++m) {
+      if (kind_[idx(m)] != Kind::fitted || ar_[idx(m)].unstable_count() == 0) continue;
+      const int off = P - (columns_[idx(m)] - 1);
+      const Scalar* z = z_.data();
+      ar_[idx(m)].correct_integrated(
+          h, mt, [z, off](int i, int t) { return z[idx((off + i) * MaxTargets + t)]; }, inv, out);
     }
     if (!plausible(h, out)) {
       hold(h, out);
@@ -312,8 +333,6 @@ class RobustAnticipator {
   // --- the window ------------------------------------------------------------------------
   // The difference j back (0: the newest; j < cmax).
   const Scalar* diff_back(int j) const { return rings_.vector_back(j); }
-  // G(s, t), s <= t, of model m's delay vectors 0..c-1 (vector c-1 ends at the newest one).
-  Accum gram(int m, int s, int t) const { return rings_.gram(m, s, t); }
   // The factor of the model being fitted, p x p, row stride p (compact whatever the capacity).
   Accum& L(int i, int j, int p) { return chol_[idx(i * p + j)]; }
 
@@ -325,17 +344,23 @@ class RobustAnticipator {
     const int c = columns_[idx(m)];
     const int p = c - 1;
     // Lower triangle of the forward-backward normal matrix and its right-hand side:
-    // N(t, s) = G(s, t) + G(p - t, p - s), r(i) = G(i, p) + G(0, p - i).
+    // N(t, s) = G(s, t) + G(p - t, p - s), r(i) = G(i, p) + G(0, p - i). With row[t] the Gram
+    // row of vector t (G(s, t) = row[t][t - s]) the ring is located once per vector, not per
+    // entry: N(t, s) = row[t][t - s] + row[p - s][t - s].
+    detail::Array<const Accum*, kMaxP + 1> row;
+    const auto& rings = rings_;
+    for (int t = 0; t <= p; ++t) row[idx(t)] = rings.gram_back(m, p - t);
     Accum trace = 0;
     for (int t = 0; t < p; ++t) {
-      for (int s = 0; s <= t; ++s) {
-        Accum v = gram(m, s, t);
-        if (cfg_.forward_backward) v += gram(m, p - t, p - s);
-        L(t, s, p) = v;
-      }
-      trace += L(t, t, p);
-      Accum r = gram(m, t, p);
-      if (cfg_.forward_backward) r += gram(m, 0, p - t);
+      const Accum* rt = row[idx(t)];
+      Accum* lt = &L(t, 0, p);
+      if (cfg_.forward_backward)
+        for (int s = 0; s <= t; ++s) lt[s] = rt[t - s] + row[idx(p - s)][t - s];
+      else
+        for (int s = 0; s <= t; ++s) lt[s] = rt[t - s];
+      trace += lt[t];
+      Accum r = row[idx(p)][p - t];
+      if (cfg_.forward_backward) r += row[idx(p - t)][p - t];
       md.rhs()[t] = r;
     }
     if (!(trace > Accum(0))) {  // no motion in the window: zero velocity
@@ -361,6 +386,36 @@ class RobustAnticipator {
   }
 
   // --- forecasts --------------------------------------------------------------------------
+  // out[j * mt + t] = base[t] + sum_q w[q] z_(q, t), q < P: all MaxTargets lanes at once when
+  // narrow (a compile-time trip count the compiler unrolls; lanes past mt are zero), else in
+  // blocks of kLaneBlock lanes.
+  void position_step(int j, const Scalar* w, int P, const Scalar* base, Scalar* out) const {
+    const int mt = mt_;
+    if constexpr (MaxTargets <= kNarrowLanes) {
+      detail::Array<Scalar, MaxTargets> acc{};
+      for (int q = 0; q < P; ++q) {
+        const Scalar c = w[q];
+        const Scalar* src = &z_[idx(q * MaxTargets)];
+        for (std::size_t t = 0; t < static_cast<std::size_t>(MaxTargets); ++t) acc[t] += c * src[t];
+      }
+      for (int t = 0; t < mt; ++t) out[j * mt + t] = base[t] + acc[idx(t)];
+    } else {
+      for (int t0 = 0; t0 < mt; t0 += kLaneBlock) {
+        detail::Array<Scalar, kLaneBlock> acc{};
+        const int width = mt - t0 < kLaneBlock ? mt - t0 : kLaneBlock;
+        for (int q = 0; q < P; ++q) {
+          const Scalar c = w[q];
+          const Scalar* src = &z_[idx(q * MaxTargets + t0)];
+          if (t0 + kLaneBlock <= MaxTargets)
+            for (std::size_t t = 0; t < static_cast<std::size_t>(kLaneBlock); ++t)
+              acc[t] += c * src[t];
+          else
+            for (int t = 0; t < width; ++t) acc[idx(t)] += c * src[t];
+        }
+        for (int t = 0; t < width; ++t) out[j * mt + t0 + t] = base[t0 + t] + acc[idx(t)];
+      }
+    }
+  }
   void hold(int h, Scalar* out) const { detail::hold(last_.data(), cfg_.targets, mt_, h, out); }
 
   // Finite, and (runaway_factor > 0) within runaway_factor times the target's recent path.
@@ -394,9 +449,8 @@ class RobustAnticipator {
   detail::DelayGram<Scalar, Accum, MaxChannels, MaxContext, MaxColumns, kMaxModels> rings_;
   std::array<Kind, kMaxModels> kind_{};
   std::array<Model, kMaxModels> ar_{};  // k, its clamp and recurrence (ar_model.hpp)
-  std::array<Accum, static_cast<std::size_t>(kMaxP) * kMaxP> chol_{};  // one model's factor
-  std::array<Scalar, static_cast<std::size_t>(kMaxP + MaxHorizon) * MaxTargets> z_{};
-  std::array<Scalar, static_cast<std::size_t>(MaxHorizon) * MaxTargets> step_{}, vel_{};
+  std::array<Accum, static_cast<std::size_t>(kMaxP) * kMaxP> chol_{};     // one model's factor
+  std::array<Scalar, static_cast<std::size_t>(kMaxP) * MaxTargets> z_{};  // newest differences
 };
 
 }  // namespace takens
