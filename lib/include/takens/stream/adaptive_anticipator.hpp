@@ -11,16 +11,17 @@
 // model. Equal to forecast_adaptive_dmdd() on the same window to rounding (tests/core).
 //
 // How. Besides the robust core it keeps a ring of the newest `context` frames, each target
-// channel's values over them in sorted order (the frame that leaves is taken out and the new
-// one put in by a binary search and one move), and per frame the two norms |x_t - x_{t-1}| and
-// |x_t - x_{t-J}| (computed once, when the frame arrives); a forecast reads each range off its
-// sorted values and sums the L newest norms afresh (nothing accumulates by add/subtract, so
-// nothing drifts).
+// channel's frames in the order of its values (ring slots, one byte each up to 256 frames: the
+// values stay in the ring; the frame that leaves is taken out and the new one put in by two
+// binary searches and one move of the slots between), and per frame the two norms
+// |x_t - x_{t-1}| and |x_t - x_{t-J}| (computed once, when the frame arrives); a forecast reads
+// each range off its ordered slots and sums the L newest norms afresh in Accum (nothing
+// accumulates by add/subtract, so nothing drifts).
 //
 // What it costs. On top of the robust core: per frame 2 m subtractions and squares into Accum
-// and, per target, a binary search and a move of up to `context` values; per forecast 2 L adds
-// and h x targets clips and multiply-adds. Memory: the robust core plus context x (channels +
-// targets) Scalars and 2 context Accums (sizeof; docs/library.md).
+// and, per target, two binary searches and a move of up to `context` slots; per forecast 2 L
+// adds and h x targets clips and multiply-adds. Memory: the robust core plus context x channels
+// Scalars, context x targets slots and 2 context Accums (sizeof; docs/speed.md).
 // Nothing is allocated after construction, no exceptions, no RTTI, no iostream.
 #pragma once
 
@@ -36,6 +37,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <span>
+#include <type_traits>
 
 namespace takens {
 
@@ -127,28 +129,34 @@ class AdaptiveAnticipator {
     if (cfg_.range_clip) {
       const bool full = held_ >= static_cast<std::uint64_t>(cfg_.context);
       const int count = full ? cfg_.context : static_cast<int>(held_);
+      // The new frame takes the slot the oldest leaves (head_); its values are still there
+      // for the searches below.
+      const auto slot = static_cast<Slot>(head_);
       for (int t = 0; t < cfg_.target_count; ++t) {
         const int ch = cfg_.targets[idx(t)];
-        Scalar* v = sorted(t);
+        Slot* v = sorted(t);
         const Scalar in = frame[ch];
+        const auto below = [this, ch](Slot a, Scalar x) { return value(a, ch) < x; };
+        const auto above = [this, ch](Scalar x, Slot a) { return x < value(a, ch); };
         if (!full) {
-          Scalar* at = std::upper_bound(v, v + count, in);
+          Slot* at = std::upper_bound(v, v + count, in, above);
           std::copy_backward(at, v + count, v + count + 1);
-          *at = in;
+          *at = slot;
           continue;
         }
-        // The leaving value (the first equal to it) out and the new one in after its equals,
-        // in one move of the values between the two places: the same order as taking one out
-        // and putting the other in.
-        const int out = static_cast<int>(std::lower_bound(v, v + count, dst[ch]) - v);
-        int in_at = static_cast<int>(std::upper_bound(v, v + count, in) - v);
+        // The leaving frame's entry out and the new one in after its equals, in one move of
+        // the entries between the two places: the order of the values is that of taking one
+        // out and putting the other in.
+        int out = static_cast<int>(std::lower_bound(v, v + count, dst[ch], below) - v);
+        while (v[out] != slot) ++out;  // among the entries of equal value
+        int in_at = static_cast<int>(std::upper_bound(v, v + count, in, above) - v);
         if (out < in_at) {
-          --in_at;  // the place among the values left once the leaving one is out
+          --in_at;  // the place among the entries left once the leaving one is out
           std::copy(v + out + 1, v + in_at + 1, v + out);
         } else {
           std::copy_backward(v + in_at, v + out, v + out + 1);
         }
-        v[in_at] = in;
+        v[in_at] = slot;
       }
     }
     for (int i = 0; i < cfg_.channels; ++i) dst[i] = frame[i];
@@ -174,8 +182,13 @@ class AdaptiveAnticipator {
     if (cfg_.range_clip) {
       for (int t = 0; t < mt; ++t) {
         const int ch = cfg_.targets[idx(t)];
-        Scalar lo, hi;
-        sorted_range(sorted(t), cfg_.context, frame_back(0)[ch], lo, hi);
+        // sorted_range() (adaptive_rules.hpp) on the entries' values.
+        const Slot* order = sorted(t);
+        const int k = range_keep(cfg_.context);
+        const Scalar last = frame_back(0)[ch];
+        Scalar lo = value(order[k], ch), hi = value(order[cfg_.context - 1 - k], ch);
+        lo = lo < last ? lo : last;
+        hi = hi > last ? hi : last;
         for (int j = 0; j < h; ++j) {
           Scalar& v = out[j * mt + t];
           const Scalar c = v < lo ? lo : (v > hi ? hi : v);
@@ -203,8 +216,14 @@ class AdaptiveAnticipator {
 
  private:
   static constexpr std::size_t idx(int i) { return static_cast<std::size_t>(i); }
-  // Target t's values over the frames held (at most `context`), ascending.
-  Scalar* sorted(int t) { return &sorted_[idx(t) * MaxContext]; }
+  // A ring slot of frames_; one byte while the context fits in 256 frames.
+  using Slot = std::conditional_t<(MaxContext <= 256), std::uint8_t, std::uint16_t>;
+  static_assert(MaxContext <= 65536, "a Slot indexes the context");
+  // Target t's frames held (at most `context`) as ring slots, in ascending order of the
+  // target's value: the order statistics without a second copy of the values.
+  Slot* sorted(int t) { return &sorted_[idx(t) * MaxContext]; }
+  const Slot* sorted(int t) const { return &sorted_[idx(t) * MaxContext]; }
+  Scalar value(Slot slot, int ch) const { return frames_[idx(slot) * MaxChannels + idx(ch)]; }
   Scalar* frame_back(int k) {
     const int slot = head_ - k < 0 ? head_ - k + cfg_.context : head_ - k;
     return &frames_[idx(slot) * MaxChannels];
@@ -225,17 +244,19 @@ class AdaptiveAnticipator {
     return std::sqrt(s);
   }
   // phi over the newest L frames; 1 until L + J frames are held (the core is not ready then).
+  // In Accum, as the norms: a float core (the M4F's) does no double arithmetic, which its FPU
+  // lacks.
   double phi() const {
     if (held_ < static_cast<std::uint64_t>(span_.frames + span_.lag)) return 1.0;
-    double s1 = 0, sj = 0;
+    Accum s1 = 0, sj = 0;
     for (int k = 0; k < span_.frames; ++k) {
       const int slot = head_ - k < 0 ? head_ - k + cfg_.context : head_ - k;
-      s1 += static_cast<double>(norm1_[idx(slot)]);
-      sj += static_cast<double>(normj_[idx(slot)]);
+      s1 += norm1_[idx(slot)];
+      sj += normj_[idx(slot)];
     }
     if (!(sj > 0)) return 0.0;
-    const double w = 1.0 - s1 / sj;
-    return w < 0 ? 0.0 : (w > 1 ? 1.0 : w);
+    const Accum w = Accum(1) - s1 / sj;
+    return w < 0 ? 0.0 : (w > 1 ? 1.0 : static_cast<double>(w));
   }
 
   Robust robust_{};
@@ -247,7 +268,7 @@ class AdaptiveAnticipator {
   mutable Stats stats_{};   // the robust core's counters are copied in by stats()
   std::array<Scalar, static_cast<std::size_t>(MaxContext) * MaxChannels> frames_{};
   detail::Array<Accum, MaxContext> norm1_{}, normj_{};
-  std::array<Scalar, static_cast<std::size_t>(MaxContext) * MaxTargets> sorted_{};
+  std::array<Slot, static_cast<std::size_t>(MaxContext) * MaxTargets> sorted_{};
 };
 
 }  // namespace takens

@@ -282,6 +282,18 @@ class ArModel {
   Fit solve_factored(const Accum* factor, int p, int stride, bool clamp_unstable,
                      std::uint64_t& sweeps) {
     cholesky_solve(factor, p, stride, coef_.data());
+    return finish(p, clamp_unstable, sweeps);
+  }
+  // The same with `normal` packed (row i at i (i + 1) / 2, small_cholesky.hpp): half the
+  // memory, the same sums, divisions by the pivots made multiplications by their reciprocals.
+  Fit solve_packed(Accum* normal, int p, Accum floor, bool clamp_unstable, std::uint64_t& sweeps) {
+    if (!cholesky_packed_in_place(normal, p, floor)) return Fit::kFactorFailed;
+    cholesky_packed_solve(normal, p, coef_.data());
+    return finish(p, clamp_unstable, sweeps);
+  }
+
+ private:
+  Fit finish(int p, bool clamp_unstable, std::uint64_t& sweeps) {
     for (int i = 0; i < p; ++i) {
       if (!std::isfinite(coef_[idx(i)])) return Fit::kNotFinite;
       coef_s_[idx(i)] = static_cast<Scalar>(coef_[idx(i)]);
@@ -294,22 +306,28 @@ class ArModel {
     return Fit::kOk;
   }
 
-  // The recurrence on mt <= Lanes target channels, in Scalar: z holds the newest p values of
-  // each target in rows 0..p-1 (row stride Lanes, oldest first, lanes past mt zero); rows
-  // p..p+h-1 receive the forecast, and out[j * mt + t] (steps j < h) too, the clamped modes'
-  // corrections added.
+ public:
   // The forecast as a linear map of the newest p values: row r_h with x_{n+h} = r_h . z
   // (z oldest first) is e^T K^h for the companion K of k, so r_1 = k and r_{h+1} = r_h K:
   // (r K)_0 = r_{p-1} k_0, (r K)_i = r_{i-1} + r_{p-1} k_i. p MACs per step, in Accum, where the
-  // recurrence costs p per step and target. start_row() sets r_1, next_row() r_{h+1} from r_h.
-  void start_row(Accum* r) const {
-    for (int i = 0; i < p_; ++i) r[i] = coef_[idx(i)];
+  // recurrence costs p per step and target. start_row() sets r_1 (times `scale`), next_row()
+  // r_{h+1} from r_h.
+  // Both also add the row into sum[0..p).
+  void start_row(Accum* r, Accum scale, Accum* sum) const {
+    for (int i = 0; i < p_; ++i) {
+      r[i] = coef_[idx(i)] * scale;
+      sum[i] += r[i];
+    }
   }
-  void next_row(Accum* r) const {
+  void next_row(Accum* r, Accum* sum) const {
     const int p = p_;
     const Accum last = r[p - 1];
-    for (int i = p - 1; i >= 1; --i) r[i] = r[i - 1] + last * coef_[idx(i)];
+    for (int i = p - 1; i >= 1; --i) {
+      r[i] = r[i - 1] + last * coef_[idx(i)];
+      sum[i] += r[i];
+    }
     r[0] = last * coef_[idx(0)];
+    sum[0] += r[0];
   }
   // The clamped modes' corrections of a forecast of positions built from the rows above
   // (ArClamp::correct_integrated()); recent(i, t): the newest p values, oldest first.
@@ -318,6 +336,10 @@ class ArModel {
     clamp_.correct_integrated(coef_.data(), p_, h, mt, recent, scale, out);
   }
 
+  // The recurrence on mt <= Lanes target channels, in Scalar: z holds the newest p values of
+  // each target in rows 0..p-1 (row stride Lanes, oldest first, lanes past mt zero); rows
+  // p..p+h-1 receive the forecast, and out[j * mt + t] (steps j < h) too, the clamped modes'
+  // corrections added.
   template <int Lanes>
   void forecast(int h, int mt, Scalar* z, Scalar* out) const {
     const int p = p_;

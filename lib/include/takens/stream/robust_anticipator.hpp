@@ -24,17 +24,21 @@
 //    predicts the oldest vector from the p after it, time reversed) plus ridge * trace / p on
 //    its diagonal, its Cholesky and two triangular solves; the Schur-Cohn test, and only when
 //    it fails the roots and the clamp (ar_model.hpp).
-//  - forecast: per model the AR recurrence on the target channels' differences (plus the
-//    clamped modes' corrections), averaged, summed up from the newest frame.
+//  - forecast: the bag's averaged velocity, summed up from the newest frame, is linear in the
+//    newest max p_j differences: per step one row of coefficients (the models' impulse rows,
+//    ArModel::next_row(), averaged and summed) times those differences, plus the clamped
+//    modes' corrections.
 // A window without motion (trace 0) gives a zero-velocity model: the forecast holds. A model
 // whose solve fails is left out (counted); with none left the forecast holds.
 //
 // What it costs. Per frame: max c_j m MACs for the band, ~ sum_j c_j (d_j - d_{j+1}) adds for
 // the Grams, in Accum (delay_gram.hpp); per refit sum_j (p_j^3 / 6 + 2 p_j^2) MACs (ar_model.hpp);
-// per forecast of h steps F h sum_j p_j MACs in Scalar. Memory (sizeof): MaxColumns MaxChannels
-// Scalars of differences, MaxContext MaxColumns + 3 MaxColumns^2 Accums of band and Grams,
-// (MaxColumns - 1)^2 Accums for one model's factor, three AR models (ar_model.hpp) and
-// (MaxColumns - 1 + 3 MaxHorizon) MaxTargets Scalars for the recurrences. MaxColumns must hold
+// per forecast of h steps h sum_j p_j MACs in Accum for the rows and F h max_j p_j in Scalar.
+// Memory (sizeof): MaxColumns MaxChannels Scalars of differences, MaxContext MaxColumns Accums
+// of band, (MaxColumns / 2)^2 + (MaxColumns - 1)^2 + MaxColumns^2 Accums for the three Gram
+// rings (the largest layout the bag can take), one model's factor packed ((MaxColumns - 1)
+// MaxColumns / 2 Accums), three AR models (ar_model.hpp) and (MaxColumns - 1) MaxTargets
+// Scalars of the newest differences. MaxColumns must hold
 // the largest model's columns, round(3c/2). Nothing is allocated after construction, no
 // exceptions, no RTTI, no iostream. Measured times and sizes: docs/library.md ("The robust
 // anticipator") and bench/bench_stream.cpp.
@@ -57,6 +61,7 @@
 #include <cstdint>
 #include <limits>
 #include <span>
+#include <type_traits>
 
 namespace takens {
 
@@ -68,6 +73,12 @@ class RobustAnticipator {
                 "MaxColumns (the largest model's columns) needs >= 3 and <= MaxContext");
   static constexpr int kMaxP = MaxColumns - 1;
   static constexpr int kMaxModels = 3;
+  // The bag's Gram rings together: its largest legal layout is c/2, c, 3c/2 clamped to
+  // MaxColumns with c = MaxColumns - 1 (the middle model at most MaxColumns - 1 columns, the
+  // smallest half of it), i.e. (MaxColumns / 2)^2 + (MaxColumns - 1)^2 + MaxColumns^2 Accums,
+  // not 3 MaxColumns^2.
+  static constexpr int kGramEntries = (MaxColumns / 2) * (MaxColumns / 2) +
+                                      (MaxColumns - 1) * (MaxColumns - 1) + MaxColumns * MaxColumns;
   static constexpr int kNarrowLanes = 16;  // up to M5F5's 15 targets, and a wearable's
   static constexpr int kLaneBlock = 8;
 
@@ -254,8 +265,9 @@ class RobustAnticipator {
     // The bag's average velocity at step j is linear in the newest P differences (P: those the
     // largest model reads), and so is its sum from the newest frame: out_j = last + W_j z with
     // W_j = (1 / count) sum_{l <= j} sum_m r^m_{l+1} (model m's impulse rows, ArModel::
-    // next_row(), on its newest p_m of the P). One h x P x targets product in Scalar instead of
-    // each model's recurrence (h x sum_m p_m x targets), and the rows cost h sum_m p_m in Accum.
+    // next_row(), on its newest p_m of the P; the rows start scaled by 1 / count). One h x P x
+    // targets product in Scalar instead of each model's recurrence (h x sum_m p_m x targets), and
+    // the rows cost h sum_m p_m in Accum.
     const int mt = mt_;
     const int P = cmax_ - 1;
     int count = 0;
@@ -264,7 +276,6 @@ class RobustAnticipator {
     const Accum inv = Accum(1) / static_cast<Accum>(count);
     detail::Array<detail::Array<Accum, kMaxP>, kMaxModels> rows;
     detail::Array<Accum, kMaxP> sum{};
-    detail::Array<Scalar, kMaxP> w;
     detail::Array<Scalar, MaxTargets> base;
     for (int t = 0; t < mt; ++t) base[idx(t)] = last_[idx(cfg_.targets[idx(t)])];
     for (int j = 0; j < h; ++j) {
@@ -272,16 +283,19 @@ class RobustAnticipator {
         if (kind_[idx(m)] != Kind::fitted) continue;  // a still model adds nothing
         const Model& md = ar_[idx(m)];
         Accum* r = rows[idx(m)].data();
+        Accum* s = &sum[idx(P - (columns_[idx(m)] - 1))];
         if (j == 0)
-          md.start_row(r);
+          md.start_row(r, inv, s);
         else
-          md.next_row(r);
-        const int p = columns_[idx(m)] - 1;
-        Accum* s = &sum[idx(P - p)];
-        for (int i = 0; i < p; ++i) s[i] += r[i];
+          md.next_row(r, s);
       }
-      for (int q = 0; q < P; ++q) w[idx(q)] = static_cast<Scalar>(sum[idx(q)] * inv);
-      position_step(j, w.data(), P, base.data(), out);
+      if constexpr (std::is_same_v<Accum, Scalar>) {
+        position_step(j, sum.data(), P, base.data(), out);
+      } else {
+        detail::Array<Scalar, kMaxP> w;
+        for (int q = 0; q < P; ++q) w[idx(q)] = static_cast<Scalar>(sum[idx(q)]);
+        position_step(j, w.data(), P, base.data(), out);
+      }
     }
     for (int m = 0; m < models_; ++m) {
       if (kind_[idx(m)] != Kind::fitted || ar_[idx(m)].unstable_count() == 0) continue;
@@ -326,15 +340,16 @@ class RobustAnticipator {
           std::array<int, kMaxModels> cols{};
           int count = 0;
           layout(c, cols, count);
+          // A layout the Gram pool cannot hold (none the checks above let through) is refused.
+          if (!decltype(rings_)::fits(count, cols.data())) return MaxColumns + 1;
           return cols[idx(count - 1)];
         });
   }
 
   // --- the window ------------------------------------------------------------------------
-  // The difference j back (0: the newest; j < cmax).
-  const Scalar* diff_back(int j) const { return rings_.vector_back(j); }
-  // The factor of the model being fitted, p x p, row stride p (compact whatever the capacity).
-  Accum& L(int i, int j, int p) { return chol_[idx(i * p + j)]; }
+  // The factor of the model being fitted: its lower triangle packed (row i at i (i + 1) / 2),
+  // compact whatever the capacity.
+  Accum* factor_row(int i) { return &chol_[idx(detail::packed_row(i))]; }
 
   // --- fit --------------------------------------------------------------------------------
   void fit(int m) {
@@ -353,7 +368,7 @@ class RobustAnticipator {
     Accum trace = 0;
     for (int t = 0; t < p; ++t) {
       const Accum* rt = row[idx(t)];
-      Accum* lt = &L(t, 0, p);
+      Accum* lt = factor_row(t);
       if (cfg_.forward_backward)
         for (int s = 0; s <= t; ++s) lt[s] = rt[t - s] + row[idx(p - s)][t - s];
       else
@@ -369,10 +384,10 @@ class RobustAnticipator {
       return;
     }
     const Accum shift = cfg_.ridge * trace / static_cast<Accum>(p);
-    for (int t = 0; t < p; ++t) L(t, t, p) += shift;
+    for (int t = 0; t < p; ++t) factor_row(t)[t] += shift;
     // In-place Cholesky, then L L^T k = r, the stability test and the clamp (ar_model.hpp).
     const typename Model::Fit fit =
-        md.solve(chol_.data(), p, p, Accum(0), cfg_.clamp_unstable, stats_.root_sweeps);
+        md.solve_packed(chol_.data(), p, Accum(0), cfg_.clamp_unstable, stats_.root_sweeps);
     if (fit == Model::Fit::kRootFailure) {
       ++stats_.root_failures;
       return;
@@ -419,6 +434,8 @@ class RobustAnticipator {
   void hold(int h, Scalar* out) const { detail::hold(last_.data(), cfg_.targets, mt_, h, out); }
 
   // Finite, and (runaway_factor > 0) within runaway_factor times the target's recent path.
+  // The path is read off z_, which forecast() filled with the same span of differences (its
+  // row P - 1 - i is the difference i back), newest first as ever.
   bool plausible(int h, const Scalar* out) const {
     const bool bounded = cfg_.runaway_factor > Scalar(0);
     const int span = cmax_ - 1;  // differences the largest model looks at
@@ -426,7 +443,8 @@ class RobustAnticipator {
       const int ch = cfg_.targets[idx(t)];
       const Scalar l = last_[idx(ch)];
       Scalar path = 0;
-      for (int i = 0; bounded && i < span; ++i) path += std::abs(diff_back(i)[ch]);
+      for (int i = 0; bounded && i < span; ++i)
+        path += std::abs(z_[idx((span - 1 - i) * MaxTargets + t)]);
       if (!detail::plausible(out, h, mt_, t, l, path, cfg_.runaway_factor)) return false;
     }
     return true;
@@ -446,10 +464,11 @@ class RobustAnticipator {
 
   detail::Array<Scalar, MaxChannels> last_{};  // the newest frame
   // The newest cmax differences, their band, each model's delay-vector Gram (delay_gram.hpp).
-  detail::DelayGram<Scalar, Accum, MaxChannels, MaxContext, MaxColumns, kMaxModels> rings_;
+  detail::DelayGram<Scalar, Accum, MaxChannels, MaxContext, MaxColumns, kMaxModels, kGramEntries>
+      rings_;
   std::array<Kind, kMaxModels> kind_{};
   std::array<Model, kMaxModels> ar_{};  // k, its clamp and recurrence (ar_model.hpp)
-  std::array<Accum, static_cast<std::size_t>(kMaxP) * kMaxP> chol_{};     // one model's factor
+  std::array<Accum, static_cast<std::size_t>(kMaxP) * (kMaxP + 1) / 2> chol_{};  // one factor
   std::array<Scalar, static_cast<std::size_t>(kMaxP) * MaxTargets> z_{};  // newest differences
 };
 
