@@ -7,6 +7,36 @@
 
 namespace takens::drivers {
 
+namespace {
+
+// Hysteresis of a sensor's frame. With the default tolerance the windows of consecutive frames
+// meet halfway between their times, so the samples of a sensor that falls about there (a device
+// restarted at that phase of the frame grid, a second device sampling half a period after the
+// first) went to one frame or the next as their times jittered by a few hundred microseconds:
+// two samples in one window (one unused) and an empty window beside it, over and over. So once a
+// sensor's last sample was more than a quarter period from its frame time (in the outer half of
+// the window), its window is moved an eighth of a period toward that side, and the sample
+// nearest the window's centre is taken. For a sensor whose times jitter within a quarter period,
+// peak to peak, about a phase p of the frame grid (|p| <= 1/2 period):
+// - if they all stay within 3/8 of a period of the frame times, they are inside every position
+//   of the window (the three positions share -3/8 .. 3/8): no lean moves them;
+// - else every one is more than a quarter period from the frame time on p's side (p beyond 1/4
+//   and jitter of +-1/8): the first taken on that side leans the window toward them, which then
+//   reaches 5/8 of a period on that side and so holds them all, one per frame, from then on. A
+//   sensor that came from the other lean (a restart at another phase) can lose one sample in
+//   the turn, once.
+// A phase that moves further than 1/8 past the midpoint goes to the next frame: the lean holds
+// samples against jitter, not against a real change of phase, and no sample is more than 5/8 of
+// a period from its frame time. An eighth is the least that holds a quarter period of jitter;
+// more would hold samples nearer another frame time and delay frames further (a frame waits for
+// every sensor to deliver past its window). In periods, so the rule is the same at every rate.
+// With a tolerance under half a period the windows do not meet, a sample between them is
+// unused rather than flipped, and there is no hysteresis.
+constexpr double kHysteresisPeriods = 1.0 / 8;
+constexpr double kLeanPeriods = 1.0 / 4;  // a last sample further than this from its frame leans
+
+}  // namespace
+
 std::size_t Frame::missing() const {
   std::size_t n = 0;
   for (std::size_t i = 0; i < sensors; ++i) n += present[i] ? 0 : 1;
@@ -20,6 +50,9 @@ FrameAssembler::FrameAssembler(const AssemblerSettings& s) : settings_(s) {
   if (period_us_ == 0) period_us_ = 1;
   tolerance_us_ = settings_.tolerance_us > 0 ? static_cast<std::int64_t>(settings_.tolerance_us)
                                              : static_cast<std::int64_t>(period_us_ / 2);
+  if (2 * tolerance_us_ >= static_cast<std::int64_t>(period_us_))
+    hysteresis_us_ = static_cast<std::int64_t>(
+        std::llround(kHysteresisPeriods * static_cast<double>(period_us_)));
 }
 
 std::int64_t FrameAssembler::frame_time(std::uint64_t k) const {
@@ -62,7 +95,7 @@ void FrameAssembler::push(std::size_t sensor, const TimedSample& s) {
     first_arrival_us_ = s.arrival_us;
   }
   // Too late for frames already emitted?
-  if (started_ && next_ > 0 && host_time(sensor, p) < frame_time(next_) - tolerance_us_) {
+  if (started_ && next_ > 0 && host_time(sensor, p) < frame_time(next_) + window_lo_us(sensor)) {
     ++(stale(sensor, p) ? stats_.samples_stale : stats_.samples_late);
     return;
   }
@@ -113,7 +146,7 @@ std::optional<Frame> FrameAssembler::pop(std::uint64_t now_us) {
   // Ready when every sensor delivered past the window, or the frame is old enough.
   bool all_past = true;
   for (std::size_t i = 0; i < settings_.sensors; ++i)
-    if (!seen_[i] || host_time(i, newest_[i]) <= T + tolerance_us_) all_past = false;
+    if (!seen_[i] || host_time(i, newest_[i]) <= T + window_hi_us(i)) all_past = false;
   const bool old =
       static_cast<std::int64_t>(now_us) >= T + static_cast<std::int64_t>(settings_.max_latency_us);
   if (!all_past && !old) return std::nullopt;
@@ -124,20 +157,36 @@ std::optional<Frame> FrameAssembler::pop(std::uint64_t now_us) {
   f.sensors = settings_.sensors;
   for (std::size_t i = 0; i < settings_.sensors; ++i) {
     Queue& q = queues_[i];
+    const std::int64_t lo = window_lo_us(i), hi = window_hi_us(i);
+    const std::int64_t centre = lean_[i] * hysteresis_us_;
     // Samples before this frame's window can no longer be used.
-    while (q.size > 0 && host_time(i, q.at(0)) < T - tolerance_us_) {
+    while (q.size > 0 && host_time(i, q.at(0)) < T + lo) {
       q.pop_front();
       ++stats_.samples_unused;
     }
-    // Nearest sample within the window (queues are in arrival order; times mostly increase).
+    // Nearest the window's centre (queues are in arrival order; times mostly increase).
     std::size_t best = q.size;
     std::int64_t best_d = 0;
     for (std::size_t j = 0; j < q.size; ++j) {
       const std::int64_t d = host_time(i, q.at(j)) - T;
-      if (std::llabs(d) > tolerance_us_) continue;
-      if (best == q.size || std::llabs(d) < std::llabs(best_d)) {
+      if (d < lo || d > hi) continue;
+      if (best == q.size || std::llabs(d - centre) < std::llabs(best_d - centre)) {
         best = j;
         best_d = d;
+      }
+    }
+    // A sensor not leaning with a sample near each edge of the window: its samples straddle the
+    // midpoint between frames, a period apart. The earlier is taken (no later frame can have it);
+    // the lean it gives holds the later one for the next frame.
+    if (lean_[i] == 0 && hysteresis_us_ > 0 && best < q.size &&
+        best_d > tolerance_us_ - hysteresis_us_) {
+      for (std::size_t j = 0; j < q.size; ++j) {
+        const std::int64_t d = host_time(i, q.at(j)) - T;
+        if (d >= lo && d < hysteresis_us_ - tolerance_us_) {
+          best = j;
+          best_d = d;
+          break;
+        }
       }
     }
     if (best == q.size) {
@@ -149,6 +198,9 @@ std::optional<Frame> FrameAssembler::pop(std::uint64_t now_us) {
     f.accel_mps2[i] = q.at(best).v;
     f.skew_us[i] = best_d;
     ++stats_.samples_used;
+    const auto lean_us =
+        static_cast<std::int64_t>(std::llround(kLeanPeriods * static_cast<double>(period_us_)));
+    lean_[i] = best_d > lean_us ? 1 : best_d < -lean_us ? -1 : 0;
     // The chosen sample and the window's others before it are consumed; the rest stay (a sample
     // after the frame time may be the nearest to the next frame only if it is past this window).
     for (std::size_t j = 0; j <= best; ++j) {
@@ -156,8 +208,8 @@ std::optional<Frame> FrameAssembler::pop(std::uint64_t now_us) {
       q.pop_front();
     }
     // Remaining samples still inside this window can serve no later frame nearer than this one;
-    // they stay only if they are also within the next frame's window.
-    while (q.size > 0 && host_time(i, q.at(0)) < frame_time(next_ + 1) - tolerance_us_) {
+    // they stay only if they are also within the next frame's window (with the new lean).
+    while (q.size > 0 && host_time(i, q.at(0)) < frame_time(next_ + 1) + window_lo_us(i)) {
       q.pop_front();
       ++stats_.samples_unused;
     }

@@ -315,3 +315,58 @@ TEST(FrameAssembler, ALongLatencyBoundOverflowsNothingBeforeFrameZero) {
   EXPECT_EQ(a.stats().queue_overflows, 0u);
   EXPECT_GE(frames, 290u);
 }
+
+// Sensor 1 samples half a period after sensor 0 (whose first sample puts frame 0), with its times
+// jittering uniformly over a quarter period about that midpoint between frame times (no device
+// times: its arrival times are its times). Nearest-frame assignment alone moved its samples from
+// one frame to the next and back: a frame with two of them (one unused) beside an empty one. The
+// hysteresis keeps every one of its samples, one per frame and in order, none more than 5/8 of a
+// period from its frame time. Then its phase moves on by a fifth of a period, past the band the
+// hysteresis holds: once one of its samples is beyond 5/8 of a period they go to the nearer
+// frame, none is lost in the turn, and none stays further than half a period from its frame.
+TEST(FrameAssembler, JitterAboutTheMidpointBetweenFramesFlipsNoSample) {
+  td::AssemblerSettings s;
+  s.sensors = 2;
+  s.rate_hz = 100;
+  td::FrameAssembler a(s);
+  const std::int64_t period = 10000, latency = 2000;
+  std::mt19937 rng(7);
+  std::uniform_int_distribution<std::int64_t> jitter(-period / 8 + 1, period / 8 - 1);
+  std::vector<td::Frame> frames;
+  const std::uint64_t n = 1000, turn = 600;  // the phase moves at sample `turn`
+  for (std::uint64_t k = 0; k < n; ++k) {
+    const std::int64_t t = 1000000 + static_cast<std::int64_t>(k) * period;
+    const std::int64_t phase = k < turn ? period / 2 : period / 2 + period / 5;
+    const auto t0 = static_cast<std::uint64_t>(t + latency);
+    const auto t1 = static_cast<std::uint64_t>(t + phase + jitter(rng) + latency);
+    a.push(0, sample(0, k, 0, t0, false));
+    while (auto f = a.pop(t0)) frames.push_back(*f);
+    a.push(1, sample(1, k, 0, t1, false));
+    while (auto f = a.pop(t1)) frames.push_back(*f);
+  }
+  while (auto f = a.pop(1000000 + (n + 100) * period)) frames.push_back(*f);
+  const auto& st = a.stats();
+  EXPECT_EQ(st.samples_used, 2 * n);
+  EXPECT_EQ(st.samples_unused, 0u);
+  EXPECT_EQ(st.samples_late, 0u);
+  double prev = -1;
+  std::size_t empty = 0;
+  for (const auto& f : frames) {
+    if (f.index >= n) break;  // past sensor 0's data
+    ASSERT_TRUE(f.present[0]) << "frame " << f.index;
+    EXPECT_EQ(f.accel_mps2[0][1], static_cast<double>(f.index));
+    if (!f.present[1]) {
+      ++empty;
+      continue;
+    }
+    const double k = f.accel_mps2[1][1];
+    EXPECT_GT(k, prev) << "frame " << f.index;
+    prev = k;
+    EXPECT_LE(std::abs(f.skew_us[1]), 5 * period / 8) << "frame " << f.index;
+    if (k >= turn + 20) {  // the first beyond 5/8 of a period has gone to the next frame
+      EXPECT_LE(std::abs(f.skew_us[1]), period / 2) << "frame " << f.index << " after the turn";
+    }
+  }
+  // Sensor 1's first sample is after frame 0 or in it; its last may be after sensor 0's last.
+  EXPECT_LE(empty, 2u);
+}

@@ -208,72 +208,109 @@ TEST(DeviceClock, FinishReleasesWhatIsHeld) {
   EXPECT_EQ(out[2].device_time_us - out[1].device_time_us, 10000u);
 }
 
+// One sensor at 100 Hz through its DeviceClock and the assembler, on for `samples` samples, then
+// away for 1.3 s plus `phase_us`, four times (three restarts, the device clock starting at 0 at
+// each); each sample's transport lag uniform in 200 us .. `max_lag_us`. The session's settings:
+// the re-basing settles for half the latency bound.
+struct Restarts {
+  td::AssemblerStats stats;
+  std::uint64_t sent = 0;
+  std::size_t present = 0;       // frames with the sensor's sample
+  std::size_t empty_within = 0;  // frames without it inside a stretch of connection
+  bool in_order = true;          // the values come out in the order they were sent
+};
+Restarts restarts_through_the_assembler(std::uint64_t phase_us, int max_lag_us,
+                                        std::uint64_t samples, std::uint32_t max_latency_us) {
+  td::AssemblerSettings as;
+  as.rate_hz = 100;
+  as.sensors = 1;
+  as.max_latency_us = max_latency_us;
+  auto a = std::make_unique<td::FrameAssembler>(as);
+  td::DeviceClock clock(10000, max_latency_us / 2);
+  std::mt19937 rng(static_cast<unsigned>(phase_us + static_cast<std::uint64_t>(max_lag_us)));
+  std::uniform_int_distribution<int> jitter(200, max_lag_us);
+  std::vector<td::TimedSample> out;
+  std::vector<td::Frame> frames;
+  Restarts r;
+  std::uint64_t device0 = 0;
+  std::uint64_t t = 3000000;  // host time of the next sample's sending
+  std::vector<std::pair<std::uint64_t, std::uint64_t>> on;  // host time of each stretch
+  double value = 0;
+  auto drain = [&](std::uint64_t now) {
+    while (auto f = a->pop(now)) frames.push_back(*f);
+  };
+  for (int stretch = 0; stretch < 4; ++stretch) {
+    const std::uint64_t begin = t;
+    for (std::uint64_t k = 0; k < samples; ++k, t += 10000) {
+      const std::uint64_t arrival = t + static_cast<std::uint64_t>(jitter(rng));
+      out.clear();
+      clock.push(timed(arrival, device0 + k * 10000, ++value), out);
+      for (const auto& s : out) a->push(0, s);
+      ++r.sent;
+      drain(arrival);
+    }
+    on.push_back({begin, t});
+    for (std::uint64_t w = t; w < t + 1300000 + phase_us; w += 10000) drain(w);
+    t += 1300000 + phase_us;
+    device0 = 0;
+  }
+  out.clear();
+  clock.finish(out);
+  for (const auto& s : out) a->push(0, s);
+  drain(t + 10000000);
+  r.stats = a->stats();
+  double prev = 0;
+  for (const auto& f : frames) {
+    if (f.present[0]) {
+      r.in_order = r.in_order && f.accel_mps2[0][0] > prev;
+      prev = f.accel_mps2[0][0];
+      ++r.present;
+      continue;
+    }
+    for (const auto& [b, e] : on)
+      if (f.time_us >= b + 60000 && f.time_us + 60000 < e) ++r.empty_within;
+  }
+  return r;
+}
+
 // A device restarted three times, at phases of the frame grid that made the old
 // re-basing (its step rounded down to whole periods) leave the clock up to a period early; the
 // assembler's offset then crept up at the drift allowance and every later sample slipped a frame.
 // Now: every sample received is used, one per frame, none late, none unused, and within each
-// stretch of connection no frame is empty.
+// stretch of connection no frame is empty. (9 s stretches: long enough for a creep of up to a
+// period at 1000 ppm to show.)
 TEST(DeviceClock, ThreeRestartsThroughTheAssemblerLoseNoSampleAndSlipNoFrame) {
   for (const std::uint64_t phase_us : {1000ull, 4000ull, 6000ull, 9000ull}) {
-    td::AssemblerSettings as;
-    as.rate_hz = 100;
-    as.sensors = 1;
-    as.max_latency_us = 100000;
-    auto a = std::make_unique<td::FrameAssembler>(as);
-    td::DeviceClock clock(10000, 50000);
-    std::mt19937 rng(static_cast<unsigned>(phase_us));
-    std::uniform_int_distribution<int> jitter(200, 1500);
-    std::vector<td::TimedSample> out;
-    std::vector<td::Frame> frames;
-    std::uint64_t sent = 0, device0 = 0;
-    std::uint64_t t = 3000000;  // host time of the next sample's sending
-    std::vector<std::pair<std::uint64_t, std::uint64_t>> on;  // host time of each stretch
-    double value = 0;
-    auto drain = [&](std::uint64_t now) {
-      while (auto f = a->pop(now)) frames.push_back(*f);
-    };
-    for (int stretch = 0; stretch < 4; ++stretch) {
-      const std::uint64_t begin = t;
-      // 9 s of samples: long enough for a creep of up to a period at 1000 ppm to show.
-      for (std::uint64_t k = 0; k < 900; ++k, t += 10000) {
-        const std::uint64_t arrival = t + static_cast<std::uint64_t>(jitter(rng));
-        out.clear();
-        clock.push(timed(arrival, device0 + k * 10000, ++value), out);
-        for (const auto& s : out) a->push(0, s);
-        ++sent;
-        drain(arrival);
-      }
-      on.push_back({begin, t});
-      // Away for 1.3 s plus a phase shift; the restarted device's clock starts at 0.
-      for (std::uint64_t w = t; w < t + 1300000 + phase_us; w += 10000) drain(w);
-      t += 1300000 + phase_us;
-      device0 = 0;
-    }
-    out.clear();
-    clock.finish(out);
-    for (const auto& s : out) a->push(0, s);
-    drain(t + 10000000);
-    const auto& st = a->stats();
-    EXPECT_EQ(st.samples_in, sent);
-    EXPECT_EQ(st.samples_used, sent) << "phase " << phase_us;
-    EXPECT_EQ(st.samples_late, 0u) << "phase " << phase_us;
-    EXPECT_EQ(st.samples_unused, 0u) << "phase " << phase_us;
-    // The values come out in order, and a frame is empty only in the outages.
-    double prev = 0;
-    std::size_t present = 0, empty_within = 0;
-    for (const auto& f : frames) {
-      if (f.present[0]) {
-        EXPECT_GT(f.accel_mps2[0][0], prev);
-        prev = f.accel_mps2[0][0];
-        ++present;
-        continue;
-      }
-      for (const auto& [b, e] : on)
-        if (f.time_us >= b + 60000 && f.time_us + 60000 < e) ++empty_within;
-    }
-    EXPECT_EQ(present, sent);
-    EXPECT_EQ(empty_within, 0u) << "phase " << phase_us << ": frames slipped";
+    const Restarts r = restarts_through_the_assembler(phase_us, 1500, 900, 100000);
+    EXPECT_EQ(r.stats.samples_in, r.sent);
+    EXPECT_EQ(r.stats.samples_used, r.sent) << "phase " << phase_us;
+    EXPECT_EQ(r.stats.samples_late, 0u) << "phase " << phase_us;
+    EXPECT_EQ(r.stats.samples_unused, 0u) << "phase " << phase_us;
+    EXPECT_TRUE(r.in_order) << "phase " << phase_us;
+    EXPECT_EQ(r.present, r.sent);
+    EXPECT_EQ(r.empty_within, 0u) << "phase " << phase_us << ": frames slipped";
   }
+}
+
+// Restarts that put the device about half a period from the frame times (the phases add up:
+// 5000 us puts the second and fourth stretches there), with the lag jittering by up to 1.3 ms and
+// 4.8 ms, and the session's --max-latency 0.6. The re-based host times then sit within a few
+// hundred microseconds of the midpoint between two frames; nearest-frame assignment alone moved
+// them from one frame to the other and back (with 1.5 ms of lag jitter, 9 empty frames and 10
+// unused samples of 1200). The assembler's hysteresis keeps each stretch on one frame per sample.
+TEST(DeviceClock, RestartsHalfAPeriodFromTheFramesFlipNoSampleToAnotherFrame) {
+  for (const int max_lag_us : {1500, 5000})
+    for (const std::uint64_t phase_us : {4800ull, 5000ull, 5200ull}) {
+      const Restarts r = restarts_through_the_assembler(phase_us, max_lag_us, 300, 600000);
+      const std::string what =
+          "phase " + std::to_string(phase_us) + " us, lag up to " + std::to_string(max_lag_us);
+      EXPECT_EQ(r.stats.samples_in, r.sent) << what;
+      EXPECT_EQ(r.stats.samples_used, r.sent) << what;
+      EXPECT_EQ(r.stats.samples_late, 0u) << what;
+      EXPECT_EQ(r.stats.samples_unused, 0u) << what;
+      EXPECT_TRUE(r.in_order) << what;
+      EXPECT_EQ(r.empty_within, 0u) << what << ": samples flipped to another frame";
+    }
 }
 
 // --- the reconnect policy ----------------------------------------------------------------

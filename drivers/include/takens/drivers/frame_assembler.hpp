@@ -7,12 +7,15 @@
 // t0 + k / rate_hz; each sensor contributes the sample nearest the frame time within a tolerance
 // (half a period by default), or is marked missing: nothing is interpolated or invented. A frame
 // is emitted once every sensor has delivered past it, or when it is `max_latency_us` old.
+// A sensor whose samples fall about halfway between two frame times keeps the frame it was given
+// (hysteresis, see kHysteresisPeriods in frame_assembler.cpp): jitter of its times smaller than a
+// quarter period does not move its samples from one frame to the next and back.
 // Device times are mapped onto the host clock when a frame is built (with the offset estimate of
 // that moment), and the first frame waits `max_latency_us` (at most half the queue's span) after
-// the first sample, so the offset estimate has settled before frame times are fixed. A sample whose time on the host clock is
-// before the session's start (`start_us`: a device's own backlog, sent late in a burst once the
-// port is read, as a device left streaming unread does) is stale: dropped and counted, and frame 0
-// is never before the start.
+// the first sample, so the offset estimate has settled before frame times are fixed. A sample whose
+// time on the host clock is before the session's start (`start_us`: a device's own backlog, sent
+// late in a burst once the port is read, as a device left streaming unread does) is stale: dropped
+// and counted, and frame 0 is never before the start.
 //
 // Cost: fixed capacity (kMaxSensors sensors, kQueueCapacity pending samples each: its size is
 // in drivers/README.md, Sizes; allocate it once rather than on a small stack), no allocation;
@@ -111,10 +114,22 @@ class FrameAssembler {
   std::int64_t host_time(std::size_t sensor, const Pending& p) const {
     return p.device ? p.raw_us + clocks_[sensor].offset_us : p.raw_us;
   }
+  // The sensor's window around a frame time, as offsets from it: the tolerance, moved by the
+  // hysteresis toward the side its last sample fell on.
+  std::int64_t window_lo_us(std::size_t sensor) const {
+    return lean_[sensor] * hysteresis_us_ - tolerance_us_;
+  }
+  std::int64_t window_hi_us(std::size_t sensor) const {
+    return lean_[sensor] * hysteresis_us_ + tolerance_us_;
+  }
 
   AssemblerSettings settings_;
   std::uint64_t period_us_ = 20000;
   std::int64_t tolerance_us_ = 10000;
+  std::int64_t hysteresis_us_ = 0;  // how far a sensor's window moves toward its lean
+  // -1, 0, +1: the side of the frame time the sensor's last used sample was on, when it was more
+  // than a quarter period from it (0 otherwise).
+  std::array<std::int8_t, kMaxSensors> lean_{};
   std::array<Queue, kMaxSensors> queues_{};
   std::array<Clock, kMaxSensors> clocks_{};
   std::array<Pending, kMaxSensors> newest_{};
