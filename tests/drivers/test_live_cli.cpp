@@ -320,11 +320,87 @@ std::vector<Match> match(const takens::sim::AccelerometerLog& src,
   return out;
 }
 
+// The log of sites `s` .. `s + count - 1` alone.
+takens::sim::AccelerometerLog some_sites(const takens::sim::AccelerometerLog& log, int s,
+                                         int count) {
+  takens::sim::AccelerometerLog one = log;
+  one.header.sites.assign(log.header.sites.begin() + s, log.header.sites.begin() + s + count);
+  one.accel = log.accel.middleRows(3 * s, 3 * count);
+  one.present = log.present.middleRows(s, count);
+  return one;
+}
+takens::sim::AccelerometerLog one_site(const takens::sim::AccelerometerLog& log, int s) {
+  return some_sites(log, s, 1);
+}
+
+// A recording of a looping source through `outages` outages that the test caused (a device
+// killed and restarted: the restarted device starts the log over, at a row no test can
+// foresee). The recording is cut at its `outages` longest runs of rows without a sample into
+// connections; within each, from one row with a sample to the next, the source (modulo the
+// log) advances as the rows do. A re-based clock that sits late puts a sample a frame after its
+// place (the source falls behind the rows: never allowed). A clock offset whose estimate drops
+// after frames are out (the first samples of a connection came with more lag than later ones,
+// as when a loaded machine stalls the recorder at the start) maps the later samples onto frames
+// already out: those are counted late or unused and the source runs ahead of the rows by as
+// many frames, which the summary's counts must cover. A restarted device's samples fall at any
+// phase of the frames; the assembler's hysteresis holds them on their frames against jitter of
+// up to a quarter period, but an offset that moves further under load (past 5/8 of a period
+// from the frame times) puts one on the next frame (an empty row, then the rows follow again):
+// the kill tests allow and count that one frame (one_frame_behind), more is never allowed.
+// (That a re-based clock does not creep a frame late on its own, and that a restart half a
+// period from the frames flips nothing, are DeviceClock tests in test_live_path.cpp, with
+// synthetic arrival times.)
+struct Connections {
+  std::vector<std::pair<std::size_t, std::size_t>> at;  // [first, last] indices into ms
+  std::vector<int> empty_between;                       // rows without a sample at each outage
+  int behind = 0;            // a sample more than a frame after its place
+  int one_frame_behind = 0;  // a sample one frame after its place, an empty row before it
+  long long ahead_rows = 0;  // source rows skipped within connections
+};
+Connections connections(const std::vector<Match>& ms, int source_rows, std::size_t outages) {
+  Connections c;
+  if (ms.empty()) return c;
+  std::vector<std::size_t> gaps;  // i: between ms[i - 1] and ms[i]
+  for (std::size_t i = 1; i < ms.size(); ++i) gaps.push_back(i);
+  std::stable_sort(gaps.begin(), gaps.end(), [&](std::size_t x, std::size_t y) {
+    return ms[x].row - ms[x - 1].row > ms[y].row - ms[y - 1].row;
+  });
+  gaps.resize(std::min(gaps.size(), outages));
+  std::sort(gaps.begin(), gaps.end());
+  c.at.push_back({0, 0});
+  for (std::size_t i = 1; i < ms.size(); ++i) {
+    if (std::find(gaps.begin(), gaps.end(), i) != gaps.end()) {
+      c.empty_between.push_back(ms[i].row - ms[i - 1].row - 1);
+      c.at.push_back({i, i});
+      continue;
+    }
+    c.at.back().second = i;
+    const int dr = ms[i].row - ms[i - 1].row;
+    const int ds = ((ms[i].source - ms[i - 1].source) % source_rows + source_rows) % source_rows;
+    if (ds + 1 == dr) {
+      ++c.one_frame_behind;
+    } else if (ds < dr || ds > dr + source_rows / 2) {
+      if (++c.behind <= 5)
+        ADD_FAILURE() << "log row " << ms[i].row << " holds source row " << ms[i].source
+                      << ", log row " << ms[i - 1].row << " held " << ms[i - 1].source;
+    } else {
+      c.ahead_rows += ds - dr;
+    }
+  }
+  return c;
+}
+
 // A recording of a looping source (the fake device's --loop, the recording started and stopped
-// anywhere in the log): every row holds the source row its place says (one offset modulo the log
-// for the whole recording: no sample slipped to another frame), every source row is recorded,
-// every value is the source's to `tol`, and every sample received is written or counted with its
-// reason; a sample counted late leaves its cell missing, never misplaced.
+// anywhere in the log), checked per device (`sites_per_device` consecutive sites share one
+// device and its clock: 1 for a sensor per port, all of them for a hub): from one row with the
+// device's sample to the next the source (modulo the log) advances as the rows do, or further
+// (connections(), no outage): a device never falls behind, not even by the one frame a restart
+// may cost, and what it skips ahead (its clock offset's estimate dropped after frames were out,
+// as when a loaded machine stalled the recorder at the start) is samples the summary counts late
+// or unused, as every sample counted unused is a source row skipped. Every source row is
+// recorded but for samples counted, every value is the source's to `tol`, and every sample
+// received is written or counted with its reason; a sample counted late leaves its cell
+// missing, never misplaced.
 struct RoundTrip {
   std::size_t rows = 0;
   double worst = 0;  // max |recorded - source| over the present cells, m/s^2
@@ -332,47 +408,50 @@ struct RoundTrip {
 long long summary_count(const std::string& err, const std::string& label);
 RoundTrip expect_every_sample_modulo_the_log(const takens::sim::AccelerometerLog& src,
                                              const takens::sim::AccelerometerLog& got,
-                                             const std::string& err, double tol) {
+                                             const std::string& err, double tol,
+                                             int sites_per_device) {
   RoundTrip rt;
   const int n = src.samples();
-  const auto ms = match(src, got);
-  rt.rows = ms.size();
-  if (ms.empty()) {
+  const long long lost = summary_count(err, "samples lost by the devices");  // rows of a device
+  const long long late = summary_count(err, "late"), unused = summary_count(err, "unused");
+  for (int i = 0; i < got.samples(); ++i) rt.rows += got.present.col(i).any() ? 1 : 0;
+  if (rt.rows == 0) {
     ADD_FAILURE() << "no row with a sample: " << err;
     return rt;
   }
-  // Every row holds the source row its place says (one offset modulo the log for the whole
-  // recording: no sample slipped to another frame), every source row is recorded, and every
-  // value is the source's to the protocol's quantisation.
-  const int offset = ((ms[0].source - ms[0].row) % n + n) % n;
-  std::size_t misplaced = 0;
-  std::vector<bool> recorded(static_cast<std::size_t>(n), false);
-  for (const auto& m : ms) {
-    if (((m.source - m.row) % n + n) % n != offset && ++misplaced <= 5)
-      ADD_FAILURE() << "log row " << m.row << " holds source row " << m.source << ", not "
-                    << (m.row + offset) % n;
-    recorded[static_cast<std::size_t>(m.source)] = true;
-    rt.worst = std::max(rt.worst, m.error);
+  // Per device: never behind its place, what it skipped ahead, the source rows it never gave.
+  long long ahead = 0, unrecorded = 0;
+  for (int d = 0; d + sites_per_device <= got.sites(); d += sites_per_device) {
+    const std::string device = got.header.sites[static_cast<std::size_t>(d)];
+    const auto ms =
+        match(some_sites(src, d, sites_per_device), some_sites(got, d, sites_per_device));
+    const Connections c = connections(ms, n, 0);
+    EXPECT_EQ(c.behind, 0) << device << ": " << err;
+    EXPECT_EQ(c.one_frame_behind, 0) << device << ": a sample one frame after its place: " << err;
+    ahead += c.ahead_rows * sites_per_device;
+    std::vector<bool> recorded(static_cast<std::size_t>(n), false);
+    for (const auto& m : ms) {
+      recorded[static_cast<std::size_t>(m.source)] = true;
+      rt.worst = std::max(rt.worst, m.error);
+    }
+    unrecorded += std::count(recorded.begin(), recorded.end(), false) * sites_per_device;
   }
-  EXPECT_EQ(misplaced, 0u) << err;
-  // (A source row is missing only where all its samples were counted late or lost.)
-  EXPECT_LE(
-      std::count(recorded.begin(), recorded.end(), false) * got.sites(),
-      summary_count(err, "late") + summary_count(err, "samples lost by the devices") * got.sites())
-      << err;
+  EXPECT_LE(ahead, late + unused) << err;
+  EXPECT_LE(unused, ahead) << "samples counted unused that the log did not skip: " << err;
+  // (A source row is missing only where its samples were skipped, counted late or lost.)
+  EXPECT_LE(unrecorded, late + unused + lost * got.sites()) << err;
   EXPECT_LE(rt.worst, tol);
   // Per device (each a site): its sample in every row from the first row that has every
   // device's to the last (the devices are opened, and Xbus ones configured, one after the
   // other, so the first rows may lack the last ones), except for samples counted late or lost
   // by the device (a fake device stalled by a loaded machine catches up faster than the
   // pseudo-terminal takes, and counts what it could not send in its sequence numbers).
-  const long long lost = summary_count(err, "samples lost by the devices");  // rows of a device
-  const long long late = summary_count(err, "late") + lost * got.sites();
+  const long long late_or_lost = late + lost * got.sites();
   int first_full = -1, last_full = -1;
-  for (const auto& m : ms)
-    if (!m.partial) {
-      if (first_full < 0) first_full = m.row;
-      last_full = m.row;
+  for (int i = 0; i < got.samples(); ++i)
+    if (got.present.col(i).all()) {
+      if (first_full < 0) first_full = i;
+      last_full = i;
     }
   if (first_full < 0) {
     ADD_FAILURE() << "no row has every device's sample: " << err;
@@ -383,9 +462,9 @@ RoundTrip expect_every_sample_modulo_the_log(const takens::sim::AccelerometerLog
     int absent = 0;
     for (int i = first_full; i <= last_full; ++i) absent += got.present(s, i) ? 0 : 1;
     missing += absent;
-    EXPECT_LE(absent, late) << got.header.sites[static_cast<std::size_t>(s)] << ": " << err;
+    EXPECT_LE(absent, late_or_lost) << got.header.sites[static_cast<std::size_t>(s)] << ": " << err;
   }
-  EXPECT_LE(missing, late) << err;
+  EXPECT_LE(missing, late_or_lost) << err;
   EXPECT_GE(last_full - first_full + lost, n) << err;
   // Every sample received is written or counted with its reason; a frame is cut (a checksum
   // error) only where the device lost samples.
@@ -397,7 +476,6 @@ RoundTrip expect_every_sample_modulo_the_log(const takens::sim::AccelerometerLog
                 summary_count(err, "unused") + summary_count(err, "overflowed") +
                 summary_count(err, "stale") + summary_count(err, "dropped at a closed output"))
       << err;
-  EXPECT_EQ(summary_count(err, "unused"), 0) << err;
   return rt;
 }
 
@@ -504,7 +582,10 @@ TEST_P(LiveRoundTrip, RecordGivesBackTheSamplesToTheProtocolsQuantisation) {
   // WitMotion and suit: int16 counts of 16 g / 32768 (the suit scale is a float); Xbus: float32.
   const double tol =
       proto == "xbus" ? 1e-5 : static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
-  const auto [rows, worst] = expect_every_sample_modulo_the_log(src, got, err, tol);
+  // A suit hub's sensors share its clock (one device); WitMotion and Xbus: a sensor per port.
+  const int sites_per_device = proto == "suit" ? got.sites() : 1;
+  const auto [rows, worst] =
+      expect_every_sample_modulo_the_log(src, got, err, tol, sites_per_device);
   std::printf(
       "[ figures  ] %s: %zu rows, max |recorded - log| = %.3g m/s^2 (tolerance %.3g), %lld "
       "samples late\n",
@@ -635,7 +716,7 @@ TEST(LiveCli, M17RecordThroughASuitHubGivesBackAll17Sites) {
   EXPECT_FALSE(got.truncated);
   ASSERT_EQ(got.header.sites, m17_sites());
   const double tol = static_cast<double>(static_cast<float>(kInt16Step)) / 2 + 1e-9;
-  const auto [rows, worst] = expect_every_sample_modulo_the_log(src, got, err, tol);
+  const auto [rows, worst] = expect_every_sample_modulo_the_log(src, got, err, tol, got.sites());
   std::printf("[ figures  ] suit M17: %zu rows of 17 sites, max |recorded - log| = %.3g m/s^2\n",
               rows, worst);
 }
@@ -734,70 +815,6 @@ TEST(LiveCli, FakeDeviceLinkReplacesOnlyItsOwnStaleLinks) {
   EXPECT_EQ(taken.wait(10s), 0) << slurp(err3);
   EXPECT_FALSE(fs::exists(fs::symlink_status(stale)));
   EXPECT_EQ(leftovers(stale), 0);
-}
-
-// The log of site `s` alone.
-takens::sim::AccelerometerLog one_site(const takens::sim::AccelerometerLog& log, int s) {
-  takens::sim::AccelerometerLog one = log;
-  one.header.sites = {log.header.sites.at(static_cast<std::size_t>(s))};
-  one.accel = log.accel.middleRows(3 * s, 3);
-  one.present = log.present.middleRows(s, 1);
-  return one;
-}
-
-// A recording of a looping source through `outages` outages that the test caused (a device
-// killed and restarted: the restarted device starts the log over, at a row no test can
-// foresee). The recording is cut at its `outages` longest runs of rows without a sample into
-// connections; within each, from one row with a sample to the next, the source (modulo the
-// log) advances as the rows do. A re-based clock that sits late puts a sample a frame after its
-// place (the source falls behind the rows: never allowed). A clock offset whose estimate drops
-// after frames are out (the first samples of a connection came with more lag than later ones,
-// as when a loaded machine stalls the recorder at the start) maps the later samples onto frames
-// already out: those are counted late or unused and the source runs ahead of the rows by as
-// many frames, which the summary's counts must cover. A restarted device's samples fall at any
-// phase of the frames; near half a period from the frame times the offset's jitter under load
-// can move one to the next frame (an empty row, then the rows follow again): one frame is
-// allowed and counted, more is not. (That a re-based clock does not creep a frame late on its
-// own is DeviceClock.ThreeRestartsThroughTheAssemblerLoseNoSampleAndSlipNoFrame, with
-// synthetic arrival times.)
-struct Connections {
-  std::vector<std::pair<std::size_t, std::size_t>> at;  // [first, last] indices into ms
-  std::vector<int> empty_between;                       // rows without a sample at each outage
-  int behind = 0;            // a sample more than a frame after its place
-  int one_frame_behind = 0;  // a sample one frame after its place, an empty row before it
-  long long ahead_rows = 0;  // source rows skipped within connections
-};
-Connections connections(const std::vector<Match>& ms, int source_rows, std::size_t outages) {
-  Connections c;
-  if (ms.empty()) return c;
-  std::vector<std::size_t> gaps;  // i: between ms[i - 1] and ms[i]
-  for (std::size_t i = 1; i < ms.size(); ++i) gaps.push_back(i);
-  std::stable_sort(gaps.begin(), gaps.end(), [&](std::size_t x, std::size_t y) {
-    return ms[x].row - ms[x - 1].row > ms[y].row - ms[y - 1].row;
-  });
-  gaps.resize(std::min(gaps.size(), outages));
-  std::sort(gaps.begin(), gaps.end());
-  c.at.push_back({0, 0});
-  for (std::size_t i = 1; i < ms.size(); ++i) {
-    if (std::find(gaps.begin(), gaps.end(), i) != gaps.end()) {
-      c.empty_between.push_back(ms[i].row - ms[i - 1].row - 1);
-      c.at.push_back({i, i});
-      continue;
-    }
-    c.at.back().second = i;
-    const int dr = ms[i].row - ms[i - 1].row;
-    const int ds = ((ms[i].source - ms[i - 1].source) % source_rows + source_rows) % source_rows;
-    if (ds + 1 == dr) {
-      ++c.one_frame_behind;
-    } else if (ds < dr || ds > dr + source_rows / 2) {
-      if (++c.behind <= 5)
-        ADD_FAILURE() << "log row " << ms[i].row << " holds source row " << ms[i].source
-                      << ", log row " << ms[i - 1].row << " held " << ms[i - 1].source;
-    } else {
-      c.ahead_rows += ds - dr;
-    }
-  }
-  return c;
 }
 
 // The summary's samples that were received and not written, with their reasons.
@@ -1036,37 +1053,49 @@ TEST(LiveCli, AClosedPipeEndsTheLiveCommandsAtOnce) {
 // the first: its Identity is checked, the reopening refused and said so, and nothing it sends
 // after that Identity is written. (On a pseudo-terminal its power-up Identity is lost to the
 // reopening's flush, so up to one Identity period, 5 s, of its samples come before it is known.)
+// Driven by events: the first hub's rows on the recorder's stdout, the recorder's device events
+// on stderr. The reopening after the refusal takes nothing until the other hub's next Identity
+// (5 s on), which refuses it again: its samples between are dropped and counted.
 TEST(LiveCli, AnotherSuitHubAtTheSameLinkIsRefused) {
   const std::string link = tmp("hub_id");
-  const std::string rec = tmp("identity_rec.csv");
   auto fake = std::make_unique<Child>(
       std::vector<std::string>{"fake-device", "--protocol", "suit", "--loop", "--link", link,
                                "--delay", "1", m5_log()},
       tmp("identity_a.err"));
   const auto lines = fake->lines(1, 10s);
   ASSERT_EQ(lines.size(), 1u) << slurp(tmp("identity_a.err"));
+  const std::string spec = split(lines[0], '\t').at(1);
   // The first hub's Identity is read at the session's discovery (its --delay keeps it queued).
-  Child record(
-      {"record", split(lines[0], '\t').at(1), "--seconds", "12", "--max-latency", "0.6", "-o", rec},
-      tmp("identity_rec.err"), tmp("identity_rec.out"));
-  std::this_thread::sleep_for(2500ms);
+  const std::string err_file = tmp("identity_rec.err");
+  Child record({"record", spec, "--max-latency", "0.6", "-o", "-"}, err_file);
+  auto rows = [&] { return rows_with_samples(record.everything()); };
+  auto said = [&](const std::string& what) { return occurrences(slurp(err_file), what); };
+  ASSERT_TRUE(record.until([&] { return rows() >= 100; }, 30s)) << slurp(err_file);
   fake->signal(SIGKILL);
   fake->wait(5s);
+  ASSERT_TRUE(record.until([&] { return said(spec + ": disconnected") >= 1; }, 20s))
+      << slurp(err_file);
   fake = std::make_unique<Child>(
       std::vector<std::string>{"fake-device", "--protocol", "suit", "--loop", "--link", link,
                                "--hub-serial", "OTHER002", m5_log()},
       tmp("identity_b.err"));
   ASSERT_EQ(fake->lines(1, 10s).size(), 1u) << slurp(tmp("identity_b.err"));
-  ASSERT_EQ(record.wait(30s), 0) << slurp(tmp("identity_rec.err"));
+  const std::string refused = "another suit hub (serial OTHER002, was FAKE0001)";
+  ASSERT_TRUE(record.until([&] { return said(refused) >= 2; }, 30s)) << slurp(err_file);
+  record.signal(SIGINT);
+  record.drain(10s);
+  ASSERT_EQ(record.wait(10s), 0) << slurp(err_file);
   fake->signal(SIGTERM);
   fake->wait(5s);
-  const std::string err = slurp(tmp("identity_rec.err"));
-  EXPECT_NE(err.find("another suit hub (serial OTHER002, was FAKE0001)"), std::string::npos) << err;
-  EXPECT_GE(summary_count(err, "reopenings refused (another device)"), 1) << err;
+  const std::string err = slurp(err_file);
+  EXPECT_GE(summary_count(err, "reopenings refused (another device)"), 2) << err;
   EXPECT_NE(err.find("is suit hub serial FAKE0001 (checked at every reconnection"),
             std::string::npos)
       << err;
   EXPECT_GT(summary_count(err, "samples of another device dropped)"), 0) << err;
+  EXPECT_EQ(summary_count(err, "samples received"),
+            summary_count(err, "written") + received_not_written(err))
+      << err;
 }
 
 // Another MTi (another DeviceID) restarted on the same --link is refused at the
