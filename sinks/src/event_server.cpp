@@ -105,6 +105,10 @@ const Microhttpd& mhd() {
 constexpr std::size_t kBlockBytes = 64 * 1024;
 // How often the watcher looks for browsers that closed a stream that has nothing to send.
 constexpr auto kWatchEvery = std::chrono::milliseconds(100);
+// At the stop, how long the streams may take to send the events still queued for them (the
+// last forecasts, which a loaded machine's MHD thread may not have sent yet): a browser that
+// does not read holds the end up no longer than this.
+constexpr auto kFlushAtStop = std::chrono::milliseconds(2000);
 
 // One TCP connection: whether a request on it reached the handler (the rest, closed without
 // one, were malformed, too large, timed out or empty: counted as bad requests).
@@ -151,7 +155,8 @@ struct EventServer::Impl {
   MHD_Response* busy = nullptr;
 
   mutable std::mutex mutex;
-  std::condition_variable wake;  // the watcher: stop now
+  std::condition_variable wake;   // the watcher: stop now
+  std::condition_variable ended;  // a stream ended (the stop waits for them all)
   bool stopping = false;
   std::unordered_set<Stream*> streams;
   std::shared_ptr<const std::string> retained;
@@ -240,7 +245,8 @@ struct EventServer::Impl {
     Stream& s = *static_cast<Stream*>(cls);
     Impl& self = *s.server;
     std::lock_guard<std::mutex> lock(self.mutex);
-    if (self.stopping || s.gone) return MHD_CONTENT_READER_END_OF_STREAM;
+    if (s.gone) return MHD_CONTENT_READER_END_OF_STREAM;
+    // At the stop the events already queued are still sent, then the stream ends.
     std::size_t n = 0;
     while (n < max) {
       if (!s.current) {
@@ -256,6 +262,7 @@ struct EventServer::Impl {
       if (s.offset == s.current->size()) s.current.reset();
     }
     if (n == 0) {
+      if (self.stopping) return MHD_CONTENT_READER_END_OF_STREAM;
       s.suspended = true;
       mhd().suspend_connection(s.connection);
     }
@@ -268,6 +275,7 @@ struct EventServer::Impl {
       std::lock_guard<std::mutex> lock(s->server->mutex);
       s->server->streams.erase(s);
     }
+    s->server->ended.notify_all();
     delete s;
   }
 
@@ -390,18 +398,20 @@ EventServer::EventServer(const ServerSettings& options, std::string page_html)
 EventServer::~EventServer() {
   Impl& im = *impl_;
   {
-    std::lock_guard<std::mutex> lock(im.mutex);
+    std::unique_lock<std::mutex> lock(im.mutex);
     im.stopping = true;
-    // MHD must not be stopped with suspended connections: each is resumed and then ends.
+    // MHD must not be stopped with suspended connections: each is resumed, sends what is still
+    // queued for it and then ends.
     for (Impl::Stream* s : im.streams)
       if (s->suspended) {
         s->suspended = false;
         mhd().resume_connection(s->connection);
       }
+    im.ended.wait_for(lock, kFlushAtStop, [&im] { return im.streams.empty(); });
   }
   im.wake.notify_all();
   if (im.watcher.joinable()) im.watcher.join();
-  mhd().stop_daemon(im.daemon);  // closes the listening socket and every connection
+  mhd().stop_daemon(im.daemon);  // closes the listening socket and every connection left
   for (MHD_Response* r : {im.page_response, im.not_found, im.bad_method, im.busy})
     mhd().destroy_response(r);
 }

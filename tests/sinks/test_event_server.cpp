@@ -16,6 +16,7 @@
 #include <atomic>
 #include <chrono>
 #include <functional>
+#include <memory>
 #include <stdexcept>
 #include <string>
 #include <thread>
@@ -307,4 +308,34 @@ TEST(EventServer, StalledAndSurplusConnectionsAreRefused) {
   ASSERT_TRUE(wait_until([&] { return server.stats().clients == 0; }));
   EXPECT_EQ(get(server.port(), "/").rfind("HTTP/1.1 200", 0), 0u);
   EXPECT_EQ(server.stats().bad_request, 2u);  // the time-out and the 503
+}
+
+// The stop (anticipate ending) comes while a stream still has events queued: a loaded machine's
+// server thread may not have sent the last forecasts yet. They are sent before the stream ends,
+// not dropped: 2000 events of 4 KB (8 MB, more than the sockets' buffers hold) queued for a
+// browser that reads only once the stop has begun all reach it.
+TEST(EventServer, EventsQueuedAtTheStopAreSentBeforeTheStreamEnds) {
+  ServerSettings o;
+  o.queue_events = 2000;
+  auto server = std::make_unique<EventServer>(o, "page");
+  const int fd = dial("127.0.0.1", server->port());
+  ASSERT_GE(fd, 0);
+  const std::string req = "GET /events HTTP/1.1\r\n\r\n";
+  ASSERT_EQ(write(fd, req.data(), req.size()), static_cast<ssize_t>(req.size()));
+  read_from(fd, 3s, "retry: 1000\n\n");
+  ASSERT_TRUE(wait_until([&] { return server->stats().clients == 1; }));
+  const std::string filler(4000, 'x');
+  for (int i = 0; i < 2000; ++i)
+    server->publish("{\"i\":" + std::to_string(i) + ",\"pad\":\"" + filler + "\"}");
+  EXPECT_EQ(server->stats().dropped, 0u);
+  std::thread stop([&] { server.reset(); });
+  const std::string got = read_from(fd, 30s);  // until the server closes the stream
+  stop.join();
+  close(fd);
+  std::size_t events = 0;
+  for (auto p = got.find("data: {\"i\":"); p != std::string::npos;
+       p = got.find("data: {\"i\":", p + 1))
+    ++events;
+  EXPECT_EQ(events, 2000u);
+  EXPECT_NE(got.find("data: {\"i\":1999,"), std::string::npos) << "the last event was not sent";
 }

@@ -56,7 +56,9 @@ class EventServer {
   // Binds and listens, then starts the threads. Throws std::runtime_error (with the address and
   // the system's reason) when the address cannot be bound.
   EventServer(const ServerSettings& options, std::string page_html);
-  ~EventServer();  // stops the threads, closes every connection
+  // Stops the threads and closes every connection; the events still queued for a stream are
+  // sent first (for at most 2 s in all, so a browser that does not read cannot hold it up).
+  ~EventServer();
   EventServer(const EventServer&) = delete;
   EventServer& operator=(const EventServer&) = delete;
 
