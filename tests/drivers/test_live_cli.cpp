@@ -539,6 +539,71 @@ TEST(LiveCli, DevicesListsARunningFakeDeviceWithItsSpec) {
   EXPECT_EQ(out.find(cols[1]), std::string::npos) << "a killed fake device is still listed";
 }
 
+// A fake device is listed by `devices` as soon as its lines are out: it writes its entry in the
+// runtime directory before it prints them. (Printed first, a `devices` run on a loaded machine
+// right after the line found the entry still empty.) Its stdout here is a pipe already full, so
+// its printing blocks where the lines would become visible: the entry must be whole by then.
+TEST(LiveCli, AFakeDeviceIsListedBeforeItsLinesAreOut) {
+  const std::string dir = tmp("runtime_full");
+  fs::create_directories(dir);
+  int fds[2] = {-1, -1};
+  ASSERT_EQ(pipe(fds), 0);
+  // Fill the pipe: in pages, then byte by byte, until not one more byte fits.
+  ASSERT_EQ(fcntl(fds[1], F_SETFL, O_NONBLOCK), 0);
+  const std::string page(4096, 'x');
+  std::size_t filled = 0;
+  while (write(fds[1], page.data(), page.size()) > 0) filled += page.size();
+  while (write(fds[1], page.data(), 1) > 0) ++filled;
+  ASSERT_EQ(fcntl(fds[1], F_SETFL, 0), 0);  // the device's writes block
+  const std::string err = tmp("full_pipe_fake.err"), env = "TAKENS_RUNTIME_DIR=" + dir;
+  const pid_t pid = fork();
+  if (pid == 0) {
+    dup2(fds[1], 1);
+    close(fds[0]);
+    close(fds[1]);
+    const int e = open(err.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(e, 2);
+    close(e);
+    putenv(const_cast<char*>(env.c_str()));
+    std::vector<std::string> args = {TAKENS_BIN, "fake-device", "--protocol",
+                                     "suit",     "--loop",      m5_log()};
+    std::vector<char*> argv;
+    for (auto& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    execv(TAKENS_BIN, argv.data());
+    _exit(127);
+  }
+  close(fds[1]);
+  ASSERT_GT(pid, 0);
+  const fs::path entry = fs::path(dir) / ("takens-fake-" + std::to_string(pid) + ".txt");
+  const auto deadline = std::chrono::steady_clock::now() + 20s;
+  std::string listed;
+  while (listed.find('\n') == std::string::npos && std::chrono::steady_clock::now() < deadline) {
+    std::this_thread::sleep_for(20ms);
+    listed = slurp(entry.string());
+  }
+  EXPECT_NE(listed.find('\n'), std::string::npos)
+      << "the device's entry is not whole while its line waits to be printed: " << slurp(err);
+  // Its line, after the filler: the spec it lists.
+  std::string out;
+  char b[65536];
+  while (out.find('\n', filled) == std::string::npos &&
+         std::chrono::steady_clock::now() < deadline + 10s) {
+    pollfd p{fds[0], POLLIN, 0};
+    if (poll(&p, 1, 1000) <= 0) continue;
+    const ssize_t r = read(fds[0], b, sizeof b);
+    if (r <= 0) break;
+    out.append(b, static_cast<std::size_t>(r));
+  }
+  kill(pid, SIGKILL);
+  waitpid(pid, nullptr, 0);
+  close(fds[0]);
+  ASSERT_GT(out.size(), filled) << slurp(err);
+  const auto cols = split(out.substr(filled, out.find('\n', filled) - filled), '\t');
+  ASSERT_EQ(cols.size(), 2u) << out.substr(filled);
+  EXPECT_EQ(listed.substr(0, listed.find('\t')), cols[1]);
+}
+
 class LiveRoundTrip : public testing::TestWithParam<const char*> {};
 
 // The fake device loops over the log, and the recorder runs until it has written more rows than

@@ -136,7 +136,8 @@ void add_fake_device_command(CLI::App& app) {
     auto dev = td::FakeDevice::open(fs_, a->link);
     if (!dev) throw sim::Failure(dev.error().message);
     td::FakeDevice& fake = *dev;
-    // Announce: the links are made (so a reader of the spec finds them), then the lines, flushed.
+    // Announce: the links and the runtime entry are made (so a reader of the spec finds them, and
+    // `devices` lists them), then the lines, flushed (stdout to a pipe holds them until then).
     const fs::path reg = runtime_dir() / ("takens-fake-" + std::to_string(getpid()) + ".txt");
     std::ofstream regf(reg);
     for (std::size_t p = 0; p < fake.ports(); ++p) {
@@ -145,8 +146,8 @@ void add_fake_device_command(CLI::App& app) {
         regf << fake.port_spec(p) << "\tfake " << a->protocol << " device streaming " << a->log
              << "\n";
     }
-    std::fflush(stdout);
     regf.close();
+    std::fflush(stdout);
 
     auto service = [&] {
       if (auto r = fake.service(); !r) throw sim::Failure(r.error().message);
