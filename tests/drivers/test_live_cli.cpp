@@ -360,9 +360,20 @@ struct Connections {
 Connections connections(const std::vector<Match>& ms, int source_rows, std::size_t outages) {
   Connections c;
   if (ms.empty()) return c;
+  // The outages are where the source does not follow the rows (the restarted device started the
+  // log over), the furthest first, then the longest runs of rows without a sample: a stall of a
+  // loaded machine within a connection can leave a longer run of empty rows (samples counted
+  // late) than an outage whose re-based samples fill most of it, but the source follows it.
+  auto jump = [&](std::size_t i) {
+    const int dr = ms[i].row - ms[i - 1].row;
+    const int ds = ((ms[i].source - ms[i - 1].source) % source_rows + source_rows) % source_rows;
+    const int d = ((ds - dr) % source_rows + source_rows) % source_rows;
+    return std::min(d, source_rows - d);
+  };
   std::vector<std::size_t> gaps;  // i: between ms[i - 1] and ms[i]
   for (std::size_t i = 1; i < ms.size(); ++i) gaps.push_back(i);
   std::stable_sort(gaps.begin(), gaps.end(), [&](std::size_t x, std::size_t y) {
+    if (jump(x) != jump(y)) return jump(x) > jump(y);
     return ms[x].row - ms[x - 1].row > ms[y].row - ms[y - 1].row;
   });
   gaps.resize(std::min(gaps.size(), outages));
