@@ -684,7 +684,10 @@ TEST(TransportUsbSuitHub, UmockdevTakensRecordGetsTheEncodedSamples) {
   const std::string log = dir + "/rec.csv", err = dir + "/rec.err";
 
   const std::string sites = "RightHand,LeftHand,RightFoot,LeftFoot,Root";
-  TakensChild rec({"record", "suit:usb:1-4=" + sites, "--seconds", "4", "-o", log}, err);
+  // --max-latency 1: a frame waits up to 1 s for its batch (4 frames every 40 ms), so a starved
+  // machine delays rows instead of writing them empty, as in the live tests.
+  TakensChild rec(
+      {"record", "suit:usb:1-4=" + sites, "--seconds", "4", "--max-latency", "1", "-o", log}, err);
   ASSERT_GT(rec.pid, 0);
   std::this_thread::sleep_for(500ms);  // the recorder opens the hub
   for (const auto& f : frames) {
@@ -946,7 +949,7 @@ TEST(TransportUsbSuitHub, UmockdevTakensAnticipateForecasts) {
   ASSERT_NE(mkdtemp(dir_template), nullptr);
   const std::string dir = dir_template;
   TakensChild ant({"anticipate", "suit:usb:1-4=RightHand,LeftHand,RightFoot,LeftFoot,Root",
-                   "--config", "M5F5", "--horizon", "20", "--seconds", "4"},
+                   "--config", "M5F5", "--horizon", "20", "--seconds", "4", "--max-latency", "1"},
                   dir + "/ant.err", dir + "/ant.csv");
   ASSERT_GT(ant.pid, 0);
   std::this_thread::sleep_for(500ms);
